@@ -1,0 +1,1 @@
+"""netuav_netem."""

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Set up on first use, build every package, lint (ruff) and type-check (mypy,
+# ROS-free core modules), run `colcon test` for every package and the
+# cross-package tests in tests/, print `colcon test-result --verbose`, and
+# exit non-zero if anything failed or no test ran.
+#   scripts/test.sh [PYTEST_ARGS...]   extra arguments go to the tests/ run
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
+netuav_prepare
+cd "$NETUAV_ROOT"
+
+status=0
+netuav_log "ruff"
+ruff check --quiet --output-format concise . || { netuav_error "ruff found problems"; status=1; }
+
+netuav_log "mypy (ROS-free core modules)"
+mapfile -t core_modules < <(find netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
+    netuav_netem/netuav_netem netuav_bag/netuav_bag -name '*.py' -not -name '*_node.py' | sort)
+mypy "${core_modules[@]}" || { netuav_error "mypy found problems"; status=1; }
+
+results="$NETUAV_WS/build"
+(cd "$NETUAV_WS" && colcon test-result --test-result-base build --delete-yes >/dev/null 2>&1 || true)
+rm -rf "$results/netuav_integration"
+mkdir -p "$results/netuav_integration"
+
+netuav_log "colcon test"
+(cd "$NETUAV_WS" && colcon --log-base log test --event-handlers console_cohesion+ summary+) \
+  || { netuav_error "colcon test reported failures"; status=1; }
+
+netuav_log "tests/ (cross-package, real processes over DDS)"
+pytest tests -p no:cacheprovider --junit-xml="$results/netuav_integration/pytest.xml" "$@" \
+  || { netuav_error "tests/ reported failures"; status=1; }
+
+netuav_log "colcon test-result"
+(cd "$NETUAV_WS" && colcon test-result --test-result-base build --verbose) || status=1
+
+python3 "$NETUAV_ROOT/scripts/lib/junit_summary.py" "$results" || status=1
+exit "$status"

@@ -1,0 +1,45 @@
+"""Fixtures for the cross-package tests: isolated DDS domains and processes."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from support.domains import claim_domain  # noqa: E402
+from support.processes import ProcessGroup  # noqa: E402
+
+# Never let discovery leave this machine, whatever the caller's shell had.
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+@pytest.fixture
+def ros_domain(monkeypatch: pytest.MonkeyPatch):
+    """A ROS_DOMAIN_ID of this test's own, also set for this process."""
+    with claim_domain() as domain:
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
+        monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"])
+        yield domain
+
+
+@pytest.fixture
+def processes():
+    """Start children with ``processes.start``; all are stopped after the test."""
+    with ProcessGroup() as group:
+        yield group
+
+
+@pytest.fixture
+def rclpy_context(ros_domain):
+    """An initialised rclpy context on the test's domain."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context, domain_id=ros_domain)
+    yield context
+    rclpy.shutdown(context=context)

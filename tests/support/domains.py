@@ -1,0 +1,39 @@
+"""A ROS_DOMAIN_ID of its own for every test, across parallel runs.
+
+Domains are claimed with an exclusive lock on a file per id, so two test
+runs on one machine (or two tests in one run) never share a DDS domain.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+_LOCK_DIR = Path(os.environ.get("NETUAV_DOMAIN_LOCK_DIR", "/tmp/netuav-domain-locks"))
+# Fast DDS maps a domain to UDP ports 7400 + 250 * id; ids above 232 overflow.
+_FIRST, _LAST = 120, 230
+
+
+@contextmanager
+def claim_domain() -> Iterator[int]:
+    """Yield a domain id no other live holder uses; released on exit."""
+    _LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    start = _FIRST + os.getpid() % (_LAST - _FIRST + 1)
+    for offset in range(_LAST - _FIRST + 1):
+        domain = _FIRST + (start - _FIRST + offset) % (_LAST - _FIRST + 1)
+        handle = open(_LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115 - held while the domain is used
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.close()
+            continue
+        try:
+            yield domain
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            handle.close()
+        return
+    raise RuntimeError(f"no free ROS domain id in {_FIRST}..{_LAST}")
