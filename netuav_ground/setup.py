@@ -19,7 +19,10 @@ setup(
     zip_safe=True,
     maintainer="netuav maintainers",
     maintainer_email="maintainers@netuav.invalid",
-    description="Ground station of netuav: joint MPC over all UAVs (OSQP) with linear and LS-SVR downlink delay compensation.",
+    description=(
+        "Ground station of netuav: joint MPC over all UAVs (OSQP) with linear and LS-SVR"
+        " downlink delay compensation."
+    ),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

@@ -19,7 +19,10 @@ setup(
     zip_safe=True,
     maintainer="netuav maintainers",
     maintainer_email="maintainers@netuav.invalid",
-    description="Delay relay of netuav: per-UAV, per-direction delay and loss models on timestamped topics, type-agnostic.",
+    description=(
+        "Delay relay of netuav: per-UAV, per-direction delay and loss models on"
+        " timestamped topics, type-agnostic."
+    ),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

@@ -19,7 +19,10 @@ setup(
     zip_safe=True,
     maintainer="netuav maintainers",
     maintainer_email="maintainers@netuav.invalid",
-    description="Vehicle node of netuav: pybullet quadrotor dynamics, cascaded PID control and the uplink input buffer.",
+    description=(
+        "Vehicle node of netuav: pybullet quadrotor dynamics, cascaded PID control and"
+        " the uplink input buffer."
+    ),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

@@ -8,7 +8,7 @@ NETUAV_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 NETUAV_WS="$NETUAV_ROOT/ros2_ws"
 NETUAV_VENV="$NETUAV_WS/.venv"
 NETUAV_STAMPS="$NETUAV_WS/.stamps"
-NETUAV_PACKAGES=(netuav_msgs netuav_ground netuav_vehicle netuav_netem netuav_bag)
+NETUAV_PACKAGES=(netuav_msgs netuav_ground netuav_vehicle netuav_netem netuav_bag netuav_sim)
 NETUAV_ROS_SETUP="${NETUAV_ROS_SETUP:-/opt/ros/jazzy/setup.bash}"
 export COLCON_DEFAULTS_FILE="$NETUAV_WS/colcon_defaults.yaml"
 export COLCON_HOME="$NETUAV_WS/.colcon"
@@ -126,7 +126,7 @@ netuav_build() {
   fi
   netuav_log "building ${NETUAV_PACKAGES[*]} with colcon"
   mkdir -p "$NETUAV_STAMPS"
-  (cd "$NETUAV_WS" && colcon --log-base log build --event-handlers console_cohesion- summary+) || {
+  (cd "$NETUAV_WS" && env -u PYTHONDONTWRITEBYTECODE colcon --log-base log build --event-handlers console_cohesion- summary+) || {
     netuav_error "colcon build failed; the logs are under ros2_ws/log/latest_build"; return 1; }
   echo "$want" >"$NETUAV_STAMPS/build"
 }

@@ -1,0 +1,462 @@
+"""Downlink delay compensation (paper eq. 4 and eq. 11, Sec. V).
+
+* :func:`delay_steps` -- the "nearest integer" ``floor(f_l * tau + 0.5)``.
+* :func:`linear_compensation` -- ``gamma`` of eq. 4.
+* :class:`InputHistory` -- ring of the ground station's applied inputs.
+* :class:`StateEstimator` -- ``x_hat = y + gamma + f(y, gamma)`` (eq. 11).
+* :class:`TrainingPairCollector` -- forms training pairs from late
+  observations without a side channel (Sec. V).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .lssvr import LSSVR, OnlineLSSVR
+from .planning_model import PlanningModel
+
+__all__ = [
+    "delay_steps",
+    "linear_compensation",
+    "InputHistory",
+    "StateEstimator",
+    "TrainingPairCollector",
+    "ESTIMATOR_MODES",
+]
+
+ESTIMATOR_MODES = ("none", "linear", "batch", "online")
+
+# Absorbs binary representation error so exact half steps round up
+# (0.15 / 0.1 evaluates to 1.4999999999999998 in floating point).
+_HALF_STEP_TOL = 1e-9
+
+
+def _finite_vector(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} must contain only finite values")
+    return arr
+
+
+def delay_steps(delay_s: float, control_period: float) -> int:
+    """Delay in whole control steps, rounded to the nearest integer.
+
+    Uses ``floor(delay_s / control_period + 0.5)`` (halves round up, unlike
+    Python's banker's ``round``), with a 1e-9-step tolerance so that delays
+    that are exact half steps in decimal (e.g. 0.15 s at 0.1 s) round up.
+
+    Parameters
+    ----------
+    delay_s : float
+        Delay in seconds, finite and >= 0.
+    control_period : float
+        Control period in seconds, finite and > 0.
+
+    Returns
+    -------
+    int
+    """
+    if not math.isfinite(control_period) or control_period <= 0:
+        raise ValueError(f"control_period must be a finite number > 0, got {control_period!r}")
+    if not math.isfinite(delay_s) or delay_s < 0:
+        raise ValueError(f"delay_s must be a finite number >= 0, got {delay_s!r}")
+    return int(math.floor(delay_s / control_period + 0.5 + _HALF_STEP_TOL))
+
+
+def linear_compensation(
+    input_history: np.ndarray, delay_s: float, model: PlanningModel
+) -> np.ndarray:
+    """Linear delay compensation ``gamma`` of eq. 4.
+
+    ``gamma = sum_{j=0}^{n-1} A^j B u(k-1-j)`` with
+    ``n = delay_steps(delay_s, model.control_period)``.
+
+    Parameters
+    ----------
+    input_history : array_like, shape (H, 2) or (H, N, 2)
+        Applied inputs, newest first: ``input_history[0] = u(k-1)``.
+    delay_s : float
+        Downlink delay ``tau_d`` in seconds (>= 0).
+    model : PlanningModel
+
+    Returns
+    -------
+    np.ndarray, shape (2,) or (N, 2)
+        If the delay needs more steps than the history holds, only the
+        available ``H`` inputs are summed (inputs before the history start are
+        unknown and treated as zero).
+    """
+    hist = np.asarray(input_history, dtype=float)
+    if hist.ndim not in (2, 3) or hist.shape[-1] != 2:
+        raise ValueError(f"input_history must have shape (H, 2) or (H, N, 2), got {hist.shape}")
+    if not np.isfinite(hist).all():
+        raise ValueError("input_history must contain only finite values")
+    n = min(delay_steps(delay_s, model.control_period), hist.shape[0])
+    a, b = model.A, model.B
+    gamma = np.zeros(hist.shape[1:])
+    # Horner form from the oldest used input: gamma <- A gamma + B u(k-1-j).
+    for j in range(n - 1, -1, -1):
+        gamma = gamma @ a.T + hist[j] @ b.T
+    return gamma
+
+
+class InputHistory:
+    """Ring buffer of the applied first inputs ``u(k)`` of N UAVs.
+
+    Each entry is written twice (at ``p`` and ``p + length``) so that the
+    newest-first window is always one contiguous slice.
+
+    Parameters
+    ----------
+    n_uav : int
+        Number of UAVs (>= 1).
+    length : int
+        Capacity in steps (>= 1).
+    """
+
+    def __init__(self, n_uav: int, length: int) -> None:
+        for name, value in (("n_uav", n_uav), ("length", length)):
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        self.n_uav = n_uav
+        self.length = length
+        self._buf = np.zeros((2 * length, n_uav, 2))
+        self._pos = length  # index of the newest entry in the lower copy (after a push)
+        self._count = 0
+
+    def __len__(self) -> int:
+        return self._count
+
+    def push(self, u: np.ndarray) -> None:
+        """Append the newest inputs.
+
+        Parameters
+        ----------
+        u : array_like, shape (N, 2)
+        """
+        arr = _finite_vector("u", u, (self.n_uav, 2))
+        self._pos = (self._pos - 1) % self.length
+        self._buf[self._pos] = arr
+        self._buf[self._pos + self.length] = arr
+        self._count = min(self._count + 1, self.length)
+
+    def as_array(self) -> np.ndarray:
+        """Stored inputs, newest first, shape (count, N, 2) with count <= length."""
+        return self._buf[self._pos : self._pos + self._count].copy()
+
+    def clear(self) -> None:
+        """Drop all stored inputs."""
+        self._count = 0
+
+
+LearnerFactory = Callable[[], Any]
+
+
+def _default_factory(mode: str, c: float, length_scale: float, budget: int) -> LearnerFactory:
+    """LS-SVR factory for ``mode``.
+
+    The batch learner is built once here to validate its parameters early; the
+    online learner is built (and validated) by the estimator's constructor.
+    """
+    if mode == "batch":
+        LSSVR(c, length_scale)
+        return lambda: LSSVR(c, length_scale)
+    return lambda: OnlineLSSVR(c, length_scale, budget)
+
+
+class StateEstimator:
+    """Delay-compensated state estimate of one UAV (eq. 11).
+
+    Modes
+    -----
+    ``"none"``
+        ``x_hat = y``.
+    ``"linear"``
+        ``x_hat = y + gamma`` (eq. 4).
+    ``"batch"``
+        ``x_hat = y + gamma + f(y, gamma)``; :meth:`end_episode` refits a batch
+        :class:`~netuav_ground.lssvr.LSSVR` on all pairs collected so far.
+    ``"online"``
+        Same estimate with an :class:`~netuav_ground.lssvr.OnlineLSSVR` of fixed
+        budget, updated with the episode's new pairs at :meth:`end_episode`, or
+        at every :meth:`add_training_pair` if ``train_every_step``.
+
+    The learner's feature is ``concat(y, gamma)`` (4-D) and its target the
+    residual ``x_true - (y + gamma)``.  Before any training the learned term is 0.
+
+    Parameters
+    ----------
+    mode : str
+        One of ``ESTIMATOR_MODES``.
+    model : PlanningModel
+        Planning model (kept for the owner's ``gamma`` computation).
+    c, length_scale : float
+        LS-SVR hyper-parameters (ignored if ``learner_factory`` is given).
+    budget : int
+        Online sample budget.
+    train_every_step : bool
+        Online mode only: update the learner at every training pair.
+    learner_factory : callable, optional
+        Zero-argument factory of the learner: must provide ``fit(X, Y)`` and
+        ``predict`` (batch) or ``partial_fit(X, Y)`` and ``predict`` (online),
+        plus ``n_samples``; ``get_state`` / ``from_state`` for checkpointing.
+    """
+
+    def __init__(
+        self,
+        mode: str,
+        model: PlanningModel,
+        learner_factory: LearnerFactory | None = None,
+        *,
+        c: float = 10.0,
+        length_scale: float = 1.0,
+        budget: int = 3000,
+        train_every_step: bool = False,
+    ) -> None:
+        if mode not in ESTIMATOR_MODES:
+            raise ValueError(f"mode must be one of {ESTIMATOR_MODES}, got {mode!r}")
+        if not isinstance(model, PlanningModel):
+            raise ValueError(f"model must be a PlanningModel, got {type(model).__name__}")
+        if train_every_step and mode != "online":
+            raise ValueError("train_every_step is only allowed with mode='online'")
+        self.mode = mode
+        self.model = model
+        self.train_every_step = bool(train_every_step)
+        if learner_factory is None:
+            learner_factory = _default_factory(mode, c, length_scale, budget)
+        self._factory = learner_factory
+        self._learner: Any = learner_factory() if mode == "online" else None
+        self._features: list[np.ndarray] = []  # batch: all pairs; online: pending pairs
+        self._targets: list[np.ndarray] = []
+        self._last_update_time_s = 0.0
+
+    @property
+    def uses_learner(self) -> bool:
+        """Whether the mode has a learned term."""
+        return self.mode in ("batch", "online")
+
+    @property
+    def sample_count(self) -> int:
+        """Number of samples the learner currently holds (0 without learner)."""
+        if self._learner is None:
+            return 0
+        return int(self._learner.n_samples)
+
+    @property
+    def pending_count(self) -> int:
+        """Pairs stored but not yet given to the learner (batch: all pairs)."""
+        return len(self._features)
+
+    @property
+    def last_update_time_s(self) -> float:
+        """Wall time (duration, s) of the most recent learner update; 0 if none."""
+        return self._last_update_time_s
+
+    def estimate(self, y: np.ndarray, gamma: np.ndarray) -> np.ndarray:
+        """State estimate ``x_hat(k)`` from the delayed observation.
+
+        Parameters
+        ----------
+        y : array_like, shape (2,)
+            Delayed observation ``y(k | k - tau_d)``.
+        gamma : array_like, shape (2,)
+            Linear compensation of eq. 4.
+
+        Returns
+        -------
+        np.ndarray, shape (2,)
+        """
+        ya = _finite_vector("y", y, (2,))
+        if self.mode == "none":
+            return ya.copy()
+        ga = _finite_vector("gamma", gamma, (2,))
+        x_hat = ya + ga
+        if self._learner is not None and self._learner.n_samples > 0:
+            x_hat += np.asarray(self._learner.predict(np.concatenate([ya, ga])[None, :]))[0]
+        return x_hat
+
+    def add_training_pair(self, y: np.ndarray, gamma: np.ndarray, x_true: np.ndarray) -> None:
+        """Store one training pair (ignored in modes without a learner).
+
+        Parameters
+        ----------
+        y, gamma, x_true : array_like, shape (2,)
+            Delayed observation, linear compensation and the true state at
+            the same control step.
+        """
+        ya = _finite_vector("y", y, (2,))
+        ga = _finite_vector("gamma", gamma, (2,))
+        xa = _finite_vector("x_true", x_true, (2,))
+        if not self.uses_learner:
+            return
+        feature = np.concatenate([ya, ga])
+        target = xa - (ya + ga)
+        if self.train_every_step:
+            self._update_learner(lambda: self._learner.partial_fit(feature[None, :], target[None, :]))
+            return
+        self._features.append(feature)
+        self._targets.append(target)
+
+    def end_episode(self) -> None:
+        """Train on the collected pairs (batch: refit on all; online: add new)."""
+        if not self.uses_learner or not self._features:
+            return
+        x = np.array(self._features)
+        z = np.array(self._targets)
+        if self.mode == "batch":
+            learner = self._factory()
+            self._update_learner(lambda: learner.fit(x, z))
+            self._learner = learner
+        else:
+            self._update_learner(lambda: self._learner.partial_fit(x, z))
+            self._features.clear()
+            self._targets.clear()
+
+    def _update_learner(self, update: Callable[[], Any]) -> None:
+        t0 = time.perf_counter()
+        update()
+        self._last_update_time_s = time.perf_counter() - t0
+
+    def get_state(self) -> dict[str, Any]:
+        """Plain-array state for ``np.savez``; learner keys are prefixed ``learner.``.
+
+        Batch mode stores all collected pairs (the learner is refitted on
+        restore); online mode stores the learner state and pending pairs.
+        """
+        state: dict[str, Any] = {
+            "mode": self.mode,
+            "features": np.array(self._features, dtype=float).reshape(-1, 4),
+            "targets": np.array(self._targets, dtype=float).reshape(-1, 2),
+            "trained_count": self.sample_count,
+        }
+        if self.mode == "online":
+            for key, value in self._learner.get_state().items():
+                state[f"learner.{key}"] = value
+        return state
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore from :meth:`get_state` output (also an ``np.load`` archive)."""
+        mode = str(state["mode"])
+        if mode != self.mode:
+            raise ValueError(f"state mode {mode!r} does not match estimator mode {self.mode!r}")
+        feats = np.asarray(state["features"], dtype=float).reshape(-1, 4)
+        targs = np.asarray(state["targets"], dtype=float).reshape(-1, 2)
+        if feats.shape[0] != targs.shape[0] or not (
+            np.isfinite(feats).all() and np.isfinite(targs).all()
+        ):
+            raise ValueError("state features/targets must be finite and of equal length")
+        self._features = list(feats)
+        self._targets = list(targs)
+        if self.mode == "online":
+            learner_state = {k[len("learner.") :]: state[k] for k in state if k.startswith("learner.")}
+            self._learner = type(self._learner).from_state(learner_state)
+        elif self.mode == "batch":
+            trained = int(state["trained_count"])
+            if trained:
+                learner = self._factory()
+                learner.fit(feats[:trained], targs[:trained])
+                self._learner = learner
+            else:
+                self._learner = None
+
+
+class TrainingPairCollector:
+    """Pairs recorded ``(y, gamma)`` with true states that arrive late (Sec. V).
+
+    At every control step the ground station calls :meth:`record` with the
+    step time ``t_k`` and the ``(y_k, gamma_k)`` it used.  When an observation
+    stamped ``s`` arrives (the UAV's true state at time ``s``), :meth:`match`
+    returns and removes every record with ``|t - s| <= tolerance_s``.  Records
+    older than ``max_age_s`` relative to the newest time seen (recorded or
+    matched) are discarded, and at most ``max_records`` are kept, so memory is
+    bounded.
+
+    Parameters
+    ----------
+    tolerance_s : float
+        Matching tolerance in seconds (>= 0).
+    max_age_s : float
+        Maximum age of an unmatched record in seconds (> 0).
+    max_records : int
+        Hard cap on stored records (>= 1); the oldest are dropped first.
+    """
+
+    def __init__(self, tolerance_s: float, max_age_s: float = 10.0, max_records: int = 10000) -> None:
+        if not math.isfinite(tolerance_s) or tolerance_s < 0:
+            raise ValueError(f"tolerance_s must be a finite number >= 0, got {tolerance_s!r}")
+        if not math.isfinite(max_age_s) or max_age_s <= 0:
+            raise ValueError(f"max_age_s must be a finite number > 0, got {max_age_s!r}")
+        if not isinstance(max_records, int) or isinstance(max_records, bool) or max_records < 1:
+            raise ValueError(f"max_records must be an integer >= 1, got {max_records!r}")
+        self.tolerance_s = float(tolerance_s)
+        self.max_age_s = float(max_age_s)
+        self._records: deque[tuple[float, np.ndarray, np.ndarray]] = deque(maxlen=max_records)
+        self._latest = -math.inf
+
+    def __len__(self) -> int:
+        return len(self._records)
+
+    def _expire(self) -> None:
+        horizon = self._latest - self.max_age_s
+        # Records are kept in time order, so expired ones are at the front.
+        while self._records and self._records[0][0] < horizon:
+            self._records.popleft()
+
+    def record(self, t: float, y: np.ndarray, gamma: np.ndarray) -> None:
+        """Record the observation and compensation used at control time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Control-step time in seconds (finite).
+        y, gamma : array_like, shape (2,)
+        """
+        if not math.isfinite(t):
+            raise ValueError(f"t must be finite, got {t!r}")
+        item = (float(t), _finite_vector("y", y, (2,)).copy(), _finite_vector("gamma", gamma, (2,)).copy())
+        if self._records and t < self._records[-1][0]:
+            # Out-of-order record: insert at its place to keep the deque sorted.
+            idx = next(i for i, r in enumerate(self._records) if r[0] > t)
+            self._records.insert(idx, item)
+        else:
+            self._records.append(item)
+        self._latest = max(self._latest, float(t))
+        self._expire()
+
+    def match(self, stamp: float, x: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Pair records near ``stamp`` with the true state ``x``.
+
+        Parameters
+        ----------
+        stamp : float
+            Measurement time of ``x`` in seconds.
+        x : array_like, shape (2,)
+            True state of the UAV at ``stamp``.
+
+        Returns
+        -------
+        list of (y, gamma, x)
+            Matched items, in time order; they are removed from the collector.
+        """
+        if not math.isfinite(stamp):
+            raise ValueError(f"stamp must be finite, got {stamp!r}")
+        xa = _finite_vector("x", x, (2,)).copy()
+        matched: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        kept: deque[tuple[float, np.ndarray, np.ndarray]] = deque(maxlen=self._records.maxlen)
+        for rec in self._records:
+            if abs(rec[0] - stamp) <= self.tolerance_s:
+                matched.append((rec[1], rec[2], xa))
+            else:
+                kept.append(rec)
+        self._records = kept
+        self._latest = max(self._latest, float(stamp))
+        self._expire()
+        return matched

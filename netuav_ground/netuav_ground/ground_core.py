@@ -1,0 +1,220 @@
+"""The ground station's control step, shared by the ROS node and the simulator.
+
+Once an observation of every active UAV has arrived (paper Sec. III), each
+control step k
+
+1. takes each UAV's newest delayed observation y(k | k - tau_d), with tau_d
+   the age of its measurement stamp;
+2. forms the linear compensation gamma_k (eq. 4) from the station's own input
+   history and the estimate x_hat = g(y) (eq. 11) in the configured mode;
+3. solves the joint MPC (eq. 5) from x_hat towards the reference;
+4. returns one planned input sequence per UAV.
+
+Training pairs for the learner are formed here too: the (y_k, gamma_k) of
+step k wait until the UAV's own state measured at time k arrives through the
+same downlink, which gives the target x_k - (y_k + gamma_k) (Sec. V). No
+side channel is needed.
+
+A UAV whose newest observation is older than ``stale_timeout_s`` is held out
+of the MPC (its row gets a zero plan) until its states resume.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .compensation import InputHistory, StateEstimator, TrainingPairCollector, linear_compensation
+from .mpc import JointMPC, MPCConfig
+from .reference import Reference, StepReference
+
+__all__ = ["GroundConfig", "GroundStationCore", "GroundStep", "COMPENSATION_MODES"]
+
+COMPENSATION_MODES = ("none", "linear", "batch", "online")
+
+
+@dataclass(frozen=True)
+class GroundConfig:
+    """Everything the ground station's algorithm needs.
+
+    Parameters
+    ----------
+    mpc : MPCConfig
+        Joint MPC configuration (its ``n_uav`` is the fleet size).
+    compensation : str
+        One of ``none``, ``linear``, ``batch``, ``online``.
+    learner_c, learner_length_scale : float
+        LS-SVR regularisation weight and RBF length scale.
+    learner_budget : int
+        Samples the online learner keeps (>= 1).
+    train_every_step : bool
+        Update the learner at every matched pair instead of once per episode.
+    stale_timeout_s : float
+        Observations older than this hold a UAV out of the MPC, s.
+    reference : Reference
+        The reference every UAV tracks.
+    """
+
+    mpc: MPCConfig = field(default_factory=MPCConfig)
+    compensation: str = "linear"
+    learner_c: float = 10.0
+    learner_length_scale: float = 1.0
+    learner_budget: int = 3000
+    train_every_step: bool = False
+    stale_timeout_s: float = 5.0
+    reference: Reference = field(default_factory=StepReference)
+
+    def __post_init__(self) -> None:
+        if self.compensation not in COMPENSATION_MODES:
+            raise ValueError(
+                f"compensation must be one of {', '.join(COMPENSATION_MODES)}; got {self.compensation!r}")
+        if not (isinstance(self.learner_budget, int) and self.learner_budget >= 1):
+            raise ValueError(f"learner.budget must be an integer >= 1, got {self.learner_budget!r}")
+        for name, value in (("learner.c", self.learner_c), ("learner.length_scale", self.learner_length_scale),
+                            ("stale_timeout", self.stale_timeout_s)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+    @property
+    def n_uav(self) -> int:
+        return self.mpc.n_uav
+
+    @property
+    def control_period(self) -> float:
+        return self.mpc.model.control_period
+
+
+@dataclass
+class GroundStep:
+    """The outcome of one control step."""
+
+    time_s: float
+    step: int
+    plans: np.ndarray  # (Nu, N, 2) planned inputs u(k+j-1|k)
+    estimates: np.ndarray  # (N, 2) x_hat(k)
+    observations: np.ndarray  # (N, 2) the delayed y used
+    observation_age_s: np.ndarray  # (N,) tau_d
+    reference: np.ndarray  # (Np, N, 2)
+    active: np.ndarray  # (N,) bool
+    status: str
+    solve_time_s: float
+    iterations: int
+
+
+class GroundStationCore:
+    """Estimator, learner and joint MPC of the ground station (ROS-free).
+
+    Parameters
+    ----------
+    config : GroundConfig
+        Configuration; validated on construction.
+    """
+
+    def __init__(self, config: GroundConfig) -> None:
+        self.config = config
+        n = config.n_uav
+        self.mpc = JointMPC(config.mpc)
+        self.history = InputHistory(n, config.mpc.horizon + 64)
+        self.estimators = [
+            StateEstimator(config.compensation, config.mpc.model, c=config.learner_c,
+                           length_scale=config.learner_length_scale, budget=config.learner_budget,
+                           train_every_step=config.train_every_step)
+            for _ in range(n)
+        ]
+        self.collectors = self._new_collectors()
+        self._obs_stamp = np.full(n, -np.inf)
+        self._obs_pos = np.zeros((n, 2))
+        self._u_prev = np.zeros((n, 2))
+        self.step_count = 0
+        self.rejected = 0
+        self.last_learner_update_s = 0.0
+        self.last_learner_update_time = -1.0
+
+    def _new_collectors(self) -> list[TrainingPairCollector]:
+        # Pairs match within half a control period; a pair waits at most for
+        # the slowest downlink the learner can still use.
+        period = self.config.control_period
+        return [TrainingPairCollector(tolerance_s=period / 2, max_age_s=30.0) for _ in range(self.config.n_uav)]
+
+    # -- inputs -------------------------------------------------------------
+    def on_observation(self, uav_index: int, stamp_s: float, position_xy: np.ndarray) -> bool:
+        """Take one delayed observation of UAV ``uav_index`` (0-based).
+
+        Returns False (and counts it) when it is malformed or older than the
+        newest one already held; a late observation still feeds the learner.
+        """
+        pos = np.asarray(position_xy, dtype=float)
+        if not (0 <= uav_index < self.config.n_uav) or pos.shape != (2,) or not np.all(np.isfinite(pos)) \
+                or not math.isfinite(stamp_s):
+            self.rejected += 1
+            return False
+        for y, gamma, x_true in self.collectors[uav_index].match(stamp_s, pos):
+            estimator = self.estimators[uav_index]
+            estimator.add_training_pair(y, gamma, x_true)
+            if estimator.last_update_time_s > 0:
+                self.last_learner_update_s = estimator.last_update_time_s
+        if stamp_s <= self._obs_stamp[uav_index]:
+            return False  # reordered: keep the newest observation
+        self._obs_stamp[uav_index] = stamp_s
+        self._obs_pos[uav_index] = pos
+        return True
+
+    def ready(self) -> bool:
+        """True once an observation of every UAV has arrived."""
+        return bool(np.all(np.isfinite(self._obs_stamp)))
+
+    def reset_observations(self) -> None:
+        """Forget observations and plans (a new episode), keep what was learned."""
+        self._obs_stamp[:] = -np.inf
+        self._u_prev[:] = 0.0
+        self.history = InputHistory(self.config.n_uav, self.config.mpc.horizon + 64)
+        self.mpc.reset()
+        self.collectors = self._new_collectors()
+
+    # -- the control step ------------------------------------------------------
+    def step(self, now_s: float) -> GroundStep | None:
+        """Run control step k at ``now_s``; None until every UAV was observed."""
+        if not self.ready():
+            return None
+        cfg = self.config
+        n = cfg.n_uav
+        ages = now_s - self._obs_stamp
+        active = ages <= cfg.stale_timeout_s
+        history = self.history.as_array()
+        estimates = self._obs_pos.copy()
+        for q in range(n):
+            gamma = linear_compensation(history[:, q, :], max(ages[q], 0.0), cfg.mpc.model)
+            y = self._obs_pos[q]
+            estimates[q] = self.estimators[q].estimate(y, gamma)
+            if active[q]:
+                self.collectors[q].record(now_s, y, gamma)
+        reference = cfg.reference.horizon(now_s, cfg.mpc.horizon, cfg.control_period, n)
+        # A stale UAV is frozen in the joint problem: it tracks its own estimate.
+        x0 = np.where(active[:, None], estimates, estimates)
+        ref = np.where(active[None, :, None], reference, estimates[None, :, :])
+        plans = self.mpc.solve(np.clip(x0, -cfg.mpc.state_bound, cfg.mpc.state_bound), ref, self._u_prev)
+        plans[:, ~active, :] = 0.0
+        self._u_prev = plans[0].copy()
+        self.history.push(plans[0])
+        result = GroundStep(
+            time_s=now_s, step=self.step_count, plans=plans, estimates=estimates,
+            observations=self._obs_pos.copy(), observation_age_s=ages, reference=reference, active=active,
+            status="fallback" if self.mpc.used_fallback else self.mpc.status,
+            solve_time_s=self.mpc.solve_time_s, iterations=self.mpc.iterations)
+        self.step_count += 1
+        return result
+
+    def end_episode(self) -> None:
+        """Train the batch/online learners on the episode's pairs (paper's iterations)."""
+        start = time.perf_counter()
+        for estimator in self.estimators:
+            estimator.end_episode()
+        self.last_learner_update_s = time.perf_counter() - start
+
+    @property
+    def learner_samples(self) -> int:
+        """Training samples the learners hold, summed over UAVs."""
+        return sum(e.sample_count for e in self.estimators)

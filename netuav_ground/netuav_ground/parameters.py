@@ -1,0 +1,124 @@
+"""The ground station's configuration from flat ROS-style parameters.
+
+The ROS node and the in-process simulator both call
+:func:`ground_config_from_parameters`, so one scenario file configures both
+the same way. Keys (dotted, as ROS flattens nested YAML):
+
+=============================  =========================================
+``n_uav``                      fleet size N (>= 1)
+``control_period``             1/f_l, s (default 0.1)
+``compensation``               none | linear | batch | online
+``mpc.horizon``                Np (>= 1, default 20)
+``mpc.control_horizon``        Nu (1..Np, default 20)
+``mpc.q_weight``, ``mpc.r_weight``   Q = q I, R = r I (2, 10)
+``mpc.state_bound``            |x|,|y| bound, m (10)
+``mpc.input_bound``            |u| bound (1)
+``mpc.increment_bound``        |delta u| bound; 0 disables (default 0)
+``planning_gain``              v of the planning model B = v I (0.05)
+``learner.c``                  LS-SVR weight c (> 0)
+``learner.length_scale``       RBF length scale (> 0)
+``learner.budget``             online budget (>= 1, default 3000)
+``learner.train_every_step``   update at every pair, not per episode
+``learner.episode_length``     s between learner updates in a live run
+                               (the paper's iterations; 0: never)
+``learner.checkpoint``         .npz to restore from and save to ("" none)
+``stale_timeout``              s without observations before a UAV is
+                               held out of the MPC (default 5)
+``reference.type``             step | waypoints | file
+``reference.target``           [x, y] of a step, m
+``reference.times``            waypoint start times, s
+``reference.points``           waypoints flattened [x0, y0, x1, y1, ...]
+``reference.file``             CSV with header time_s,x,y
+=============================  =========================================
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from .ground_core import GroundConfig
+from .mpc import MPCConfig
+from .planning_model import PlanningModel
+from .reference import reference_from_spec
+
+__all__ = ["GROUND_DEFAULTS", "GroundNodeSettings", "ground_config_from_parameters"]
+
+GROUND_DEFAULTS: dict[str, Any] = {
+    "n_uav": 2,
+    "control_period": 0.1,
+    "seed": 0,
+    "compensation": "linear",
+    "mpc.horizon": 20,
+    "mpc.control_horizon": 20,
+    "mpc.q_weight": 2.0,
+    "mpc.r_weight": 10.0,
+    "mpc.state_bound": 10.0,
+    "mpc.input_bound": 1.0,
+    "mpc.increment_bound": 0.0,
+    "planning_gain": 0.05,
+    "learner.c": 10.0,
+    "learner.length_scale": 1.0,
+    "learner.budget": 3000,
+    "learner.train_every_step": False,
+    "learner.episode_length": 30.0,
+    "learner.checkpoint": "",
+    "stale_timeout": 5.0,
+    "reference.type": "step",
+    "reference.target": [2.0, -2.0],
+    "reference.times": [0.0],
+    "reference.points": [2.0, -2.0],
+    "reference.file": "",
+}
+
+
+@dataclass(frozen=True)
+class GroundNodeSettings:
+    """What only a live ground station needs besides :class:`GroundConfig`."""
+
+    episode_length_s: float
+    checkpoint: str
+    seed: int
+
+
+def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConfig, GroundNodeSettings]:
+    """Validate flat parameters (defaults filled in) and build the configuration.
+
+    Raises
+    ------
+    ValueError
+        For an unknown parameter name or a value out of range, naming it.
+    """
+    unknown = sorted(set(params) - set(GROUND_DEFAULTS) - {"use_sim_time"})
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(GROUND_DEFAULTS))}")
+    p = {**GROUND_DEFAULTS, **params}
+    if int(p["n_uav"]) < 1:
+        raise ValueError(f"n_uav must be >= 1, got {p['n_uav']}")
+    horizon, control_horizon = int(p["mpc.horizon"]), int(p["mpc.control_horizon"])
+    if horizon < 1:
+        raise ValueError(f"mpc.horizon (Np) must be >= 1, got {horizon}")
+    if not 1 <= control_horizon <= horizon:
+        raise ValueError(f"mpc.control_horizon (Nu) must be in [1, mpc.horizon={horizon}], got {control_horizon}")
+    increment = float(p["mpc.increment_bound"])
+    if increment < 0:
+        raise ValueError(f"mpc.increment_bound must be >= 0 (0 disables it), got {increment}")
+    if float(p["learner.episode_length"]) < 0:
+        raise ValueError(f"learner.episode_length must be >= 0 s (0: never update), got {p['learner.episode_length']}")
+    model = PlanningModel(v=float(p["planning_gain"]), control_period=float(p["control_period"]))
+    mpc = MPCConfig(
+        n_uav=int(p["n_uav"]), horizon=horizon, control_horizon=control_horizon,
+        q_weight=float(p["mpc.q_weight"]), r_weight=float(p["mpc.r_weight"]),
+        state_bound=float(p["mpc.state_bound"]), input_bound=float(p["mpc.input_bound"]),
+        increment_bound=increment if increment > 0 else None, model=model)
+    reference = reference_from_spec(
+        str(p["reference.type"]), target=list(p["reference.target"]), times=list(p["reference.times"]),
+        points=list(p["reference.points"]), file=str(p["reference.file"]))
+    config = GroundConfig(
+        mpc=mpc, compensation=str(p["compensation"]), learner_c=float(p["learner.c"]),
+        learner_length_scale=float(p["learner.length_scale"]), learner_budget=int(p["learner.budget"]),
+        train_every_step=bool(p["learner.train_every_step"]), stale_timeout_s=float(p["stale_timeout"]),
+        reference=reference)
+    settings = GroundNodeSettings(float(p["learner.episode_length"]), str(p["learner.checkpoint"]), int(p["seed"]))
+    return config, settings

@@ -1,0 +1,151 @@
+"""The delay relay's configuration from flat ROS-style parameters.
+
+ROS parameters cannot hold lists of dicts, so a scenario file writes link
+models with flat keys that this module turns into the nested specs of
+:func:`netuav_netem.link.link_from_spec`::
+
+    uplink.delay.type: gaussian          # constant | gaussian | schedule | trace
+    uplink.delay.mean: 0.7               # s
+    uplink.delay.variance: 0.2           # s^2 (the paper's notation), or .std
+    uplink.loss.type: none               # none | bernoulli | gilbert_elliott
+    uplink.cut_windows: [10.0, 15.0]     # flat [start, end, start, end, ...], s
+    downlink.delay.type: schedule        # Gaussian segments:
+    downlink.delay.start: [0.0, 60.0]    #   segment start times, s
+    downlink.delay.mean: [1.5, 2.5]
+    downlink.delay.variance: [0.2, 0.2]
+    uav2.downlink.delay.mean: 3.0        # per-UAV override of any key above
+
+Per-UAV keys override the fleet-wide key of the same name; an override of
+``delay.type`` replaces that UAV's whole delay spec.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .link import DIRECTIONS, LinkModel, link_from_spec
+
+__all__ = ["RelayConfig", "relay_config_from_parameters", "link_spec_from_parameters", "nest_parameters"]
+
+_UAV_KEY = re.compile(r"^uav(\d+)\.(uplink|downlink)\.(.+)$")
+_LINK_KEY = re.compile(r"^(uplink|downlink)\.(.+)$")
+_TOP_LEVEL = {"n_uav", "seed", "control_period", "planning_gain", "use_sim_time"}
+
+
+def nest_parameters(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """Nest flat dotted parameter names into dicts (the inverse of flattening)."""
+    out: dict[str, Any] = {}
+    for key, value in flat.items():
+        node = out
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    return out
+
+
+def _schedule_segments(delay: dict[str, Any], where: str) -> dict[str, Any]:
+    starts = list(delay.pop("start", []))
+    stds = delay.pop("std", None)
+    variances = delay.pop("variance", None)
+    means = list(delay.pop("mean", []))
+    spreads = stds if stds is not None else variances
+    key = "std" if stds is not None else "variance"
+    if delay:
+        raise ValueError(f"{where}.delay: unknown keys {sorted(delay)} for a schedule "
+                         "(allowed: type, start, mean, variance or std)")
+    if spreads is None or not starts or not (len(starts) == len(means) == len(spreads)):
+        raise ValueError(f"{where}.delay: a schedule needs start, mean and variance (or std) lists "
+                         f"of one length, got start={starts}, mean={means}, {key}={spreads}")
+    return {"type": "schedule", "segments": [
+        {"start": float(s), "model": {"type": "gaussian", "mean": float(m), key: float(v)}}
+        for s, m, v in zip(starts, means, spreads)]}
+
+
+def link_spec_from_parameters(fleet: Mapping[str, Any], own: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """Nested link spec for one direction of one UAV from its flat keys.
+
+    Parameters
+    ----------
+    fleet : mapping
+        The direction's fleet-wide keys without the direction prefix
+        (``delay.type``, ``loss.p``, ``cut_windows``, ...).
+    own : mapping
+        This UAV's overrides, same key names.
+    where : str
+        Location for error messages, e.g. ``uav2.downlink``.
+    """
+    merged = dict(fleet)
+    if "delay.type" in own:  # a new delay type replaces the whole delay spec
+        merged = {k: v for k, v in merged.items() if not k.startswith("delay.")}
+    if "loss.type" in own:
+        merged = {k: v for k, v in merged.items() if not k.startswith("loss.")}
+    merged.update(own)
+    spec = nest_parameters(merged)
+    if "delay" not in spec:
+        raise ValueError(f"{where}.delay.type is required (constant, gaussian, schedule or trace)")
+    if spec["delay"].get("type") == "schedule":
+        spec["delay"] = _schedule_segments(dict(spec["delay"]), where)
+    windows = list(spec.pop("cut_windows", []) or [])
+    if len(windows) % 2:
+        raise ValueError(f"{where}.cut_windows must be a flat list of [start, end] pairs, got {windows}")
+    if windows:
+        spec["cut_windows"] = [[float(windows[i]), float(windows[i + 1])] for i in range(0, len(windows), 2)]
+    return spec
+
+
+@dataclass(frozen=True)
+class RelayConfig:
+    """Link specs of every (UAV, direction), plus the seed they draw from."""
+
+    n_uav: int
+    seed: int
+    specs: dict[tuple[int, str], dict[str, Any]]
+    base_dir: Path | None = None
+
+    def link(self, uav_id: int, direction: str) -> LinkModel:
+        """A fresh :class:`LinkModel` with its own seeded stream."""
+        return link_from_spec(self.specs[(uav_id, direction)], self.seed, uav_id, direction,
+                              where=f"uav{uav_id}.{direction}", base_dir=self.base_dir)
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-able description of every link, for reports."""
+        return {f"uav{u}.{d}": self.link(u, d).describe() for (u, d) in sorted(self.specs)}
+
+
+def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path | None = None) -> RelayConfig:
+    """Validate flat parameters and build every link once, so errors surface at start-up.
+
+    Raises
+    ------
+    ValueError
+        For an unknown parameter name or an invalid model, naming the key.
+    """
+    n_uav = int(params.get("n_uav", 2))
+    seed = int(params.get("seed", 0))
+    if n_uav < 1:
+        raise ValueError(f"n_uav must be >= 1, got {n_uav}")
+    fleet: dict[str, dict[str, Any]] = {d: {} for d in DIRECTIONS}
+    own: dict[tuple[int, str], dict[str, Any]] = {}
+    for key, value in params.items():
+        if key in _TOP_LEVEL:
+            continue
+        if m := _UAV_KEY.match(key):
+            uav = int(m.group(1))
+            if not 1 <= uav <= n_uav:
+                raise ValueError(f"parameter {key}: uav id must be in 1..{n_uav}")
+            own.setdefault((uav, m.group(2)), {})[m.group(3)] = value
+        elif m := _LINK_KEY.match(key):
+            fleet[m.group(1)][m.group(2)] = value
+        else:
+            raise ValueError(f"unknown parameter {key!r}; allowed: {', '.join(sorted(_TOP_LEVEL))}, "
+                             "uplink.*, downlink.*, uav<N>.uplink.*, uav<N>.downlink.*")
+    specs = {(u, d): link_spec_from_parameters(fleet[d], own.get((u, d), {}), f"uav{u}.{d}")
+             for u in range(1, n_uav + 1) for d in DIRECTIONS}
+    config = RelayConfig(n_uav, seed, specs, Path(base_dir) if base_dir else None)
+    config.describe()  # builds every model: invalid values fail here, before anything runs
+    return config

@@ -1,0 +1,1 @@
+"""netuav_sim: scenarios and the in-process closed-loop simulator."""

@@ -1,0 +1,127 @@
+"""Scenario files: ROS 2 parameter files that also drive the simulator.
+
+A scenario is one ROS 2 parameters YAML file. ``scripts/run_graph.sh`` hands
+it to every node with ``--params-file``; :class:`Scenario` reads the same
+sections for the in-process simulator, so a live graph and a simulated run
+of one file are configured identically:
+
+``/**``            parameters every node shares (n_uav, control_period,
+                   seed, planning_gain)
+``/ground_station`` the ground station (:mod:`netuav_ground.parameters`)
+``/**/vehicle``    every vehicle (:mod:`netuav_vehicle.parameters`)
+``/delay_relay``   the links (:mod:`netuav_netem.relay_config`)
+``/simulation``    read only by the simulator: ``duration`` (s) and
+                   ``episodes``
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from netuav_netem.relay_config import nest_parameters
+
+__all__ = ["Scenario", "flatten_parameters", "SIMULATION_DEFAULTS", "SHARED_KEYS"]
+
+SHARED_KEYS = ("n_uav", "control_period", "seed", "planning_gain")
+SIMULATION_DEFAULTS: dict[str, Any] = {"duration": 60.0, "episodes": 1}
+_SECTIONS = {"ground": ("/ground_station", "ground_station"),
+             "vehicle": ("/**/vehicle", "vehicle"),
+             "relay": ("/delay_relay", "delay_relay"),
+             "simulation": ("/simulation", "simulation"),
+             "shared": ("/**",)}
+
+
+def flatten_parameters(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Flatten nested YAML parameters to ROS's dotted names."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten_parameters(value, name + "."))
+        else:
+            flat[name] = value
+    return flat
+
+
+@dataclass
+class Scenario:
+    """The parameter sections of one scenario file, flattened.
+
+    Parameters
+    ----------
+    shared, ground, vehicle, relay, simulation : dict
+        Flat parameters of each section; ``shared`` applies to every node.
+    path : Path or None
+        The file it came from (relative trace/reference files resolve
+        against its directory).
+    """
+
+    shared: dict[str, Any] = field(default_factory=dict)
+    ground: dict[str, Any] = field(default_factory=dict)
+    vehicle: dict[str, Any] = field(default_factory=dict)
+    relay: dict[str, Any] = field(default_factory=dict)
+    simulation: dict[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> Scenario:
+        """Read a scenario file; unknown top-level sections are an error."""
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"scenario file not found: {path}")
+        doc = yaml.safe_load(path.read_text()) or {}
+        if not isinstance(doc, Mapping):
+            raise ValueError(f"scenario {path}: the top level must map node names to ros__parameters")
+        sections: dict[str, dict[str, Any]] = {}
+        known = {name: section for section, names in _SECTIONS.items() for name in names}
+        for node, body in doc.items():
+            if node not in known:
+                raise ValueError(f"scenario {path}: unknown section {node!r}; allowed: {', '.join(sorted(known))}")
+            if not isinstance(body, Mapping) or set(body) != {"ros__parameters"}:
+                raise ValueError(f"scenario {path}: section {node!r} must hold exactly 'ros__parameters'")
+            sections[known[node]] = flatten_parameters(body["ros__parameters"] or {})
+        unknown_sim = set(sections.get("simulation", {})) - set(SIMULATION_DEFAULTS)
+        if unknown_sim:
+            raise ValueError(f"scenario {path}: unknown /simulation parameter(s) {sorted(unknown_sim)}; "
+                             f"allowed: {sorted(SIMULATION_DEFAULTS)}")
+        return cls(path=path, **sections)
+
+    def node_parameters(self, section: str) -> dict[str, Any]:
+        """What node ``section`` (ground, vehicle, relay) sees: shared, then its own."""
+        own = getattr(self, section)
+        return {**self.shared, **own}
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.simulation.get("duration", SIMULATION_DEFAULTS["duration"]))
+
+    @property
+    def episodes(self) -> int:
+        return int(self.simulation.get("episodes", SIMULATION_DEFAULTS["episodes"]))
+
+    @property
+    def base_dir(self) -> Path | None:
+        return self.path.parent if self.path else None
+
+    def with_overrides(self, **sections: Mapping[str, Any]) -> Scenario:
+        """A copy with some flat parameters replaced, e.g. ``ground={"compensation": "none"}``."""
+        new = copy.deepcopy(self)
+        for section, values in sections.items():
+            if section not in _SECTIONS:
+                raise ValueError(f"unknown scenario section {section!r}")
+            getattr(new, section).update(values)
+        return new
+
+    def to_yaml(self) -> str:
+        """The scenario as a ROS 2 parameters file, nested as ROS writes them."""
+        doc: dict[str, Any] = {}
+        for section, names in _SECTIONS.items():
+            values = getattr(self, section)
+            if values:
+                doc[names[0]] = {"ros__parameters": nest_parameters(values)}
+        return yaml.safe_dump(doc, sort_keys=False)

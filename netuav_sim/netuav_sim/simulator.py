@@ -1,0 +1,206 @@
+"""In-process closed-loop simulator: the whole node graph on one simulated clock.
+
+The same core objects as the ROS nodes (the ground station's
+:class:`~netuav_ground.ground_core.GroundStationCore`, each vehicle's
+:class:`~netuav_vehicle.vehicle_core.VehicleCore` on pybullet, and the relay's
+link models and release scheduler) run in one process, stepped by one
+simulated clock, so a run is deterministic for a seed and far faster than
+real time.
+
+Order within control tick k (t = k T), chosen so that zero delay means the
+same tick:
+
+1. every vehicle measures its state at t and sends it down its downlink;
+2. observations whose release time is <= t reach the ground station;
+3. the ground station runs its control step at t and sends each UAV its
+   sequence up its uplink;
+4. sequences whose release time is <= t reach the vehicles' buffers;
+5. every vehicle picks its input for t from its buffer (its setpoint moves);
+6. physics advances to t + T (physics_hz * T steps).
+
+Packets are released at the first tick at or after their release time. That
+loses nothing: the ground station and the buffers only act at ticks, and the
+buffer measures the uplink delay from the sequence's stamp, not its arrival.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from netuav_ground.ground_core import GroundStationCore
+from netuav_ground.parameters import ground_config_from_parameters
+from netuav_netem.relay_config import relay_config_from_parameters
+from netuav_netem.scheduler import ReleaseScheduler
+from netuav_vehicle.parameters import vehicle_config_from_parameters
+from netuav_vehicle.quadrotor import QuadrotorWorld
+from netuav_vehicle.vehicle_core import VehicleCore
+
+from .scenario import Scenario
+
+__all__ = ["Simulator", "EpisodeResult"]
+
+
+@dataclass
+class EpisodeResult:
+    """Time series of one simulated episode (K control ticks, N UAVs)."""
+
+    times: np.ndarray  # (K,) s
+    reference: np.ndarray  # (K, 2) r(t), m
+    positions: np.ndarray  # (K, N, 3) true positions, m
+    estimates: np.ndarray  # (K, N, 2) ground station's x_hat; NaN before it started
+    applied_inputs: np.ndarray  # (K, N, 2) input each UAV applied
+    buffer_index: np.ndarray  # (K, N) 1-based element used, 0 in failsafe
+    failsafe: np.ndarray  # (K, N) bool
+    solve_time_s: np.ndarray  # (K,) MPC step time, NaN when it did not run
+    mpc_status: list[str]
+    learner_samples: np.ndarray  # (K,)
+    uplink_delays: list[list[float]]  # per UAV, sampled delays of sent packets, s
+    downlink_delays: list[list[float]]
+    wall_time_s: float = 0.0
+    episode: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.times[-1] - self.times[0]) + float(self.times[1] - self.times[0]) if len(self.times) > 1 \
+            else 0.0
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.duration_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+    def tracking_error_per_step(self) -> np.ndarray:
+        """Mean over UAVs of the x-y distance to the reference, per tick (K,)."""
+        return np.linalg.norm(self.positions[:, :, :2] - self.reference[:, None, :], axis=2).mean(axis=1)
+
+    def tracking_error(self) -> float:
+        """The paper's tracking/training error, per time step: mean over ticks and UAVs, m."""
+        return float(self.tracking_error_per_step().mean())
+
+    def input_chattering(self) -> float:
+        """Mean |delta u| of the applied inputs over ticks, axes and UAVs."""
+        return float(np.abs(np.diff(self.applied_inputs, axis=0)).mean())
+
+    def final_distance(self) -> np.ndarray:
+        """Each UAV's final x-y distance to the reference (N,), m."""
+        return np.linalg.norm(self.positions[-1, :, :2] - self.reference[-1], axis=1)
+
+
+class Simulator:
+    """Runs a scenario's closed loop in this process.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; its parameters are validated here, before anything runs.
+
+    Notes
+    -----
+    The ground station (and so the learner) persists across episodes, as in
+    the paper's training iterations; vehicles and links start afresh each
+    episode, with link random streams seeded from (seed, episode).
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.ground_config, self.ground_settings = ground_config_from_parameters(scenario.node_parameters("ground"))
+        self.relay_config = relay_config_from_parameters(scenario.node_parameters("relay"), scenario.base_dir)
+        n = self.ground_config.n_uav
+        if self.relay_config.n_uav != n:
+            raise ValueError(f"n_uav differs between ground ({n}) and relay ({self.relay_config.n_uav})")
+        vehicle = scenario.node_parameters("vehicle")
+        self.vehicle_configs = [vehicle_config_from_parameters({**vehicle, "uav_id": q + 1, "n_uav": n})
+                                for q in range(n)]
+        self.ground = GroundStationCore(self.ground_config)
+        self.episode = 0
+
+    def _episode_seed(self) -> int:
+        state = np.random.SeedSequence([self.relay_config.seed, self.episode]).generate_state(1)
+        return int(state[0])
+
+    def run_episode(self, duration_s: float | None = None) -> EpisodeResult:
+        """Simulate one episode from the initial positions; the learner carries over."""
+        duration = self.scenario.duration_s if duration_s is None else float(duration_s)
+        cfg = self.ground_config
+        n, period = cfg.n_uav, cfg.control_period
+        physics_hz = self.vehicle_configs[0].physics_hz
+        substeps = int(round(physics_hz * period))
+        ticks = int(round(duration / period))
+        relay = dataclasses.replace(self.relay_config, seed=self._episode_seed())
+        uplinks = [relay.link(q + 1, "uplink") for q in range(n)]
+        downlinks = [relay.link(q + 1, "downlink") for q in range(n)]
+        to_ground: ReleaseScheduler[tuple[int, float, np.ndarray]] = ReleaseScheduler()
+        to_vehicles: ReleaseScheduler[tuple[int, float, np.ndarray, int]] = ReleaseScheduler()
+        self.ground.reset_observations()
+
+        times = np.arange(ticks) * period
+        reference = np.array([cfg.reference.at(t) for t in times])
+        positions = np.zeros((ticks, n, 3))
+        estimates = np.full((ticks, n, 2), np.nan)
+        applied = np.zeros((ticks, n, 2))
+        index = np.zeros((ticks, n), dtype=int)
+        failsafe = np.zeros((ticks, n), dtype=bool)
+        solve = np.full(ticks, np.nan)
+        status: list[str] = []
+        samples = np.zeros(ticks, dtype=int)
+        up_delays: list[list[float]] = [[] for _ in range(n)]
+        down_delays: list[list[float]] = [[] for _ in range(n)]
+
+        start = time.perf_counter()
+        with QuadrotorWorld(physics_hz=physics_hz) as world:
+            vehicles = [
+                VehicleCore(vc.uav_id, world.add_vehicle(vc.params, vc.initial_position), vc.control_period,
+                            vc.planning_gain, vc.altitude, vc.expected_length)
+                for vc in self.vehicle_configs]
+            for k, t in enumerate(times):
+                for q, vehicle in enumerate(vehicles):
+                    m = vehicle.measure(t)
+                    positions[k, q] = m.position
+                    transit = downlinks[q].transmit(t)
+                    if transit.delivered:
+                        down_delays[q].append(transit.delay_s)
+                        to_ground.push(transit.release_time_s, (q, m.stamp, np.asarray(m.position[:2])))
+                for q, stamp, xy in to_ground.pop_due(t):
+                    self.ground.on_observation(q, stamp, xy)
+                step = self.ground.step(t)
+                if step is not None:
+                    estimates[k] = step.estimates
+                    solve[k] = step.solve_time_s
+                    status.append(step.status)
+                    for q in range(n):
+                        transit = uplinks[q].transmit(t)
+                        if transit.delivered:
+                            up_delays[q].append(transit.delay_s)
+                            to_vehicles.push(transit.release_time_s, (q, t, step.plans[:, q, :].copy(), step.step))
+                else:
+                    status.append("waiting")
+                for q, stamp, inputs, seq in to_vehicles.pop_due(t):
+                    vehicles[q].receive_sequence(stamp, inputs, seq)
+                for q, vehicle in enumerate(vehicles):
+                    report = vehicle.control_tick(t)
+                    applied[k, q] = report.input
+                    index[k, q] = report.index
+                    failsafe[k, q] = report.failsafe
+                samples[k] = self.ground.learner_samples
+                world.step(substeps)
+        wall = time.perf_counter() - start
+        result = EpisodeResult(times, reference, positions, estimates, applied, index, failsafe, solve, status,
+                               samples, up_delays, down_delays, wall_time_s=wall, episode=self.episode)
+        self.episode += 1
+        return result
+
+    def end_episode(self) -> None:
+        """Train the learners on the pairs gathered so far (one paper iteration)."""
+        self.ground.end_episode()
+
+    def run(self) -> list[EpisodeResult]:
+        """The scenario's episodes, training after each one."""
+        results = []
+        for _ in range(self.scenario.episodes):
+            results.append(self.run_episode())
+            self.end_episode()
+        return results

@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>netuav_sim</name>
+  <version>0.1.0</version>
+  <description>Scenarios, the in-process closed-loop simulator and experiments of netuav.</description>
+  <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>netuav_ground</exec_depend>
+  <exec_depend>netuav_vehicle</exec_depend>
+  <exec_depend>netuav_netem</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,29 @@
+"""ament_python package netuav_sim."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "netuav_sim"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml") + glob("config/*.csv")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="netuav maintainers",
+    maintainer_email="maintainers@netuav.invalid",
+    description="Scenarios, the in-process closed-loop simulator and experiments of netuav.",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+        ],
+    },
+)

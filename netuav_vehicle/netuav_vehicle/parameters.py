@@ -1,0 +1,96 @@
+"""A vehicle's configuration from flat ROS-style parameters.
+
+Shared by the vehicle node and the in-process simulator. Keys:
+
+======================  ===================================================
+``uav_id``              this UAV's id, 1-based (node namespace /uav<id>)
+``n_uav``               fleet size (only checked against uav_id)
+``control_period``      1/f_l, s (default 0.1)
+``planning_gain``       v: the setpoint moves v * u per control period
+``profiles``            profile names; UAV i takes profiles[(i-1) % len]
+``profile``             this UAV's profile, overriding ``profiles``
+``initial_positions``   flat [x1, y1, x2, y2, ...] per UAV, m (default 0)
+``altitude``            flight altitude, m (default 1)
+``physics_hz``          physics rate, Hz (default 240)
+``expected_length``     Nu a ControlSequence must have (0: any length)
+======================  ===================================================
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from .profiles import QuadrotorParams, get_profile
+
+__all__ = ["VEHICLE_DEFAULTS", "VehicleConfig", "vehicle_config_from_parameters"]
+
+VEHICLE_DEFAULTS: dict[str, Any] = {
+    "uav_id": 1,
+    "n_uav": 2,
+    "seed": 0,
+    "control_period": 0.1,
+    "planning_gain": 0.05,
+    "profiles": ["crazyflie_agile", "crazyflie_sluggish"],
+    "profile": "",
+    "initial_positions": [0.0, 0.0],
+    "altitude": 1.0,
+    "physics_hz": 240,
+    "expected_length": 0,
+}
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """One UAV's configuration."""
+
+    uav_id: int
+    params: QuadrotorParams
+    initial_position: tuple[float, float, float]
+    control_period: float
+    planning_gain: float
+    altitude: float
+    physics_hz: int
+    expected_length: int | None
+
+
+def vehicle_config_from_parameters(params: Mapping[str, Any]) -> VehicleConfig:
+    """Validate flat parameters (defaults filled in) and build one UAV's configuration.
+
+    Raises
+    ------
+    ValueError
+        For an unknown parameter name or a value out of range, naming it.
+    """
+    unknown = sorted(set(params) - set(VEHICLE_DEFAULTS) - {"use_sim_time"})
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(VEHICLE_DEFAULTS))}")
+    p = {**VEHICLE_DEFAULTS, **params}
+    uav_id, n_uav = int(p["uav_id"]), int(p["n_uav"])
+    if uav_id < 1:
+        raise ValueError(f"uav_id must be >= 1, got {uav_id}")
+    if uav_id > n_uav:
+        raise ValueError(f"uav_id must be in 1..n_uav={n_uav}, got {uav_id}")
+    for key in ("control_period", "planning_gain", "altitude"):
+        if not (math.isfinite(float(p[key])) and float(p[key]) > 0):
+            raise ValueError(f"{key} must be a finite number > 0, got {p[key]!r}")
+    if int(p["physics_hz"]) < 10:
+        raise ValueError(f"physics_hz must be >= 10, got {p['physics_hz']}")
+    profiles = list(p["profiles"])
+    name = str(p["profile"]) or (profiles[(uav_id - 1) % len(profiles)] if profiles else "")
+    if not name:
+        raise ValueError("profiles must name at least one profile (or set profile)")
+    positions = [float(v) for v in p["initial_positions"]]
+    if len(positions) % 2 or not all(math.isfinite(v) for v in positions):
+        raise ValueError(f"initial_positions must be finite [x1, y1, x2, y2, ...], got {positions}")
+    index = 2 * (uav_id - 1)
+    xy = (positions[index], positions[index + 1]) if index + 1 < len(positions) else (0.0, 0.0)
+    expected = int(p["expected_length"])
+    if expected < 0:
+        raise ValueError(f"expected_length must be >= 0 (0: any), got {expected}")
+    return VehicleConfig(
+        uav_id=uav_id, params=get_profile(name), initial_position=(xy[0], xy[1], float(p["altitude"])),
+        control_period=float(p["control_period"]), planning_gain=float(p["planning_gain"]),
+        altitude=float(p["altitude"]), physics_hz=int(p["physics_hz"]), expected_length=expected or None)

@@ -1,0 +1,330 @@
+"""Vehicle-side logic shared by the ROS vehicle node and the in-process simulator.
+
+A :class:`VehicleCore` couples an :class:`~netuav_vehicle.input_buffer.InputBuffer`
+(uplink delay compensation, paper Sec. II-B) with a planar position setpoint
+that follows the planning model of the paper (eqs. 2-3)::
+
+    x(k+1) = x(k) + v * u(k)        (A = I, B = v I)
+
+At every control tick the buffer picks ``u(k)`` from the newest received
+sequence, the setpoint ``x = (x, y)`` advances by ``v * u(k)`` and is handed,
+at the fixed altitude, to the quadrotor's position controller.  In failsafe
+the buffer yields ``u = (0, 0)`` so the setpoint holds (hold position).  With
+``|u| <= 1``, ``v = 0.05`` and a 0.1 s period the setpoint moves at most
+0.05 m per tick per axis (0.5 m/s).
+
+Physics is *not* stepped here: the caller advances the
+:class:`~netuav_vehicle.quadrotor.QuadrotorWorld` (``physics_hz *
+control_period`` steps per tick, i.e. 24 at 240 Hz and 10 Hz).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from netuav_vehicle.input_buffer import BufferOutput, InputBuffer
+from netuav_vehicle.quadrotor import Quadrotor
+
+__all__ = ["TickReport", "Measurement", "VehicleCore"]
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite real number, got {value!r}") from None
+    if not math.isfinite(f):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return f
+
+
+@dataclass
+class TickReport:
+    """What one control tick did.
+
+    Attributes
+    ----------
+    stamp : float
+        Tick time [s].
+    input : tuple of float
+        Applied input ``u(k)``; ``(0, 0)`` in failsafe.
+    index : int
+        1-based buffer element used; 0 in failsafe.
+    failsafe : bool
+        True if the buffer had no usable element (setpoint held).
+    setpoint : numpy.ndarray
+        Position setpoint after the update, ``(x, y, z)`` [m], shape (3,).
+    uplink_delay_s : float
+        Age of the held sequence [s] (NaN if none received).
+    seq : int
+        Sequence number of the held sequence (-1 if none).
+    reason : str
+        Buffer selection reason (see :class:`BufferOutput`).
+    """
+
+    stamp: float
+    input: tuple[float, float]
+    index: int
+    failsafe: bool
+    setpoint: np.ndarray
+    uplink_delay_s: float
+    seq: int
+    reason: str
+
+
+@dataclass
+class Measurement:
+    """State the vehicle publishes at ``f_l`` (the observation ``y`` of the paper).
+
+    Attributes
+    ----------
+    stamp : float
+        Measurement time (vehicle clock) [s].
+    uav_id : int
+        Vehicle id.
+    seq : int
+        Measurement counter (0, 1, 2, ...), per vehicle.
+    position : numpy.ndarray
+        World ENU position [m], shape (3,).
+    attitude : numpy.ndarray
+        Roll, pitch, yaw [rad], shape (3,).
+    velocity : numpy.ndarray
+        World-frame velocity [m/s], shape (3,).
+    applied_input : tuple of float
+        Input applied at the latest control tick (``(0, 0)`` before any).
+    buffer_index : int
+        1-based buffer element used at the latest tick (0 = failsafe/none).
+    failsafe : bool
+        Failsafe flag of the latest tick (True before the first tick).
+    setpoint : numpy.ndarray
+        Current position setpoint (x, y, z) [m], shape (3,).
+    """
+
+    stamp: float
+    uav_id: int
+    seq: int
+    position: np.ndarray
+    attitude: np.ndarray
+    velocity: np.ndarray
+    applied_input: tuple[float, float]
+    buffer_index: int
+    failsafe: bool
+    setpoint: np.ndarray
+
+
+class VehicleCore:
+    """Uplink buffer + setpoint integrator of one UAV.
+
+    Parameters
+    ----------
+    uav_id : int
+        Vehicle id, >= 0.
+    quad : Quadrotor
+        The simulated vehicle whose position setpoint is driven.  The planar
+        setpoint starts at its current (x, y) position.
+    control_period : float, optional
+        Control period ``1 / f_l`` [s], > 0; default 0.1.
+    v : float, optional
+        Planning-model gain ``B = v I`` [m per tick per unit input], > 0;
+        default 0.05 (paper Sec. VI).
+    altitude : float, optional
+        Fixed altitude setpoint [m], finite and > 0; default 1.0.
+    expected_length : int or None, optional
+        Required sequence length ``Nu`` (see :class:`InputBuffer`).
+    velocity_feedforward : bool, optional
+        Also pass the setpoint's ramp velocity ``v u / control_period`` to the
+        position controller so it tracks the moving setpoint without lag
+        (default True).
+    """
+
+    def __init__(
+        self,
+        uav_id: int,
+        quad: Quadrotor,
+        control_period: float = 0.1,
+        v: float = 0.05,
+        altitude: float = 1.0,
+        expected_length: int | None = None,
+        velocity_feedforward: bool = True,
+    ) -> None:
+        if isinstance(uav_id, bool) or not isinstance(uav_id, (int, np.integer)) or uav_id < 0:
+            raise ValueError(f"uav_id must be an integer >= 0, got {uav_id!r}")
+        if not isinstance(quad, Quadrotor):
+            raise ValueError(f"quad must be a Quadrotor, got {type(quad).__name__}")
+        self._v = _finite("v", v)
+        if self._v <= 0.0:
+            raise ValueError(f"v must be > 0, got {v!r}")
+        self._altitude = _finite("altitude", altitude)
+        if self._altitude <= 0.0:
+            raise ValueError(f"altitude must be > 0 m, got {altitude!r}")
+        self._uav_id = int(uav_id)
+        self._quad = quad
+        # InputBuffer validates control_period and expected_length.
+        self._buffer = InputBuffer(control_period=control_period, expected_length=expected_length)
+        self._period = self._buffer.control_period
+        self._ff = bool(velocity_feedforward)
+
+        pos = quad.state().position
+        self._sx = float(pos[0])
+        self._sy = float(pos[1])
+        self._last_input: tuple[float, float] = (0.0, 0.0)
+        self._last_index = 0
+        self._last_failsafe = True
+        self._meas_seq = 0
+        self._ticks = 0
+        quad.set_position_setpoint(self._sx, self._sy, self._altitude)
+
+    # ------------------------------------------------------------ properties
+    @property
+    def uav_id(self) -> int:
+        """Vehicle id."""
+        return self._uav_id
+
+    @property
+    def quad(self) -> Quadrotor:
+        """The driven quadrotor."""
+        return self._quad
+
+    @property
+    def buffer(self) -> InputBuffer:
+        """The uplink input buffer (counters, held sequence)."""
+        return self._buffer
+
+    @property
+    def control_period(self) -> float:
+        """Control period [s]."""
+        return self._period
+
+    @property
+    def v(self) -> float:
+        """Planning-model gain ``v``."""
+        return self._v
+
+    @property
+    def altitude(self) -> float:
+        """Altitude setpoint [m]."""
+        return self._altitude
+
+    @property
+    def setpoint(self) -> np.ndarray:
+        """Current position setpoint ``(x, y, z)`` [m], shape (3,)."""
+        return np.array((self._sx, self._sy, self._altitude))
+
+    @property
+    def tick_count(self) -> int:
+        """Number of control ticks run."""
+        return self._ticks
+
+    # ---------------------------------------------------------------- API
+    def receive_sequence(self, stamp_s: float, inputs: np.ndarray, seq: int = 0) -> bool:
+        """Hand a received input sequence to the buffer.
+
+        Parameters
+        ----------
+        stamp_s : float
+            Ground-side stamp of the sequence [s].
+        inputs : array_like, shape (Nu, 2)
+            Input sequence ``u(k+j-1|k)``.
+        seq : int, optional
+            Sender's sequence number.
+
+        Returns
+        -------
+        bool
+            True if the sequence is now the held one (see
+            :meth:`InputBuffer.offer`).
+
+        Raises
+        ------
+        ValueError
+            For non-finite or wrongly shaped data.
+        """
+        return self._buffer.offer(stamp_s, inputs, seq)
+
+    def control_tick(self, now_s: float) -> TickReport:
+        """Run one control tick at time ``now_s``.
+
+        Selects ``u(k)`` from the buffer, advances the planar setpoint by
+        ``v * u(k)`` (held in failsafe) and sets the quadrotor's position
+        setpoint ``(x, y, altitude)``.
+
+        Parameters
+        ----------
+        now_s : float
+            Current vehicle time [s]; finite.
+
+        Returns
+        -------
+        TickReport
+            Applied input, buffer index, failsafe flag and new setpoint.
+
+        Raises
+        ------
+        ValueError
+            If ``now_s`` is not finite.
+        """
+        out: BufferOutput = self._buffer.select(now_s)
+        u1, u2 = out.input
+        v = self._v
+        # Planning model x(k+1) = x(k) + v u(k); failsafe gives u = 0 (hold).
+        self._sx += v * u1
+        self._sy += v * u2
+        if self._ff:
+            k = v / self._period
+            vx, vy = k * u1, k * u2
+        else:
+            vx = vy = 0.0
+        self._quad.set_position_setpoint(self._sx, self._sy, self._altitude, vx, vy, 0.0)
+        self._last_input = (u1, u2)
+        self._last_index = out.index
+        self._last_failsafe = out.failsafe
+        self._ticks += 1
+        return TickReport(
+            stamp=float(now_s),
+            input=(u1, u2),
+            index=out.index,
+            failsafe=out.failsafe,
+            setpoint=self.setpoint,
+            uplink_delay_s=out.uplink_delay_s,
+            seq=out.seq,
+            reason=out.reason,
+        )
+
+    def measure(self, now_s: float) -> Measurement:
+        """Measure the vehicle state at time ``now_s`` (what it publishes).
+
+        Parameters
+        ----------
+        now_s : float
+            Measurement time [s]; finite.
+
+        Returns
+        -------
+        Measurement
+            Stamp, id, counter, position, attitude, velocity and the latest
+            tick's input, buffer index and failsafe flag.
+
+        Raises
+        ------
+        ValueError
+            If ``now_s`` is not finite.
+        """
+        stamp = _finite("now_s", now_s)
+        st = self._quad.state()
+        m = Measurement(
+            stamp=stamp,
+            uav_id=self._uav_id,
+            seq=self._meas_seq,
+            position=st.position,
+            attitude=st.attitude,
+            velocity=st.velocity,
+            applied_input=self._last_input,
+            buffer_index=self._last_index,
+            failsafe=self._last_failsafe,
+            setpoint=self.setpoint,
+        )
+        self._meas_seq += 1
+        return m
