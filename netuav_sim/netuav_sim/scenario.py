@@ -109,12 +109,22 @@ class Scenario:
         return self.path.parent if self.path else None
 
     def with_overrides(self, **sections: Mapping[str, Any]) -> Scenario:
-        """A copy with some flat parameters replaced, e.g. ``ground={"compensation": "none"}``."""
+        """A copy with some flat parameters replaced, e.g. ``ground={"compensation": "none"}``.
+
+        Setting ``<group>.type`` replaces the whole group: the other keys of
+        ``<group>`` belonged to the old type.
+        """
         new = copy.deepcopy(self)
         for section, values in sections.items():
             if section not in _SECTIONS:
                 raise ValueError(f"unknown scenario section {section!r}")
-            getattr(new, section).update(values)
+            target = getattr(new, section)
+            for key in values:
+                if key.endswith(".type"):
+                    group = key[: -len("type")]
+                    for old in [k for k in target if k.startswith(group)]:
+                        del target[old]
+            target.update(values)
         return new
 
     def to_yaml(self) -> str:

@@ -42,6 +42,10 @@ from .scenario import Scenario
 
 __all__ = ["Simulator", "EpisodeResult"]
 
+# Tick times are k * T in floating point: a packet due exactly at a tick
+# (zero delay, or a delay of whole periods) must not slip to the next one.
+_CLOCK_EPS = 1e-9
+
 
 @dataclass
 class EpisodeResult:
@@ -164,7 +168,7 @@ class Simulator:
                     if transit.delivered:
                         down_delays[q].append(transit.delay_s)
                         to_ground.push(transit.release_time_s, (q, m.stamp, np.asarray(m.position[:2])))
-                for q, stamp, xy in to_ground.pop_due(t):
+                for q, stamp, xy in to_ground.pop_due(t + _CLOCK_EPS):
                     self.ground.on_observation(q, stamp, xy)
                 step = self.ground.step(t)
                 if step is not None:
@@ -178,7 +182,7 @@ class Simulator:
                             to_vehicles.push(transit.release_time_s, (q, t, step.plans[:, q, :].copy(), step.step))
                 else:
                     status.append("waiting")
-                for q, stamp, inputs, seq in to_vehicles.pop_due(t):
+                for q, stamp, inputs, seq in to_vehicles.pop_due(t + _CLOCK_EPS):
                     vehicles[q].receive_sequence(stamp, inputs, seq)
                 for q, vehicle in enumerate(vehicles):
                     report = vehicle.control_tick(t)

@@ -190,9 +190,10 @@ PROFILES: dict[str, QuadrotorParams] = {
         att_yaw=PIDGains(kp=100.0, ki=0.0, kd=16.0, i_limit=0.0),
         max_tilt=0.5,
     ),
-    # 20 % payload on the same motors, slower motor response and soft,
-    # under-damped position gains: the same step overshoots by about 15 % and
-    # settles in about 4.2 s.
+    # 20 % payload on the same motors, slower motor response and soft but
+    # damped position gains: the same step settles in about 3.5 s rather than
+    # 1.9 s. (An under-damped tuning made the closed loop, whose planner
+    # assumes an integrator, keep a limit cycle going.)
     "crazyflie_sluggish": QuadrotorParams(
         name="crazyflie_sluggish",
         mass=0.027 * 1.2,
@@ -201,7 +202,7 @@ PROFILES: dict[str, QuadrotorParams] = {
         izz=2.17e-5 * 1.2,
         motor_time_constant=0.06,
         drag_coefficient=0.02,
-        pos_xy=PIDGains(kp=1.5, ki=0.0, kd=0.8, i_limit=0.0),
+        pos_xy=PIDGains(kp=1.0, ki=0.0, kd=1.1, i_limit=0.0),
         pos_z=PIDGains(kp=4.0, ki=1.5, kd=3.0, i_limit=3.0),
         att_rp=PIDGains(kp=150.0, ki=0.0, kd=18.0, i_limit=0.0),
         att_yaw=PIDGains(kp=50.0, ki=0.0, kd=10.0, i_limit=0.0),

@@ -543,14 +543,21 @@ class QuadrotorWorld:
             physicsClientId=cid,
         )
         # Default damping would add unmodelled drag; our drag model is explicit.
+        # Bullet puts bodies at rest to sleep after ~2 s, and applied forces do
+        # not wake them: a hovering UAV would freeze in place for good.
         p.changeDynamics(
             body,
             -1,
             localInertiaDiagonal=(params.ixx, params.iyy, params.izz),
             linearDamping=0.0,
             angularDamping=0.0,
+            activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING,
             physicsClientId=cid,
         )
+        # The fleet tracks one shared reference (paper Sec. VI) while the UAVs
+        # are "networked in far distance": they must not collide with each
+        # other in this shared world, so bodies do not collide at all.
+        p.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=cid)
         quad = Quadrotor(self, body, params, pos, self._dt, self._divider)
         self._vehicles.append(quad)
         return quad

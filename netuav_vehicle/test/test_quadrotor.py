@@ -133,9 +133,10 @@ def test_profiles_differ_visibly_on_the_same_step() -> None:
         figures[name] = (_settling_time(t, x, 1.0, 0.05), float(np.max(x) - 1.0))
     ts_a, os_a = figures[AGILE]
     ts_s, os_s = figures[SLUGGISH]
+    # They differ in speed; both are well damped, because an oscillating UAV
+    # under the planner's integrator model keeps a limit cycle going.
     assert ts_s - ts_a > 1.5  # seconds
-    assert os_s - os_a > 0.05  # 5 % of the 1 m step
-    assert os_a < 0.03
+    assert os_a < 0.03 and os_s < 0.05  # of the 1 m step
 
 
 def test_two_vehicles_share_one_world(world: QuadrotorWorld) -> None:

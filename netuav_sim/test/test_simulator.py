@@ -1,0 +1,75 @@
+"""The in-process closed loop against its specification."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from netuav_sim.scenario import Scenario
+from netuav_sim.simulator import Simulator
+
+STEP = Path(__file__).resolve().parents[1] / "config" / "step.yaml"
+NO_DELAY = {"uplink.delay.type": "constant", "uplink.delay.value": 0.0,
+            "downlink.delay.type": "constant", "downlink.delay.value": 0.0}
+
+
+def _scenario(**overrides) -> Scenario:
+    return Scenario.from_file(STEP).with_overrides(**overrides)
+
+
+def test_no_delay_closed_loop_reaches_step_reference():
+    sim = Simulator(_scenario(relay=NO_DELAY,
+                              ground={"compensation": "none"}))
+    result = sim.run_episode(30.0)
+    # The reference (2, -2) is in the stored series, independent of the MPC.
+    assert np.allclose(result.reference[-1], [2.0, -2.0])
+    final = np.linalg.norm(result.positions[-1, :, :2] - np.array([2.0, -2.0]), axis=1)
+    assert np.all(final < 0.05), final
+    # With no delay the first sequence arrives at once: no failsafe after tick 0.
+    assert not result.failsafe[1:].any()
+    assert np.all(np.abs(result.applied_inputs) <= 1.0 + 1e-6)
+
+
+def test_paper_delays_linear_compensation_settles_within_0_2_m():
+    sim = Simulator(_scenario(ground={"compensation": "linear"}))
+    result = sim.run_episode(60.0)
+    assert np.all(result.final_distance() < 0.2), result.final_distance()
+    # The realized delays follow the configured N(mean, variance 0.2).
+    for delays, mean in ((result.uplink_delays, 0.7), (result.downlink_delays, 2.5)):
+        sample = np.concatenate(delays)
+        assert abs(sample.mean() - mean) < 5 * np.sqrt(0.2 / sample.size) + 0.01
+        assert abs(sample.std() - np.sqrt(0.2)) < 0.06
+
+
+def test_same_seed_same_run_and_other_seed_differs():
+    def run(seed: int):
+        return Simulator(_scenario(shared={"seed": seed})).run_episode(8.0)
+
+    a, b, c = run(3), run(3), run(4)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.applied_inputs, b.applied_inputs)
+    assert not np.array_equal(np.concatenate(a.downlink_delays), np.concatenate(c.downlink_delays))
+
+
+def test_uplink_delay_selects_later_buffer_elements():
+    relay = dict(NO_DELAY, **{"uplink.delay.value": 0.5})
+    result = Simulator(_scenario(relay=relay, ground={"compensation": "none"})).run_episode(5.0)
+    # tau_u = 0.5 s at 10 Hz: element round(5) + 1 = 6 once sequences flow.
+    used = result.buffer_index[10:]
+    assert np.all(used == 6), np.unique(used)
+
+
+def test_invalid_scenario_is_rejected_before_running(tmp_path):
+    with pytest.raises(ValueError, match="compensation"):
+        Simulator(_scenario(ground={"compensation": "magic"}))
+    with pytest.raises(ValueError, match="std"):
+        Simulator(_scenario(relay={"uplink.delay.type": "gaussian", "uplink.delay.mean": 0.7,
+                                   "uplink.delay.std": -0.1}))
+    with pytest.raises(ValueError, match="not found"):
+        Scenario.from_file(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/ground_station:\n  ros__parameters:\n    mpc: {horizon: 0}\n")
+    with pytest.raises(ValueError, match="horizon"):
+        Simulator(Scenario.from_file(bad))
