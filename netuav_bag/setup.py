@@ -24,6 +24,9 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
+            "recorder = netuav_bag.recorder_node:main",
+            "player = netuav_bag.player_node:main",
+            "recover_bag = netuav_bag.recover:main",
         ],
     },
 )

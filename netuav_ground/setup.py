@@ -27,6 +27,7 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
+            "ground_station = netuav_ground.ground_station_node:main",
         ],
     },
 )

@@ -10,6 +10,8 @@
   <exec_depend>netuav_ground</exec_depend>
   <exec_depend>netuav_vehicle</exec_depend>
   <exec_depend>netuav_netem</exec_depend>
+  <exec_depend>netuav_bag</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>

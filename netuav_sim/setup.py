@@ -24,6 +24,7 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
+            "evaluate_bag = netuav_sim.bag_evaluation:main",
         ],
     },
 )

@@ -27,6 +27,7 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
+            "vehicle = netuav_vehicle.vehicle_node:main",
         ],
     },
 )

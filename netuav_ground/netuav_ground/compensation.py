@@ -300,7 +300,9 @@ class StateEstimator:
         feature = np.concatenate([ya, ga])
         target = xa - (ya + ga)
         if self.train_every_step:
-            self._update_learner(lambda: self._learner.partial_fit(feature[None, :], target[None, :]))
+            self._update_learner(
+                lambda: self._learner.partial_fit(feature[None, :], target[None, :])
+            )
             return
         self._features.append(feature)
         self._targets.append(target)
@@ -356,7 +358,9 @@ class StateEstimator:
         self._features = list(feats)
         self._targets = list(targs)
         if self.mode == "online":
-            learner_state = {k[len("learner.") :]: state[k] for k in state if k.startswith("learner.")}
+            learner_state = {
+                k[len("learner.") :]: state[k] for k in state if k.startswith("learner.")
+            }
             self._learner = type(self._learner).from_state(learner_state)
         elif self.mode == "batch":
             trained = int(state["trained_count"])
@@ -389,7 +393,9 @@ class TrainingPairCollector:
         Hard cap on stored records (>= 1); the oldest are dropped first.
     """
 
-    def __init__(self, tolerance_s: float, max_age_s: float = 10.0, max_records: int = 10000) -> None:
+    def __init__(
+        self, tolerance_s: float, max_age_s: float = 10.0, max_records: int = 10000
+    ) -> None:
         if not math.isfinite(tolerance_s) or tolerance_s < 0:
             raise ValueError(f"tolerance_s must be a finite number >= 0, got {tolerance_s!r}")
         if not math.isfinite(max_age_s) or max_age_s <= 0:
@@ -421,7 +427,11 @@ class TrainingPairCollector:
         """
         if not math.isfinite(t):
             raise ValueError(f"t must be finite, got {t!r}")
-        item = (float(t), _finite_vector("y", y, (2,)).copy(), _finite_vector("gamma", gamma, (2,)).copy())
+        item = (
+            float(t),
+            _finite_vector("y", y, (2,)).copy(),
+            _finite_vector("gamma", gamma, (2,)).copy(),
+        )
         if self._records and t < self._records[-1][0]:
             # Out-of-order record: insert at its place to keep the deque sorted.
             idx = next(i for i, r in enumerate(self._records) if r[0] > t)

@@ -226,7 +226,7 @@ class OnlineLSSVR:
         c: float = 10.0,
         length_scale: float = 1.0,
         budget: int = 3000,
-        refresh_interval: int = 1000,
+        refresh_interval: int = 10000,
         residual_tol: float = 1e-8,
     ) -> None:
         _check_positive("c", c)

@@ -4,10 +4,14 @@ Formulation
 -----------
 With ``A = I`` and ``B = v I`` the predicted states are affine in the inputs,
 ``x(k+i) = x(k) + v * sum_{t=0}^{i-1} u(k+t)``, so the states are eliminated
-(condensed form) and the decision vector holds only the ``Nu * N * 2`` inputs.
-Inputs beyond the control horizon are held at ``u(k+Nu-1)``.
+(condensed form).  Inputs beyond the control horizon are held at ``u(k+Nu-1)``.
+The decision vector holds the ``Nu * N * 2`` input increments
+``z_j = u(k+j) - u(k+j-1)`` (``u(k-1) = u_prev``), i.e. ``u = u_prev + T z``
+with ``T`` lower-triangular ones: the ``R`` term becomes ``r I``, which
+conditions the Hessian far better than optimising ``u`` directly and cut the
+ADMM iteration counts severalfold in saturated manoeuvres.
 
-The variables are ordered pair-major: ``z[p * Nu + j] = u_p(k+j)`` where
+The variables are ordered pair-major: ``z[p * Nu + j]`` with
 ``p = 2 * uav + axis``.  Every (UAV, axis) pair then has the same ``Nu x Nu``
 Hessian block and the same constraint block, so ``P`` and ``A`` are
 ``kron(I, block)``; the problem is still one joint QP, as eq. 5 asks.
@@ -81,7 +85,9 @@ class MPCConfig:
         OSQP termination-check interval in iterations (>= 1).
     adaptive_rho_interval : int
         Iterations between rho adaptations (>= 1). A fixed interval keeps the
-        iteration count deterministic (OSQP's default ties it to wall time).
+        iteration count deterministic (OSQP's default ties it to wall time);
+        a long one leaves warm-started solves, which converge quickly, at the
+        tuned ``rho`` (adapting them measured slower).
     rho : float
         Initial ADMM step size (> 0).
     """
@@ -99,7 +105,7 @@ class MPCConfig:
     eps_rel: float = 1e-4
     max_iter: int = 4000
     check_termination: int = 5
-    adaptive_rho_interval: int = 25
+    adaptive_rho_interval: int = 100
     rho: float = 0.1
 
     def __post_init__(self) -> None:
@@ -162,6 +168,8 @@ class JointMPC:
       infeasible (the plan then steers back from the box edge).
     * ``u_prev`` outside the input box is clipped when used in the increment
       constraint, for the same reason (the cost uses the clipped value too).
+      With an ``increment_bound``, a state on the box edge moving outward fast
+      can still be infeasible; the failure policy below then applies.
     * If OSQP returns a status other than ``solved``/``solved inaccurate`` or
       a non-finite solution, :meth:`solve` returns the previously returned
       plan shifted by one step (last input repeated) and sets
@@ -231,7 +239,6 @@ class JointMPC:
 
         m_block = a_block.shape[0]
         self._m_block = m_block
-        self._group_edges = np.cumsum([0] + [b.shape[0] for b in blocks])
         self._l = np.empty(n_pair * m_block)
         self._u = np.empty(n_pair * m_block)
         self._l2 = self._l.reshape(n_pair, m_block)
@@ -240,25 +247,30 @@ class JointMPC:
         self._u2[:] = -self._lo_base
 
         self._prob = osqp.OSQP()
-        self._prob.setup(
-            p_mat,
-            np.zeros(n_pair * nu),
-            a_mat,
-            self._l,
-            self._u,
-            verbose=False,
-            polishing=False,
-            warm_starting=True,
-            adaptive_rho=True,
-            adaptive_rho_interval=cfg.adaptive_rho_interval,
-            check_termination=cfg.check_termination,
-            eps_abs=cfg.eps_abs,
-            eps_rel=cfg.eps_rel,
-            max_iter=cfg.max_iter,
-            rho=cfg.rho,
-        )
+        try:
+            self._prob.setup(
+                p_mat,
+                np.zeros(n_pair * nu),
+                a_mat,
+                self._l,
+                self._u,
+                verbose=False,
+                polishing=False,
+                warm_starting=True,
+                adaptive_rho=True,
+                adaptive_rho_interval=cfg.adaptive_rho_interval,
+                check_termination=cfg.check_termination,
+                eps_abs=cfg.eps_abs,
+                eps_rel=cfg.eps_rel,
+                max_iter=cfg.max_iter,
+                rho=cfg.rho,
+            )
+        except Exception as exc:  # osqp raises its own types; normalise them
+            raise MPCSolveError(f"OSQP setup failed: {exc}") from exc
         self._prev_plan: np.ndarray | None = None  # (pair, Nu), last returned plan
-        self._prev_y: np.ndarray | None = None  # (pair, m_block), last duals
+        self._reset_duals = False
+        self._zero_x = np.zeros(n_pair * nu)
+        self._zero_y = np.zeros(n_pair * m_block)
         self.status = "not solved"
         self.solve_time_s = 0.0
         self.iterations = 0
@@ -289,7 +301,7 @@ class JointMPC:
     def reset(self) -> None:
         """Forget the previous plan and duals (next solve is a cold start)."""
         self._prev_plan = None
-        self._prev_y = None
+        self._reset_duals = True
 
     def solve(self, x0: np.ndarray, ref: np.ndarray, u_prev: np.ndarray) -> np.ndarray:
         """Solve eq. 5 for all UAVs jointly.
@@ -333,10 +345,15 @@ class JointMPC:
         np.subtract(-self._lo_base, offset, out=self._u2)
         self._prob.update(q=q2.ravel(), l=self._l, u=self._u)
         if self._prev_plan is not None:
-            # Shift the previous input plan and map it to increments w.r.t. u_prev.
+            # Primal: previous plan shifted one step, as increments w.r.t. u_prev.
+            # Duals: OSQP keeps the previous ones, which measured better than
+            # shifting them; they are zeroed after a failure (may be garbage).
             z_ws = (self._shift(self._prev_plan) - upf[:, None] * self._c_u) @ self._t_inv.T
-            y_ws = None if self._prev_y is None else self._shift_duals(self._prev_y).ravel()
+            y_ws = self._zero_y if self._reset_duals else None
             self._prob.warm_start(x=z_ws.ravel(), y=y_ws)
+        elif self._reset_duals:
+            self._prob.warm_start(x=self._zero_x, y=self._zero_y)
+        self._reset_duals = False
 
         res = self._prob.solve(raise_error=False)
         self.status = str(res.info.status)
@@ -346,28 +363,19 @@ class JointMPC:
             u2 = upf[:, None] * self._c_u + z.reshape(self._n_pair, self._nu) @ self._t.T
             # ADMM meets the box only to tolerance; the plan must meet it exactly.
             np.clip(u2, -cfg.input_bound, cfg.input_bound, out=u2)
-            y = np.asarray(res.y, dtype=float)
-            self._prev_y = y.reshape(self._n_pair, self._m_block) if np.isfinite(y).all() else None
+            self._reset_duals = not np.isfinite(res.y).all()
             self.used_fallback = False
         else:
             if self._prev_plan is not None:
                 u2 = self._shift(self._prev_plan)
             else:
                 u2 = np.repeat(upf[:, None], self._nu, axis=1)
-            self._prev_y = None
+            self._reset_duals = True
             self.used_fallback = True
         self._prev_plan = u2
         plan = self._to_plan(u2)
         self.solve_time_s = time.perf_counter() - t_start
         return plan
-
-    def _shift_duals(self, y2: np.ndarray) -> np.ndarray:
-        """Shift each constraint group (inputs, states, increments) in time."""
-        out = np.empty_like(y2)
-        edges = self._group_edges
-        for lo, hi in zip(edges[:-1], edges[1:]):
-            out[:, lo:hi] = self._shift(y2[:, lo:hi])
-        return out
 
     def predicted_states(self, x0: np.ndarray, plan: np.ndarray) -> np.ndarray:
         """Predicted states ``x(k+1..k+Np)`` of a plan under the planning model.

@@ -17,8 +17,20 @@ MODEL = PlanningModel(v=0.05, control_period=0.1)
 
 @pytest.mark.parametrize(
     "delay, steps",
-    [(0.0, 0), (0.04, 0), (0.05, 1), (0.1, 1), (0.14, 1), (0.15, 2), (0.25, 3), (0.35, 4),
-     (1.0, 10), (2.45, 25), (2.5, 25), (2.55, 26)],
+    [
+        (0.0, 0),
+        (0.04, 0),
+        (0.05, 1),
+        (0.1, 1),
+        (0.14, 1),
+        (0.15, 2),
+        (0.25, 3),
+        (0.35, 4),
+        (1.0, 10),
+        (2.45, 25),
+        (2.5, 25),
+        (2.55, 26),
+    ],
 )
 def test_delay_steps_rounds_half_up(delay, steps):
     assert delay_steps(delay, 0.1) == steps
@@ -115,13 +127,15 @@ def _residual(y, g):
 def _episode(rng, n=150):
     ys = rng.uniform(-2, 2, (n, 2))
     gs = rng.uniform(-0.5, 0.5, (n, 2))
-    xs = np.array([y + g + _residual(y, g) for y, g in zip(ys, gs)])
+    xs = np.array([y + g + _residual(y, g) for y, g in zip(ys, gs, strict=True)])
     return ys, gs, xs
 
 
 def _mean_error(est, data):
     ys, gs, xs = data
-    return np.mean([np.linalg.norm(est.estimate(y, g) - x) for y, g, x in zip(ys, gs, xs)])
+    return np.mean(
+        [np.linalg.norm(est.estimate(y, g) - x) for y, g, x in zip(ys, gs, xs, strict=True)]
+    )
 
 
 @pytest.mark.parametrize("mode", ["batch", "online"])
@@ -133,7 +147,7 @@ def test_learning_modes_reduce_error_vs_linear(mode):
     before = _mean_error(est, test_data)
     assert before == pytest.approx(_mean_error(lin, test_data))  # learned term is 0 untrained
     for _ in range(2):
-        for y, g, x in zip(*_episode(rng)):
+        for y, g, x in zip(*_episode(rng), strict=True):
             est.add_training_pair(y, g, x)
         est.end_episode()
     assert est.sample_count == (300 if mode == "batch" else 120)
@@ -144,7 +158,7 @@ def test_learning_modes_reduce_error_vs_linear(mode):
 def test_online_every_step_and_checkpoint(tmp_path):
     rng = np.random.default_rng(6)
     est = StateEstimator("online", MODEL, budget=30, train_every_step=True)
-    for i, (y, g, x) in enumerate(zip(*_episode(rng, 50))):
+    for i, (y, g, x) in enumerate(zip(*_episode(rng, 50), strict=True)):
         est.add_training_pair(y, g, x)
         assert est.sample_count == min(i + 1, 30)
     path = tmp_path / "est.npz"
@@ -160,7 +174,7 @@ def test_online_every_step_and_checkpoint(tmp_path):
 def test_batch_checkpoint_roundtrip(tmp_path):
     rng = np.random.default_rng(7)
     est = StateEstimator("batch", MODEL)
-    for y, g, x in zip(*_episode(rng, 40)):
+    for y, g, x in zip(*_episode(rng, 40), strict=True):
         est.add_training_pair(y, g, x)
     est.end_episode()
     est.add_training_pair(np.zeros(2), np.zeros(2), np.ones(2))  # pending, untrained

@@ -53,8 +53,9 @@ def test_batch_matches_direct_solve_multi_output():
     np.testing.assert_allclose(model.alpha, alpha, rtol=1e-9, atol=1e-10)
     np.testing.assert_allclose(model.bias, bias, rtol=1e-9, atol=1e-10)
     xq = rng.uniform(-2, 2, (7, 4))
-    np.testing.assert_allclose(model.predict(xq), _direct_predict(xq, x, alpha, bias, 0.8),
-                               rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(
+        model.predict(xq), _direct_predict(xq, x, alpha, bias, 0.8), rtol=1e-9, atol=1e-10
+    )
 
 
 def test_batch_single_output_shape():
@@ -161,7 +162,7 @@ def test_many_rows_equals_one_by_one():
     y = _target(x)
     seq = OnlineLSSVR(budget=100)
     for i in range(400):
-        seq.partial_fit(x[i:i + 1], y[i:i + 1])
+        seq.partial_fit(x[i : i + 1], y[i : i + 1])
     block = OnlineLSSVR(budget=100)
     block.partial_fit(x[:30], y[:30])
     block.partial_fit(x[30:250], y[30:250])  # grows past the budget inside one call

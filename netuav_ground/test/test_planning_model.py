@@ -36,8 +36,16 @@ def test_matrices_are_not_shared_state():
     assert m.A[0, 0] == 1.0
 
 
-@pytest.mark.parametrize("kwargs", [{"v": 0.0}, {"v": -1.0}, {"control_period": 0.0},
-                                    {"v": float("nan")}, {"control_period": float("inf")}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"v": 0.0},
+        {"v": -1.0},
+        {"control_period": 0.0},
+        {"v": float("nan")},
+        {"control_period": float("inf")},
+    ],
+)
 def test_invalid_parameters_raise(kwargs):
     with pytest.raises(ValueError, match="must be a finite number > 0"):
         PlanningModel(**kwargs)

@@ -146,9 +146,5 @@ netuav_prepare() {
 # `ros2 run PKG EXE ARGS...`, through the real ros2 CLI where it exists and
 # otherwise through the project's drop-in with the same calling convention.
 netuav_ros2_run() {
-  if command -v ros2 >/dev/null 2>&1 && ros2 run --help >/dev/null 2>&1; then
-    ros2 run "$@"
-  else
-    "$NETUAV_ROOT/scripts/bin/ros2_run" "$@"
-  fi
+  "$NETUAV_ROOT/scripts/bin/netuav_ros2_run" "$@"
 }

@@ -1,10 +1,16 @@
 """A separate process that publishes one message repeatedly.
 
 Usage: python publisher.py TOPIC PKG/msg/TYPE JSON_FIELDS [RATE_HZ] [COUNT]
+                            [--wait-subscriber[=TIMEOUT_S]]
 
 JSON_FIELDS maps (dotted) field names to values, e.g.
 '{"uav_id": 2, "position.x": 1.5}'. Runs until COUNT messages were sent, or
 until SIGINT/SIGTERM.
+
+--wait-subscriber: before the first message, wait (up to TIMEOUT_S, default
+20 s) until a subscriber matched, then 0.3 s more; exit code 3 on timeout.  After the last
+message it then waits (up to 5 s) until every subscriber acknowledged it.
+A field value "$seq" is replaced by the message's index (0, 1, ...).
 """
 
 from __future__ import annotations
@@ -34,9 +40,18 @@ def fill(msg, fields: dict) -> None:
 
 
 def main() -> int:
-    topic, type_name, fields = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
-    rate = float(sys.argv[4]) if len(sys.argv) > 4 else 20.0
-    count = int(sys.argv[5]) if len(sys.argv) > 5 else 0
+    wait_subscriber: float | None = None
+    argv = []
+    for arg in sys.argv:
+        if arg == "--wait-subscriber":
+            wait_subscriber = 20.0
+        elif arg.startswith("--wait-subscriber="):
+            wait_subscriber = float(arg.split("=", 1)[1])
+        else:
+            argv.append(arg)
+    topic, type_name, fields = argv[1], argv[2], json.loads(argv[3])
+    rate = float(argv[4]) if len(argv) > 4 else 20.0
+    count = int(argv[5]) if len(argv) > 5 else 0
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     rclpy.init()
     node = rclpy.create_node("netuav_test_publisher")
@@ -44,12 +59,24 @@ def main() -> int:
     pub = node.create_publisher(msg_type, topic, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     sent = 0
     try:
+        if wait_subscriber is not None:
+            deadline = time.monotonic() + wait_subscriber
+            while pub.get_subscription_count() == 0:
+                if time.monotonic() > deadline:
+                    print(f"publisher: no subscriber on {topic} within {wait_subscriber} s", file=sys.stderr)
+                    return 3
+                time.sleep(0.02)
+            time.sleep(0.3)
         while count == 0 or sent < count:
             msg = msg_type()
-            fill(msg, fields)
+            fill(msg, {k: (sent if v == "$seq" else v) for k, v in fields.items()})
             pub.publish(msg)
             sent += 1
             time.sleep(1.0 / rate)
+        if wait_subscriber is not None and hasattr(pub, "wait_for_all_acked"):
+            from rclpy.duration import Duration
+
+            pub.wait_for_all_acked(Duration(seconds=5))  # reliable delivery done before exiting
     except KeyboardInterrupt:
         pass
     finally:

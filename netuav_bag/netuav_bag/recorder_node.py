@@ -1,0 +1,373 @@
+"""Node ``recorder``: record netuav topics into a rosbag2 (Jazzy) MCAP bag directory.
+
+Usage::
+
+    ros2_run netuav_bag recorder --ros-args -p output:=BAG_DIR \\
+        [-p topics:="['/a','/b']"] [-p topic_prefixes:="['/uav','/ground','/netem']"]
+
+Parameters (anything else is an error, exit code 2):
+
+* ``output`` (string, required): bag directory; must not exist or be empty.
+* ``topics`` (string array, default ``[]``): exact topic names to record.
+* ``topic_prefixes`` (string array): record every topic whose name starts
+  with one of these.  Default ``['/uav', '/ground', '/netem']`` (every
+  netuav topic, relay records and ground diagnostics included) when
+  ``topics`` is not given, ``[]`` when it is.
+* ``chunk_size`` (int, default 786432): uncompressed bytes per MCAP chunk;
+  each completed chunk is handed to the OS at once.
+* ``compression`` (string, default ``zstd``): ``zstd``, ``lz4`` or ``none``.
+* ``discovery_period`` (float s, default 0.25): topic polling period.
+* ``flush_period`` (float s, default 1.0): also end the open chunk this
+  often (bounds what a SIGKILL loses in time); 0 disables.
+* ``qos_depth`` (int, default 1000): subscription history depth.
+
+Topics are found by polling ``get_topic_names_and_types()`` and subscribed
+raw (serialized CDR bytes are written, never deserialized).  Subscription
+QoS: reliable if every publisher is, else best effort; transient local if
+every publisher is, else volatile.  The channel metadata stores the
+publishers' offered QoS in the rosbag2 format.  ``log_time`` is the receive
+time on the node clock; ``publish_time`` the DDS source timestamp.
+
+SIGINT / SIGTERM: stop subscribing, finish the bag (summary, metadata.yaml),
+exit 0.  After a SIGKILL run ``scripts/recover_bag.sh BAG_DIR``.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from netuav_bag.msg_definitions import message_definition, type_hash
+from netuav_bag.recording import (
+    DEFAULT_TOPIC_PREFIXES,
+    PublisherQos,
+    choose_subscription_qos,
+    load_message_class,
+    offered_qos_string,
+    policy_name,
+    topic_selected,
+)
+from netuav_bag.rosbag2_mcap import DEFAULT_CHUNK_SIZE, Rosbag2McapWriter
+
+NODE_NAME = "recorder"
+DRAIN_MAX = 5000  # messages taken per callback before yielding to the executor
+PARAMETERS: dict[str, Any] = {
+    "output": "",
+    "topics": [],
+    "topic_prefixes": list(DEFAULT_TOPIC_PREFIXES),
+    "chunk_size": DEFAULT_CHUNK_SIZE,
+    "compression": "zstd",
+    "discovery_period": 0.25,
+    "flush_period": 1.0,
+    "qos_depth": 1000,
+}
+_ALWAYS_ALLOWED = {"use_sim_time", "start_type_description_service"}
+
+
+class ConfigError(Exception):
+    """A parameter problem: reported in one line, exit code 2."""
+
+
+@dataclass
+class RecorderConfig:
+    output: Path
+    topics: list[str]
+    topic_prefixes: list[str]
+    chunk_size: int
+    compression: str
+    discovery_period: float
+    flush_period: float
+    qos_depth: int
+
+
+def _string_list(name: str, value: Any) -> list[str]:
+    if value is None:
+        return []
+    if isinstance(value, str):
+        value = [value] if value else []
+    try:
+        items = list(value)
+    except TypeError:
+        raise ConfigError(f"parameter {name} must be a list of strings, not {value!r}") from None
+    if not all(isinstance(v, str) for v in items):
+        raise ConfigError(f"parameter {name} must be a list of strings, not {value!r}")
+    for v in items:
+        if not v.startswith("/"):
+            raise ConfigError(f"parameter {name}: {v!r} is not an absolute topic name (start it with '/')")
+    return items
+
+
+def read_config(overrides: dict[str, Any]) -> RecorderConfig:
+    """Validate the parameter overrides (name -> value) into a configuration."""
+    unknown = sorted(
+        n for n in overrides if n not in PARAMETERS and n not in _ALWAYS_ALLOWED and not n.startswith("qos_overrides.")
+    )
+    if unknown:
+        raise ConfigError(f"unknown parameter(s) {', '.join(unknown)}; known: {', '.join(PARAMETERS)}")
+    output = overrides.get("output", "")
+    if not isinstance(output, str) or not output:
+        raise ConfigError("parameter output (the bag directory) is required: --ros-args -p output:=BAG_DIR")
+    out = Path(output)
+    if out.exists():
+        if not out.is_dir():
+            raise ConfigError(f"output {out} exists and is not a directory")
+        if any(out.iterdir()):
+            raise ConfigError(f"output {out} exists and is not empty; choose a new bag directory")
+    topics = _string_list("topics", overrides.get("topics", []))
+    if "topic_prefixes" in overrides:
+        prefixes = _string_list("topic_prefixes", overrides["topic_prefixes"])
+    else:
+        prefixes = [] if topics else list(DEFAULT_TOPIC_PREFIXES)
+    if not topics and not prefixes:
+        raise ConfigError("nothing to record: topics and topic_prefixes are both empty")
+
+    def number(name: str, kind: type, minimum: float, strict: bool) -> Any:
+        value = overrides.get(name, PARAMETERS[name])
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"parameter {name} must be a number, not {value!r}")
+        if kind is int and not isinstance(value, int):
+            raise ConfigError(f"parameter {name} must be an integer, not {value!r}")
+        if value < minimum or (strict and value == minimum):
+            raise ConfigError(f"parameter {name} must be {'>' if strict else '>='} {minimum}, not {value!r}")
+        return kind(value)
+
+    compression = overrides.get("compression", PARAMETERS["compression"])
+    if not isinstance(compression, str) or compression.lower() not in {"zstd", "lz4", "none", ""}:
+        raise ConfigError(f"parameter compression must be one of zstd, lz4, none, not {compression!r}")
+    return RecorderConfig(
+        output=out,
+        topics=topics,
+        topic_prefixes=prefixes,
+        chunk_size=number("chunk_size", int, 0, True),
+        compression=compression.lower() or "none",
+        discovery_period=number("discovery_period", float, 0.0, True),
+        flush_period=number("flush_period", float, 0.0, False),
+        qos_depth=number("qos_depth", int, 0, True),
+    )
+
+
+def _duration_ns(d: Any) -> int | None:
+    try:
+        return int(d.nanoseconds)
+    except (AttributeError, TypeError, ValueError):
+        return None
+
+
+def publisher_qos(profile: Any) -> PublisherQos:
+    """rclpy QoSProfile of a discovered publisher -> plain values."""
+    return PublisherQos(
+        reliability=policy_name(profile.reliability),
+        durability=policy_name(profile.durability),
+        history=policy_name(profile.history),
+        depth=int(profile.depth),
+        deadline_ns=_duration_ns(profile.deadline),
+        lifespan_ns=_duration_ns(profile.lifespan),
+        liveliness=policy_name(profile.liveliness),
+        liveliness_lease_duration_ns=_duration_ns(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+class Recorder:
+    """The recorder's subscriptions and writer; everything runs on the executor thread."""
+
+    def __init__(self, node: Node, config: RecorderConfig) -> None:
+        self.node = node
+        self.config = config
+        self.log = node.get_logger()
+        self.writer = Rosbag2McapWriter(config.output, chunk_size=config.chunk_size, compression=config.compression)
+        self.subscriptions: dict[str, Any] = {}
+        self.ignored: set[str] = set()
+        self.counts: dict[str, int] = {}
+        self._stopped = False
+        self._unflushed = False
+        use_sim_time = node.get_parameter("use_sim_time").value if node.has_parameter("use_sim_time") else False
+        self._clock = node.get_clock()
+        self._now_ns = (lambda: self._clock.now().nanoseconds) if use_sim_time else time.time_ns
+        self._discovery_timer = node.create_timer(config.discovery_period, self.discover)
+        self._flush_timer = node.create_timer(config.flush_period, self._flush) if config.flush_period > 0 else None
+        self.discover()
+
+    # -- discovery -------------------------------------------------------------
+
+    def discover(self) -> None:
+        if self._stopped:
+            return
+        for name, types in self.node.get_topic_names_and_types():
+            if name in self.subscriptions or name in self.ignored:
+                continue
+            if not topic_selected(name, self.config.topics, self.config.topic_prefixes):
+                continue
+            self._try_subscribe(name, list(types))
+
+    def _try_subscribe(self, name: str, types: list[str]) -> None:
+        if len(types) != 1:
+            self.log.warning(f"not recording {name}: it has several types {types}")
+            self.ignored.add(name)
+            return
+        type_name = types[0]
+        infos = self.node.get_publishers_info_by_topic(name)
+        if not infos:
+            return  # subscribers only so far: wait for a publisher (its QoS)
+        try:
+            msg_class = load_message_class(type_name)
+            definition = message_definition(type_name)
+            rihs = type_hash(type_name)
+        except (ImportError, AttributeError, LookupError, ValueError) as exc:
+            self.log.warning(f"not recording {name} [{type_name}]: {exc}")
+            self.ignored.add(name)
+            return
+        pubs = [publisher_qos(i.qos_profile) for i in infos]
+        choice = choose_subscription_qos(pubs, self.config.qos_depth)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=choice.depth,
+            reliability=ReliabilityPolicy.RELIABLE if choice.reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL
+            if choice.durability == "transient_local"
+            else DurabilityPolicy.VOLATILE,
+        )
+        self.writer.add_topic(name, type_name, definition, rihs, offered_qos_string(pubs))
+        self.counts[name] = 0
+        holder: list[Any] = []
+        sub = self.node.create_subscription(msg_class, name, self._callback(name, holder), qos, raw=True)
+        holder.append(sub)
+        self.subscriptions[name] = sub
+        self.log.info(
+            f"recording {name} [{type_name}] ({choice.reliability}, {choice.durability}, "
+            f"{len(infos)} publisher{'s' if len(infos) != 1 else ''})"
+        )
+
+    # -- messages --------------------------------------------------------------
+
+    def _callback(self, topic: str, holder: list[Any]):
+        write = self.writer.write
+        now_ns = self._now_ns
+
+        def on_message(data: bytes, info: dict[str, Any]) -> None:
+            if self._stopped:
+                return
+            t = now_ns()
+            write(topic, data, t, info.get("source_timestamp") or t)
+            n = 1
+            # Drain what else is queued without a round trip through the executor.
+            sub = holder[0]
+            try:
+                with sub.handle:
+                    take = sub.handle.take_message
+                    msg_type = sub.msg_type
+                    while n < DRAIN_MAX:
+                        taken = take(msg_type, True)
+                        if taken is None:
+                            break
+                        t = now_ns()
+                        write(topic, taken[0], t, taken[1].get("source_timestamp") or t)
+                        n += 1
+            except Exception:  # handle destroyed or an rclpy without take_message: the executor goes on
+                pass
+            self.counts[topic] += n
+            self._unflushed = True
+
+        return on_message
+
+    def drain_all(self) -> None:
+        """Take whatever is still queued on every subscription (before closing)."""
+        for topic, sub in self.subscriptions.items():
+            n = 0
+            try:
+                with sub.handle:
+                    while True:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                        if taken is None:
+                            break
+                        t = self._now_ns()
+                        self.writer.write(topic, taken[0], t, taken[1].get("source_timestamp") or t)
+                        n += 1
+            except Exception:
+                pass
+            self.counts[topic] += n
+
+    def _flush(self) -> None:
+        if self._unflushed and not self._stopped and not self.writer.closed:
+            self.writer.flush()
+            self._unflushed = False
+
+    # -- shutdown --------------------------------------------------------------
+
+    def stop(self) -> None:
+        if self._stopped:
+            return
+        self.drain_all()
+        self._stopped = True
+        self._discovery_timer.cancel()
+        if self._flush_timer is not None:
+            self._flush_timer.cancel()
+        for sub in self.subscriptions.values():
+            self.node.destroy_subscription(sub)
+        self.writer.close()
+        total = sum(self.counts.values())
+        self.log.info(f"bag {self.writer.bag_dir.resolve()}: {total} messages on {len(self.counts)} topics")
+        for topic in sorted(self.counts):
+            self.log.info(f"  {topic}: {self.counts[topic]} messages")
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = {"requested": False}
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop["requested"] = True
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node = rclpy.create_node(NODE_NAME)
+    try:
+        overrides = {name: p.value for name, p in node._parameter_overrides.items()}
+        try:
+            config = read_config(overrides)
+        except ConfigError as exc:
+            print(f"recorder: error: {exc}", file=sys.stderr)
+            return 2
+        dynamic = ParameterDescriptor(dynamic_typing=True)
+        for name, default in PARAMETERS.items():
+            node.declare_parameter(name, overrides.get(name, default), dynamic)
+        try:
+            recorder = Recorder(node, config)
+        except (FileExistsError, ValueError, OSError) as exc:
+            print(f"recorder: error: {exc}", file=sys.stderr)
+            return 2
+        what = ", ".join(
+            [*(f"topic {t}" for t in config.topics), *(f"prefix {p}" for p in config.topic_prefixes)]
+        )
+        node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what})")
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            while not stop["requested"] and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            recorder.stop()
+            executor.shutdown(timeout_sec=1.0)
+        return 0
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def entry() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

@@ -1,0 +1,236 @@
+"""ROS 2 node ``ground_station``: a thin rclpy adapter around GroundStationCore.
+
+Subscribes to every UAV's delayed state (``/ground/uav<i>/state``), runs the
+joint MPC at f_l on the ROS clock once all UAVs were observed, and publishes
+one ControlSequence per UAV (``/ground/uav<i>/control``), GroundDiagnostics
+(``/ground/diagnostics``) and, in frame ``world``, each UAV's estimated path
+(``/ground/uav<i>/estimated_path``) and the reference (``/ground/reference_path``)
+as nav_msgs/Path. Parameters: see :mod:`netuav_ground.parameters`.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+from collections import Counter, deque
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .ground_core import GroundStationCore
+from .parameters import ground_config_from_parameters
+
+DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
+                      history=HistoryPolicy.KEEP_LAST)
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+PATH_LENGTH = 600  # poses kept per estimated path (60 s at 10 Hz)
+MAX_FUTURE_S = 1.0  # observation stamps further ahead than this are rejected
+MAX_AGE_S = 60.0  # and older ones
+
+
+def _to_time(t: float) -> Time:
+    sec = math.floor(t)
+    return Time(sec=int(sec), nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+
+
+def _seconds(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+# Parameters every rclpy node declares itself; they are not scenario settings.
+ROS_BUILTIN_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
+
+
+def collect_parameters(node: Node) -> dict:
+    """Every parameter given to the node, flat (dotted names), as plain values."""
+    return {name: param.value for name, param in node._parameters.items() if name not in ROS_BUILTIN_PARAMETERS}
+
+
+class GroundStationNode(Node):
+    """The ground station; configuration errors raise ValueError before any pub/sub exists."""
+
+    def __init__(self) -> None:
+        super().__init__("ground_station", allow_undeclared_parameters=True,
+                         automatically_declare_parameters_from_overrides=True)
+        self.config, self.settings = ground_config_from_parameters(collect_parameters(self))
+        self.core = GroundStationCore(self.config)
+        n = self.config.n_uav
+        self.rejected: Counter[str] = Counter()
+        self._lock = threading.Lock()
+        self._t0 = self._now()
+        self._next_episode = self.settings.episode_length_s
+        self._restore_checkpoint()
+        self._control_pubs = [self.create_publisher(ControlSequence, f"/ground/uav{q + 1}/control", DATA_QOS)
+                              for q in range(n)]
+        self._path_pubs = [self.create_publisher(PathMsg, f"/ground/uav{q + 1}/estimated_path", DATA_QOS)
+                           for q in range(n)]
+        self._paths: list[deque[PoseStamped]] = [deque(maxlen=PATH_LENGTH) for _ in range(n)]
+        self._diag_pub = self.create_publisher(GroundDiagnostics, "/ground/diagnostics", DATA_QOS)
+        self._ref_pub = self.create_publisher(PathMsg, "/ground/reference_path", LATCHED_QOS)
+        for q in range(n):
+            self.create_subscription(UavState, f"/ground/uav{q + 1}/state",
+                                     lambda msg, q=q: self._on_state(q, msg), DATA_QOS)
+        self._seq = [0] * n
+        self._learner_update_stamp = Time()
+        self.create_timer(self.config.control_period, self._on_tick)
+        self.get_logger().info(
+            f"ground station: {n} UAVs, compensation {self.config.compensation}, "
+            f"Np={self.config.mpc.horizon} Nu={self.config.mpc.control_horizon}, f_l={1 / self.config.control_period:g} Hz")
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # -- learner checkpoint ---------------------------------------------------------
+    def _restore_checkpoint(self) -> None:
+        path = self.settings.checkpoint
+        if not path or not Path(path).is_file():
+            return
+        with np.load(path, allow_pickle=False) as data:
+            for q, estimator in enumerate(self.core.estimators):
+                state = {k.split("/", 1)[1]: data[k] for k in data.files if k.startswith(f"uav{q + 1}/")}
+                if state:
+                    estimator.set_state(state)
+        self.get_logger().info(f"restored the learner from {path} ({self.core.learner_samples} samples)")
+
+    def save_checkpoint(self) -> None:
+        """Write every UAV's learner state to ``learner.checkpoint`` (if set)."""
+        path = self.settings.checkpoint
+        if not path:
+            return
+        arrays = {}
+        for q, estimator in enumerate(self.core.estimators):
+            for key, value in estimator.get_state().items():
+                arrays[f"uav{q + 1}/{key}"] = np.asarray(value)
+        tmp = f"{path}.tmp.npz"
+        np.savez(tmp, **arrays)
+        Path(tmp).replace(path)
+
+    # -- callbacks -----------------------------------------------------------------
+    def _reject(self, reason: str, detail: str) -> None:
+        self.rejected[reason] += 1
+        self.get_logger().warning(f"dropped a state message ({reason}): {detail}", throttle_duration_sec=5.0)
+
+    def _on_state(self, q: int, msg: UavState) -> None:
+        stamp = _seconds(msg.header.stamp)
+        xy = (msg.position.x, msg.position.y)
+        now = self._now()
+        if msg.uav_id != q + 1:
+            return self._reject("wrong_uav_id", f"uav_id {msg.uav_id} on the topic of UAV {q + 1}")
+        if not all(math.isfinite(v) for v in (*xy, msg.position.z, stamp)):
+            return self._reject("non_finite", f"UAV {q + 1}: position or stamp not finite")
+        if abs(xy[0]) > 1e3 or abs(xy[1]) > 1e3:
+            return self._reject("out_of_range", f"UAV {q + 1}: position {xy} beyond 1 km")
+        if stamp > now + MAX_FUTURE_S or stamp < now - MAX_AGE_S:
+            return self._reject("bad_stamp", f"UAV {q + 1}: stamp {stamp:.3f} vs now {now:.3f}")
+        with self._lock:
+            if not self.core.on_observation(q, stamp, np.array(xy)):
+                self.rejected["stale_or_duplicate"] += 1
+
+    def _on_tick(self) -> None:
+        now = self._now()
+        with self._lock:
+            step = self.core.step(now)
+            if step is None:
+                return
+            if self.settings.episode_length_s > 0 and now - self._t0 >= self._next_episode:
+                self._next_episode += self.settings.episode_length_s
+                self.core.end_episode()
+                self._learner_update_stamp = _to_time(now)
+                self.save_checkpoint()
+        stamp = _to_time(now)
+        period = self.config.control_period
+        for q, pub in enumerate(self._control_pubs):
+            msg = ControlSequence()
+            msg.header.stamp = stamp
+            msg.header.frame_id = "world"
+            msg.uav_id = q + 1
+            msg.seq = self._seq[q]
+            msg.control_period = period
+            msg.inputs_x = step.plans[:, q, 0].tolist()
+            msg.inputs_y = step.plans[:, q, 1].tolist()
+            msg.reference_x = step.reference[:, q, 0].tolist()
+            msg.reference_y = step.reference[:, q, 1].tolist()
+            pub.publish(msg)
+            self._seq[q] += 1
+        self._publish_diagnostics(stamp, step)
+        self._publish_paths(stamp, step)
+
+    def _publish_diagnostics(self, stamp: Time, step) -> None:
+        msg = GroundDiagnostics()
+        msg.header.stamp = stamp
+        msg.header.frame_id = "world"
+        msg.step = step.step
+        msg.mpc_status = step.status
+        msg.solve_time_ms = step.solve_time_s * 1e3
+        msg.mpc_iterations = int(step.iterations)
+        msg.compensation_mode = self.config.compensation
+        msg.learner_samples = int(self.core.learner_samples)
+        msg.learner_last_update = self._learner_update_stamp
+        msg.learner_update_time_ms = self.core.last_learner_update_s * 1e3
+        msg.uav_ids = list(range(1, self.config.n_uav + 1))
+        msg.estimate_x = step.estimates[:, 0].tolist()
+        msg.estimate_y = step.estimates[:, 1].tolist()
+        msg.observation_age = step.observation_age_s.tolist()
+        msg.active = [bool(a) for a in step.active]
+        msg.rejected_messages = int(sum(v for k, v in self.rejected.items() if k != "stale_or_duplicate")
+                                    + self.core.rejected)
+        self._diag_pub.publish(msg)
+
+    def _publish_paths(self, stamp: Time, step) -> None:
+        for q, pub in enumerate(self._path_pubs):
+            pose = PoseStamped()
+            pose.header.stamp = stamp
+            pose.header.frame_id = "world"
+            pose.pose.position.x, pose.pose.position.y = (float(v) for v in step.estimates[q])
+            pose.pose.orientation.w = 1.0
+            self._paths[q].append(pose)
+            path = PathMsg()
+            path.header.stamp = stamp
+            path.header.frame_id = "world"
+            path.poses = list(self._paths[q])
+            pub.publish(path)
+        if step.step % 10 == 0:
+            ref = PathMsg()
+            ref.header.stamp = stamp
+            ref.header.frame_id = "world"
+            for point in step.reference[:, 0, :]:
+                pose = PoseStamped()
+                pose.header = ref.header
+                pose.pose.position.x, pose.pose.position.y = float(point[0]), float(point[1])
+                pose.pose.orientation.w = 1.0
+                ref.poses.append(pose)
+            self._ref_pub.publish(ref)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``ground_station``."""
+    rclpy.init(args=args)
+    try:
+        node = GroundStationNode()
+    except ValueError as exc:
+        print(f"ground_station: invalid configuration: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.save_checkpoint()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,279 @@
+"""ROS 2 delay relay: forwards every UAV's topics after per-link delays and losses.
+
+For every UAV ``i`` in ``1..n_uav`` and every row of :data:`ROUTES` the relay
+subscribes to the input topic *raw* (serialized bytes; it never deserializes),
+asks that (UAV, direction)'s seeded :class:`~netuav_netem.link.LinkModel` for
+the packet's fate and, unless it is dropped, republishes the same bytes on the
+output topic at ``arrival + sampled delay``.  One :class:`DelayRecord` per
+packet goes to ``/netem/records`` (at release, or at arrival when dropped).
+
+Release timing: a single release thread waits on a condition variable until
+the earliest pending release time (woken early when a packet with an earlier
+release time arrives) and publishes every due packet; no timer or sleep per
+message and no polling.
+
+Usage::
+
+    ros2 run netuav_netem delay_relay --ros-args --params-file scenario.yaml
+
+An invalid configuration prints one line ``delay_relay: invalid
+configuration: ...`` and exits with code 2 before any topic is created.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+from array import array
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
+
+from .link import LinkModel
+from .relay_config import RelayConfig, relay_config_from_parameters
+from .scheduler import ReleaseScheduler
+
+__all__ = ["ROUTES", "RECORDS_TOPIC", "DelayRelay", "flat_parameters", "params_file_dir", "main"]
+
+NODE_NAME = "delay_relay"
+RECORDS_TOPIC = "/netem/records"
+
+#: (direction, input topic pattern, output topic pattern, message type). The
+#: type is only needed for type support of the raw subscription/publisher.
+ROUTES: tuple[tuple[str, str, str, type], ...] = (
+    ("uplink", "/ground/uav{i}/control", "/uav{i}/control", ControlSequence),
+    ("downlink", "/uav{i}/state", "/ground/uav{i}/state", UavState),
+)
+
+_DIRECTION_CODE = {"uplink": DelayRecord.DIRECTION_UPLINK, "downlink": DelayRecord.DIRECTION_DOWNLINK}
+
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
+# Longest single wait of the release thread, s: bounds the effect of a jump of
+# the ROS clock (e.g. sim time) on a pending release; not a polling period.
+_MAX_WAIT_S = 0.5
+
+
+# Parameters rclpy declares on every node itself; not part of our configuration.
+_ROS_BUILTIN_PARAMETERS = frozenset({"start_type_description_service"})
+
+
+def flat_parameters(node: Node) -> dict[str, Any]:
+    """The node's parameters as a flat ``{dotted name: python value}`` dict.
+
+    rclpy's own parameters (``start_type_description_service``,
+    ``qos_overrides.*``) are left out; ``use_sim_time`` is kept.
+    """
+    out: dict[str, Any] = {}
+    for name, param in node.get_parameters_by_prefix("").items():
+        if name in _ROS_BUILTIN_PARAMETERS or name.startswith("qos_overrides."):
+            continue
+        value = param.value
+        if isinstance(value, array):
+            value = value.tolist()
+        elif isinstance(value, tuple):
+            value = list(value)
+        out[name] = value
+    return out
+
+
+def params_file_dir(argv: Sequence[str]) -> Path | None:
+    """Directory of the last ``--params-file`` in ``argv`` (for relative trace paths), or None."""
+    found: Path | None = None
+    for i, arg in enumerate(argv):
+        if arg == "--params-file" and i + 1 < len(argv):
+            found = Path(argv[i + 1]).resolve().parent
+    return found
+
+
+def _time_msg(ns: int, msg: Any) -> Any:
+    msg.sec, msg.nanosec = divmod(int(ns), 1_000_000_000)
+    return msg
+
+
+@dataclass(eq=False)
+class _Channel:
+    """One (UAV, direction): input topic -> link -> output topic."""
+
+    uav_id: int
+    direction: str
+    topic: str
+    output_topic: str
+    link: LinkModel
+    publisher: Any = None
+    next_seq: int = 0
+
+
+@dataclass(eq=False)
+class _Packet:
+    channel: _Channel
+    data: bytes
+    seq: int
+    sent_ns: int
+    delay_s: float
+    scheduled_ns: int = field(default=0)
+
+
+class DelayRelay:
+    """The relay's topics, link models and release thread, attached to ``node``."""
+
+    def __init__(self, node: Node, config: RelayConfig) -> None:
+        self.node = node
+        self.config = config
+        self._clock = node.get_clock()
+        self._cond = threading.Condition()
+        self._queue: ReleaseScheduler[_Packet] = ReleaseScheduler()
+        self._running = True
+        self._record_lock = threading.Lock()
+        self.released = 0
+        self.dropped = 0
+        self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, RECORDS_QOS)
+        self.channels: list[_Channel] = []
+        for uav in range(1, config.n_uav + 1):
+            for direction, src, dst, msg_type in ROUTES:
+                ch = _Channel(uav, direction, src.format(i=uav), dst.format(i=uav), config.link(uav, direction))
+                ch.publisher = node.create_publisher(msg_type, ch.output_topic, DATA_QOS)
+                node.create_subscription(msg_type, ch.topic, self._make_callback(ch), DATA_QOS, raw=True)
+                self.channels.append(ch)
+        self._thread = threading.Thread(target=self._release_loop, name="delay_relay_release", daemon=True)
+        self._thread.start()
+        node.get_logger().info(
+            f"relaying {config.n_uav} UAV(s), seed {config.seed}: "
+            + "; ".join(f"{k}: {v['delay']}" for k, v in config.describe().items()))
+
+    # ------------------------------------------------------------ arrival
+    def _make_callback(self, ch: _Channel):
+        def on_packet(data: bytes) -> None:
+            self._on_packet(ch, data)
+        return on_packet
+
+    def _on_packet(self, ch: _Channel, data: bytes) -> None:
+        sent_ns = self._clock.now().nanoseconds
+        seq = ch.next_seq
+        ch.next_seq += 1
+        transit = ch.link.transmit(sent_ns * 1e-9)
+        if transit.dropped:
+            self.dropped += 1
+            self._publish_record(ch, seq, sent_ns, transit.delay_s, sent_ns + round(transit.delay_s * 1e9), 0,
+                                 len(data), transit.reason)
+            return
+        packet = _Packet(ch, bytes(data), seq, sent_ns, transit.delay_s)
+        packet.scheduled_ns = sent_ns + round(transit.delay_s * 1e9)
+        release_s = packet.scheduled_ns * 1e-9
+        with self._cond:
+            head = self._queue.next_release_time()
+            self._queue.push(release_s, packet)
+            if head is None or release_s < head:
+                self._cond.notify()
+
+    # ------------------------------------------------------------ release
+    def _release_loop(self) -> None:
+        cond, queue = self._cond, self._queue
+        while True:
+            with cond:
+                while self._running:
+                    head = queue.next_release_time()
+                    if head is None:
+                        cond.wait()
+                        continue
+                    now_ns = self._clock.now().nanoseconds
+                    wait = head - now_ns * 1e-9
+                    if wait > 0.0:
+                        cond.wait(min(wait, _MAX_WAIT_S))
+                        continue
+                    due = queue.pop_due(now_ns * 1e-9)
+                    break
+                else:
+                    return
+            for packet in due:
+                try:
+                    packet.channel.publisher.publish(packet.data)
+                except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
+                    if not self._running:
+                        return
+                    self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
+                    continue
+                actual_ns = self._clock.now().nanoseconds
+                self.released += 1
+                self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s,
+                                     packet.scheduled_ns, actual_ns, len(packet.data), "")
+
+    def _publish_record(self, ch: _Channel, seq: int, sent_ns: int, delay_s: float, scheduled_ns: int,
+                        actual_ns: int, size: int, reason: str) -> None:
+        rec = DelayRecord()
+        _time_msg(self._clock.now().nanoseconds, rec.header.stamp)
+        rec.topic = ch.topic
+        rec.output_topic = ch.output_topic
+        rec.uav_id = ch.uav_id
+        rec.seq = seq
+        rec.direction = _DIRECTION_CODE[ch.direction]
+        _time_msg(sent_ns, rec.sent)
+        rec.sampled_delay = float(delay_s)
+        _time_msg(scheduled_ns, rec.scheduled_release)
+        _time_msg(actual_ns, rec.actual_release)
+        rec.dropped = bool(reason)
+        rec.reason = reason
+        rec.size = size
+        try:
+            with self._record_lock:
+                self._records.publish(rec)
+        except Exception as exc:  # noqa: BLE001 - shutting down
+            if self._running:
+                self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
+
+    # ------------------------------------------------------------ shutdown
+    def stop(self) -> None:
+        """Stop the release thread (pending packets are discarded)."""
+        with self._cond:
+            self._running = False
+            self._cond.notify_all()
+        self._thread.join(timeout=5.0)
+
+    @property
+    def pending(self) -> int:
+        with self._cond:
+            return len(self._queue)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv if args is None else args)
+    rclpy.init(args=argv)
+    node = Node(NODE_NAME, allow_undeclared_parameters=True, automatically_declare_parameters_from_overrides=True)
+    try:
+        config = relay_config_from_parameters(flat_parameters(node), params_file_dir(argv))
+    except (ValueError, TypeError, KeyError) as exc:
+        print(f"{NODE_NAME}: invalid configuration: {exc}", file=sys.stderr, flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+    relay = DelayRelay(node, config)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        relay.stop()
+        # The context is already shut down after a signal: no /rosout, plain stderr.
+        print(f"[{NODE_NAME}] stopping: {relay.released} released, {relay.dropped} dropped, "
+              f"{relay.pending} pending discarded", file=sys.stderr, flush=True)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,237 @@
+"""ROS 2 vehicle node: one pybullet quadrotor with its uplink input buffer.
+
+Usage::
+
+    ros2 run netuav_vehicle vehicle --ros-args -r __ns:=/uav1 -p uav_id:=1 --params-file scenario.yaml
+
+Every control period (a steady-clock timer at ``f_l = 1 / control_period``),
+at ROS time ``t``, in the in-process simulator's order:
+
+a. measure: publish ``/uav<i>/state`` and ``/uav<i>/ground_truth``
+   (netuav_msgs/UavState, stamp ``t``) and ``/uav<i>/pose``
+   (geometry_msgs/PoseStamped);
+b. control tick: the buffer picks ``u(t)`` from the sequences received so far;
+c. physics: ``physics_hz * control_period`` pybullet steps in one burst.
+
+``/uav<i>/control`` (netuav_msgs/ControlSequence) is validated on arrival
+(:func:`~netuav_vehicle.sequence_check.check_sequence`); rejected messages are
+dropped with a rate-limited warning and counted per reason.
+
+An invalid configuration prints one line ``vehicle: invalid configuration:
+...`` and exits with code 2 before any topic is created.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from array import array
+from collections import Counter
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from netuav_msgs.msg import ControlSequence, UavState
+
+from .parameters import VehicleConfig, vehicle_config_from_parameters
+from .quadrotor import QuadrotorWorld
+from .sequence_check import check_sequence
+from .vehicle_core import Measurement, VehicleCore
+
+__all__ = ["VehicleNode", "flat_parameters", "quaternion_from_rpy", "main"]
+
+NODE_NAME = "vehicle"
+FRAME_ID = "world"
+WARN_THROTTLE_S = 5.0
+
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+# Parameters rclpy declares on every node itself; not part of our configuration.
+_ROS_BUILTIN_PARAMETERS = frozenset({"start_type_description_service"})
+
+
+def flat_parameters(node: Node) -> dict[str, Any]:
+    """The node's parameters as a flat ``{dotted name: python value}`` dict.
+
+    rclpy's own parameters (``start_type_description_service``,
+    ``qos_overrides.*``) are left out; ``use_sim_time`` is kept.
+    """
+    out: dict[str, Any] = {}
+    for name, param in node.get_parameters_by_prefix("").items():
+        if name in _ROS_BUILTIN_PARAMETERS or name.startswith("qos_overrides."):
+            continue
+        value = param.value
+        if isinstance(value, array):
+            value = value.tolist()
+        elif isinstance(value, tuple):
+            value = list(value)
+        out[name] = value
+    return out
+
+
+def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """Unit quaternion ``(x, y, z, w)`` of ZYX roll/pitch/yaw (``R = Rz Ry Rx``)."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return (sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy)
+
+
+def _stamp(ns: int, stamp: Any) -> None:
+    stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
+
+
+class VehicleNode:
+    """Topics, timer, pybullet world and :class:`VehicleCore` of one UAV, on ``node``."""
+
+    def __init__(self, node: Node, config: VehicleConfig) -> None:
+        self.node = node
+        self.config = config
+        self._clock = node.get_clock()
+        self._log = node.get_logger()
+        i = config.uav_id
+        self.world = QuadrotorWorld(physics_hz=config.physics_hz)
+        quad = self.world.add_vehicle(config.params, config.initial_position)
+        self.core = VehicleCore(i, quad, config.control_period, config.planning_gain, config.altitude,
+                                config.expected_length)
+        self.substeps = max(1, int(round(config.physics_hz * config.control_period)))
+        self.rejected: Counter[str] = Counter()
+        self.stale = 0  # accepted by validation, discarded by the buffer (not newer)
+        self.errors: Counter[str] = Counter()
+        self._uplink_delay = 0.0
+        self._state_pub = node.create_publisher(UavState, f"/uav{i}/state", DATA_QOS)
+        self._truth_pub = node.create_publisher(UavState, f"/uav{i}/ground_truth", DATA_QOS)
+        self._pose_pub = node.create_publisher(PoseStamped, f"/uav{i}/pose", DATA_QOS)
+        node.create_subscription(ControlSequence, f"/uav{i}/control", self.on_sequence, DATA_QOS)
+        if node.get_namespace() not in ("/", f"/uav{i}"):
+            self._log.warning(f"namespace {node.get_namespace()} does not match uav_id {i}; "
+                              f"topics are /uav{i}/...")
+        self._timer = node.create_timer(config.control_period, self.tick,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._log.info(f"uav{i}: start {config.initial_position}, f_l {1.0 / config.control_period:g} Hz, "
+                       f"{self.substeps} physics steps per tick")
+
+    # ------------------------------------------------------------ control tick
+    def tick(self) -> None:
+        now_ns = self._clock.now().nanoseconds
+        t = now_ns * 1e-9
+        try:
+            m = self.core.measure(t)
+            self._publish_measurement(now_ns, m)
+        except ValueError as exc:
+            self._count_error("measure", exc)
+        try:
+            report = self.core.control_tick(t)
+            d = report.uplink_delay_s
+            self._uplink_delay = float(d) if math.isfinite(d) else 0.0
+        except ValueError as exc:
+            self._count_error("control_tick", exc)
+        try:
+            self.world.step(self.substeps)
+        except ValueError as exc:
+            self._count_error("physics", exc)
+
+    def _count_error(self, where: str, exc: Exception) -> None:
+        self.errors[where] += 1
+        self._log.error(f"{where} failed ({self.errors[where]} so far): {exc}",
+                        throttle_duration_sec=WARN_THROTTLE_S)
+
+    def _publish_measurement(self, now_ns: int, m: Measurement) -> None:
+        msg = UavState()
+        _stamp(now_ns, msg.header.stamp)
+        msg.header.frame_id = FRAME_ID
+        msg.uav_id = int(m.uav_id)
+        msg.seq = int(m.seq)
+        px, py, pz = (float(v) for v in m.position)
+        roll, pitch, yaw = (float(v) for v in m.attitude)
+        msg.position.x, msg.position.y, msg.position.z = px, py, pz
+        msg.attitude.x, msg.attitude.y, msg.attitude.z = roll, pitch, yaw
+        msg.velocity.x, msg.velocity.y, msg.velocity.z = (float(v) for v in m.velocity)
+        msg.applied_input = [float(m.applied_input[0]), float(m.applied_input[1])]
+        msg.buffer_index = int(m.buffer_index)
+        msg.uplink_delay = self._uplink_delay
+        msg.failsafe = bool(m.failsafe)
+        self._state_pub.publish(msg)
+        self._truth_pub.publish(msg)
+        pose = PoseStamped()
+        pose.header = msg.header
+        pose.pose.position = msg.position
+        q = pose.pose.orientation
+        q.x, q.y, q.z, q.w = quaternion_from_rpy(roll, pitch, yaw)
+        self._pose_pub.publish(pose)
+
+    # ------------------------------------------------------------ uplink
+    def on_sequence(self, msg: ControlSequence) -> None:
+        now_s = self._clock.now().nanoseconds * 1e-9
+        stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        problem = check_sequence(
+            uav_id=msg.uav_id, control_period=msg.control_period, inputs_x=msg.inputs_x, inputs_y=msg.inputs_y,
+            stamp_s=stamp_s, now_s=now_s, own_uav_id=self.config.uav_id, own_period=self.config.control_period,
+            expected_length=self.config.expected_length)
+        if problem is None:
+            try:
+                inputs = np.column_stack([np.asarray(msg.inputs_x, dtype=float),
+                                          np.asarray(msg.inputs_y, dtype=float)])
+                if not self.core.receive_sequence(stamp_s, inputs, int(msg.seq)):
+                    self.stale += 1
+                return
+            except ValueError as exc:
+                problem = ("invalid", str(exc))
+        reason, text = problem
+        self.rejected[reason] += 1
+        self._log.warning(f"rejected ControlSequence seq {msg.seq}: {text} "
+                          f"(rejected so far: {dict(self.rejected)})", throttle_duration_sec=WARN_THROTTLE_S)
+
+    # ------------------------------------------------------------ shutdown
+    def close(self) -> None:
+        self.node.destroy_timer(self._timer)
+        self.world.close()
+
+    def summary(self) -> str:
+        b = self.core.buffer
+        return (f"{self.core.tick_count} ticks, {b.accepted_count} sequences accepted, {self.stale} not newer, "
+                f"rejected {dict(self.rejected) or 0}, errors {dict(self.errors) or 0}")
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv if args is None else args)
+    rclpy.init(args=argv)
+    node = Node(NODE_NAME, allow_undeclared_parameters=True, automatically_declare_parameters_from_overrides=True)
+    try:
+        config = vehicle_config_from_parameters(flat_parameters(node))
+    except (ValueError, TypeError, KeyError) as exc:
+        print(f"{NODE_NAME}: invalid configuration: {exc}", file=sys.stderr, flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+    vehicle = VehicleNode(node, config)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        # The context is already shut down after a signal: no /rosout, plain stderr.
+        print(f"[{NODE_NAME}] stopping: {vehicle.summary()}", file=sys.stderr, flush=True)
+        vehicle.close()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Metrics and plots of a recorded graph run:
+#   scripts/evaluate.sh BAG [--out DIR] [--config SCENARIO]
+# Prints a results table (tracking error per UAV, realized vs configured
+# delays, MPC solve time) and writes summary.json and trajectories.png.
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
+netuav_prepare
+netuav_ros2_run netuav_sim evaluate_bag "$@"

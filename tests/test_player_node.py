@@ -1,0 +1,115 @@
+"""The player node in its own process: timing, remapping, topic filter, content."""
+
+from __future__ import annotations
+
+import statistics
+import subprocess
+import time
+
+from support.processes import ros2_run_command, ros_env
+
+N = 30
+PERIOD_NS = 100_000_000  # 10 Hz
+
+
+def _make_bag(bag):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    from netuav_bag.msg_definitions import message_definition, type_hash
+    from netuav_bag.rosbag2_mcap import Rosbag2McapWriter, offered_qos_yaml
+    from netuav_msgs.msg import UavState
+
+    t0 = 1_700_000_000_000_000_000
+    sent = []
+    with Rosbag2McapWriter(bag) as w:
+        for topic, type_name in (("/ground/uav1/state", "netuav_msgs/msg/UavState"),
+                                 ("/ground/uav2/state", "netuav_msgs/msg/UavState"),
+                                 ("/other/chatter", "std_msgs/msg/String")):
+            w.add_topic(topic, type_name, message_definition(type_name), type_hash(type_name),
+                        offered_qos_yaml("reliable", "volatile", depth=10))
+        for i in range(N):
+            msg = UavState(uav_id=1, seq=i, buffer_index=i % 7, failsafe=bool(i % 2))
+            msg.position.x = 0.5 * i
+            msg.applied_input = [0.1 * i, -0.2]
+            sent.append(msg)
+            t = t0 + i * PERIOD_NS
+            w.write("/ground/uav1/state", serialize_message(msg), t, t)
+            w.write("/ground/uav2/state", serialize_message(UavState(uav_id=2, seq=i)), t + 1000, t + 1000)
+            w.write("/other/chatter", serialize_message(String(data=f"x{i}")), t + 2000, t + 2000)
+    return sent
+
+
+def test_play_rate_remap_filter(tmp_path, ros_domain, processes, rclpy_context):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from netuav_msgs.msg import UavState
+
+    bag = tmp_path / "bag"
+    sent = _make_bag(bag)
+    node = rclpy.create_node("netuav_test_player_sub", context=rclpy_context)
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    got: list[tuple[float, UavState]] = []
+    others: list = []
+    node.create_subscription(UavState, "/replay/uav1/state", lambda m: got.append((time.monotonic(), m)), qos)
+    for topic in ("/ground/uav2/state", "/ground/uav1/state"):
+        node.create_subscription(UavState, topic, others.append, qos)
+    node.create_subscription(String, "/other/chatter", others.append, qos)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    log = tmp_path / "player.log"
+    args = [str(bag), "--rate", "2.0", "--topics", "/ground/uav1/state",
+            "--remap", "/ground/uav1/state:=/replay/uav1/state", "--wait-subscribers", "10"]
+    proc = processes.start(ros2_run_command("netuav_bag", "player", args), env=ros_env(ros_domain), log=log)
+    deadline = time.monotonic() + 60.0
+    while proc.poll() is None and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.01)
+    executor.shutdown()
+    node.destroy_node()
+    assert proc.poll() == 0, log.read_text()
+    assert len(got) == N, log.read_text()
+    msgs = [m for _t, m in got]
+    assert [m.seq for m in msgs] == list(range(N))
+    for a, b in zip(msgs, sent):
+        assert a == b
+    gaps = [b - a for (a, _), (b, _) in zip(got, got[1:])]
+    assert abs(statistics.median(gaps) - 0.05) < 0.02, gaps
+    total = got[-1][0] - got[0][0]
+    assert abs(total - (N - 1) * 0.05) < 0.15, total  # no drift
+    assert others == []
+
+
+def test_help_and_bad_bag(tmp_path, ros_domain):
+    env = ros_env(ros_domain)
+    res = subprocess.run(ros2_run_command("netuav_bag", "player", ["--help"]), env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and "--rate" in res.stdout and "--remap" in res.stdout
+    res = subprocess.run(ros2_run_command("netuav_bag", "player", [str(tmp_path / "missing")]), env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and "does not exist" in res.stderr
+
+
+def test_start_offset_and_sigint(tmp_path, ros_domain, processes):
+    import signal
+
+    bag = tmp_path / "bag"
+    _make_bag(bag)
+    log = tmp_path / "player.log"
+    # Skipping 2.5 s of a 2.9 s bag leaves 4 messages per topic; no subscribers: no wait.
+    proc = processes.start(ros2_run_command("netuav_bag", "player",
+                                            [str(bag), "--start-offset", "2.5", "--wait-subscribers", "0",
+                                             "--topics", "/ground/uav1/state"]),
+                           env=ros_env(ros_domain), log=log)
+    assert proc.wait(60) == 0, log.read_text()
+    assert "played 4 messages" in log.read_text()
+    proc = processes.start(ros2_run_command("netuav_bag", "player", [str(bag), "--loop", "--wait-subscribers", "0"]),
+                           env=ros_env(ros_domain), log=log)
+    time.sleep(3.0)
+    assert proc.poll() is None
+    assert processes.stop(proc, signal.SIGINT, timeout=10.0) == 0

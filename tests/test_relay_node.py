@@ -1,0 +1,249 @@
+"""The delay relay as a real process: bytes pass unchanged, delays follow the configured models."""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from pathlib import Path
+
+import pytest
+from support.processes import ros2_run_command, ros_env, wait_until
+
+DATA_QOS_DEPTH = 10
+
+
+def _scenario(tmp_path: Path, relay_body: str, name: str = "relay.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(
+        "/**:\n  ros__parameters:\n    n_uav: 1\n    control_period: 0.1\n    seed: 7\n"
+        "/delay_relay:\n  ros__parameters:\n" + relay_body)
+    return path
+
+
+def _start_relay(processes, ros_domain, tmp_path: Path, params: Path):
+    log = tmp_path / "relay.log"
+    cmd = ros2_run_command("netuav_netem", "delay_relay", ["--ros-args", "--params-file", str(params)])
+    return processes.start(cmd, env=ros_env(ros_domain), log=log), log
+
+
+def _seconds(t) -> float:
+    return t.sec + t.nanosec * 1e-9
+
+
+class _Harness:
+    """Test-side node: publishes on the relay's inputs, records its outputs."""
+
+    def __init__(self, context):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
+
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DATA_QOS_DEPTH,
+                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        rec_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE)
+        self.node = rclpy.create_node("relay_test", context=context)
+        self.clock = self.node.get_clock()
+        self.control_pub = self.node.create_publisher(ControlSequence, "/ground/uav1/control", qos)
+        self.state_pub = self.node.create_publisher(UavState, "/uav1/state", qos)
+        self.control_out: list[tuple[float, bytes]] = []
+        self.state_out: list[tuple[float, bytes]] = []
+        self.records: list = []
+        self.subs = [
+            self.node.create_subscription(ControlSequence, "/uav1/control",
+                                          lambda b: self.control_out.append((self.now(), b)), qos, raw=True),
+            self.node.create_subscription(UavState, "/ground/uav1/state",
+                                          lambda b: self.state_out.append((self.now(), b)), qos, raw=True),
+            self.node.create_subscription(DelayRecord, "/netem/records", self.records.append, rec_qos),
+        ]
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+
+    def now(self) -> float:
+        return self.clock.now().nanoseconds * 1e-9
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def wait_connected(self, proc, timeout: float = 20.0) -> bool:
+        def ready() -> bool:
+            self.executor.spin_once(timeout_sec=0.05)
+            return (self.control_pub.get_subscription_count() >= 1 and self.state_pub.get_subscription_count() >= 1
+                    and all(s.get_publisher_count() >= 1 for s in self.subs)) or proc.poll() is not None
+        return wait_until(ready, timeout, interval=0.0) and proc.poll() is None
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def _control(harness: _Harness, seq: int):
+    from netuav_msgs.msg import ControlSequence
+
+    msg = ControlSequence()
+    msg.header.stamp = harness.clock.now().to_msg()
+    msg.header.frame_id = "world"
+    msg.uav_id = 1
+    msg.seq = seq
+    msg.control_period = 0.1
+    msg.inputs_x = [0.01 * seq, -0.5, 1.0]
+    msg.inputs_y = [0.25, 0.5, -1.0]
+    msg.reference_x = [2.0] * 4
+    msg.reference_y = [-2.0] * 4
+    return msg
+
+
+def _state(harness: _Harness, seq: int):
+    from netuav_msgs.msg import UavState
+
+    msg = UavState()
+    msg.header.stamp = harness.clock.now().to_msg()
+    msg.header.frame_id = "world"
+    msg.uav_id = 1
+    msg.seq = seq
+    msg.position.x, msg.position.y, msg.position.z = 0.1 * seq, -0.2, 1.0
+    msg.applied_input = [0.5, -0.25]
+    msg.buffer_index = 3
+    msg.uplink_delay = 0.7
+    msg.failsafe = seq % 2 == 0
+    return msg
+
+
+def _send(harness: _Harness, count: int, rate_hz: float, control: bool = True, state: bool = True):
+    from rclpy.serialization import serialize_message
+
+    sent_control: dict[int, bytes] = {}
+    sent_state: dict[int, bytes] = {}
+    period = 1.0 / rate_hz
+    next_t = time.monotonic()
+    for k in range(count):
+        if control:
+            msg = _control(harness, k)
+            sent_control[k] = serialize_message(msg)
+            harness.control_pub.publish(msg)
+        if state:
+            msg = _state(harness, k)
+            sent_state[k] = serialize_message(msg)
+            harness.state_pub.publish(msg)
+        next_t += period
+        harness.spin_for(max(0.0, next_t - time.monotonic()))
+    return sent_control, sent_state
+
+
+def _realized(received: list[tuple[float, bytes]], msg_type) -> dict[int, tuple[float, bytes]]:
+    """seq -> (receive time - header stamp, bytes)."""
+    from rclpy.serialization import deserialize_message
+
+    out = {}
+    for t, data in received:
+        msg = deserialize_message(data, msg_type)
+        out[msg.seq] = (t - _seconds(msg.header.stamp), data)
+    return out
+
+
+def test_relay_delays_and_records(tmp_path, ros_domain, processes, rclpy_context):
+    from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
+
+    params = _scenario(tmp_path, (
+        "    uplink:\n      delay: {type: constant, value: 0.3}\n"
+        "    downlink:\n      delay: {type: gaussian, mean: 0.5, variance: 0.01}\n"))
+    proc, log = _start_relay(processes, ros_domain, tmp_path, params)
+    harness = _Harness(rclpy_context)
+    try:
+        assert harness.wait_connected(proc), f"relay not connected (exit {proc.poll()}):\n{log.read_text()}"
+        n = 60
+        sent_control, sent_state = _send(harness, n, rate_hz=20.0)
+        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.control_out) >= n
+                          and len(harness.state_out) >= n and len(harness.records) >= 2 * n, 10.0), \
+            f"got {len(harness.control_out)} control, {len(harness.state_out)} state, {len(harness.records)} records"
+        harness.spin_for(0.3)  # nothing extra may arrive
+    finally:
+        harness.close()
+    assert proc.poll() is None, log.read_text()
+
+    control = _realized(harness.control_out, ControlSequence)
+    state = _realized(harness.state_out, UavState)
+    assert sorted(control) == list(range(n)) and len(harness.control_out) == n
+    assert sorted(state) == list(range(n)) and len(harness.state_out) == n
+    # The bytes arrive unchanged.
+    for k in range(n):
+        assert control[k][1] == sent_control[k], (k, control[k][1].hex(), sent_control[k].hex())
+    assert all(state[k][1] == sent_state[k] for k in range(n))
+
+    up = [control[k][0] for k in range(n)]
+    down = [state[k][0] for k in range(n)]
+    assert abs(statistics.median(up) - 0.3) < 0.05, up
+    assert min(up) >= 0.3 - 0.005  # never released early (5 ms covers the clock read order)
+    mean, std = 0.5, 0.1
+    assert abs(statistics.fmean(down) - mean) < 5 * std / math.sqrt(n) + 0.010, down
+    assert 0.03 < statistics.stdev(down) < 0.2
+
+    # One record per packet, consistent with itself.
+    records = harness.records
+    assert len(records) == 2 * n
+    up_rec = [r for r in records if r.direction == DelayRecord.DIRECTION_UPLINK]
+    down_rec = [r for r in records if r.direction == DelayRecord.DIRECTION_DOWNLINK]
+    assert sorted(r.seq for r in up_rec) == list(range(n))
+    assert sorted(r.seq for r in down_rec) == list(range(n))
+    assert {(r.topic, r.output_topic, r.uav_id) for r in up_rec} == {("/ground/uav1/control", "/uav1/control", 1)}
+    assert {(r.topic, r.output_topic, r.uav_id) for r in down_rec} == {("/uav1/state", "/ground/uav1/state", 1)}
+    lateness = []
+    for r in records:
+        assert not r.dropped and r.reason == ""
+        assert _seconds(r.scheduled_release) - _seconds(r.sent) == pytest.approx(r.sampled_delay, abs=2e-9)
+        lateness.append(_seconds(r.actual_release) - _seconds(r.scheduled_release))
+    assert all(r.sampled_delay == pytest.approx(0.3) for r in up_rec)
+    assert {r.size for r in up_rec} == {len(b) for b in sent_control.values()}
+    lateness.sort()
+    assert lateness[0] >= 0.0
+    p50, p99 = lateness[len(lateness) // 2], lateness[int(0.99 * (len(lateness) - 1))]
+    print(f"release lateness p50 {p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms")
+    assert p50 < 0.005 and p99 < 0.05  # loose here; the benchmark measures the tight target
+    # The realized delay agrees with the relay's own sample (DDS hops add ~ms).
+    by_seq = {r.seq: r.sampled_delay for r in down_rec}
+    assert all(abs(state[k][0] - by_seq[k]) < 0.05 for k in range(n))
+
+
+def test_relay_loss_is_recorded(tmp_path, ros_domain, processes, rclpy_context):
+    from netuav_msgs.msg import ControlSequence, DelayRecord
+
+    params = _scenario(tmp_path, (
+        "    uplink:\n      delay: {type: constant, value: 0.05}\n      loss: {type: bernoulli, p: 0.5}\n"
+        "    downlink:\n      delay: {type: constant, value: 0.0}\n"))
+    proc, log = _start_relay(processes, ros_domain, tmp_path, params)
+    harness = _Harness(rclpy_context)
+    n = 80
+    try:
+        assert harness.wait_connected(proc), f"relay not connected (exit {proc.poll()}):\n{log.read_text()}"
+        _send(harness, n, rate_hz=20.0, state=False)
+        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= n, 10.0), \
+            f"{len(harness.records)} records"
+        harness.spin_for(0.3)
+    finally:
+        harness.close()
+    records = [r for r in harness.records if r.direction == DelayRecord.DIRECTION_UPLINK]
+    assert len(records) == n
+    dropped = [r for r in records if r.dropped]
+    assert all(r.reason == "loss" for r in dropped)
+    assert all(r.actual_release.sec == 0 and r.actual_release.nanosec == 0 for r in dropped)
+    # Binomial(80, 0.5): std 4.5; +-5 std.
+    assert 17 <= len(dropped) <= 63, len(dropped)
+    delivered = {r.seq for r in records if not r.dropped}
+    received = set(_realized(harness.control_out, ControlSequence))
+    assert received == delivered
+
+
+def test_relay_rejects_bad_configuration(tmp_path, ros_domain, processes):
+    params = _scenario(tmp_path, (
+        "    uplink:\n      delay: {type: constant, value: 0.3}\n"
+        "    downlink:\n      delay: {type: gaussian, mean: 0.5, std: -0.1}\n"))
+    proc, log = _start_relay(processes, ros_domain, tmp_path, params)
+    assert wait_until(lambda: proc.poll() is not None, 10.0), "relay did not exit on a bad configuration"
+    text = log.read_text()
+    assert proc.returncode == 2, text
+    lines = [line for line in text.splitlines() if "invalid configuration" in line]
+    assert len(lines) == 1 and "std" in lines[0] and "downlink" in lines[0], text
