@@ -101,13 +101,13 @@ def test_start_offset_and_sigint(tmp_path, ros_domain, processes):
     bag = tmp_path / "bag"
     _make_bag(bag)
     log = tmp_path / "player.log"
-    # Skipping 2.5 s of a 2.9 s bag leaves 4 messages per topic; no subscribers: no wait.
+    # Skipping 2.45 s of a 2.9 s bag leaves 5 messages per topic; no subscribers: no wait.
     proc = processes.start(ros2_run_command("netuav_bag", "player",
-                                            [str(bag), "--start-offset", "2.5", "--wait-subscribers", "0",
+                                            [str(bag), "--start-offset", "2.45", "--wait-subscribers", "0",
                                              "--topics", "/ground/uav1/state"]),
                            env=ros_env(ros_domain), log=log)
     assert proc.wait(60) == 0, log.read_text()
-    assert "played 4 messages" in log.read_text()
+    assert "played 5 messages" in log.read_text()
     proc = processes.start(ros2_run_command("netuav_bag", "player", [str(bag), "--loop", "--wait-subscribers", "0"]),
                            env=ros_env(ros_domain), log=log)
     time.sleep(3.0)

@@ -233,7 +233,9 @@ class Recorder:
         qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
             depth=choice.depth,
-            reliability=ReliabilityPolicy.RELIABLE if choice.reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT,
+            reliability=ReliabilityPolicy.RELIABLE
+            if choice.reliability == "reliable"
+            else ReliabilityPolicy.BEST_EFFORT,
             durability=DurabilityPolicy.TRANSIENT_LOCAL
             if choice.durability == "transient_local"
             else DurabilityPolicy.VOLATILE,

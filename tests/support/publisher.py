@@ -10,7 +10,9 @@ until SIGINT/SIGTERM.
 --wait-subscriber: before the first message, wait (up to TIMEOUT_S, default
 20 s) until a subscriber matched, then 0.3 s more; exit code 3 on timeout.  After the last
 message it then waits (up to 5 s) until every subscriber acknowledged it.
-A field value "$seq" is replaced by the message's index (0, 1, ...).
+A field value "$seq" is replaced by the message's index (0, 1, ...), and
+"$now" by the node clock's time (a builtin_interfaces/Time), e.g.
+'{"header.stamp": "$now"}'.
 """
 
 from __future__ import annotations
@@ -69,7 +71,8 @@ def main() -> int:
             time.sleep(0.3)
         while count == 0 or sent < count:
             msg = msg_type()
-            fill(msg, {k: (sent if v == "$seq" else v) for k, v in fields.items()})
+            now = node.get_clock().now().to_msg()
+            fill(msg, {k: (sent if v == "$seq" else now if v == "$now" else v) for k, v in fields.items()})
             pub.publish(msg)
             sent += 1
             time.sleep(1.0 / rate)
