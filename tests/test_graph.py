@@ -9,7 +9,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 from support.processes import REPO, ros_env
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"

@@ -33,8 +33,9 @@ def test_bad_configuration_stops_with_a_clear_message(override, named, ros_domai
 
 def test_plans_once_every_uav_was_observed(ros_domain, processes, rclpy_context):
     import rclpy
-    from netuav_msgs.msg import ControlSequence, GroundDiagnostics
     from rclpy.executors import SingleThreadedExecutor
+
+    from netuav_msgs.msg import ControlSequence, GroundDiagnostics
 
     processes.start(ros2_run_command("netuav_ground", "ground_station",
                                      ["--ros-args", "--params-file", str(STEP),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import signal
 import statistics
 import time
 from pathlib import Path
@@ -173,6 +174,8 @@ def test_relay_delays_and_records(tmp_path, ros_domain, processes, rclpy_context
     finally:
         harness.close()
     assert proc.poll() is None, log.read_text()
+    assert processes.stop(proc, signal.SIGTERM) == 0, log.read_text()
+    assert "stopping: 120 released, 0 dropped" in log.read_text()
 
     control = _realized(harness.control_out, ControlSequence)
     state = _realized(harness.state_out, UavState)

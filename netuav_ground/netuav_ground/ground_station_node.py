@@ -21,10 +21,11 @@ import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
-from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 
 from .ground_core import GroundStationCore
 from .parameters import ground_config_from_parameters
@@ -85,7 +86,8 @@ class GroundStationNode(Node):
         self.create_timer(self.config.control_period, self._on_tick)
         self.get_logger().info(
             f"ground station: {n} UAVs, compensation {self.config.compensation}, "
-            f"Np={self.config.mpc.horizon} Nu={self.config.mpc.control_horizon}, f_l={1 / self.config.control_period:g} Hz")
+            f"Np={self.config.mpc.horizon} Nu={self.config.mpc.control_horizon}, "
+            f"f_l={1 / self.config.control_period:g} Hz")
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9

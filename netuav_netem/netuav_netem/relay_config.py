@@ -49,6 +49,7 @@ def nest_parameters(flat: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _schedule_segments(delay: dict[str, Any], where: str) -> dict[str, Any]:
+    delay.pop("type", None)
     starts = list(delay.pop("start", []))
     stds = delay.pop("std", None)
     variances = delay.pop("variance", None)

@@ -63,6 +63,7 @@ RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability
 # Longest single wait of the release thread, s: bounds the effect of a jump of
 # the ROS clock (e.g. sim time) on a pending release; not a polling period.
 _MAX_WAIT_S = 0.5
+_GIL_SWITCH_INTERVAL_S = 0.0002
 
 
 # Parameters rclpy declares on every node itself; not part of our configuration.
@@ -196,6 +197,9 @@ class DelayRelay:
                     break
                 else:
                     return
+            # Publish every due packet first, then their records, so a batch
+            # is not delayed by the bookkeeping.
+            released: list[tuple[_Packet, int]] = []
             for packet in due:
                 try:
                     packet.channel.publisher.publish(packet.data)
@@ -204,8 +208,9 @@ class DelayRelay:
                         return
                     self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
                     continue
-                actual_ns = self._clock.now().nanoseconds
-                self.released += 1
+                released.append((packet, self._clock.now().nanoseconds))
+            self.released += len(released)
+            for packet, actual_ns in released:
                 self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s,
                                      packet.scheduled_ns, actual_ns, len(packet.data), "")
 
@@ -248,6 +253,9 @@ class DelayRelay:
 
 def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
+    # Hand the GIL over quickly, so the release thread is not held up by the
+    # executor thread for the default 5 ms switch interval.
+    sys.setswitchinterval(_GIL_SWITCH_INTERVAL_S)
     rclpy.init(args=argv)
     node = Node(NODE_NAME, allow_undeclared_parameters=True, automatically_declare_parameters_from_overrides=True)
     try:

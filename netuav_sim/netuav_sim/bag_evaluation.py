@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from netuav_bag.rosbag2_mcap import Rosbag2McapReader
 
 from .scenario import Scenario
@@ -162,7 +163,7 @@ def plot(run: BagRun, path: Path) -> None:
         if uav in run.reference:
             err = tracking_error(truth, run.reference[uav])
             ax_err.plot(truth[-len(err):, 0] - truth[0, 0], err, label=f"UAV {uav}")
-    for uav, ref in sorted(run.reference.items())[:1]:
+    for _uav, ref in sorted(run.reference.items())[:1]:
         ax_xy.plot(ref[:, 1], ref[:, 2], "k*", markersize=10, label="reference")
     ax_xy.set(xlabel="x [m]", ylabel="y [m]", title="trajectories (world frame)")
     ax_xy.axis("equal")

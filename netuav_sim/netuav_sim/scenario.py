@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
 from netuav_netem.relay_config import nest_parameters
 
 __all__ = ["Scenario", "flatten_parameters", "SIMULATION_DEFAULTS", "SHARED_KEYS"]

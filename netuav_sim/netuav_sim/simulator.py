@@ -30,6 +30,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.parameters import ground_config_from_parameters
 from netuav_netem.relay_config import relay_config_from_parameters

@@ -1,0 +1,42 @@
+# One point of the paper's uplink sweep (Fig. 1): step to (2, -2), no
+# downlink delay, uplink N(1.0, 0.2) (mean, VARIANCE). Edit the mean for the
+# other points (0, 0.5, 1.5 s).
+/**:
+  ros__parameters:
+    n_uav: 2
+    control_period: 0.1
+    planning_gain: 0.05
+    seed: 1
+/ground_station:
+  ros__parameters:
+    compensation: none
+    mpc:
+      horizon: 20
+      control_horizon: 20
+      q_weight: 2.0
+      r_weight: 10.0
+      state_bound: 10.0
+      input_bound: 1.0
+    learner:
+      c: 10.0
+      length_scale: 1.0
+      budget: 3000
+      episode_length: 20.0
+    reference:
+      type: step
+      target: [2.0, -2.0]
+/**/vehicle:
+  ros__parameters:
+    profiles: [crazyflie_agile, crazyflie_sluggish]
+    initial_positions: [0.0, 0.0, 0.0, 0.0]
+    altitude: 1.0
+/delay_relay:
+  ros__parameters:
+    uplink:
+      delay: {type: gaussian, mean: 1.0, variance: 0.2}
+    downlink:
+      delay: {type: constant, value: 0.0}
+/simulation:
+  ros__parameters:
+    duration: 60.0
+    episodes: 1

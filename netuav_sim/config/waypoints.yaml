@@ -1,0 +1,43 @@
+# Waypoint scenario (paper Fig. 2): the two UAVs track a list of waypoints
+# in a finite time; downlink N(2.5, 0.2), uplink N(0.7, 0.2), mean and
+# VARIANCE as the paper writes them. Compare --mode linear with online.
+/**:
+  ros__parameters:
+    n_uav: 2
+    control_period: 0.1
+    planning_gain: 0.05
+    seed: 1
+/ground_station:
+  ros__parameters:
+    compensation: online
+    mpc:
+      horizon: 20
+      control_horizon: 20
+      q_weight: 2.0
+      r_weight: 10.0
+      state_bound: 10.0
+      input_bound: 1.0
+    learner:
+      c: 10.0
+      length_scale: 1.0
+      budget: 3000
+      episode_length: 20.0
+    reference:
+      type: waypoints
+      times: [0.0, 15.0, 30.0, 45.0]
+      points: [2.0, -2.0, 4.0, 0.0, 2.0, 2.0, 0.0, 0.0]
+/**/vehicle:
+  ros__parameters:
+    profiles: [crazyflie_agile, crazyflie_sluggish]
+    initial_positions: [0.0, 0.0, 0.0, 0.0]
+    altitude: 1.0
+/delay_relay:
+  ros__parameters:
+    uplink:
+      delay: {type: gaussian, mean: 0.7, variance: 0.2}
+    downlink:
+      delay: {type: gaussian, mean: 2.5, variance: 0.2}
+/simulation:
+  ros__parameters:
+    duration: 60.0
+    episodes: 1
