@@ -22,6 +22,7 @@ configuration: ...`` and exits with code 2 before any topic is created.
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
 from array import array
@@ -169,14 +170,20 @@ class DelayRelay:
             self._publish_record(ch, seq, sent_ns, transit.delay_s, sent_ns + round(transit.delay_s * 1e9), 0,
                                  len(data), transit.reason)
             return
-        packet = _Packet(ch, bytes(data), seq, sent_ns, transit.delay_s)
+        packet = _Packet(ch, data, seq, sent_ns, transit.delay_s)
         packet.scheduled_ns = sent_ns + round(transit.delay_s * 1e9)
         release_s = packet.scheduled_ns * 1e-9
         with self._cond:
             head = self._queue.next_release_time()
-            self._queue.push(release_s, packet)
-            if head is None or release_s < head:
-                self._cond.notify()
+            # Zero delay with nothing else due: release right here, sparing
+            # the hand-over to the release thread (pass-through throughput).
+            direct = packet.scheduled_ns <= sent_ns and (head is None or head > release_s)
+            if not direct:
+                self._queue.push(release_s, packet)
+                if head is None or release_s < head:
+                    self._cond.notify()
+        if direct:
+            self._release([packet])
 
     # ------------------------------------------------------------ release
     def _release_loop(self) -> None:
@@ -197,22 +204,25 @@ class DelayRelay:
                     break
                 else:
                     return
-            # Publish every due packet first, then their records, so a batch
-            # is not delayed by the bookkeeping.
-            released: list[tuple[_Packet, int]] = []
-            for packet in due:
-                try:
-                    packet.channel.publisher.publish(packet.data)
-                except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
-                    if not self._running:
-                        return
+            self._release(due)
+
+    def _release(self, due: list[_Packet]) -> None:
+        # Publish every due packet first, then their records, so a batch is
+        # not delayed by the bookkeeping.
+        released: list[tuple[_Packet, int]] = []
+        for packet in due:
+            try:
+                packet.channel.publisher.publish(packet.data)
+            except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
+                if self._running:
                     self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
-                    continue
-                released.append((packet, self._clock.now().nanoseconds))
+                continue
+            released.append((packet, self._clock.now().nanoseconds))
+        with self._record_lock:
             self.released += len(released)
-            for packet, actual_ns in released:
-                self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s,
-                                     packet.scheduled_ns, actual_ns, len(packet.data), "")
+        for packet, actual_ns in released:
+            self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s,
+                                 packet.scheduled_ns, actual_ns, len(packet.data), "")
 
     def _publish_record(self, ch: _Channel, seq: int, sent_ns: int, delay_s: float, scheduled_ns: int,
                         actual_ns: int, size: int, reason: str) -> None:
@@ -231,8 +241,7 @@ class DelayRelay:
         rec.reason = reason
         rec.size = size
         try:
-            with self._record_lock:
-                self._records.publish(rec)
+            self._records.publish(rec)
         except Exception as exc:  # noqa: BLE001 - shutting down
             if self._running:
                 self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
@@ -251,6 +260,21 @@ class DelayRelay:
             return len(self._queue)
 
 
+def _make_executor() -> Any:
+    """rclpy's EventsExecutor (several times cheaper per message) if available, else SingleThreadedExecutor.
+
+    ``NETUAV_RELAY_EXECUTOR=single`` forces the SingleThreadedExecutor.
+    """
+    if os.environ.get("NETUAV_RELAY_EXECUTOR", "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
 def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
     # Hand the GIL over quickly, so the release thread is not held up by the
@@ -266,7 +290,7 @@ def main(args: Sequence[str] | None = None) -> int:
         rclpy.try_shutdown()
         return 2
     relay = DelayRelay(node, config)
-    executor = SingleThreadedExecutor()
+    executor = _make_executor()
     executor.add_node(node)
     try:
         executor.spin()
