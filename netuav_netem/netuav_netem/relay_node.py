@@ -22,7 +22,6 @@ configuration: ...`` and exits with code 2 before any topic is created.
 
 from __future__ import annotations
 
-import os
 import sys
 import threading
 from array import array
@@ -115,6 +114,15 @@ class _Channel:
     link: LinkModel
     publisher: Any = None
     next_seq: int = 0
+    record: Any = None  # DelayRecord template with this channel's constant fields
+
+    def __post_init__(self) -> None:
+        rec = DelayRecord()
+        rec.topic = self.topic
+        rec.output_topic = self.output_topic
+        rec.uav_id = self.uav_id
+        rec.direction = _DIRECTION_CODE[self.direction]
+        self.record = rec
 
 
 @dataclass(eq=False)
@@ -138,6 +146,7 @@ class DelayRelay:
         self._queue: ReleaseScheduler[_Packet] = ReleaseScheduler()
         self._running = True
         self._record_lock = threading.Lock()
+        self._count_lock = threading.Lock()
         self.released = 0
         self.dropped = 0
         self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, RECORDS_QOS)
@@ -218,7 +227,7 @@ class DelayRelay:
                     self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
                 continue
             released.append((packet, self._clock.now().nanoseconds))
-        with self._record_lock:
+        with self._count_lock:
             self.released += len(released)
         for packet, actual_ns in released:
             self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s,
@@ -226,25 +235,24 @@ class DelayRelay:
 
     def _publish_record(self, ch: _Channel, seq: int, sent_ns: int, delay_s: float, scheduled_ns: int,
                         actual_ns: int, size: int, reason: str) -> None:
-        rec = DelayRecord()
-        _time_msg(self._clock.now().nanoseconds, rec.header.stamp)
-        rec.topic = ch.topic
-        rec.output_topic = ch.output_topic
-        rec.uav_id = ch.uav_id
-        rec.seq = seq
-        rec.direction = _DIRECTION_CODE[ch.direction]
-        _time_msg(sent_ns, rec.sent)
-        rec.sampled_delay = float(delay_s)
-        _time_msg(scheduled_ns, rec.scheduled_release)
-        _time_msg(actual_ns, rec.actual_release)
-        rec.dropped = bool(reason)
-        rec.reason = reason
-        rec.size = size
-        try:
-            self._records.publish(rec)
-        except Exception as exc:  # noqa: BLE001 - shutting down
-            if self._running:
-                self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
+        # One message per channel, refilled: building a DelayRecord from
+        # scratch costs three times as much as publishing it.
+        with self._record_lock:
+            rec = ch.record
+            _time_msg(self._clock.now().nanoseconds, rec.header.stamp)
+            rec.seq = seq
+            _time_msg(sent_ns, rec.sent)
+            rec.sampled_delay = float(delay_s)
+            _time_msg(scheduled_ns, rec.scheduled_release)
+            _time_msg(actual_ns, rec.actual_release)
+            rec.dropped = bool(reason)
+            rec.reason = reason
+            rec.size = size
+            try:
+                self._records.publish(rec)
+            except Exception as exc:  # noqa: BLE001 - shutting down
+                if self._running:
+                    self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
 
     # ------------------------------------------------------------ shutdown
     def stop(self) -> None:
@@ -258,21 +266,6 @@ class DelayRelay:
     def pending(self) -> int:
         with self._cond:
             return len(self._queue)
-
-
-def _make_executor() -> Any:
-    """rclpy's EventsExecutor (several times cheaper per message) if available, else SingleThreadedExecutor.
-
-    ``NETUAV_RELAY_EXECUTOR=single`` forces the SingleThreadedExecutor.
-    """
-    if os.environ.get("NETUAV_RELAY_EXECUTOR", "events") != "single":
-        try:
-            from rclpy.experimental import EventsExecutor
-        except ImportError:
-            pass
-        else:
-            return EventsExecutor()
-    return SingleThreadedExecutor()
 
 
 def main(args: Sequence[str] | None = None) -> int:
@@ -290,7 +283,7 @@ def main(args: Sequence[str] | None = None) -> int:
         rclpy.try_shutdown()
         return 2
     relay = DelayRelay(node, config)
-    executor = _make_executor()
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         executor.spin()
