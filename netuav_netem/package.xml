@@ -7,6 +7,7 @@
   <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>netuav_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>netuav_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -1,12 +1,12 @@
 # colcon defaults for this workspace; scripts/lib/common.sh points
 # COLCON_DEFAULTS_FILE here. The packages live at the repository root.
 build:
-  base-paths: ["../netuav_msgs", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim"]
+  base-paths: ["../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim"]
   build-base: build
   install-base: install
   cmake-args: ["-DBUILD_TESTING=ON", "-DCMAKE_BUILD_TYPE=Release"]
 test:
-  base-paths: ["../netuav_msgs", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim"]
+  base-paths: ["../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim"]
   build-base: build
   install-base: install
   return-code-on-test-failure: true

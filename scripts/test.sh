@@ -14,7 +14,7 @@ netuav_log "ruff"
 ruff check --quiet --output-format concise . || { netuav_error "ruff found problems"; status=1; }
 
 netuav_log "mypy (ROS-free core modules)"
-mapfile -t core_modules < <(find netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
+mapfile -t core_modules < <(find netuav_common/netuav_common netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
     netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim -name '*.py' -not -name '*_node.py' | sort)
 mypy "${core_modules[@]}" || { netuav_error "mypy found problems"; status=1; }
 

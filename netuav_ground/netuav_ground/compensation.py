@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from netuav_common.timing import delay_steps
+
 from .lssvr import LSSVR, OnlineLSSVR
 from .planning_model import PlanningModel
 
@@ -34,7 +36,6 @@ ESTIMATOR_MODES = ("none", "linear", "batch", "online")
 
 # Absorbs binary representation error so exact half steps round up
 # (0.15 / 0.1 evaluates to 1.4999999999999998 in floating point).
-_HALF_STEP_TOL = 1e-9
 
 
 def _finite_vector(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
@@ -44,31 +45,6 @@ def _finite_vector(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
     if not np.isfinite(arr).all():
         raise ValueError(f"{name} must contain only finite values")
     return arr
-
-
-def delay_steps(delay_s: float, control_period: float) -> int:
-    """Delay in whole control steps, rounded to the nearest integer.
-
-    Uses ``floor(delay_s / control_period + 0.5)`` (halves round up, unlike
-    Python's banker's ``round``), with a 1e-9-step tolerance so that delays
-    that are exact half steps in decimal (e.g. 0.15 s at 0.1 s) round up.
-
-    Parameters
-    ----------
-    delay_s : float
-        Delay in seconds, finite and >= 0.
-    control_period : float
-        Control period in seconds, finite and > 0.
-
-    Returns
-    -------
-    int
-    """
-    if not math.isfinite(control_period) or control_period <= 0:
-        raise ValueError(f"control_period must be a finite number > 0, got {control_period!r}")
-    if not math.isfinite(delay_s) or delay_s < 0:
-        raise ValueError(f"delay_s must be a finite number >= 0, got {delay_s!r}")
-    return int(math.floor(delay_s / control_period + 0.5 + _HALF_STEP_TOL))
 
 
 def linear_compensation(

@@ -25,6 +25,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 
 from .ground_core import GroundStationCore
@@ -48,22 +49,13 @@ def _seconds(stamp: Time) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-# Parameters every rclpy node declares itself; they are not scenario settings.
-ROS_BUILTIN_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
-
-
-def collect_parameters(node: Node) -> dict:
-    """Every parameter given to the node, flat (dotted names), as plain values."""
-    return {name: param.value for name, param in node._parameters.items() if name not in ROS_BUILTIN_PARAMETERS}
-
-
 class GroundStationNode(Node):
     """The ground station; configuration errors raise ValueError before any pub/sub exists."""
 
     def __init__(self) -> None:
         super().__init__("ground_station", allow_undeclared_parameters=True,
                          automatically_declare_parameters_from_overrides=True)
-        self.config, self.settings = ground_config_from_parameters(collect_parameters(self))
+        self.config, self.settings = ground_config_from_parameters(flat_parameters(self))
         self.core = GroundStationCore(self.config)
         n = self.config.n_uav
         self.rejected: Counter[str] = Counter()

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import sys
 import threading
-from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
 from .link import LinkModel
@@ -64,29 +64,6 @@ RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability
 # the ROS clock (e.g. sim time) on a pending release; not a polling period.
 _MAX_WAIT_S = 0.5
 _GIL_SWITCH_INTERVAL_S = 0.0002
-
-
-# Parameters rclpy declares on every node itself; not part of our configuration.
-_ROS_BUILTIN_PARAMETERS = frozenset({"start_type_description_service"})
-
-
-def flat_parameters(node: Node) -> dict[str, Any]:
-    """The node's parameters as a flat ``{dotted name: python value}`` dict.
-
-    rclpy's own parameters (``start_type_description_service``,
-    ``qos_overrides.*``) are left out; ``use_sim_time`` is kept.
-    """
-    out: dict[str, Any] = {}
-    for name, param in node.get_parameters_by_prefix("").items():
-        if name in _ROS_BUILTIN_PARAMETERS or name.startswith("qos_overrides."):
-            continue
-        value = param.value
-        if isinstance(value, array):
-            value = value.tolist()
-        elif isinstance(value, tuple):
-            value = list(value)
-        out[name] = value
-    return out
 
 
 def params_file_dir(argv: Sequence[str]) -> Path | None:

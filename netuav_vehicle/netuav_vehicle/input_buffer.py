@@ -33,15 +33,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from netuav_common.timing import ROUNDING_TOLERANCE, delay_steps
+
 __all__ = [
     "ROUNDING_TOLERANCE",
     "delay_steps",
     "BufferOutput",
     "InputBuffer",
 ]
-
-#: Tolerance [control periods] added before flooring in :func:`delay_steps`.
-ROUNDING_TOLERANCE = 1e-6
 
 
 def _require_finite(name: str, value: float) -> float:
@@ -59,46 +58,6 @@ def _require_period(control_period: float) -> float:
     if period <= 0.0:
         raise ValueError(f"control_period must be > 0 s, got {control_period!r}")
     return period
-
-
-def delay_steps(delay_s: float, control_period: float) -> int:
-    """Nearest whole number of control periods in a delay (halves round up).
-
-    Computes ``floor(delay_s / control_period + 0.5 + ROUNDING_TOLERANCE)``;
-    unlike Python's ``round`` there is no round-half-to-even, and exact
-    half-step delays round up despite binary floating point.
-
-    Parameters
-    ----------
-    delay_s : float
-        Delay [s], finite and >= 0.
-    control_period : float
-        Control period ``1 / f_l`` [s], finite and > 0.
-
-    Returns
-    -------
-    int
-        Number of periods, >= 0.
-
-    Raises
-    ------
-    ValueError
-        If ``delay_s`` is negative or not finite, or ``control_period`` is not
-        a finite positive number.
-
-    Examples
-    --------
-    >>> delay_steps(0.15, 0.1), delay_steps(0.149, 0.1), delay_steps(0.05, 0.1)
-    (2, 1, 1)
-    """
-    period = _require_period(control_period)
-    delay = _require_finite("delay_s", delay_s)
-    if delay < 0.0:
-        raise ValueError(f"delay_s must be >= 0 s, got {delay_s!r}")
-    ratio = delay / period
-    if not math.isfinite(ratio):
-        raise ValueError(f"delay_s / control_period overflows: {delay_s!r} / {control_period!r}")
-    return int(math.floor(ratio + 0.5 + ROUNDING_TOLERANCE))
 
 
 @dataclass

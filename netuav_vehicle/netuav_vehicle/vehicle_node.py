@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 import sys
-from array import array
 from collections import Counter
 from collections.abc import Sequence
 from typing import Any
@@ -38,6 +37,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, UavState
 
 from .parameters import VehicleConfig, vehicle_config_from_parameters
@@ -53,29 +53,6 @@ WARN_THROTTLE_S = 5.0
 
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
-
-
-# Parameters rclpy declares on every node itself; not part of our configuration.
-_ROS_BUILTIN_PARAMETERS = frozenset({"start_type_description_service"})
-
-
-def flat_parameters(node: Node) -> dict[str, Any]:
-    """The node's parameters as a flat ``{dotted name: python value}`` dict.
-
-    rclpy's own parameters (``start_type_description_service``,
-    ``qos_overrides.*``) are left out; ``use_sim_time`` is kept.
-    """
-    out: dict[str, Any] = {}
-    for name, param in node.get_parameters_by_prefix("").items():
-        if name in _ROS_BUILTIN_PARAMETERS or name.startswith("qos_overrides."):
-            continue
-        value = param.value
-        if isinstance(value, array):
-            value = value.tolist()
-        elif isinstance(value, tuple):
-            value = list(value)
-        out[name] = value
-    return out
 
 
 def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:

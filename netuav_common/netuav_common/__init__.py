@@ -1,0 +1,1 @@
+"""netuav_common: helpers more than one netuav package needs (ROS-free)."""
