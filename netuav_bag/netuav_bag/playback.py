@@ -146,6 +146,12 @@ class Pacer:
             raise RuntimeError("Pacer.begin() was not called")
         return self._start + (int(log_ns) - self._base_ns) / 1e9 / self.rate
 
+    def bag_time_ns(self) -> int:
+        """The bag time now (inverse of :meth:`due`): what a /clock publisher sends."""
+        if self._start is None:
+            raise RuntimeError("Pacer.begin() was not called")
+        return self._base_ns + int((self._clock() - self._start) * self.rate * 1e9)
+
     def wait_until_due(self, log_ns: int, stop: Callable[[], bool] = lambda: False) -> bool:
         """Sleep until ``log_ns`` is due; False when ``stop()`` became true first."""
         target = self.due(log_ns)

@@ -19,6 +19,11 @@ Usage::
 * ``--wait-subscribers T`` (default 2.0): before starting, wait up to T s
   until every output topic has a subscriber (0: don't wait).
 * ``--delay D`` (default 0): a further fixed delay before the first message.
+* ``--clock [HZ]``: also publish the bag's time on ``/clock``
+  (rosgraph_msgs/Clock, default 100 Hz while playing), as ``ros2 bag play
+  --clock`` does, so nodes started with ``use_sim_time:=true`` (e.g. a ground
+  station fed a recorded run's observations) live on the recorded clock and
+  the recorded stamps are fresh to them.
 
 Each topic gets a raw publisher of its recorded type with a QoS matching the
 recorded offered QoS (reliable / transient local only if every recorded
@@ -34,11 +39,13 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import threading
 import time
 from typing import Any
 
 import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 from rclpy.signals import SignalHandlerOptions
 
 from netuav_bag.playback import Pacer, parse_remaps, playback_qos, remap_topic, select_topics, split_ros_args
@@ -70,7 +77,37 @@ def build_parser() -> argparse.ArgumentParser:
         help="wait up to T s for a subscriber on every output topic (default 2.0; 0: no wait)",
     )
     parser.add_argument("--delay", type=float, default=0.0, metavar="D", help="fixed delay before playing (s)")
+    parser.add_argument("--clock", type=float, nargs="?", const=100.0, default=0.0, metavar="HZ",
+                        help="publish the bag time on /clock at HZ (default 100 Hz when given)")
     return parser
+
+
+class ClockPublisher:
+    """Publishes the pacer's bag time on /clock from a thread, at a fixed rate."""
+
+    def __init__(self, node: Any, hz: float) -> None:
+        self._pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+        self._period = 1.0 / hz
+        self._pacer: Pacer | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="player_clock", daemon=True)
+        self._thread.start()
+
+    def follow(self, pacer: Pacer) -> None:
+        self._pacer = pacer
+
+    def _run(self) -> None:
+        msg = Clock()
+        while not self._stop.wait(self._period):
+            pacer = self._pacer
+            if pacer is None:
+                continue
+            msg.clock.sec, msg.clock.nanosec = divmod(pacer.bag_time_ns(), 1_000_000_000)
+            self._pub.publish(msg)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=1.0)
 
 
 def _qos(profile_text: str) -> QoSProfile:
@@ -91,8 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if not opts.rate > 0:
             raise ValueError(f"--rate must be > 0, not {opts.rate}")
-        if opts.start_offset < 0 or opts.wait_subscribers < 0 or opts.delay < 0:
-            raise ValueError("--start-offset, --wait-subscribers and --delay must be >= 0")
+        if opts.start_offset < 0 or opts.wait_subscribers < 0 or opts.delay < 0 or opts.clock < 0:
+            raise ValueError("--start-offset, --wait-subscribers, --delay and --clock must be >= 0")
         remaps = parse_remaps(opts.remap)
         reader = Rosbag2McapReader(opts.bag)
         infos = reader.topics()
@@ -111,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     node = rclpy.create_node(NODE_NAME)
     log = node.get_logger()
+    clock = ClockPublisher(node, opts.clock) if opts.clock > 0 else None
     try:
         for topic in missing:
             log.warning(f"topic {topic} is not in the bag {opts.bag}")
@@ -157,6 +195,8 @@ def main(argv: list[str] | None = None) -> int:
                     bag_start = int(start_ns) if start_ns else log_ns
                     base = bag_start + offset_ns
                     pacer.begin(base)
+                    if clock is not None:
+                        clock.follow(pacer)
                 if log_ns < base:
                     continue
                 if not pacer.wait_until_due(log_ns, lambda: stop["requested"]):
@@ -172,6 +212,8 @@ def main(argv: list[str] | None = None) -> int:
         time.sleep(0.2)
         return 0
     finally:
+        if clock is not None:
+            clock.close()
         node.destroy_node()
         rclpy.try_shutdown()
 

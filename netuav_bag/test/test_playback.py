@@ -87,6 +87,20 @@ def test_pacer_stop():
     assert not pacer.wait_until_due(10**12, stop=lambda: len(clock.sleeps) >= 3)
 
 
+def test_pacer_bag_time_runs_at_rate_from_the_base():
+    clock = FakeClock()
+    pacer = Pacer(2.0, clock=clock, sleep=clock.sleep)
+    with pytest.raises(RuntimeError):
+        pacer.bag_time_ns()
+    pacer.begin(5_000_000_000)
+    assert pacer.bag_time_ns() == 5_000_000_000
+    clock.t += 1.5  # 1.5 s of wall time at rate 2 is 3 s of bag time
+    assert abs(pacer.bag_time_ns() - 8_000_000_000) <= 1
+    # It is the inverse of due(): at a message's due time the bag clock reads its log time.
+    clock.t = pacer.due(9_000_000_000)
+    assert abs(pacer.bag_time_ns() - 9_000_000_000) <= 1
+
+
 def test_topic_selected():
     prefixes = ["/uav", "/ground", "/netem"]
     assert topic_selected("/uav1/state", [], prefixes)

@@ -1,0 +1,74 @@
+"""A recorded run's observations drive a ground station with another compensation mode."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+
+import numpy as np
+from support.processes import REPO, ros2_run_command, ros_env
+
+RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
+STEP = REPO / "netuav_sim" / "config" / "step.yaml"
+
+
+def _recorded_observations(mcap_path):
+    """(stamp, uav, x, y) of every /ground/uav<i>/state in the bag, read with mcap_ros2 only."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    rows, log_times = [], []
+    with open(mcap_path, "rb") as handle:
+        reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+        for _s, channel, message, msg in reader.iter_decoded_messages(
+                topics=["/ground/uav1/state", "/ground/uav2/state"]):
+            rows.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, msg.uav_id,
+                         msg.position.x, msg.position.y))
+            log_times.append(message.log_time * 1e-9)
+    return np.array(rows), min(log_times), max(log_times)
+
+
+def test_replayed_observations_feed_a_ground_station_on_the_bag_clock(tmp_path, ros_domain, processes,
+                                                                      rclpy_context):
+    out = tmp_path / "run"
+    recorded = subprocess.run([str(RUN_GRAPH), "--config", str(STEP), "--duration", "15", "--out", str(out),
+                               "--mode", "linear"], env=ros_env(ros_domain), capture_output=True, text=True,
+                              timeout=120)
+    assert recorded.returncode == 0, recorded.stderr[-2000:]
+    observations, first_log, last_log = _recorded_observations(out / "bag" / "bag_0.mcap")
+    assert len(observations) > 100
+
+    import rclpy
+    from netuav_msgs.msg import GroundDiagnostics
+    from rclpy.executors import SingleThreadedExecutor
+
+    node = rclpy.create_node("netuav_test_replay_probe", context=rclpy_context)
+    diagnostics: list = []
+    node.create_subscription(GroundDiagnostics, "/ground/diagnostics", diagnostics.append, 50)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    processes.start(ros2_run_command("netuav_ground", "ground_station", [
+        "--ros-args", "--params-file", str(STEP), "-p", "ground_station:compensation:=none",
+        "-p", "use_sim_time:=true"]), env=ros_env(ros_domain), log=tmp_path / "ground.log")
+    player = processes.start(ros2_run_command("netuav_bag", "player", [
+        str(out / "bag"), "--topics", "/ground/uav1/state", "/ground/uav2/state", "--clock",
+        "--wait-subscribers", "10"]), env=ros_env(ros_domain), log=tmp_path / "player.log")
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and player.poll() is None:
+        executor.spin_once(timeout_sec=0.05)
+    for _ in range(20):
+        executor.spin_once(timeout_sec=0.05)
+    executor.shutdown()
+    node.destroy_node()
+    assert player.returncode == 0, (tmp_path / "player.log").read_text()[-2000:]
+    assert len(diagnostics) > 50, (tmp_path / "ground.log").read_text()[-2000:]
+    assert {d.compensation_mode for d in diagnostics} == {"none"}
+    stamps = np.array([d.header.stamp.sec + d.header.stamp.nanosec * 1e-9 for d in diagnostics])
+    # The ground station ran on the bag's clock, not on the wall clock of the replay.
+    assert first_log - 1.0 <= stamps.min() and stamps.max() <= last_log + 1.0
+    # Mode none: its estimate is the newest replayed observation, one of the recorded positions.
+    for d in diagnostics[-10:]:
+        for q, uav in enumerate(d.uav_ids):
+            recorded_xy = observations[observations[:, 1] == uav][:, 2:4]
+            gap = np.min(np.linalg.norm(recorded_xy - [d.estimate_x[q], d.estimate_y[q]], axis=1))
+            assert gap < 1e-9, (uav, gap)
