@@ -20,7 +20,7 @@ def _recorded_observations(mcap_path):
     rows, log_times = [], []
     with open(mcap_path, "rb") as handle:
         reader = make_reader(handle, decoder_factories=[DecoderFactory()])
-        for _s, channel, message, msg in reader.iter_decoded_messages(
+        for _s, _channel, message, msg in reader.iter_decoded_messages(
                 topics=["/ground/uav1/state", "/ground/uav2/state"]):
             rows.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, msg.uav_id,
                          msg.position.x, msg.position.y))
@@ -39,8 +39,9 @@ def test_replayed_observations_feed_a_ground_station_on_the_bag_clock(tmp_path, 
     assert len(observations) > 100
 
     import rclpy
-    from netuav_msgs.msg import GroundDiagnostics
     from rclpy.executors import SingleThreadedExecutor
+
+    from netuav_msgs.msg import GroundDiagnostics
 
     node = rclpy.create_node("netuav_test_replay_probe", context=rclpy_context)
     diagnostics: list = []
