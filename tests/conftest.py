@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -11,7 +13,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 from support.domains import claim_domain  # noqa: E402
-from support.processes import ProcessGroup  # noqa: E402
+from support.processes import REPO, ProcessGroup, ros_env  # noqa: E402
 
 # Never let discovery leave this machine, whatever the caller's shell had.
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -43,3 +45,28 @@ def rclpy_context(ros_domain):
     rclpy.init(context=context, domain_id=ros_domain)
     yield context
     rclpy.shutdown(context=context)
+
+
+@dataclass(frozen=True)
+class GraphRun:
+    """One recorded run of the default scenario, shared by the tests that only read it."""
+
+    out: Path
+    returncode: int
+    stdout: str
+    stderr: str
+
+    @property
+    def bag(self) -> Path:
+        return self.out / "bag"
+
+
+@pytest.fixture(scope="session")
+def recorded_graph_run(tmp_path_factory: pytest.TempPathFactory) -> GraphRun:
+    """``scripts/run_graph.sh`` on step.yaml with linear compensation for 30 s, run once per session."""
+    out = tmp_path_factory.mktemp("graph") / "run"
+    cmd = [str(REPO / "scripts" / "run_graph.sh"), "--config", str(REPO / "netuav_sim" / "config" / "step.yaml"),
+           "--duration", "30", "--out", str(out), "--mode", "linear"]
+    with claim_domain() as domain:
+        proc = subprocess.run(cmd, env=ros_env(domain), capture_output=True, text=True, timeout=150)
+    return GraphRun(out, proc.returncode, proc.stdout, proc.stderr)

@@ -42,13 +42,11 @@ def _independent_counts(mcap_path: Path) -> tuple[dict[str, int], dict[str, str]
     return counts, schemas, truth
 
 
-def test_default_scenario_runs_records_and_approaches_reference(tmp_path, ros_domain):
-    out = tmp_path / "run"
-    proc = subprocess.run([str(RUN_GRAPH), "--config", str(STEP), "--duration", "30", "--out", str(out),
-                           "--mode", "linear"],
-                          env=ros_env(ros_domain), capture_output=True, text=True, timeout=150)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert f"bag: {out / 'bag'}" in proc.stdout
+def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_run):
+    run = recorded_graph_run
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = run.out
+    assert f"bag: {out / 'bag'}" in run.stdout
     bag = out / "bag"
     assert (bag / "metadata.yaml").is_file()
     counts, schemas, truth = _independent_counts(bag / "bag_0.mcap")

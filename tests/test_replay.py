@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import subprocess
 import time
 
 import numpy as np
 from support.processes import REPO, ros2_run_command, ros_env
 
-RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 
 
@@ -28,13 +26,11 @@ def _recorded_observations(mcap_path):
     return np.array(rows), min(log_times), max(log_times)
 
 
-def test_replayed_observations_feed_a_ground_station_on_the_bag_clock(tmp_path, ros_domain, processes,
-                                                                      rclpy_context):
-    out = tmp_path / "run"
-    recorded = subprocess.run([str(RUN_GRAPH), "--config", str(STEP), "--duration", "15", "--out", str(out),
-                               "--mode", "linear"], env=ros_env(ros_domain), capture_output=True, text=True,
-                              timeout=120)
-    assert recorded.returncode == 0, recorded.stderr[-2000:]
+def test_replayed_observations_feed_a_ground_station_on_the_bag_clock(recorded_graph_run, tmp_path, ros_domain,
+                                                                      processes, rclpy_context):
+    """The recorded run used linear compensation; the replay runs a ground station with none."""
+    assert recorded_graph_run.returncode == 0, recorded_graph_run.stderr[-2000:]
+    out = recorded_graph_run.out
     observations, first_log, last_log = _recorded_observations(out / "bag" / "bag_0.mcap")
     assert len(observations) > 100
 
@@ -52,7 +48,7 @@ def test_replayed_observations_feed_a_ground_station_on_the_bag_clock(tmp_path, 
         "--ros-args", "--params-file", str(STEP), "-p", "ground_station:compensation:=none",
         "-p", "use_sim_time:=true"]), env=ros_env(ros_domain), log=tmp_path / "ground.log")
     player = processes.start(ros2_run_command("netuav_bag", "player", [
-        str(out / "bag"), "--topics", "/ground/uav1/state", "/ground/uav2/state", "--clock",
+        str(out / "bag"), "--topics", "/ground/uav1/state", "/ground/uav2/state", "--clock", "--rate", "2",
         "--wait-subscribers", "10"]), env=ros_env(ros_domain), log=tmp_path / "player.log")
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and player.poll() is None:
