@@ -24,12 +24,14 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -57,6 +59,11 @@ _DIRECTION_CODE = {"uplink": DelayRecord.DIRECTION_UPLINK, "downlink": DelayReco
 
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+# The relay's own input queues: deeper than the publishers' keep-last 10 (the
+# QoS stays compatible), so a scheduling stall of the relay process on a busy
+# machine delays packets instead of overwriting them in its reader history.
+INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
 RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
@@ -64,6 +71,8 @@ RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability
 # the ROS clock (e.g. sim time) on a pending release; not a polling period.
 _MAX_WAIT_S = 0.5
 _GIL_SWITCH_INTERVAL_S = 0.0002
+# Messages taken per subscription callback before yielding to the executor.
+_DRAIN_MAX = 1000
 
 
 def params_file_dir(argv: Sequence[str]) -> Path | None:
@@ -119,6 +128,10 @@ class DelayRelay:
         self.node = node
         self.config = config
         self._clock = node.get_clock()
+        # The ROS clock is the system clock unless sim time is on: read it
+        # directly (rclpy's Clock.now() builds two objects per call).
+        sim = node.has_parameter("use_sim_time") and bool(node.get_parameter("use_sim_time").value)
+        self._now_ns = (lambda: self._clock.now().nanoseconds) if sim else time.time_ns
         self._cond = threading.Condition()
         self._queue: ReleaseScheduler[_Packet] = ReleaseScheduler()
         self._running = True
@@ -126,13 +139,22 @@ class DelayRelay:
         self._count_lock = threading.Lock()
         self.released = 0
         self.dropped = 0
-        self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, RECORDS_QOS)
+        self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, RECORDS_QOS,
+                                              event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         self.channels: list[_Channel] = []
+        self._takers: list[tuple[_Channel, Any, type]] = []
         for uav in range(1, config.n_uav + 1):
             for direction, src, dst, msg_type in ROUTES:
                 ch = _Channel(uav, direction, src.format(i=uav), dst.format(i=uav), config.link(uav, direction))
-                ch.publisher = node.create_publisher(msg_type, ch.output_topic, DATA_QOS)
-                node.create_subscription(msg_type, ch.topic, self._make_callback(ch), DATA_QOS, raw=True)
+                # No QoS event handlers: each adds wait-set entries that the
+                # executor rebuilds on every wake-up (a measurable per-message cost).
+                ch.publisher = node.create_publisher(msg_type, ch.output_topic, DATA_QOS,
+                                                     event_callbacks=PublisherEventCallbacks(
+                                                         use_default_callbacks=False))
+                sub = node.create_subscription(msg_type, ch.topic, self._make_callback(ch), INPUT_QOS, raw=True,
+                                               event_callbacks=SubscriptionEventCallbacks(
+                                                   use_default_callbacks=False))
+                self._takers.append((ch, sub, msg_type))
                 self.channels.append(ch)
         self._thread = threading.Thread(target=self._release_loop, name="delay_relay_release", daemon=True)
         self._thread.start()
@@ -142,12 +164,40 @@ class DelayRelay:
 
     # ------------------------------------------------------------ arrival
     def _make_callback(self, ch: _Channel):
+        on_packet_ = self._on_packet
+        drain = self._drain
+
         def on_packet(data: bytes) -> None:
-            self._on_packet(ch, data)
+            on_packet_(ch, data)
+            drain()
         return on_packet
 
+    def _drain(self) -> None:
+        """Take what else is queued on every input, without a round trip through the executor.
+
+        With many input topics consecutive packets arrive on different
+        subscriptions; taking them all per wake-up spares the executor's
+        wait-set rebuild (its main cost) for all but the first.
+        """
+        on_packet_ = self._on_packet
+        left = _DRAIN_MAX
+        try:
+            while left > 0:
+                got = 0
+                for ch, sub, msg_type in self._takers:
+                    with sub.handle:
+                        taken = sub.handle.take_message(msg_type, True)
+                    if taken is not None:
+                        on_packet_(ch, taken[0])
+                        got += 1
+                if not got:
+                    return
+                left -= got
+        except Exception:  # noqa: BLE001 - handle destroyed at shutdown, or an rclpy without take_message
+            return
+
     def _on_packet(self, ch: _Channel, data: bytes) -> None:
-        sent_ns = self._clock.now().nanoseconds
+        sent_ns = self._now_ns()
         seq = ch.next_seq
         ch.next_seq += 1
         transit = ch.link.transmit(sent_ns * 1e-9)
@@ -181,7 +231,7 @@ class DelayRelay:
                     if head is None:
                         cond.wait()
                         continue
-                    now_ns = self._clock.now().nanoseconds
+                    now_ns = self._now_ns()
                     wait = head - now_ns * 1e-9
                     if wait > 0.0:
                         cond.wait(min(wait, _MAX_WAIT_S))
@@ -203,7 +253,7 @@ class DelayRelay:
                 if self._running:
                     self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
                 continue
-            released.append((packet, self._clock.now().nanoseconds))
+            released.append((packet, self._now_ns()))
         with self._count_lock:
             self.released += len(released)
         for packet, actual_ns in released:
@@ -216,7 +266,7 @@ class DelayRelay:
         # scratch costs three times as much as publishing it.
         with self._record_lock:
             rec = ch.record
-            _time_msg(self._clock.now().nanoseconds, rec.header.stamp)
+            _time_msg(self._now_ns(), rec.header.stamp)
             rec.seq = seq
             _time_msg(sent_ns, rec.sent)
             rec.sampled_delay = float(delay_s)

@@ -1,0 +1,100 @@
+"""ROS graph benchmark: ``scripts/run_graph.sh --n-uav N`` in real time, evaluated from its bag.
+
+Deadline misses: for the ground station's ``/ground/diagnostics`` stamps and
+every vehicle's ``/uav<i>/state`` stamps (one per control period T = 0.1 s),
+a miss is a gap > 1.5 T between consecutive stamps; the first 3 s (start-up)
+are skipped.  ``graph.deadline_miss_fraction.n<N>`` = misses / intervals,
+all streams pooled.  Backlog: the relay's release lateness (DelayRecord
+``actual - scheduled``) in the last third of the run minus the first third
+(medians); growing if > 5 ms.  ``graph.realtime_ok.n<N>`` is 1 when the miss
+fraction is < 1 % and there is no growing backlog, else 0.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .common import REPO, claim_domain, figure, null_figure, ros_env
+
+NS = (2, 5, 10)
+PERIOD = 0.1
+SKIP_S = 3.0
+
+
+def _gaps(stamps: list[float]) -> tuple[int, int]:
+    s = np.sort(np.asarray(stamps))
+    if s.size < 2:
+        return 0, 0
+    s = s[s >= s[0] + SKIP_S]
+    d = np.diff(s)
+    return int((d > 1.5 * PERIOD).sum()), int(d.size)
+
+
+def evaluate(bag: Path, n: int) -> dict[str, Any]:
+    from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+
+    reader = Rosbag2McapReader(bag)
+    streams: dict[str, list[float]] = {}
+    late: list[tuple[float, float]] = []
+    topics = ["/ground/diagnostics", "/netem/records"] + [f"/uav{i}/state" for i in range(1, n + 1)]
+    for topic, msg, _log in reader.decoded(topics):
+        if topic == "/netem/records":
+            if not msg.dropped:
+                t_s = msg.scheduled_release.sec + msg.scheduled_release.nanosec * 1e-9
+                t_a = msg.actual_release.sec + msg.actual_release.nanosec * 1e-9
+                late.append((t_s, (t_a - t_s) * 1e3))
+        else:
+            st = msg.header.stamp
+            streams.setdefault(topic, []).append(st.sec + st.nanosec * 1e-9)
+    misses = intervals = 0
+    per_stream = {}
+    for topic, stamps in streams.items():
+        m, k = _gaps(stamps)
+        misses += m
+        intervals += k
+        per_stream[topic] = m
+    lat = np.array(late) if late else np.zeros((0, 2))
+    growth = float("nan")
+    if len(lat) > 30:
+        lat = lat[np.argsort(lat[:, 0])]
+        third = len(lat) // 3
+        growth = float(np.median(lat[-third:, 1]) - np.median(lat[:third, 1]))
+    return {"misses": misses, "intervals": intervals, "per_stream_misses": per_stream,
+            "missing_streams": n + 1 - len(streams), "lateness_growth_ms": growth,
+            "lateness_p99_ms": float(np.percentile(lat[:, 1], 99)) if len(lat) else float("nan")}
+
+
+def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if quick:
+        for n in NS:
+            for key in (f"graph.realtime_ok.n{n}", f"graph.deadline_miss_fraction.n{n}"):
+                out[key] = null_figure("skipped in --quick (a graph run takes >= 30 s)", unit="")
+        return out
+    work = work or Path(tempfile.mkdtemp(prefix="netuav-bench-graph-"))
+    duration = float(os.environ.get("NETUAV_BENCH_GRAPH_S", "30"))
+    for n in NS:
+        run_dir = work / f"n{n}"
+        with claim_domain() as domain:
+            cmd = [str(REPO / "scripts" / "run_graph.sh"), "--n-uav", str(n), "--duration", str(duration),
+                   "--out", str(run_dir)]
+            proc = subprocess.run(cmd, env=ros_env(domain), capture_output=True, text=True,
+                                  timeout=duration + 120, start_new_session=True)
+        if proc.returncode != 0 or not (run_dir / "bag").exists():
+            reason = f"run_graph.sh exit {proc.returncode}: {proc.stderr[-300:]}"
+            out[f"graph.realtime_ok.n{n}"] = null_figure(reason, unit="")
+            out[f"graph.deadline_miss_fraction.n{n}"] = null_figure(reason, unit="")
+            continue
+        ev = evaluate(run_dir / "bag", n)
+        frac = ev["misses"] / ev["intervals"] if ev["intervals"] else float("nan")
+        growing = bool(ev["lateness_growth_ms"] > 5.0)
+        ok = float(frac < 0.01 and not growing and ev["missing_streams"] == 0)
+        out[f"graph.deadline_miss_fraction.n{n}"] = figure([frac], "fraction", duration_s=duration, **ev)
+        out[f"graph.realtime_ok.n{n}"] = figure([ok], "bool", backlog_growing=growing)
+    return out
