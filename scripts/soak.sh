@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Soak test of the node graph: scripts/soak.sh [--minutes M] [--uavs N] [--mode MODE] [--report FILE]
+# Four UAVs for ten minutes by default; checks memory (RSS slope after
+# warm-up), ground-station deadline misses and the bag (tests/soak/test_soak.py,
+# which is skipped in the default suite). Prints the report (JSON).
+set -euo pipefail
+# shellcheck source=lib/common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
+minutes=10; uavs=4; mode=linear; report=""
+usage() { sed -n '2,5p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --minutes) minutes="$2"; shift 2 ;;
+    --uavs) uavs="$2"; shift 2 ;;
+    --mode) mode="$2"; shift 2 ;;
+    --report) report="$2"; shift 2 ;;
+    -h|--help) usage; exit 0 ;;
+    *) netuav_error "unknown option $1"; usage >&2; exit 2 ;;
+  esac
+done
+[[ "$minutes" =~ ^[0-9]+([.][0-9]+)?$ ]] || { netuav_error "--minutes must be a number, got '$minutes'"; exit 2; }
+[[ "$uavs" =~ ^[1-9][0-9]*$ ]] || { netuav_error "--uavs must be an integer >= 1, got '$uavs'"; exit 2; }
+case "$mode" in none|linear|batch|online) ;; *) netuav_error "--mode: none, linear, batch or online"; exit 2 ;; esac
+netuav_prepare
+export NETUAV_SOAK=1 NETUAV_SOAK_MINUTES="$minutes" NETUAV_SOAK_UAVS="$uavs" NETUAV_SOAK_MODE="$mode"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+[ -n "$report" ] && export NETUAV_SOAK_REPORT="$(cd "$(dirname "$report")" && pwd)/$(basename "$report")"
+netuav_log "soak: $uavs UAVs for $minutes min, compensation $mode"
+cd "$NETUAV_ROOT"
+exec python3 -m pytest tests/soak/test_soak.py -q -s -p no:cacheprovider
