@@ -25,6 +25,7 @@ setup(
     entry_points={
         "console_scripts": [
             "evaluate_bag = netuav_sim.bag_evaluation:main",
+            "reproduce = netuav_sim.reproduce:main",
         ],
     },
 )

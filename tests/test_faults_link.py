@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -48,14 +47,14 @@ def _scenario_text(cut_up: list[float] | None = None, cut_down: list[float] | No
 
 def _intervals(times: np.ndarray, flags: np.ndarray) -> list[tuple[float, float]]:
     """[first, last] sample times of every run of True flags."""
-    out, start = [], None
-    for t, f in zip(times, flags):
+    out: list[tuple[float, float]] = []
+    start = None
+    for k, (t, f) in enumerate(zip(times, flags)):
         if f and start is None:
             start = t
         if not f and start is not None:
-            out.append((start, prev))
+            out.append((start, times[k - 1]))
             start = None
-        prev = t
     if start is not None:
         out.append((start, times[-1]))
     return out
@@ -127,6 +126,10 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
     relay that counts from its start) and the same window in absolute time
     from this test's launch. The bag's link_cut records say which one acted.
     """
+    # Build first (a no-op when up to date), so run_graph.sh starts the graph at once.
+    prepare = subprocess.run(["bash", "-c", f"source {REPO / 'scripts' / 'env.sh'}"], env=ros_env(ros_domain),
+                             capture_output=True, text=True, timeout=300)
+    assert prepare.returncode == 0, prepare.stderr[-2000:]
     t0 = time.time() + 1.0  # the relay starts about 1 s after run_graph.sh
     absolute = [t0 + CUT[0], t0 + CUT[1]]
     path = tmp_path / "cut_graph.yaml"

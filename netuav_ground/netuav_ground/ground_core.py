@@ -17,6 +17,14 @@ side channel is needed.
 
 A UAV whose newest observation is older than ``stale_timeout_s`` is held out
 of the MPC (its row gets a zero plan) until its states resume.
+
+Input validation (issue #7): :func:`check_observation` is the ROS-free check
+of one received state message (id, finiteness, range, stamp);
+:meth:`GroundStationCore.offer_observation` then classifies what survives as
+``accepted``, ``duplicate`` (stamp equal to the newest held) or ``reordered``
+(older than the newest held: it still feeds the learner, but not the MPC).
+Whatever reaches :meth:`GroundStationCore.step` is finite, and a non-finite
+estimate or plan is replaced before it can reach OSQP or a vehicle.
 """
 
 from __future__ import annotations
@@ -31,9 +39,56 @@ from .compensation import InputHistory, StateEstimator, TrainingPairCollector, l
 from .mpc import JointMPC, MPCConfig
 from .reference import Reference, StepReference
 
-__all__ = ["GroundConfig", "GroundStationCore", "GroundStep", "COMPENSATION_MODES"]
+__all__ = ["GroundConfig", "GroundStationCore", "GroundStep", "COMPENSATION_MODES", "OBSERVATION_REJECT_REASONS",
+           "check_observation"]
 
 COMPENSATION_MODES = ("none", "linear", "batch", "online")
+
+#: Why a received state message is dropped (the ground node counts by these).
+#: ``reordered`` observations are not counted as rejected: they still train
+#: the learner, and random delays reorder packets in normal operation.
+OBSERVATION_REJECT_REASONS = ("wrong_uav_id", "non_finite", "out_of_range", "future_stamp", "stale_stamp",
+                              "malformed", "duplicate")
+
+#: Largest |x|, |y|, |z| of a plausible observation, m.
+MAX_POSITION_M = 1e3
+#: How far an observation stamp may lie ahead of / behind the receiver's clock, s.
+MAX_FUTURE_S = 1.0
+MAX_AGE_S = 60.0
+
+
+def check_observation(
+    *,
+    uav_id: int,
+    expected_uav_id: int,
+    stamp_s: float,
+    now_s: float,
+    position: tuple[float, float, float],
+    other_fields: tuple[float, ...] = (),
+    max_position_m: float = MAX_POSITION_M,
+    max_future_s: float = MAX_FUTURE_S,
+    max_age_s: float = MAX_AGE_S,
+) -> tuple[str, str] | None:
+    """Validate one received UAV state; None if usable, else ``(reason, message)``.
+
+    ``other_fields`` are further numeric fields of the message (attitude,
+    velocity, applied input, uplink delay) that must be finite as well: a
+    message with any NaN/inf is not trusted.
+    """
+    if int(uav_id) != int(expected_uav_id):
+        return "wrong_uav_id", f"uav_id {uav_id} on the topic of UAV {expected_uav_id}"
+    values = [float(v) for v in (*position, stamp_s, *other_fields)]
+    if not all(math.isfinite(v) for v in values):
+        return "non_finite", f"UAV {expected_uav_id}: a field is NaN or infinite"
+    if any(abs(float(v)) > max_position_m for v in position):
+        return "out_of_range", f"UAV {expected_uav_id}: position {tuple(position)} beyond {max_position_m:g} m"
+    if stamp_s > now_s + max_future_s:
+        return "future_stamp", (f"UAV {expected_uav_id}: stamp {stamp_s:.3f} lies {stamp_s - now_s:.3f} s "
+                                f"in the future (max {max_future_s:g} s)")
+    if stamp_s < now_s - max_age_s:
+        return "stale_stamp", (f"UAV {expected_uav_id}: stamp {stamp_s:.3f} is {now_s - stamp_s:.3f} s old "
+                               f"(max {max_age_s:g} s)")
+    return None
 
 
 @dataclass(frozen=True)
@@ -129,7 +184,10 @@ class GroundStationCore:
         self._obs_pos = np.zeros((n, 2))
         self._u_prev = np.zeros((n, 2))
         self.step_count = 0
-        self.rejected = 0
+        self.rejected = 0  # malformed observations
+        self.duplicates = 0  # observations with the stamp of the newest held one
+        self.reordered = 0  # observations older than the newest held one (learner only)
+        self.nonfinite_replaced = 0  # non-finite estimates/plans replaced before use
         self.last_learner_update_s = 0.0
         self.last_learner_update_time = -1.0
 
@@ -143,24 +201,47 @@ class GroundStationCore:
     def on_observation(self, uav_index: int, stamp_s: float, position_xy: np.ndarray) -> bool:
         """Take one delayed observation of UAV ``uav_index`` (0-based).
 
-        Returns False (and counts it) when it is malformed or older than the
-        newest one already held; a late observation still feeds the learner.
+        Returns False when it is malformed (counted in :attr:`rejected`), a
+        duplicate or older than the newest one already held; a late
+        observation still feeds the learner. See :meth:`offer_observation`.
         """
-        pos = np.asarray(position_xy, dtype=float)
+        return self.offer_observation(uav_index, stamp_s, position_xy) == "accepted"
+
+    def offer_observation(self, uav_index: int, stamp_s: float, position_xy: np.ndarray) -> str:
+        """Like :meth:`on_observation`, but say what happened.
+
+        Returns
+        -------
+        str
+            ``"accepted"`` (now the newest observation), ``"reordered"``
+            (older than the newest: used for learning only), ``"duplicate"``
+            (same stamp as the newest: ignored) or ``"malformed"`` (bad index,
+            shape or non-finite values: ignored, counted in :attr:`rejected`).
+        """
+        try:
+            pos = np.asarray(position_xy, dtype=float)
+            stamp_s = float(stamp_s)
+        except (TypeError, ValueError):
+            self.rejected += 1
+            return "malformed"
         if not (0 <= uav_index < self.config.n_uav) or pos.shape != (2,) or not np.all(np.isfinite(pos)) \
                 or not math.isfinite(stamp_s):
             self.rejected += 1
-            return False
+            return "malformed"
+        if stamp_s == self._obs_stamp[uav_index]:
+            self.duplicates += 1
+            return "duplicate"
         for y, gamma, x_true in self.collectors[uav_index].match(stamp_s, pos):
             estimator = self.estimators[uav_index]
             estimator.add_training_pair(y, gamma, x_true)
             if estimator.last_update_time_s > 0:
                 self.last_learner_update_s = estimator.last_update_time_s
-        if stamp_s <= self._obs_stamp[uav_index]:
-            return False  # reordered: keep the newest observation
+        if stamp_s < self._obs_stamp[uav_index]:
+            self.reordered += 1
+            return "reordered"  # keep the newest observation
         self._obs_stamp[uav_index] = stamp_s
         self._obs_pos[uav_index] = pos
-        return True
+        return "accepted"
 
     def ready(self) -> bool:
         """True once an observation of every UAV has arrived."""
@@ -188,7 +269,11 @@ class GroundStationCore:
         for q in range(n):
             gamma = linear_compensation(history[:, q, :], max(ages[q], 0.0), cfg.mpc.model)
             y = self._obs_pos[q]
-            estimates[q] = self.estimators[q].estimate(y, gamma)
+            estimate = self.estimators[q].estimate(y, gamma)
+            if not np.all(np.isfinite(estimate)):  # a diverged learner must not reach OSQP
+                self.nonfinite_replaced += 1
+                estimate = y + gamma
+            estimates[q] = estimate
             if active[q]:
                 self.collectors[q].record(now_s, y, gamma)
         reference = cfg.reference.horizon(now_s, cfg.mpc.horizon, cfg.control_period, n)
@@ -196,13 +281,18 @@ class GroundStationCore:
         x0 = np.where(active[:, None], estimates, estimates)
         ref = np.where(active[None, :, None], reference, estimates[None, :, :])
         plans = self.mpc.solve(np.clip(x0, -cfg.mpc.state_bound, cfg.mpc.state_bound), ref, self._u_prev)
+        fallback = self.mpc.used_fallback
+        if not np.all(np.isfinite(plans)):  # never send (or remember) a non-finite plan
+            self.nonfinite_replaced += 1
+            plans = np.zeros_like(plans)
+            fallback = True
         plans[:, ~active, :] = 0.0
         self._u_prev = plans[0].copy()
         self.history.push(plans[0])
         result = GroundStep(
             time_s=now_s, step=self.step_count, plans=plans, estimates=estimates,
             observations=self._obs_pos.copy(), observation_age_s=ages, reference=reference, active=active,
-            status="fallback" if self.mpc.used_fallback else self.mpc.status,
+            status="fallback" if fallback else self.mpc.status,
             solve_time_s=self.mpc.solve_time_s, iterations=self.mpc.iterations)
         self.step_count += 1
         return result

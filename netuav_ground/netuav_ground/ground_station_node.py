@@ -6,6 +6,20 @@ one ControlSequence per UAV (``/ground/uav<i>/control``), GroundDiagnostics
 (``/ground/diagnostics``) and, in frame ``world``, each UAV's estimated path
 (``/ground/uav<i>/estimated_path``) and the reference (``/ground/reference_path``)
 as nav_msgs/Path. Parameters: see :mod:`netuav_ground.parameters`.
+
+Input validation: every received UavState is checked with
+:func:`~netuav_ground.ground_core.check_observation` (uav_id of the topic,
+every numeric field finite, |position| <= 1 km, stamp at most 1 s ahead and
+60 s behind the node's clock) and then by the core (duplicates, reordering).
+A dropped message gives a rate-limited warning (one per reason per 5 s) and
+counts in ``GroundDiagnostics.rejected_messages``; the per-reason counts are
+logged every ``REJECT_LOG_PERIOD_S`` while they change, and at shutdown.
+Reordered observations are counted (``reordered`` in that log line) but not
+as rejected: they still train the learner.
+
+An invalid configuration (or an unreadable ``learner.checkpoint``) prints one
+line ``ground_station: invalid configuration: ...`` and exits with code 2
+before any topic is created.
 """
 
 from __future__ import annotations
@@ -28,16 +42,22 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 
-from .ground_core import GroundStationCore
+from .ground_core import MAX_AGE_S, MAX_FUTURE_S, GroundStationCore, check_observation
 from .parameters import ground_config_from_parameters
 
 DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
                       history=HistoryPolicy.KEEP_LAST)
+# Deeper reader queue for the downlink: a burst must not overwrite states
+# before validation has seen and counted them.
+INPUT_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
+                       history=HistoryPolicy.KEEP_LAST)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
 PATH_LENGTH = 600  # poses kept per estimated path (60 s at 10 Hz)
-MAX_FUTURE_S = 1.0  # observation stamps further ahead than this are rejected
-MAX_AGE_S = 60.0  # and older ones
+WARN_THROTTLE_S = 5.0  # at most one warning per reject reason per this many seconds
+REJECT_LOG_PERIOD_S = 10.0  # per-reason counts logged this often while they change
+
+__all__ = ["GroundStationNode", "MAX_AGE_S", "MAX_FUTURE_S", "main"]
 
 
 def _to_time(t: float) -> Time:
@@ -72,10 +92,13 @@ class GroundStationNode(Node):
         self._ref_pub = self.create_publisher(PathMsg, "/ground/reference_path", LATCHED_QOS)
         for q in range(n):
             self.create_subscription(UavState, f"/ground/uav{q + 1}/state",
-                                     lambda msg, q=q: self._on_state(q, msg), DATA_QOS)
+                                     lambda msg, q=q: self._on_state(q, msg), INPUT_QOS)
         self._seq = [0] * n
         self._learner_update_stamp = Time()
+        self._logged_counts: dict[str, int] = {}
+        self._warned_at: dict[str, float] = {}
         self.create_timer(self.config.control_period, self._on_tick)
+        self.create_timer(REJECT_LOG_PERIOD_S, self._log_reject_counts)
         self.get_logger().info(
             f"ground station: {n} UAVs, compensation {self.config.compensation}, "
             f"Np={self.config.mpc.horizon} Nu={self.config.mpc.control_horizon}, "
@@ -89,11 +112,16 @@ class GroundStationNode(Node):
         path = self.settings.checkpoint
         if not path or not Path(path).is_file():
             return
-        with np.load(path, allow_pickle=False) as data:
-            for q, estimator in enumerate(self.core.estimators):
-                state = {k.split("/", 1)[1]: data[k] for k in data.files if k.startswith(f"uav{q + 1}/")}
-                if state:
-                    estimator.set_state(state)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                for q, estimator in enumerate(self.core.estimators):
+                    state = {k.split("/", 1)[1]: data[k] for k in data.files if k.startswith(f"uav{q + 1}/")}
+                    if state:
+                        estimator.set_state(state)
+        except Exception as exc:  # noqa: BLE001 - a corrupt or foreign file, whatever numpy raises
+            raise ValueError(f"learner.checkpoint {path!r} cannot be restored ({type(exc).__name__}: {exc}); "
+                             "allowed: an .npz this ground station wrote with the same compensation mode "
+                             "and n_uav, or a path that does not exist yet") from exc
         self.get_logger().info(f"restored the learner from {path} ({self.core.learner_samples} samples)")
 
     def save_checkpoint(self) -> None:
@@ -112,35 +140,71 @@ class GroundStationNode(Node):
     # -- callbacks -----------------------------------------------------------------
     def _reject(self, reason: str, detail: str) -> None:
         self.rejected[reason] += 1
-        self.get_logger().warning(f"dropped a state message ({reason}): {detail}", throttle_duration_sec=5.0)
+        # Rate-limited per reason (rclpy's throttle is per call site, which
+        # would let one reason hide all the others).
+        now = self._now()
+        if now - self._warned_at.get(reason, -math.inf) >= WARN_THROTTLE_S:
+            self._warned_at[reason] = now
+            self.get_logger().warning(f"dropped a state message ({reason}): {detail} "
+                                      f"({self.rejected[reason]} {reason} so far)")
 
     def _on_state(self, q: int, msg: UavState) -> None:
-        stamp = _seconds(msg.header.stamp)
-        xy = (msg.position.x, msg.position.y)
-        now = self._now()
-        if msg.uav_id != q + 1:
-            return self._reject("wrong_uav_id", f"uav_id {msg.uav_id} on the topic of UAV {q + 1}")
-        if not all(math.isfinite(v) for v in (*xy, msg.position.z, stamp)):
-            return self._reject("non_finite", f"UAV {q + 1}: position or stamp not finite")
-        if abs(xy[0]) > 1e3 or abs(xy[1]) > 1e3:
-            return self._reject("out_of_range", f"UAV {q + 1}: position {xy} beyond 1 km")
-        if stamp > now + MAX_FUTURE_S or stamp < now - MAX_AGE_S:
-            return self._reject("bad_stamp", f"UAV {q + 1}: stamp {stamp:.3f} vs now {now:.3f}")
-        with self._lock:
-            if not self.core.on_observation(q, stamp, np.array(xy)):
-                self.rejected["stale_or_duplicate"] += 1
+        try:
+            stamp = _seconds(msg.header.stamp)
+            now = self._now()
+            p, a, v = msg.position, msg.attitude, msg.velocity
+            problem = check_observation(
+                uav_id=msg.uav_id, expected_uav_id=q + 1, stamp_s=stamp, now_s=now, position=(p.x, p.y, p.z),
+                other_fields=(a.x, a.y, a.z, v.x, v.y, v.z, *msg.applied_input, msg.uplink_delay),
+                max_future_s=MAX_FUTURE_S, max_age_s=MAX_AGE_S)
+            if problem is not None:
+                return self._reject(*problem)
+            with self._lock:
+                outcome = self.core.offer_observation(q, stamp, np.array((p.x, p.y)))
+            if outcome == "duplicate":
+                self._reject("duplicate", f"UAV {q + 1}: stamp {stamp:.3f} (seq {msg.seq}) was received already")
+            elif outcome == "reordered":
+                self.rejected["reordered"] += 1
+            elif outcome == "malformed":
+                self._reject("malformed", f"UAV {q + 1}: the core refused the observation")
+        except Exception as exc:  # noqa: BLE001 - one bad message must not stop the station
+            self._reject("error", f"UAV {q + 1}: {type(exc).__name__}: {exc}")
+
+    def reject_counts(self) -> dict[str, int]:
+        """Dropped state messages per reason, plus ``reordered`` (used for learning only)."""
+        return {k: v for k, v in sorted(self.rejected.items()) if v}
+
+    def rejected_total(self) -> int:
+        """What ``GroundDiagnostics.rejected_messages`` reports: every drop except reordering."""
+        return int(sum(v for k, v in self.rejected.items() if k not in ("reordered", "malformed"))
+                   + self.core.rejected)
+
+    def _log_reject_counts(self) -> None:
+        counts = self.reject_counts()
+        if counts != self._logged_counts:
+            self._logged_counts = counts
+            self.get_logger().info(f"input validation: {self.rejected_total()} state messages rejected; "
+                                   f"per reason {counts}")
 
     def _on_tick(self) -> None:
         now = self._now()
         with self._lock:
-            step = self.core.step(now)
+            try:
+                step = self.core.step(now)
+            except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+                # Skip this step (the vehicles' buffers bridge it) rather than stop the station.
+                self.get_logger().error(f"control step failed, skipped: {exc}", throttle_duration_sec=5.0)
+                return
             if step is None:
                 return
             if self.settings.episode_length_s > 0 and now - self._t0 >= self._next_episode:
                 self._next_episode += self.settings.episode_length_s
-                self.core.end_episode()
-                self._learner_update_stamp = _to_time(now)
-                self.save_checkpoint()
+                try:
+                    self.core.end_episode()
+                    self._learner_update_stamp = _to_time(now)
+                    self.save_checkpoint()
+                except (ValueError, OSError, np.linalg.LinAlgError) as exc:
+                    self.get_logger().error(f"learner update / checkpoint failed: {exc}")
         stamp = _to_time(now)
         period = self.config.control_period
         for q, pub in enumerate(self._control_pubs):
@@ -176,8 +240,7 @@ class GroundStationNode(Node):
         msg.estimate_y = step.estimates[:, 1].tolist()
         msg.observation_age = step.observation_age_s.tolist()
         msg.active = [bool(a) for a in step.active]
-        msg.rejected_messages = int(sum(v for k, v in self.rejected.items() if k != "stale_or_duplicate")
-                                    + self.core.rejected)
+        msg.rejected_messages = self.rejected_total()
         self._diag_pub.publish(msg)
 
     def _publish_paths(self, stamp: Time, step) -> None:
@@ -211,8 +274,8 @@ def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     try:
         node = GroundStationNode()
-    except ValueError as exc:
-        print(f"ground_station: invalid configuration: {exc}", file=sys.stderr)
+    except (ValueError, TypeError, KeyError, OSError) as exc:
+        print(f"ground_station: invalid configuration: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2
     try:
@@ -220,7 +283,14 @@ def main(args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node.save_checkpoint()
+        try:
+            node.save_checkpoint()
+        except OSError as exc:
+            print(f"[ground_station] could not save learner.checkpoint: {exc}", file=sys.stderr, flush=True)
+        # The context is already shut down after a signal: no /rosout, plain stderr.
+        print(f"[ground_station] stopping: {node.core.step_count} steps, {node.rejected_total()} state messages "
+              f"rejected {node.reject_counts() or ''}, learner samples {node.core.learner_samples}",
+              file=sys.stderr, flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

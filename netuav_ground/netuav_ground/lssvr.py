@@ -465,13 +465,21 @@ class OnlineLSSVR:
         self._minv[:n1, n1 : n1 + m] = -s_inv_wt.T
         self._minv[n1 : n1 + m, :n1] = -s_inv_wt
         self._minv[n1 : n1 + m, n1 : n1 + m] = np.linalg.inv(schur)
+        # Rounding leaves the update slightly asymmetric, and the next grow
+        # amplifies that by orders of magnitude per batch: restore symmetry.
+        full = self._minv[: n1 + m, : n1 + m]
+        full += full.T
+        full *= 0.5
         self._alpha[:n1] -= w @ s_inv_e
         self._alpha[n1 : n1 + m] = s_inv_e
         self._set_samples_at(n, xa, ya)
         self._n = n + m
         self.last_removed = None
         self._since_refresh += m
-        if self._since_refresh >= self.refresh_interval:
+        # Cheap drift check on the appended rows of A alpha = y, as in _replace.
+        res = cross.T @ self._alpha[:n1] + cnew @ self._alpha[n1 : n1 + m] - ya
+        drifted = np.max(np.abs(res)) > self.residual_tol * (1.0 + np.max(np.abs(ya)))
+        if drifted or self._since_refresh >= self.refresh_interval:
             self._refresh()
 
     def _set_samples_at(self, start: int, xa: np.ndarray, ya: np.ndarray) -> None:

@@ -187,3 +187,24 @@ def test_state_roundtrip(tmp_path):
 
 def test_empty_model_predicts_zero():
     assert np.array_equal(OnlineLSSVR(budget=3).predict(np.zeros((2, 4))), np.zeros(2))
+
+
+def test_growing_in_large_batches_keeps_the_inverse_exact():
+    """Regression: batch grows below the budget used to lose precision ~1000x per batch.
+
+    The oracle is np.linalg.inv of A built here with scipy's distance function.
+    """
+    rng = np.random.default_rng(0)
+    model = OnlineLSSVR(c=10.0, length_scale=1.0, budget=3000)
+    seen = []
+    for _ in range(10):
+        x = rng.normal(size=(280, 4)) * 0.5
+        model.partial_fit(x, np.sin(x[:, :2]) * 0.3)
+        seen.append(x)
+    xs = np.vstack(seen)
+    n = len(xs)
+    a = np.zeros((n + 1, n + 1))
+    a[0, 1:] = a[1:, 0] = 1.0
+    a[1:, 1:] = np.exp(-cdist(xs, xs, "sqeuclidean") / 2.0) + np.eye(n) / 10.0
+    exact = np.linalg.inv(a)
+    assert np.max(np.abs(model.inverse() - exact)) < 1e-6 * np.max(np.abs(exact))

@@ -2,7 +2,9 @@
 
 :func:`check_sequence` returns ``None`` for an acceptable sequence, or a
 ``(reason, message)`` pair; ``reason`` is one of :data:`REJECT_REASONS` and is
-what the node counts rejections by.
+what the node counts rejections by. ``duplicate`` and ``reordered`` are
+decided after the check, by the buffer (a stamp equal to / older than the
+held sequence's), see :meth:`netuav_vehicle.vehicle_core.VehicleCore.offer_sequence`.
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ REJECT_REASONS = (
     "bad_stamp",
     "future_stamp",
     "stale_stamp",
+    "duplicate",
+    "reordered",
+    "invalid",
 )
 
 
@@ -41,6 +46,8 @@ def check_sequence(
     input_bound: float = 1.0 + 1e-9,
     max_future_s: float = 1.0,
     max_age_s: float = 60.0,
+    reference_x: Sequence[float] = (),
+    reference_y: Sequence[float] = (),
 ) -> tuple[str, str] | None:
     """Validate one received sequence against this vehicle.
 
@@ -60,12 +67,17 @@ def check_sequence(
         Largest allowed ``|u|`` per element and axis.
     max_future_s, max_age_s : float
         How far the stamp may lie ahead of / behind ``now_s`` [s].
+    reference_x, reference_y : sequences of float
+        The message's reference; must be finite (not used by the vehicle, but
+        NaN in it marks a corrupt sender).
 
     Returns
     -------
     None or (str, str)
         ``None`` if acceptable, else ``(reason, human-readable message)``.
     """
+    if not math.isfinite(float(now_s)):
+        return "bad_stamp", f"receiver clock {now_s!r} is not finite"
     if int(uav_id) != int(own_uav_id):
         return "wrong_uav_id", f"uav_id {uav_id} is not this vehicle's id {own_uav_id}"
     period = float(control_period)
@@ -85,6 +97,10 @@ def check_sequence(
             if not math.isfinite(f):
                 return "non_finite", "inputs contain NaN or inf"
             biggest = max(biggest, abs(f))
+    for values in (reference_x, reference_y):
+        for v in values:
+            if not math.isfinite(float(v)):
+                return "non_finite", "reference contains NaN or inf"
     if biggest > input_bound:
         return "out_of_range", f"|u| = {biggest!r} exceeds the bound 1"
     stamp = float(stamp_s)

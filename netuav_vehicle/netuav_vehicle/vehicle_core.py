@@ -244,6 +244,26 @@ class VehicleCore:
         """
         return self._buffer.offer(stamp_s, inputs, seq)
 
+    def offer_sequence(self, stamp_s: float, inputs: np.ndarray, seq: int = 0) -> str:
+        """Like :meth:`receive_sequence`, but say what happened.
+
+        Returns
+        -------
+        str
+            ``"accepted"`` (now the held sequence), ``"duplicate"`` (same
+            stamp as the held one) or ``"reordered"`` (older than the held
+            one); the last two leave the buffer unchanged.
+
+        Raises
+        ------
+        ValueError
+            For non-finite or wrongly shaped data (buffer unchanged).
+        """
+        held = self._buffer.latest_stamp
+        if self._buffer.offer(stamp_s, inputs, seq):
+            return "accepted"
+        return "duplicate" if held is not None and float(stamp_s) == held else "reordered"
+
     def control_tick(self, now_s: float) -> TickReport:
         """Run one control tick at time ``now_s``.
 
@@ -268,6 +288,8 @@ class VehicleCore:
         """
         out: BufferOutput = self._buffer.select(now_s)
         u1, u2 = out.input
+        if not (math.isfinite(u1) and math.isfinite(u2)):  # defence in depth: never move on NaN
+            u1 = u2 = 0.0
         v = self._v
         # Planning model x(k+1) = x(k) + v u(k); failsafe gives u = 0 (hold).
         self._sx += v * u1

@@ -15,7 +15,17 @@ c. physics: ``physics_hz * control_period`` pybullet steps in one burst.
 
 ``/uav<i>/control`` (netuav_msgs/ControlSequence) is validated on arrival
 (:func:`~netuav_vehicle.sequence_check.check_sequence`); rejected messages are
-dropped with a rate-limited warning and counted per reason.
+dropped with a rate-limited warning (one per reason per 5 s) and counted per
+reason (:data:`~netuav_vehicle.sequence_check.REJECT_REASONS`, including
+``duplicate`` and ``reordered`` packets the buffer did not take).
+
+Counters: every ``DIAGNOSTICS_PERIOD_S`` (1 s, steady clock) the node
+publishes a diagnostic_msgs/DiagnosticArray on ``/uav<i>/diagnostics`` with
+one DiagnosticStatus ``uav<i>/vehicle``: level OK, or WARN while in failsafe
+or when messages were rejected in the last period; values ``ticks``,
+``sequences_accepted``, ``failsafe``, ``failsafe_ticks``,
+``rejected_total``, ``rejected.<reason>`` for every reason, and
+``errors.<where>``. Entering and leaving failsafe is logged once each time.
 
 An invalid configuration prints one line ``vehicle: invalid configuration:
 ...`` and exits with code 2 before any topic is created.
@@ -31,6 +41,7 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -42,7 +53,7 @@ from netuav_msgs.msg import ControlSequence, UavState
 
 from .parameters import VehicleConfig, vehicle_config_from_parameters
 from .quadrotor import QuadrotorWorld
-from .sequence_check import check_sequence
+from .sequence_check import REJECT_REASONS, check_sequence
 from .vehicle_core import Measurement, VehicleCore
 
 __all__ = ["VehicleNode", "flat_parameters", "quaternion_from_rpy", "main"]
@@ -50,9 +61,14 @@ __all__ = ["VehicleNode", "flat_parameters", "quaternion_from_rpy", "main"]
 NODE_NAME = "vehicle"
 FRAME_ID = "world"
 WARN_THROTTLE_S = 5.0
+DIAGNOSTICS_PERIOD_S = 1.0
 
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+# Deeper reader queue for the uplink: a burst (or a stalled executor) must not
+# overwrite sequences before validation has seen and counted them.
+INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
 
 
 def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
@@ -88,15 +104,21 @@ class VehicleNode:
         self.stale = 0  # accepted by validation, discarded by the buffer (not newer)
         self.errors: Counter[str] = Counter()
         self._uplink_delay = 0.0
+        self.failsafe_ticks = 0
+        self._in_failsafe: bool | None = None
+        self._warned_at: dict[str, float] = {}
+        self._rejected_at_last_diag = 0
+        self._diag_pub = node.create_publisher(DiagnosticArray, f"/uav{i}/diagnostics", DATA_QOS)
         self._state_pub = node.create_publisher(UavState, f"/uav{i}/state", DATA_QOS)
         self._truth_pub = node.create_publisher(UavState, f"/uav{i}/ground_truth", DATA_QOS)
         self._pose_pub = node.create_publisher(PoseStamped, f"/uav{i}/pose", DATA_QOS)
-        node.create_subscription(ControlSequence, f"/uav{i}/control", self.on_sequence, DATA_QOS)
+        node.create_subscription(ControlSequence, f"/uav{i}/control", self.on_sequence, INPUT_QOS)
         if node.get_namespace() not in ("/", f"/uav{i}"):
             self._log.warning(f"namespace {node.get_namespace()} does not match uav_id {i}; "
                               f"topics are /uav{i}/...")
-        self._timer = node.create_timer(config.control_period, self.tick,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = node.create_timer(config.control_period, self.tick, clock=self._steady)
+        self._diag_timer = node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics, clock=self._steady)
         self._log.info(f"uav{i}: start {config.initial_position}, f_l {1.0 / config.control_period:g} Hz, "
                        f"{self.substeps} physics steps per tick")
 
@@ -113,12 +135,25 @@ class VehicleNode:
             report = self.core.control_tick(t)
             d = report.uplink_delay_s
             self._uplink_delay = float(d) if math.isfinite(d) else 0.0
+            self._note_failsafe(report.failsafe, report.reason, t)
         except ValueError as exc:
             self._count_error("control_tick", exc)
         try:
             self.world.step(self.substeps)
         except ValueError as exc:
             self._count_error("physics", exc)
+
+    def _note_failsafe(self, failsafe: bool, reason: str, t: float) -> None:
+        if failsafe:
+            self.failsafe_ticks += 1
+        if failsafe == self._in_failsafe:
+            return
+        previous, self._in_failsafe = self._in_failsafe, failsafe
+        if failsafe and previous is not None:
+            self._log.warning(f"uav{self.config.uav_id}: failsafe (hold position) at t={t:.2f} s: {reason}")
+        elif not failsafe:
+            self._log.info(f"uav{self.config.uav_id}: following the plan at t={t:.2f} s "
+                           f"({self.failsafe_ticks} failsafe ticks so far)")
 
     def _count_error(self, where: str, exc: Exception) -> None:
         self.errors[where] += 1
@@ -153,33 +188,76 @@ class VehicleNode:
     def on_sequence(self, msg: ControlSequence) -> None:
         now_s = self._clock.now().nanoseconds * 1e-9
         stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        problem = check_sequence(
-            uav_id=msg.uav_id, control_period=msg.control_period, inputs_x=msg.inputs_x, inputs_y=msg.inputs_y,
-            stamp_s=stamp_s, now_s=now_s, own_uav_id=self.config.uav_id, own_period=self.config.control_period,
-            expected_length=self.config.expected_length)
-        if problem is None:
-            try:
+        try:
+            problem = check_sequence(
+                uav_id=msg.uav_id, control_period=msg.control_period, inputs_x=msg.inputs_x,
+                inputs_y=msg.inputs_y, stamp_s=stamp_s, now_s=now_s, own_uav_id=self.config.uav_id,
+                own_period=self.config.control_period, expected_length=self.config.expected_length,
+                reference_x=msg.reference_x, reference_y=msg.reference_y)
+            if problem is None:
                 inputs = np.column_stack([np.asarray(msg.inputs_x, dtype=float),
                                           np.asarray(msg.inputs_y, dtype=float)])
-                if not self.core.receive_sequence(stamp_s, inputs, int(msg.seq)):
-                    self.stale += 1
-                return
-            except ValueError as exc:
-                problem = ("invalid", str(exc))
+                outcome = self.core.offer_sequence(stamp_s, inputs, int(msg.seq))
+                if outcome == "accepted":
+                    return
+                self.stale += 1
+                problem = (outcome, f"stamp {stamp_s:.3f} is not newer than the held sequence's "
+                           f"{self.core.buffer.latest_stamp:.3f}")
+        except (ValueError, TypeError, OverflowError) as exc:
+            problem = ("invalid", str(exc))
         reason, text = problem
         self.rejected[reason] += 1
-        self._log.warning(f"rejected ControlSequence seq {msg.seq}: {text} "
-                          f"(rejected so far: {dict(self.rejected)})", throttle_duration_sec=WARN_THROTTLE_S)
+        # Rate-limited per reason: rclpy's throttle is per call site and would
+        # let one frequent reason hide every other.
+        if now_s - self._warned_at.get(reason, -math.inf) >= WARN_THROTTLE_S:
+            self._warned_at[reason] = now_s
+            self._log.warning(f"rejected ControlSequence seq {msg.seq} ({reason}): {text} "
+                              f"(rejected so far: {dict(self.rejected)})")
+
+    # ------------------------------------------------------------ diagnostics
+    def counters(self) -> dict[str, int]:
+        """The node's counters, as published on ``/uav<i>/diagnostics``."""
+        values = {"ticks": self.core.tick_count, "sequences_accepted": self.core.buffer.accepted_count,
+                  "failsafe": int(bool(self._in_failsafe)), "failsafe_ticks": self.failsafe_ticks,
+                  "rejected_total": sum(self.rejected.values())}
+        values.update({f"rejected.{r}": self.rejected.get(r, 0) for r in REJECT_REASONS})
+        values.update({f"errors.{w}": self.errors.get(w, 0) for w in ("measure", "control_tick", "physics")})
+        return values
+
+    def publish_diagnostics(self) -> None:
+        values = self.counters()
+        i = self.config.uav_id
+        status = DiagnosticStatus()
+        status.name = f"uav{i}/vehicle"
+        status.hardware_id = f"uav{i}"
+        new_rejects = values["rejected_total"] - self._rejected_at_last_diag
+        self._rejected_at_last_diag = values["rejected_total"]
+        problems = []
+        if values["failsafe"]:
+            problems.append("failsafe (hold position)")
+        if new_rejects:
+            problems.append(f"{new_rejects} control messages rejected")
+        if any(v for k, v in values.items() if k.startswith("errors.")):
+            problems.append("errors")
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+        status.message = "; ".join(problems) or "ok"
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray()
+        _stamp(self._clock.now().nanoseconds, array.header.stamp)
+        array.status = [status]
+        self._diag_pub.publish(array)
 
     # ------------------------------------------------------------ shutdown
     def close(self) -> None:
         self.node.destroy_timer(self._timer)
+        self.node.destroy_timer(self._diag_timer)
         self.world.close()
 
     def summary(self) -> str:
         b = self.core.buffer
         return (f"{self.core.tick_count} ticks, {b.accepted_count} sequences accepted, {self.stale} not newer, "
-                f"rejected {dict(self.rejected) or 0}, errors {dict(self.errors) or 0}")
+                f"{self.failsafe_ticks} failsafe ticks, rejected {dict(self.rejected) or 0}, "
+                f"errors {dict(self.errors) or 0}")
 
 
 def main(args: Sequence[str] | None = None) -> int:

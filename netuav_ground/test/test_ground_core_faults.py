@@ -1,0 +1,90 @@
+"""Input validation and NaN guards of GroundStationCore (issue #7)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from netuav_ground.ground_core import OBSERVATION_REJECT_REASONS, GroundConfig, GroundStationCore, check_observation
+from netuav_ground.mpc import MPCConfig
+
+NOW = 1000.0
+
+
+def _check(**kw):
+    args = dict(uav_id=1, expected_uav_id=1, stamp_s=NOW - 0.5, now_s=NOW, position=(0.0, 0.0, 1.0))
+    args.update(kw)
+    return check_observation(**args)
+
+
+@pytest.mark.parametrize("kw,reason", [
+    ({}, None),
+    ({"uav_id": 7}, "wrong_uav_id"),
+    ({"position": (math.nan, 0.0, 1.0)}, "non_finite"),
+    ({"position": (0.0, 0.0, math.inf)}, "non_finite"),
+    ({"other_fields": (0.0, -math.inf)}, "non_finite"),
+    ({"stamp_s": math.nan}, "non_finite"),
+    ({"position": (5000.0, 0.0, 1.0)}, "out_of_range"),
+    ({"stamp_s": NOW + 2.0}, "future_stamp"),
+    ({"stamp_s": NOW + 0.5}, None),
+    ({"stamp_s": 0.0}, "stale_stamp"),
+])
+def test_check_observation(kw, reason):
+    problem = _check(**kw)
+    assert (problem[0] if problem else None) == reason
+    if problem:
+        assert problem[0] in OBSERVATION_REJECT_REASONS and problem[1]
+
+
+def _core(mode: str = "linear") -> GroundStationCore:
+    return GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
+                                          compensation=mode))
+
+
+def test_offer_observation_classifies_duplicates_and_reordering():
+    core = _core()
+    assert core.offer_observation(0, 10.0, np.array([0.1, 0.2])) == "accepted"
+    assert core.offer_observation(0, 10.0, np.array([0.1, 0.2])) == "duplicate"
+    assert core.offer_observation(0, 9.5, np.array([0.0, 0.0])) == "reordered"
+    assert core.offer_observation(0, 10.1, np.array([0.2, 0.2])) == "accepted"
+    assert core.offer_observation(0, 11.0, np.array([math.nan, 0.0])) == "malformed"
+    assert core.offer_observation(5, 11.0, np.array([0.0, 0.0])) == "malformed"
+    assert core.offer_observation(0, math.inf, np.array([0.0, 0.0])) == "malformed"
+    assert core.offer_observation(0, 11.0, np.zeros(3)) == "malformed"
+    assert (core.duplicates, core.reordered, core.rejected) == (1, 1, 4)
+    assert core.on_observation(1, 10.0, np.array([0.0, 0.0])) is True
+    assert core.on_observation(1, 10.0, np.array([0.0, 0.0])) is False
+    step = core.step(10.2)
+    assert step is not None and np.isfinite(step.plans).all()
+    np.testing.assert_allclose(step.observations[0], [0.2, 0.2])  # the newest, not the reordered one
+
+
+class _NanLearner:
+    n_samples = 1
+
+    def predict(self, x):
+        return np.full((len(x), 2), np.nan)
+
+
+def test_nan_from_the_learner_never_reaches_the_mpc():
+    core = _core("online")
+    for est in core.estimators:
+        est._learner = _NanLearner()
+    core.on_observation(0, 0.0, np.array([0.0, 0.0]))
+    core.on_observation(1, 0.0, np.array([1.0, 1.0]))
+    step = core.step(0.1)
+    assert np.isfinite(step.estimates).all() and np.isfinite(step.plans).all()
+    assert core.nonfinite_replaced == 2
+
+
+def test_nonfinite_plan_is_replaced_by_zero_and_reported_as_fallback(monkeypatch):
+    core = _core()
+    core.on_observation(0, 0.0, np.array([0.0, 0.0]))
+    core.on_observation(1, 0.0, np.array([1.0, 1.0]))
+    monkeypatch.setattr(core.mpc, "solve", lambda *a: np.full((10, 2, 2), np.nan))
+    step = core.step(0.1)
+    assert step.status == "fallback" and np.all(step.plans == 0.0)
+    step = core.step(0.2)  # the zero plan went into the input history, nothing non-finite kept
+    assert np.isfinite(step.estimates).all()

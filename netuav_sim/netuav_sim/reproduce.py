@@ -1,0 +1,192 @@
+"""Reproduce the paper's Figs. 1-4 on the in-process simulator.
+
+    scripts/reproduce.sh [--quick] [--seeds N] [--out DIR] [--jobs J] [--only fig1,fig3]
+
+Every (experiment, seed, variant) is one task of a process pool over the
+machine's cores; progress goes to stderr. Writes to DIR (default
+``results/``): ``summary.json`` (flat dotted keys, each ``{"mean", "std",
+"n"}`` over seeds), ``results.json`` (every task's metrics and series),
+``run.json`` (configuration, seeds, wall times), the PNG plots and
+``report.md``.
+"""
+
+from __future__ import annotations
+
+import os
+
+# One BLAS thread per worker: the pool already uses every core. Must be set
+# before numpy is imported (the workers inherit it).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, TextIO  # noqa: E402
+
+from .experiments import EXPERIMENTS, ExperimentConfig, Task, make_tasks, run_task, summarize  # noqa: E402
+
+__all__ = ["main", "parse_args", "run_tasks", "ProgressBar"]
+
+
+class ProgressBar:
+    """Plain-text progress on a stream: ``[#####-----] 12/40 fig2 online seed 3``.
+
+    Parameters
+    ----------
+    total : int
+        Number of tasks.
+    stream : TextIO
+        Where to write (stderr).
+    width : int
+        Bar width in characters.
+    """
+
+    def __init__(self, total: int, stream: TextIO, width: int = 20) -> None:
+        self.total, self.stream, self.width = total, stream, width
+        self.done = 0
+        self.start = time.perf_counter()
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+
+    def render(self, label: str) -> str:
+        """The progress line after ``self.done`` tasks, the latest being ``label``."""
+        filled = self.width * self.done // self.total if self.total else self.width
+        elapsed = time.perf_counter() - self.start
+        return f"[{'#' * filled}{'-' * (self.width - filled)}] {self.done}/{self.total} {label} ({elapsed:.0f} s)"
+
+    def update(self, label: str) -> None:
+        """Count one more finished task and print the line."""
+        self.done += 1
+        line = self.render(label)
+        if self.tty:
+            end = "\n" if self.done == self.total else ""
+            self.stream.write("\r\033[K" + line + end)
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+
+def run_tasks(tasks: list[Task], jobs: int, stream: TextIO = sys.stderr) -> list[dict[str, Any]]:
+    """Run ``tasks`` on ``jobs`` processes (in this process if ``jobs`` is 1), with progress."""
+    bar = ProgressBar(len(tasks), stream)
+    results: list[dict[str, Any]] = []
+    if jobs <= 1:
+        for task in tasks:
+            results.append(run_task(task))
+            bar.update(task.label)
+        return results
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        pending: dict[Future[dict[str, Any]], Task] = {pool.submit(run_task, t): t for t in tasks}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                task = pending.pop(fut)
+                results.append(fut.result())
+                bar.update(task.label)
+    return results
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """Command-line arguments."""
+    p = argparse.ArgumentParser(prog="reproduce", description=__doc__.split("\n\n")[0])
+    p.add_argument("--quick", action="store_true", help="2 seeds, short episodes, few iterations, budget 120")
+    p.add_argument("--seeds", type=int, default=None, help="number of seeds, 1..N (default 5; --quick: 2)")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output directory (default results/)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
+    p.add_argument("--only", default=",".join(EXPERIMENTS), help="comma-separated experiments (default all)")
+    p.add_argument("--online-exact-refresh", action="store_true",
+                   help="diagnostic: refit the online learner exactly after every iteration")
+    p.add_argument("--c", type=float, default=None, help="LS-SVR c (default 10)")
+    p.add_argument("--length-scale", type=float, default=None, help="LS-SVR RBF length scale, m (default 1)")
+    p.add_argument("--no-plots", action="store_true", help="write summary and report without plots")
+    p.add_argument("--from-results", action="store_true",
+                   help="do not run: rebuild summary, plots and report from OUT/results.json and OUT/run.json")
+    args = p.parse_args(argv)
+    if args.seeds is not None and args.seeds < 1:
+        p.error("--seeds must be >= 1")
+    unknown = set(args.only.split(",")) - set(EXPERIMENTS)
+    if unknown:
+        p.error(f"--only: unknown experiment(s) {sorted(unknown)}; choose from {', '.join(EXPERIMENTS)}")
+    return args
+
+
+def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
+    """The experiment configuration the arguments select."""
+    if args.quick:
+        config = ExperimentConfig.quick(args.seeds or 2)
+    else:
+        config = ExperimentConfig.full(args.seeds or 5)
+    changes: dict[str, Any] = {}
+    if args.online_exact_refresh:
+        changes["online_exact_refresh"] = True
+    if args.c is not None:
+        changes["learner_c"] = args.c
+    if args.length_scale is not None:
+        changes["learner_length_scale"] = args.length_scale
+    return replace(config, **changes) if changes else config
+
+
+def _finite_json(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_json(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_json(v) for v in value]
+    return value
+
+
+def _rebuild(out: Path, plots: bool) -> int:
+    """Summary, plots and report again from a finished run's files."""
+    results = json.loads((out / "results.json").read_text())
+    run = json.loads((out / "run.json").read_text())
+    fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in run["config"].items()}
+    config = ExperimentConfig(**fields)
+    summary = summarize(results, config)
+    (out / "summary.json").write_text(json.dumps(_finite_json(summary), indent=2, sort_keys=True) + "\n")
+    from .report import write_report
+
+    write_report(out, summary, results, run, plots=plots)
+    print(f"reproduce: rebuilt {out / 'summary.json'} and {out / 'report.md'}", file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``scripts/reproduce.sh``."""
+    args = parse_args(argv)
+    if args.from_results:
+        return _rebuild(args.out, plots=not args.no_plots)
+    config = config_from_args(args)
+    experiments = tuple(e for e in EXPERIMENTS if e in args.only.split(","))
+    tasks = make_tasks(config, experiments)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = max(1, min(args.jobs, len(tasks)))
+    print(f"reproduce: {len(tasks)} tasks ({', '.join(experiments)}), seeds {list(config.seeds)}, "
+          f"{jobs} processes, {'quick' if args.quick else 'full'} run -> {out}", file=sys.stderr)
+    t0 = time.perf_counter()
+    results = run_tasks(tasks, jobs)
+    wall = time.perf_counter() - t0
+    summary = summarize(results, config)
+    run = {"mode": "quick" if args.quick else "full", "config": config.to_dict(), "seeds": list(config.seeds),
+           "experiments": list(experiments), "jobs": jobs, "cpu_count": os.cpu_count(),
+           "python": platform.python_version(), "wall_time_s": wall,
+           "task_wall_s": {f"{r['experiment']} {r['variant']} seed {r['seed']}": r["wall_s"] for r in results}}
+    (out / "summary.json").write_text(json.dumps(_finite_json(summary), indent=2, sort_keys=True) + "\n")
+    (out / "results.json").write_text(json.dumps(_finite_json(results)) + "\n")
+    (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
+    from .report import write_report  # matplotlib only once the runs are done
+
+    write_report(out, summary, results, run, plots=not args.no_plots)
+    print(f"reproduce: done in {wall:.0f} s; wrote {out / 'summary.json'}, {out / 'report.md'}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

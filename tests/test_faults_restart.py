@@ -1,0 +1,187 @@
+"""Node restarts (issue #7, item 4) with real processes: relay, 2 vehicles, ground station.
+
+* A vehicle killed (SIGKILL) is detected as stale by the ground station after
+  ``stale_timeout`` (GroundDiagnostics.active false, zero plan), and
+  re-admitted when its restarted process reports again.
+* A ground station killed (SIGKILL) leaves the vehicles in failsafe once
+  their last plan ran out; a restarted one restores the learner from
+  ``learner.checkpoint`` (learner_samples > 0 in its first diagnostics) and
+  the vehicles follow its plans again.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import time
+from pathlib import Path
+
+from support.processes import ros2_run_command, ros_env, wait_until
+
+PERIOD = 0.1
+NU = 10
+STALE = 1.0
+
+
+def _params(tmp_path: Path) -> Path:
+    path = tmp_path / "restart.yaml"
+    path.write_text(
+        "/**:\n  ros__parameters:\n    n_uav: 2\n    control_period: 0.1\n    planning_gain: 0.05\n    seed: 2\n"
+        "/ground_station:\n  ros__parameters:\n    compensation: online\n"
+        f"    stale_timeout: {STALE}\n"
+        f"    mpc:\n      horizon: 10\n      control_horizon: {NU}\n"
+        "    learner:\n      episode_length: 2.0\n"
+        f"      checkpoint: {tmp_path / 'learner.npz'}\n"
+        "    reference:\n      type: step\n      target: [2.0, -2.0]\n"
+        "/**/vehicle:\n  ros__parameters:\n    profiles: [crazyflie_agile, crazyflie_sluggish]\n"
+        "    initial_positions: [0.0, 0.0, 0.0, 0.0]\n    altitude: 1.0\n"
+        f"    expected_length: {NU}\n"
+        "/delay_relay:\n  ros__parameters:\n    uplink:\n      delay: {type: constant, value: 0.1}\n"
+        "    downlink:\n      delay: {type: constant, value: 0.1}\n")
+    return path
+
+
+class _Graph:
+    def __init__(self, tmp_path: Path, domain: int, processes):
+        self.tmp, self.domain, self.processes = tmp_path, domain, processes
+        self.params = _params(tmp_path)
+        self.starts: dict[str, int] = {}
+
+    def start(self, name: str):
+        args = ["--ros-args", "--params-file", str(self.params)]
+        if name == "relay":
+            cmd = ros2_run_command("netuav_netem", "delay_relay", args)
+        elif name == "ground":
+            cmd = ros2_run_command("netuav_ground", "ground_station", args)
+        else:
+            i = int(name[-1])
+            cmd = ros2_run_command("netuav_vehicle", "vehicle", [*args, "-r", f"__ns:=/uav{i}", "-p", f"uav_id:={i}"])
+        n = self.starts[name] = self.starts.get(name, 0) + 1
+        return self.processes.start(cmd, env=ros_env(self.domain), log=self.tmp / f"{name}.{n}.log")
+
+    def log(self, name: str) -> str:
+        return (self.tmp / f"{name}.{self.starts[name]}.log").read_text()
+
+
+class _Probe:
+    def __init__(self, context):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
+
+        self.node = rclpy.create_node("restart_probe", context=context)
+        self.diags: list = []
+        self.states: dict[int, list] = {1: [], 2: []}
+        self.plans: list = []
+        self.node.create_subscription(GroundDiagnostics, "/ground/diagnostics", self._diag, 50)
+        for i in (1, 2):
+            self.node.create_subscription(UavState, f"/uav{i}/state", self._state, 50)
+        self.node.create_subscription(ControlSequence, "/ground/uav1/control", self._plan, 50)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+
+    def _diag(self, msg):
+        self.diags.append((time.monotonic(), msg))
+
+    def _state(self, msg):
+        self.states[msg.uav_id].append((time.monotonic(), msg))
+
+    def _plan(self, msg):
+        self.plans.append((time.monotonic(), msg))
+
+    def until(self, predicate, timeout: float) -> bool:
+        return wait_until(lambda: (self.executor.spin_once(timeout_sec=0.02) or True) and predicate(), timeout,
+                          interval=0.0)
+
+    def failsafe(self, uav: int) -> bool | None:
+        """The failsafe flag of UAV ``uav``'s newest state, None before any."""
+        return self.states[uav][-1][1].failsafe if self.states[uav] else None
+
+    def last_diag(self):
+        return self.diags[-1][1] if self.diags else None
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def _both_active(probe: _Probe) -> bool:
+    d = probe.last_diag()
+    return d is not None and list(d.active) == [True, True]
+
+
+def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, processes, rclpy_context):
+    g = _Graph(tmp_path, ros_domain, processes)
+    g.start("relay")
+    uav1 = g.start("uav1")
+    g.start("uav2")
+    ground = g.start("ground")
+    probe = _Probe(rclpy_context)
+    try:
+        assert probe.until(lambda: _both_active(probe) and len(probe.diags) >= 10, 45.0), g.log("ground")
+        processes.stop(uav1, signal.SIGKILL)
+        killed = time.monotonic()
+        assert probe.until(lambda: not probe.last_diag().active[0], STALE + 3.0), "UAV 1 never went stale"
+        detected = time.monotonic() - killed
+        d = probe.last_diag()
+        assert d.active[1] and d.mpc_status in ("solved", "solved inaccurate")
+        assert d.observation_age[0] > STALE
+        # Held out of the MPC: its plans are zero while it is stale.
+        probe.until(lambda: False, 0.5)
+        stale_plans = [p for t, p in probe.plans if t > killed + detected + 0.3]
+        assert stale_plans and all(not any(p.inputs_x) and not any(p.inputs_y) for p in stale_plans)
+        restarted = time.monotonic()
+        g.start("uav1")
+        assert probe.until(lambda: _both_active(probe), 40.0), g.log("uav1")
+        readmitted = time.monotonic() - restarted
+        # Its state messages resume and it follows the plan again.
+        assert probe.until(lambda: any(t > restarted and not s.failsafe for t, s in probe.states[1]), 10.0)
+        assert ground.poll() is None
+        print(f"stale detected {detected:.2f} s after the kill (stale_timeout {STALE} s); "
+              f"re-admitted {readmitted:.2f} s after the restart command")
+    finally:
+        probe.close()
+    assert processes.stop(ground, signal.SIGINT) == 0, g.log("ground")
+
+
+def test_ground_restart_failsafe_then_resume_with_restored_learner(tmp_path, ros_domain, processes,
+                                                                    rclpy_context):
+    g = _Graph(tmp_path, ros_domain, processes)
+    g.start("relay")
+    g.start("uav1")
+    g.start("uav2")
+    ground = g.start("ground")
+    probe = _Probe(rclpy_context)
+    checkpoint = tmp_path / "learner.npz"
+    try:
+        # Episode ends every 2 s train the online learner and save the checkpoint.
+        assert probe.until(lambda: _both_active(probe) and probe.last_diag().learner_samples > 0
+                           and checkpoint.is_file(), 50.0), g.log("ground")
+        assert probe.until(lambda: probe.failsafe(1) is False and probe.failsafe(2) is False, 10.0)
+        processes.stop(ground, signal.SIGKILL)  # a crash: only the episode-end saves count
+        killed = time.monotonic()
+        # The vehicles run out of plan after Nu periods (+ uplink delay) and hold.
+        for i in (1, 2):
+            assert probe.until(lambda i=i: probe.failsafe(i) is True, NU * PERIOD + 3.0), i
+        failsafe_after = time.monotonic() - killed
+        n_diag = len(probe.diags)
+        restarted = time.monotonic()
+        ground = g.start("ground")
+        assert probe.until(lambda: len(probe.diags) > n_diag, 40.0), g.log("ground")
+        first = probe.diags[n_diag][1]
+        # A new process (its step counter restarted; the probe may miss the
+        # first few while discovery completes) that holds learned samples.
+        assert first.step < 30 and first.learner_samples > 0, (first.step, first.learner_samples)
+        assert all(d.learner_samples > 0 for _t, d in probe.diags[n_diag:])
+        # Restored before its first control step, as the log says.
+        restored = re.search(r"restored the learner from .* \((\d+) samples\)", g.log("ground"))
+        assert restored and int(restored.group(1)) > 0, g.log("ground")
+        for i in (1, 2):
+            assert probe.until(lambda i=i: probe.failsafe(i) is False, 10.0), i
+        resumed = time.monotonic() - restarted
+        print(f"vehicles in failsafe {failsafe_after:.2f} s after the ground station died; control resumed "
+              f"{resumed:.2f} s after the restart command; restored learner_samples {first.learner_samples}")
+    finally:
+        probe.close()
+    assert processes.stop(ground, signal.SIGINT) == 0, g.log("ground")
