@@ -25,6 +25,7 @@ setup(
     entry_points={
         "console_scripts": [
             "evaluate_bag = netuav_sim.bag_evaluation:main",
+            "check_scenario = netuav_sim.scenario_check:main",
             "reproduce = netuav_sim.reproduce:main",
         ],
     },

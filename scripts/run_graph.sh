@@ -39,6 +39,12 @@ netuav_prepare
 if [ -z "$n_uav" ]; then
   n_uav="$(python3 -c 'import sys, yaml; d = yaml.safe_load(open(sys.argv[1])); print(d.get("/**", {}).get("ros__parameters", {}).get("n_uav", 2))' "$config")"
 fi
+# Every node's configuration, checked before any process starts.
+check=("$config" --n-uav "$n_uav")
+[ -n "$mode" ] && check+=(--mode "$mode")
+if ! msg="$(netuav_ros2_run netuav_sim check_scenario "${check[@]}" 2>&1)"; then
+  netuav_error "$(printf '%s' "$msg" | grep -v 'pybullet build time' | tail -n 1)"; exit 2
+fi
 out="${out:-$NETUAV_ROOT/bags/run-$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$out/logs"
 cp "$config" "$out/scenario.yaml"

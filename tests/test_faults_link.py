@@ -13,7 +13,6 @@ in the real graph (scripts/run_graph.sh), where it is checked from the bag.
 from __future__ import annotations
 
 import subprocess
-import time
 
 import numpy as np
 import pytest
@@ -120,20 +119,15 @@ def test_simulator_downlink_cut_keeps_estimating(tmp_path):
 def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
     """scripts/run_graph.sh with both UAVs' uplink cut from 8 s to 12 s, checked from the bag.
 
-    The relay of this version maps its ROS clock (absolute, seconds since
-    1970) to link time, so relative cut windows would never match; the
-    scenario therefore carries the window twice: relative [8, 12] (for a
-    relay that counts from its start) and the same window in absolute time
-    from this test's launch. The bag's link_cut records say which one acted.
+    Cut windows are seconds since the relay started; the relay's records in
+    the bag say when it actually dropped packets as link_cut.
     """
     # Build first (a no-op when up to date), so run_graph.sh starts the graph at once.
     prepare = subprocess.run(["bash", "-c", f"source {REPO / 'scripts' / 'env.sh'}"], env=ros_env(ros_domain),
                              capture_output=True, text=True, timeout=300)
     assert prepare.returncode == 0, prepare.stderr[-2000:]
-    t0 = time.time() + 1.0  # the relay starts about 1 s after run_graph.sh
-    absolute = [t0 + CUT[0], t0 + CUT[1]]
     path = tmp_path / "cut_graph.yaml"
-    path.write_text(_scenario_text(cut_up=[*CUT, *absolute]))
+    path.write_text(_scenario_text(cut_up=list(CUT)))
     out = tmp_path / "run"
     proc = subprocess.run([str(RUN_GRAPH), "--config", str(path), "--duration", "22", "--out", str(out)],
                           env=ros_env(ros_domain), capture_output=True, text=True, timeout=100)
@@ -151,6 +145,9 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
     assert cut_sent, "the relay dropped no uplink packet as link_cut"
     c0, c1 = min(cut_sent), max(cut_sent)
     assert 3.5 <= c1 - c0 <= 4.0, (c0, c1)
+    # The window counts from the relay's start, which precedes its first packet.
+    first_packet = min(cut_sent + delivered_sent)
+    assert CUT[0] - 3.0 <= c0 - first_packet <= CUT[0], (c0, first_packet)
     run = load_bag_run(out / "bag")
     summary = summarize(run)
     report = {}

@@ -21,3 +21,16 @@ def test_flattens_and_drops_builtins():
                       "qos_overrides./x.publisher.depth": 5, "mpc.horizon": 20,
                       "reference.target": array("d", [2.0, -2.0]), "profiles": ("a", "b")})
     assert flat_parameters(node) == {"mpc.horizon": 20, "reference.target": [2.0, -2.0], "profiles": ["a", "b"]}
+
+
+def test_typed_reads_name_the_parameter():
+    import pytest
+
+    from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str
+
+    p = {"mpc.horizon": "abc", "n": 3, "x": 2, "flag": "yes", "name": 5, "items": 7, "frac": 2.5, "nan": float("nan")}
+    for read, key in ((as_int, "mpc.horizon"), (as_int, "frac"), (as_float, "nan"), (as_bool, "flag"),
+                      (as_str, "name"), (as_list, "items")):
+        with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+            read(p, key)
+    assert as_int(p, "n") == 3 and as_float(p, "x") == 2.0 and isinstance(as_float(p, "x"), float)

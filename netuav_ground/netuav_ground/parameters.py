@@ -38,6 +38,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str
+
 from .ground_core import GroundConfig
 from .mpc import MPCConfig
 from .planning_model import PlanningModel
@@ -94,31 +96,32 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
     if unknown:
         raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(GROUND_DEFAULTS))}")
     p = {**GROUND_DEFAULTS, **params}
-    if int(p["n_uav"]) < 1:
+    if as_int(p, "n_uav") < 1:
         raise ValueError(f"n_uav must be >= 1, got {p['n_uav']}")
-    horizon, control_horizon = int(p["mpc.horizon"]), int(p["mpc.control_horizon"])
+    horizon, control_horizon = as_int(p, "mpc.horizon"), as_int(p, "mpc.control_horizon")
     if horizon < 1:
         raise ValueError(f"mpc.horizon (Np) must be >= 1, got {horizon}")
     if not 1 <= control_horizon <= horizon:
         raise ValueError(f"mpc.control_horizon (Nu) must be in [1, mpc.horizon={horizon}], got {control_horizon}")
-    increment = float(p["mpc.increment_bound"])
+    increment = as_float(p, "mpc.increment_bound")
     if increment < 0:
         raise ValueError(f"mpc.increment_bound must be >= 0 (0 disables it), got {increment}")
-    if float(p["learner.episode_length"]) < 0:
+    if as_float(p, "learner.episode_length") < 0:
         raise ValueError(f"learner.episode_length must be >= 0 s (0: never update), got {p['learner.episode_length']}")
-    model = PlanningModel(v=float(p["planning_gain"]), control_period=float(p["control_period"]))
+    model = PlanningModel(v=as_float(p, "planning_gain"), control_period=as_float(p, "control_period"))
     mpc = MPCConfig(
-        n_uav=int(p["n_uav"]), horizon=horizon, control_horizon=control_horizon,
-        q_weight=float(p["mpc.q_weight"]), r_weight=float(p["mpc.r_weight"]),
-        state_bound=float(p["mpc.state_bound"]), input_bound=float(p["mpc.input_bound"]),
+        n_uav=as_int(p, "n_uav"), horizon=horizon, control_horizon=control_horizon,
+        q_weight=as_float(p, "mpc.q_weight"), r_weight=as_float(p, "mpc.r_weight"),
+        state_bound=as_float(p, "mpc.state_bound"), input_bound=as_float(p, "mpc.input_bound"),
         increment_bound=increment if increment > 0 else None, model=model)
     reference = reference_from_spec(
-        str(p["reference.type"]), target=list(p["reference.target"]), times=list(p["reference.times"]),
-        points=list(p["reference.points"]), file=str(p["reference.file"]))
+        as_str(p, "reference.type"), target=as_list(p, "reference.target"), times=as_list(p, "reference.times"),
+        points=as_list(p, "reference.points"), file=as_str(p, "reference.file"))
     config = GroundConfig(
-        mpc=mpc, compensation=str(p["compensation"]), learner_c=float(p["learner.c"]),
-        learner_length_scale=float(p["learner.length_scale"]), learner_budget=int(p["learner.budget"]),
-        train_every_step=bool(p["learner.train_every_step"]), stale_timeout_s=float(p["stale_timeout"]),
+        mpc=mpc, compensation=as_str(p, "compensation"), learner_c=as_float(p, "learner.c"),
+        learner_length_scale=as_float(p, "learner.length_scale"), learner_budget=as_int(p, "learner.budget"),
+        train_every_step=as_bool(p, "learner.train_every_step"), stale_timeout_s=as_float(p, "stale_timeout"),
         reference=reference)
-    settings = GroundNodeSettings(float(p["learner.episode_length"]), str(p["learner.checkpoint"]), int(p["seed"]))
+    settings = GroundNodeSettings(as_float(p, "learner.episode_length"), as_str(p, "learner.checkpoint"),
+                                  as_int(p, "seed"))
     return config, settings

@@ -132,6 +132,9 @@ class DelayRelay:
         # directly (rclpy's Clock.now() builds two objects per call).
         sim = node.has_parameter("use_sim_time") and bool(node.get_parameter("use_sim_time").value)
         self._now_ns = (lambda: self._clock.now().nanoseconds) if sim else time.time_ns
+        # Link models run on time since the relay started: cut windows and delay
+        # schedules in a scenario are seconds from the start of the run.
+        self._t0_ns = self._now_ns()
         self._cond = threading.Condition()
         self._queue: ReleaseScheduler[_Packet] = ReleaseScheduler()
         self._running = True
@@ -200,7 +203,7 @@ class DelayRelay:
         sent_ns = self._now_ns()
         seq = ch.next_seq
         ch.next_seq += 1
-        transit = ch.link.transmit(sent_ns * 1e-9)
+        transit = ch.link.transmit((sent_ns - self._t0_ns) * 1e-9)
         if transit.dropped:
             self.dropped += 1
             self._publish_record(ch, seq, sent_ns, transit.delay_s, sent_ns + round(transit.delay_s * 1e9), 0,

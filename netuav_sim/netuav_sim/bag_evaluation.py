@@ -30,7 +30,7 @@ from netuav_bag.rosbag2_mcap import Rosbag2McapReader
 
 from .scenario import Scenario
 
-__all__ = ["BagRun", "load_bag_run", "summarize", "format_table", "main"]
+__all__ = ["BagRun", "load_bag_run", "failsafe_intervals", "summarize", "format_table", "main"]
 
 DIRECTION_NAMES = {0: "uplink", 1: "downlink"}
 
@@ -43,7 +43,7 @@ class BagRun:
     reference: dict[int, np.ndarray] = field(default_factory=dict)  # uav -> (M, 3): t, rx, ry
     delays: dict[str, list[tuple[int, float, float, float]]] = field(default_factory=dict)
     # direction -> (uav, sampled, realized = actual - sent, release error = actual - scheduled)
-    dropped: dict[str, int] = field(default_factory=dict)
+    dropped: dict[str, int] = field(default_factory=dict)  # "direction" and "direction.reason" -> count
     diagnostics: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # t, solve ms, samples
     topic_counts: dict[str, int] = field(default_factory=dict)
 
@@ -71,6 +71,7 @@ def load_bag_run(bag: str | Path) -> BagRun:
             direction = DIRECTION_NAMES.get(msg.direction, str(msg.direction))
             if msg.dropped:
                 dropped[direction] += 1
+                dropped[f"{direction}.{msg.reason or 'unknown'}"] += 1
             else:
                 delays[direction].append((msg.uav_id, msg.sampled_delay, _t(msg.actual_release) - _t(msg.sent),
                                           _t(msg.actual_release) - _t(msg.scheduled_release)))
@@ -94,12 +95,23 @@ def tracking_error(truth: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return np.linalg.norm(truth[valid, 1:3] - ref, axis=1)
 
 
+def failsafe_intervals(truth: np.ndarray) -> list[list[float]]:
+    """[start, end] (s since the first sample) of every run of failsafe ticks."""
+    if not len(truth):
+        return []
+    t = truth[:, 0] - truth[0, 0]
+    flag = truth[:, 4] > 0.5
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], flag, [False]]).astype(int)))
+    return [[round(float(t[a]), 3), round(float(t[b - 1]), 3)] for a, b in zip(edges[::2], edges[1::2])]
+
+
 def summarize(run: BagRun, scenario: Scenario | None = None) -> dict[str, Any]:
     """The evaluation's numbers as a JSON-able dict."""
     out: dict[str, Any] = {"uavs": {}, "delays": {}, "mpc": {}, "topics": run.topic_counts}
     for uav in sorted(run.truth):
         truth = run.truth[uav]
-        entry: dict[str, Any] = {"samples": int(len(truth)), "failsafe_ticks": int(truth[:, 4].sum())}
+        entry: dict[str, Any] = {"samples": int(len(truth)), "failsafe_ticks": int(truth[:, 4].sum()),
+                                 "failsafe_intervals_s": failsafe_intervals(truth)}
         if uav in run.reference and len(truth):
             err = tracking_error(truth, run.reference[uav])
             final_ref = run.reference[uav][-1, 1:]
@@ -113,7 +125,9 @@ def summarize(run: BagRun, scenario: Scenario | None = None) -> dict[str, Any]:
         relay = relay_config_from_parameters(scenario.node_parameters("relay"), scenario.base_dir)
     for direction in ("uplink", "downlink"):
         rows = np.array(run.delays.get(direction, []), dtype=float).reshape(-1, 4)
-        entry = {"packets": int(len(rows)), "dropped": int(run.dropped.get(direction, 0))}
+        entry = {"packets": int(len(rows)), "dropped": int(run.dropped.get(direction, 0)),
+                 "dropped_by_reason": {k.split(".", 1)[1]: v for k, v in run.dropped.items()
+                                       if k.startswith(direction + ".")}}
         if len(rows):
             entry.update(realized_mean_s=float(rows[:, 2].mean()), realized_std_s=float(rows[:, 2].std()),
                          release_error_ms_p50=float(np.median(rows[:, 3]) * 1e3),
@@ -132,10 +146,11 @@ def summarize(run: BagRun, scenario: Scenario | None = None) -> dict[str, Any]:
 
 def format_table(summary: dict[str, Any]) -> str:
     """A short plain-text results table."""
-    lines = ["UAV  tracking error [m]  final distance [m]  failsafe ticks"]
+    lines = ["UAV  tracking error [m]  final distance [m]  failsafe ticks  failsafe intervals [s]"]
     for uav, e in summary["uavs"].items():
+        spans = ", ".join(f"{a:.1f}-{b:.1f}" for a, b in e.get("failsafe_intervals_s", [])) or "-"
         lines.append(f"{uav:>3}  {e.get('tracking_error_m', math.nan):>18.3f}  "
-                     f"{e.get('final_distance_m', math.nan):>17.3f}  {e['failsafe_ticks']:>14d}")
+                     f"{e.get('final_distance_m', math.nan):>17.3f}  {e['failsafe_ticks']:>14d}  {spans}")
     lines.append("")
     lines.append("link      packets  dropped  realized mean/std [s]  configured mean/std [s]")
     for direction, e in summary["delays"].items():

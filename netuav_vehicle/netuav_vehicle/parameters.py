@@ -23,6 +23,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from netuav_common.typed_params import as_float, as_int, as_list, as_str
+
 from .profiles import QuadrotorParams, get_profile
 
 __all__ = ["VEHICLE_DEFAULTS", "VehicleConfig", "vehicle_config_from_parameters"]
@@ -68,29 +70,29 @@ def vehicle_config_from_parameters(params: Mapping[str, Any]) -> VehicleConfig:
     if unknown:
         raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(VEHICLE_DEFAULTS))}")
     p = {**VEHICLE_DEFAULTS, **params}
-    uav_id, n_uav = int(p["uav_id"]), int(p["n_uav"])
+    uav_id, n_uav = as_int(p, "uav_id"), as_int(p, "n_uav")
     if uav_id < 1:
         raise ValueError(f"uav_id must be >= 1, got {uav_id}")
     if uav_id > n_uav:
         raise ValueError(f"uav_id must be in 1..n_uav={n_uav}, got {uav_id}")
     for key in ("control_period", "planning_gain", "altitude"):
-        if not (math.isfinite(float(p[key])) and float(p[key]) > 0):
+        if not as_float(p, key) > 0:
             raise ValueError(f"{key} must be a finite number > 0, got {p[key]!r}")
-    if int(p["physics_hz"]) < 10:
+    if as_int(p, "physics_hz") < 10:
         raise ValueError(f"physics_hz must be >= 10, got {p['physics_hz']}")
-    profiles = list(p["profiles"])
-    name = str(p["profile"]) or (profiles[(uav_id - 1) % len(profiles)] if profiles else "")
+    profiles = as_list(p, "profiles")
+    name = as_str(p, "profile") or (profiles[(uav_id - 1) % len(profiles)] if profiles else "")
     if not name:
         raise ValueError("profiles must name at least one profile (or set profile)")
-    positions = [float(v) for v in p["initial_positions"]]
+    positions = [as_float({"initial_positions": v}, "initial_positions") for v in as_list(p, "initial_positions")]
     if len(positions) % 2 or not all(math.isfinite(v) for v in positions):
         raise ValueError(f"initial_positions must be finite [x1, y1, x2, y2, ...], got {positions}")
     index = 2 * (uav_id - 1)
     xy = (positions[index], positions[index + 1]) if index + 1 < len(positions) else (0.0, 0.0)
-    expected = int(p["expected_length"])
+    expected = as_int(p, "expected_length")
     if expected < 0:
         raise ValueError(f"expected_length must be >= 0 (0: any), got {expected}")
     return VehicleConfig(
-        uav_id=uav_id, params=get_profile(name), initial_position=(xy[0], xy[1], float(p["altitude"])),
-        control_period=float(p["control_period"]), planning_gain=float(p["planning_gain"]),
-        altitude=float(p["altitude"]), physics_hz=int(p["physics_hz"]), expected_length=expected or None)
+        uav_id=uav_id, params=get_profile(name), initial_position=(xy[0], xy[1], as_float(p, "altitude")),
+        control_period=as_float(p, "control_period"), planning_gain=as_float(p, "planning_gain"),
+        altitude=as_float(p, "altitude"), physics_hz=as_int(p, "physics_hz"), expected_length=expected or None)

@@ -1,0 +1,53 @@
+"""Typed reads of flat parameters, with errors that name the parameter.
+
+``int(params["mpc.horizon"])`` fails with "invalid literal for int()" and no
+name; these helpers say which parameter and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+__all__ = ["as_bool", "as_float", "as_int", "as_list", "as_str"]
+
+
+def as_int(params: Mapping[str, Any], key: str) -> int:
+    """``params[key]`` as an integer (bools and fractional numbers are refused)."""
+    value = params[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or float(value) != int(value):
+        raise ValueError(f"{key} must be an integer, got {value!r}")
+    return int(value)
+
+
+def as_float(params: Mapping[str, Any], key: str) -> float:
+    """``params[key]`` as a finite float (bools and strings are refused)."""
+    value = params[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{key} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def as_bool(params: Mapping[str, Any], key: str) -> bool:
+    """``params[key]`` as a bool (true/false only)."""
+    value = params[key]
+    if not isinstance(value, bool):
+        raise ValueError(f"{key} must be true or false, got {value!r}")
+    return value
+
+
+def as_str(params: Mapping[str, Any], key: str) -> str:
+    """``params[key]`` as a string."""
+    value = params[key]
+    if not isinstance(value, str):
+        raise ValueError(f"{key} must be a string, got {value!r}")
+    return value
+
+
+def as_list(params: Mapping[str, Any], key: str) -> list[Any]:
+    """``params[key]`` as a list (a ROS array parameter)."""
+    value = params[key]
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+        raise ValueError(f"{key} must be a list, got {value!r}")
+    return list(value)
