@@ -2,31 +2,32 @@
 
 from __future__ import annotations
 
-import fcntl
+import contextlib
 import io
 import json
 import math
 import os
 import platform
-import shutil
-import signal
-import subprocess
 import sys
 import time
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager, redirect_stdout
+from collections.abc import Sequence
+from contextlib import redirect_stdout
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-ROS2_RUN = REPO / "scripts" / "bin" / "ros2_run"
 BENCH_DIR = Path(__file__).resolve().parent
 
-# The benchmark's own DDS domains (the brief reserves 160..175 for it); locks
-# are shared with tests/support/domains.py, so a test never takes one in use.
-_LOCK_DIR = Path(os.environ.get("NETUAV_DOMAIN_LOCK_DIR", "/tmp/netuav-domain-locks"))
+# Processes and DDS domains are handled as in the tests, by the same code.
+sys.path.insert(0, str(REPO / "tests"))
+from support.domains import claim_domain as _claim_domain  # noqa: E402
+from support.processes import ProcessGroup as Processes  # noqa: E402,F401 - re-exported
+from support.processes import ros2_run_command, ros_env  # noqa: E402,F401 - re-exported
+
+# The benchmark claims its DDS domains from 160..175 with the tests' lock files,
+# so a benchmark and a test run never hold the same domain at once.
 DOMAIN_RANGE = (160, 175)
 
 
@@ -117,88 +118,9 @@ def numpy_blas() -> str:
         return buf.getvalue().strip().splitlines()[0] if buf.getvalue() else "unknown"
 
 
-@contextmanager
-def claim_domain() -> Iterator[int]:
-    """A ROS_DOMAIN_ID in DOMAIN_RANGE no other holder uses (lock file per id)."""
-    _LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    lo, hi = DOMAIN_RANGE
-    span = hi - lo + 1
-    start = os.getpid() % span
-    for off in range(span):
-        domain = lo + (start + off) % span
-        handle = open(_LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            handle.close()
-            continue
-        try:
-            yield domain
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-            handle.close()
-        return
-    raise RuntimeError(f"no free ROS domain id in {lo}..{hi}")
-
-
-def ros_env(domain: int, **extra: str) -> dict[str, str]:
-    env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(domain)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["PYTHONUNBUFFERED"] = "1"
-    env.update(extra)
-    return env
-
-
-def ros2_run_command(package: str, executable: str, args: Sequence[str] = ()) -> list[str]:
-    if shutil.which("ros2"):
-        return ["ros2", "run", package, executable, *args]
-    return [str(ROS2_RUN), package, executable, *args]
-
-
-class Processes:
-    """Children in their own process groups; stopped (SIGINT, then SIGKILL) on exit."""
-
-    def __init__(self) -> None:
-        self.procs: list[subprocess.Popen] = []
-
-    def start(self, cmd: Sequence[str], env: dict[str, str], log: Path | None = None,
-              stdout_pipe: bool = False) -> subprocess.Popen:
-        if stdout_pipe:
-            out: Any = subprocess.PIPE
-        else:
-            out = open(log, "w") if log else subprocess.DEVNULL  # noqa: SIM115
-        proc = subprocess.Popen(list(cmd), env=env, stdout=out,
-                                stderr=subprocess.STDOUT if not stdout_pipe else (open(log, "w") if log else None),
-                                text=True, start_new_session=True)
-        self.procs.append(proc)
-        return proc
-
-    def stop(self, proc: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 10.0) -> int | None:
-        if proc.poll() is None:
-            try:
-                os.killpg(proc.pid, sig)
-            except ProcessLookupError:
-                pass
-            try:
-                proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                try:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
-                proc.wait(5)
-        return proc.returncode
-
-    def stop_all(self) -> None:
-        for proc in reversed(self.procs):
-            self.stop(proc)
-
-    def __enter__(self) -> Processes:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop_all()
+def claim_domain() -> contextlib.AbstractContextManager[int]:
+    """A ROS_DOMAIN_ID in DOMAIN_RANGE of the benchmark's own (lock files shared with the tests)."""
+    return _claim_domain(*DOMAIN_RANGE)
 
 
 def python_command(script: str, *args: str) -> list[str]:

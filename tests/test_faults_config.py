@@ -112,17 +112,15 @@ def test_run_graph_rejects_bad_arguments_before_starting(tmp_path, args, named, 
 
 
 def test_run_graph_with_an_invalid_scenario_fails(tmp_path, ros_domain):
-    """A scenario the relay refuses: run_graph.sh exits non-zero and shows the relay's one line.
-
-    (It starts the recorder before the nodes find the error; see docs/faults.md.)
-    """
+    """A scenario with a bad value: run_graph.sh stops before starting any node, with one line."""
     text = STEP.read_text().replace("delay: {type: gaussian, mean: 0.7, variance: 0.2}",
                                     "delay: {type: gaussian, mean: 0.7, variance: -0.2}", 1)
     assert "variance: -0.2" in text
     scenario = tmp_path / "bad.yaml"
     scenario.write_text(text)
-    proc = _run([str(RUN_GRAPH), "--config", str(scenario), "--duration", "20", "--out", str(tmp_path / "run")],
+    out = tmp_path / "run"
+    proc = _run([str(RUN_GRAPH), "--config", str(scenario), "--duration", "20", "--out", str(out)],
                 ros_domain, timeout=90)
-    assert proc.returncode != 0
-    assert "delay_relay exited early" in proc.stderr, proc.stderr[-2000:]
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert not out.exists()  # nothing was started, not even the recorder
     _one_message(proc, "variance")

@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
             scenario = scenario.with_overrides(ground={"compensation": args.mode})
         Simulator(scenario)  # builds and validates every node's configuration; runs nothing
     except (ValueError, TypeError, KeyError) as exc:
-        print(f"invalid scenario {args.scenario}: {exc}", file=sys.stderr)
+        print(f"invalid configuration in {args.scenario}: {exc}", file=sys.stderr)
         return 2
     return 0
 

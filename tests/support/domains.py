@@ -18,12 +18,13 @@ _FIRST, _LAST = 120, 230
 
 
 @contextmanager
-def claim_domain() -> Iterator[int]:
-    """Yield a domain id no other live holder uses; released on exit."""
+def claim_domain(first: int = _FIRST, last: int = _LAST) -> Iterator[int]:
+    """Yield a domain id in first..last that no other live holder uses; released on exit."""
     _LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    start = _FIRST + os.getpid() % (_LAST - _FIRST + 1)
-    for offset in range(_LAST - _FIRST + 1):
-        domain = _FIRST + (start - _FIRST + offset) % (_LAST - _FIRST + 1)
+    span = last - first + 1
+    start = os.getpid() % span
+    for offset in range(span):
+        domain = first + (start + offset) % span
         handle = open(_LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115 - held while the domain is used
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -36,4 +37,4 @@ def claim_domain() -> Iterator[int]:
             fcntl.flock(handle, fcntl.LOCK_UN)
             handle.close()
         return
-    raise RuntimeError(f"no free ROS domain id in {_FIRST}..{_LAST}")
+    raise RuntimeError(f"no free ROS domain id in {first}..{last}")

@@ -37,11 +37,16 @@ class ProcessGroup:
     def __init__(self) -> None:
         self.procs: list[subprocess.Popen[str]] = []
 
-    def start(self, cmd: Sequence[str], env: dict[str, str], log: Path | None = None) -> subprocess.Popen[str]:
-        out = open(log, "w") if log else subprocess.DEVNULL  # noqa: SIM115 - closed with the process
-        proc = subprocess.Popen(
-            list(cmd), env=env, stdout=out, stderr=subprocess.STDOUT, text=True, start_new_session=True
-        )
+    def start(self, cmd: Sequence[str], env: dict[str, str], log: Path | None = None,
+              stdout_pipe: bool = False) -> subprocess.Popen[str]:
+        """Start ``cmd`` in a new session; output to ``log`` (or a pipe for stdout)."""
+        log_file = open(log, "w") if log else None  # noqa: SIM115 - closed with the process
+        if stdout_pipe:
+            stdout, stderr = subprocess.PIPE, log_file
+        else:
+            stdout, stderr = (log_file or subprocess.DEVNULL), subprocess.STDOUT
+        proc = subprocess.Popen(list(cmd), env=env, stdout=stdout, stderr=stderr, text=True,
+                                start_new_session=True)
         self.procs.append(proc)
         return proc
 
@@ -55,7 +60,10 @@ class ProcessGroup:
             try:
                 proc.wait(timeout)
             except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
+                try:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
                 proc.wait(5)
         return proc.returncode
 
