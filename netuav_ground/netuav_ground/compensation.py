@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections import deque
@@ -285,18 +286,57 @@ class StateEstimator:
 
     def end_episode(self) -> None:
         """Train on the collected pairs (batch: refit on all; online: add new)."""
+        job = self.episode_job()
+        if job is not None:
+            self.install_learner(*job())
+
+    def episode_job(self) -> Callable[[], tuple[Any, float]] | None:
+        """Take the episode's pairs now; return the training as a job, or None if nothing to learn.
+
+        The job builds a *new* learner (batch: refitted on every pair so far;
+        online: a copy of the current one given the new pairs) and touches
+        nothing of this estimator, so it may run in another thread while
+        :meth:`estimate` goes on with the current learner. Install its result
+        with :meth:`install_learner`. Pairs added meanwhile wait for the next
+        episode.
+
+        Returns
+        -------
+        callable or None
+            ``job() -> (learner, seconds it took)``.
+        """
         if not self.uses_learner or not self._features:
-            return
+            return None
         x = np.array(self._features)
         z = np.array(self._targets)
         if self.mode == "batch":
-            learner = self._factory()
-            self._update_learner(lambda: learner.fit(x, z))
-            self._learner = learner
+            factory = self._factory
+
+            def train() -> Any:
+                learner = factory()
+                learner.fit(x, z)
+                return learner
         else:
-            self._update_learner(lambda: self._learner.partial_fit(x, z))
+            current = self._learner
             self._features.clear()
             self._targets.clear()
+
+            def train() -> Any:
+                learner = copy.deepcopy(current)  # the live one keeps serving estimate()
+                learner.partial_fit(x, z)
+                return learner
+
+        def job() -> tuple[Any, float]:
+            t0 = time.perf_counter()
+            learner = train()
+            return learner, time.perf_counter() - t0
+
+        return job
+
+    def install_learner(self, learner: Any, update_time_s: float) -> None:
+        """Make ``learner`` (from an :meth:`episode_job`) the one :meth:`estimate` uses."""
+        self._learner = learner
+        self._last_update_time_s = float(update_time_s)
 
     def _update_learner(self, update: Callable[[], Any]) -> None:
         t0 = time.perf_counter()

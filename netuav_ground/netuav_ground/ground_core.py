@@ -30,8 +30,9 @@ estimate or plan is replaced before it can reach OSQP or a vehicle.
 from __future__ import annotations
 
 import math
-import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -299,10 +300,31 @@ class GroundStationCore:
 
     def end_episode(self) -> None:
         """Train the batch/online learners on the episode's pairs (paper's iterations)."""
-        start = time.perf_counter()
-        for estimator in self.estimators:
-            estimator.end_episode()
-        self.last_learner_update_s = time.perf_counter() - start
+        job = self.episode_job()
+        if job is not None:
+            self.install_episode(job())
+
+    def episode_job(self) -> Callable[[], list[tuple[int, Any, float]]] | None:
+        """The episode's training of every UAV's learner as one job (None: nothing to learn).
+
+        The job may run in another thread while control steps go on with the
+        current learners (see :meth:`StateEstimator.episode_job`); hand its
+        result to :meth:`install_episode`.
+        """
+        jobs = [(q, job) for q, e in enumerate(self.estimators) if (job := e.episode_job()) is not None]
+        if not jobs:
+            return None
+
+        def run() -> list[tuple[int, Any, float]]:
+            return [(q, *job()) for q, job in jobs]
+
+        return run
+
+    def install_episode(self, results: list[tuple[int, Any, float]]) -> None:
+        """Install the learners an :meth:`episode_job` trained."""
+        for q, learner, seconds in results:
+            self.estimators[q].install_learner(learner, seconds)
+        self.last_learner_update_s = sum(seconds for _q, _l, seconds in results)
 
     @property
     def learner_samples(self) -> int:

@@ -28,6 +28,7 @@ import math
 import sys
 import threading
 from collections import Counter, deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +83,8 @@ class GroundStationNode(Node):
         self._lock = threading.Lock()
         self._t0 = self._now()
         self._next_episode = self.settings.episode_length_s
+        self._trainer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="learner")
+        self._training: Future | None = None
         self._restore_checkpoint()
         self._control_pubs = [self.create_publisher(ControlSequence, f"/ground/uav{q + 1}/control", DATA_QOS)
                               for q in range(n)]
@@ -186,6 +189,35 @@ class GroundStationNode(Node):
             self.get_logger().info(f"input validation: {self.rejected_total()} state messages rejected; "
                                    f"per reason {counts}")
 
+    def _episode_training(self, now: float) -> None:
+        """Start the episode's learner update off the control thread; install it when done.
+
+        Training at the budget takes ~0.4 s per UAV; in a worker thread the
+        control steps go on meanwhile with the current learners.
+        """
+        if self._training is not None and self._training.done():
+            future, self._training = self._training, None
+            try:
+                self.core.install_episode(future.result())
+                self._learner_update_stamp = _to_time(now)
+                self.save_checkpoint()
+            except (ValueError, OSError, np.linalg.LinAlgError) as exc:
+                self.get_logger().error(f"learner update / checkpoint failed: {exc}")
+        if self.settings.episode_length_s > 0 and now - self._t0 >= self._next_episode:
+            self._next_episode += self.settings.episode_length_s
+            if self._training is None and (job := self.core.episode_job()) is not None:
+                self._training = self._trainer.submit(job)
+
+    def finish_training(self) -> None:
+        """At shutdown: wait for a learner update in flight and keep what it learned."""
+        if self._training is not None:
+            try:
+                self.core.install_episode(self._training.result(timeout=60.0))
+            except Exception as exc:  # noqa: BLE001 - shutting down; the checkpoint keeps the last good state
+                print(f"[ground_station] last learner update lost: {exc}", file=sys.stderr, flush=True)
+            self._training = None
+        self._trainer.shutdown(wait=True, cancel_futures=True)
+
     def _on_tick(self) -> None:
         now = self._now()
         with self._lock:
@@ -197,14 +229,7 @@ class GroundStationNode(Node):
                 return
             if step is None:
                 return
-            if self.settings.episode_length_s > 0 and now - self._t0 >= self._next_episode:
-                self._next_episode += self.settings.episode_length_s
-                try:
-                    self.core.end_episode()
-                    self._learner_update_stamp = _to_time(now)
-                    self.save_checkpoint()
-                except (ValueError, OSError, np.linalg.LinAlgError) as exc:
-                    self.get_logger().error(f"learner update / checkpoint failed: {exc}")
+            self._episode_training(now)
         stamp = _to_time(now)
         period = self.config.control_period
         for q, pub in enumerate(self._control_pubs):
@@ -283,6 +308,7 @@ def main(args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        node.finish_training()
         try:
             node.save_checkpoint()
         except OSError as exc:

@@ -228,3 +228,31 @@ def test_collector_hard_cap_and_validation():
         TrainingPairCollector(-1.0)
     with pytest.raises(ValueError, match="finite"):
         col.record(1.0, np.array([np.nan, 0.0]), np.zeros(2))
+
+
+def test_episode_job_trains_a_new_learner_without_touching_the_live_one():
+    """The job's learner equals end_episode's; the estimator serves the old one until installed."""
+    rng = np.random.default_rng(3)
+    pairs = [(rng.normal(size=2), rng.normal(size=2) * 0.1) for _ in range(60)]
+
+    def truth(y, g):  # a smooth residual the learner can pick up
+        return y + g + 0.2 * np.tanh(y)
+
+    for mode in ("online", "batch"):
+        direct = StateEstimator(mode, PlanningModel(), budget=40)
+        threaded = StateEstimator(mode, PlanningModel(), budget=40)
+        for y, g in pairs:
+            direct.add_training_pair(y, g, truth(y, g))
+            threaded.add_training_pair(y, g, truth(y, g))
+        direct.end_episode()
+        job = threaded.episode_job()
+        assert job is not None
+        probe_y, probe_g = np.array([0.3, -0.2]), np.array([0.05, 0.0])
+        before = threaded.estimate(probe_y, probe_g)
+        learner, seconds = job()
+        np.testing.assert_array_equal(threaded.estimate(probe_y, probe_g), before)  # not installed yet
+        threaded.install_learner(learner, seconds)
+        np.testing.assert_allclose(threaded.estimate(probe_y, probe_g), direct.estimate(probe_y, probe_g),
+                                   rtol=1e-12, atol=1e-12)
+        assert threaded.sample_count == direct.sample_count > 0 and threaded.last_update_time_s == seconds
+    assert StateEstimator("linear", PlanningModel()).episode_job() is None
