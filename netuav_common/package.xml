@@ -7,6 +7,7 @@
   <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

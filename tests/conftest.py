@@ -16,7 +16,7 @@ from support.domains import claim_domain  # noqa: E402
 from support.processes import REPO, ProcessGroup, ros_env  # noqa: E402
 
 # Never let discovery leave this machine, whatever the caller's shell had.
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
 @pytest.fixture

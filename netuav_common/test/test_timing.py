@@ -19,3 +19,15 @@ def test_rounds_to_nearest_with_halves_up(delay, steps):
 def test_rejects_bad_input(delay, period):
     with pytest.raises(ValueError):
         delay_steps(delay, period)
+
+
+def test_finite_array_checks_shape_and_finiteness():
+    import numpy as np
+
+    from netuav_common.arrays import finite_array
+
+    np.testing.assert_array_equal(finite_array("x0", [[1, 2]], (1, 2)), [[1.0, 2.0]])
+    with pytest.raises(ValueError, match=r"x0 must have shape \(2,\)"):
+        finite_array("x0", [1.0, 2.0, 3.0], (2,))
+    with pytest.raises(ValueError, match="ref must contain only finite"):
+        finite_array("ref", [1.0, float("nan")], (2,))

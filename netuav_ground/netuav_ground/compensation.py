@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from netuav_common.arrays import finite_array
 from netuav_common.timing import delay_steps
 
 from .lssvr import LSSVR, OnlineLSSVR
@@ -34,18 +35,6 @@ __all__ = [
 ]
 
 ESTIMATOR_MODES = ("none", "linear", "batch", "online")
-
-# Absorbs binary representation error so exact half steps round up
-# (0.15 / 0.1 evaluates to 1.4999999999999998 in floating point).
-
-
-def _finite_vector(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name} must contain only finite values")
-    return arr
 
 
 def linear_compensation(
@@ -119,7 +108,7 @@ class InputHistory:
         ----------
         u : array_like, shape (N, 2)
         """
-        arr = _finite_vector("u", u, (self.n_uav, 2))
+        arr = finite_array("u", u, (self.n_uav, 2))
         self._pos = (self._pos - 1) % self.length
         self._buf[self._pos] = arr
         self._buf[self._pos + self.length] = arr
@@ -251,10 +240,10 @@ class StateEstimator:
         -------
         np.ndarray, shape (2,)
         """
-        ya = _finite_vector("y", y, (2,))
+        ya = finite_array("y", y, (2,))
         if self.mode == "none":
             return ya.copy()
-        ga = _finite_vector("gamma", gamma, (2,))
+        ga = finite_array("gamma", gamma, (2,))
         x_hat = ya + ga
         if self._learner is not None and self._learner.n_samples > 0:
             x_hat += np.asarray(self._learner.predict(np.concatenate([ya, ga])[None, :]))[0]
@@ -269,9 +258,9 @@ class StateEstimator:
             Delayed observation, linear compensation and the true state at
             the same control step.
         """
-        ya = _finite_vector("y", y, (2,))
-        ga = _finite_vector("gamma", gamma, (2,))
-        xa = _finite_vector("x_true", x_true, (2,))
+        ya = finite_array("y", y, (2,))
+        ga = finite_array("gamma", gamma, (2,))
+        xa = finite_array("x_true", x_true, (2,))
         if not self.uses_learner:
             return
         feature = np.concatenate([ya, ga])
@@ -445,8 +434,8 @@ class TrainingPairCollector:
             raise ValueError(f"t must be finite, got {t!r}")
         item = (
             float(t),
-            _finite_vector("y", y, (2,)).copy(),
-            _finite_vector("gamma", gamma, (2,)).copy(),
+            finite_array("y", y, (2,)).copy(),
+            finite_array("gamma", gamma, (2,)).copy(),
         )
         if self._records and t < self._records[-1][0]:
             # Out-of-order record: insert at its place to keep the deque sorted.
@@ -474,7 +463,7 @@ class TrainingPairCollector:
         """
         if not math.isfinite(stamp):
             raise ValueError(f"stamp must be finite, got {stamp!r}")
-        xa = _finite_vector("x", x, (2,)).copy()
+        xa = finite_array("x", x, (2,)).copy()
         matched: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         kept: deque[tuple[float, np.ndarray, np.ndarray]] = deque(maxlen=self._records.maxlen)
         for rec in self._records:

@@ -279,9 +279,8 @@ class GroundStationCore:
                 self.collectors[q].record(now_s, y, gamma)
         reference = cfg.reference.horizon(now_s, cfg.mpc.horizon, cfg.control_period, n)
         # A stale UAV is frozen in the joint problem: it tracks its own estimate.
-        x0 = np.where(active[:, None], estimates, estimates)
         ref = np.where(active[None, :, None], reference, estimates[None, :, :])
-        plans = self.mpc.solve(np.clip(x0, -cfg.mpc.state_bound, cfg.mpc.state_bound), ref, self._u_prev)
+        plans = self.mpc.solve(np.clip(estimates, -cfg.mpc.state_bound, cfg.mpc.state_bound), ref, self._u_prev)
         fallback = self.mpc.used_fallback
         if not np.all(np.isfinite(plans)):  # never send (or remember) a non-finite plan
             self.nonfinite_replaced += 1

@@ -31,11 +31,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import osqp
 import scipy.sparse as sp
+
+from netuav_common.arrays import finite_array
 
 from .planning_model import PlanningModel
 
@@ -277,14 +278,6 @@ class JointMPC:
         self.used_fallback = False
 
     # ------------------------------------------------------------------ helpers
-    def _as_checked(self, name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
-        arr = np.asarray(value, dtype=float)
-        if arr.shape != shape:
-            raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-        if not np.isfinite(arr).all():
-            raise ValueError(f"{name} must contain only finite values")
-        return arr
-
     @staticmethod
     def _shift(a: np.ndarray) -> np.ndarray:
         """Shift along the last axis by one step, repeating the last element."""
@@ -329,9 +322,9 @@ class JointMPC:
         t_start = time.perf_counter()
         cfg = self.config
         n = cfg.n_uav
-        x0a = self._as_checked("x0", x0, (n, 2))
-        refa = self._as_checked("ref", ref, (self._np, n, 2))
-        upa = self._as_checked("u_prev", u_prev, (n, 2))
+        x0a = finite_array("x0", x0, (n, 2))
+        refa = finite_array("ref", ref, (self._np, n, 2))
+        upa = finite_array("u_prev", u_prev, (n, 2))
 
         x0f = np.clip(x0a.ravel(), -cfg.state_bound, cfg.state_bound)
         upf = np.clip(upa.ravel(), -cfg.input_bound, cfg.input_bound)
@@ -390,8 +383,8 @@ class JointMPC:
         np.ndarray, shape (Np, N, 2)
         """
         n = self.config.n_uav
-        x0a = self._as_checked("x0", x0, (n, 2))
-        pa = self._as_checked("plan", plan, (self._nu, n, 2))
+        x0a = finite_array("x0", x0, (n, 2))
+        pa = finite_array("plan", plan, (self._nu, n, 2))
         held = np.concatenate([pa, np.repeat(pa[-1:], self._np - self._nu, axis=0)], axis=0)
         states = np.empty((self._np, n, 2))
         x = x0a

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -66,7 +66,6 @@ class EpisodeResult:
     downlink_delays: list[list[float]]
     wall_time_s: float = 0.0
     episode: int = 0
-    extra: dict = field(default_factory=dict)
 
     @property
     def duration_s(self) -> float:

@@ -25,7 +25,8 @@ def ros_env(domain: int, **extra: str) -> dict[str, str]:
     """The environment for a child process on its own domain, localhost only."""
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    # Always localhost: only a test that builds its own namespaces widens it (via extra).
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["PYTHONUNBUFFERED"] = "1"
     env.update(extra)
     return env
