@@ -36,6 +36,7 @@ case "$mode" in ""|none|linear|batch|online) ;; *)
   netuav_error "--mode must be one of none, linear, batch, online; got '$mode'"; exit 2 ;; esac
 
 netuav_prepare
+netuav_claim_domain
 if [ -z "$n_uav" ]; then
   n_uav="$(python3 -c 'import sys, yaml; d = yaml.safe_load(open(sys.argv[1])); print(d.get("/**", {}).get("ros__parameters", {}).get("n_uav", 2))' "$config")"
 fi
@@ -78,7 +79,7 @@ stop_all() {  # ground station first, recorder (index 0) last
 trap 'netuav_log "interrupted: stopping the graph"; stop_all; echo "bag: $out/bag"; exit 130' INT TERM
 trap 'stop_all' EXIT
 
-netuav_log "scenario $(basename "$config"): $n_uav UAVs for ${duration}s${mode:+, compensation $mode}; logs in $out/logs"
+netuav_log "scenario $(basename "$config"): $n_uav UAVs for ${duration}s${mode:+, compensation $mode}, ROS_DOMAIN_ID=$ROS_DOMAIN_ID; logs in $out/logs"
 start recorder netuav_bag recorder --ros-args -p "output:=$out/bag"
 sleep 1
 start delay_relay netuav_netem delay_relay "${common[@]}"

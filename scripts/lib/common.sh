@@ -22,6 +22,25 @@ netuav_isolate() {
   export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 }
 
+# A ROS_DOMAIN_ID of this run's own when the caller chose none: the first free
+# id in 20..119 (tests and benchmarks claim theirs in 120..230), held by a lock
+# file shared with tests/support/domains.py until this shell and its children exit.
+netuav_claim_domain() {
+  [ -n "${ROS_DOMAIN_ID:-}" ] && return 0
+  local dir="${NETUAV_DOMAIN_LOCK_DIR:-/tmp/netuav-domain-locks}" id
+  mkdir -p "$dir"
+  for id in $(seq 20 119); do
+    exec {NETUAV_DOMAIN_FD}>"$dir/$id.lock"
+    if flock -n "$NETUAV_DOMAIN_FD"; then
+      export ROS_DOMAIN_ID="$id"
+      return 0
+    fi
+    exec {NETUAV_DOMAIN_FD}>&-
+  done
+  netuav_error "no free ROS_DOMAIN_ID in 20..119 (set ROS_DOMAIN_ID yourself)"
+  return 1
+}
+
 # colcon's setup files reference unset variables; never source them under -u.
 netuav_source_nounset_safe() {
   local restore_u=0
