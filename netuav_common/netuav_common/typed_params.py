@@ -10,7 +10,18 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["as_bool", "as_float", "as_int", "as_list", "as_str"]
+__all__ = ["as_bool", "as_float", "as_int", "as_list", "as_str", "with_defaults"]
+
+
+def with_defaults(params: Mapping[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
+    """``params`` over ``defaults``; a name ``defaults`` lacks is an error listing the allowed ones.
+
+    ``use_sim_time`` is always allowed: rclpy gives it to every node.
+    """
+    unknown = sorted(set(params) - set(defaults) - {"use_sim_time"})
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(defaults))}")
+    return {**defaults, **params}
 
 
 def as_int(params: Mapping[str, Any], key: str) -> int:

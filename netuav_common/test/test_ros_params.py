@@ -34,3 +34,13 @@ def test_typed_reads_name_the_parameter():
         with pytest.raises(ValueError, match=key.replace(".", r"\.")):
             read(p, key)
     assert as_int(p, "n") == 3 and as_float(p, "x") == 2.0 and isinstance(as_float(p, "x"), float)
+
+
+def test_with_defaults_fills_in_and_names_unknown_parameters():
+    import pytest
+
+    from netuav_common.typed_params import with_defaults
+
+    assert with_defaults({"a": 2, "use_sim_time": True}, {"a": 1, "b": 3}) == {"a": 2, "b": 3, "use_sim_time": True}
+    with pytest.raises(ValueError, match="unknown parameter.*zz.*allowed: a, b"):
+        with_defaults({"zz": 1}, {"a": 1, "b": 3})

@@ -38,7 +38,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str
+from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
 
 from .ground_core import GroundConfig
 from .mpc import MPCConfig
@@ -92,10 +92,7 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
     ValueError
         For an unknown parameter name or a value out of range, naming it.
     """
-    unknown = sorted(set(params) - set(GROUND_DEFAULTS) - {"use_sim_time"})
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(GROUND_DEFAULTS))}")
-    p = {**GROUND_DEFAULTS, **params}
+    p = with_defaults(params, GROUND_DEFAULTS)
     if as_int(p, "n_uav") < 1:
         raise ValueError(f"n_uav must be >= 1, got {p['n_uav']}")
     horizon, control_horizon = as_int(p, "mpc.horizon"), as_int(p, "mpc.control_horizon")

@@ -23,7 +23,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from netuav_common.typed_params import as_float, as_int, as_list, as_str
+from netuav_common.typed_params import as_float, as_int, as_list, as_str, with_defaults
 
 from .profiles import QuadrotorParams, get_profile
 
@@ -66,10 +66,7 @@ def vehicle_config_from_parameters(params: Mapping[str, Any]) -> VehicleConfig:
     ValueError
         For an unknown parameter name or a value out of range, naming it.
     """
-    unknown = sorted(set(params) - set(VEHICLE_DEFAULTS) - {"use_sim_time"})
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(VEHICLE_DEFAULTS))}")
-    p = {**VEHICLE_DEFAULTS, **params}
+    p = with_defaults(params, VEHICLE_DEFAULTS)
     uav_id, n_uav = as_int(p, "uav_id"), as_int(p, "n_uav")
     if uav_id < 1:
         raise ValueError(f"uav_id must be >= 1, got {uav_id}")
