@@ -3,6 +3,9 @@
 * A vehicle killed (SIGKILL) is detected as stale by the ground station after
   ``stale_timeout`` (GroundDiagnostics.active false, zero plan), and
   re-admitted when its restarted process reports again.
+* A ground station paused (SIGSTOP) for longer than ``stale_timeout`` does
+  not hold every UAV out when it resumes, although its first steps run
+  before the observations that queued meanwhile are taken.
 * A ground station killed (SIGKILL) leaves the vehicles in failsafe once
   their last plan ran out; a restarted one restores the learner from
   ``learner.checkpoint`` (learner_samples > 0 in its first diagnostics) and
@@ -11,6 +14,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import signal
 import time
@@ -20,7 +24,7 @@ from support.processes import ros2_run_command, ros_env, wait_until
 
 PERIOD = 0.1
 NU = 10
-STALE = 1.0
+STALE = 1.5  # s: well above the 0.2 s an observation normally ages, so only the kill makes a UAV stale
 
 
 def _params(tmp_path: Path) -> Path:
@@ -98,6 +102,13 @@ class _Probe:
         """The failsafe flag of UAV ``uav``'s newest state, None before any."""
         return self.states[uav][-1][1].failsafe if self.states[uav] else None
 
+    def history(self, since: float) -> str:
+        """The diagnostics received after ``since`` as lines, for failure messages."""
+        return "\n".join(f"{t - since:+.2f} s: step {d.step} active {list(d.active)} "
+                         f"age {[round(a, 2) for a in d.observation_age]} status {d.mpc_status}"
+                         for t, d in self.diags if t >= since - 1.0) + (
+            f"\nUAV 2 states received at {[round(t - since, 2) for t, _s in self.states[2] if t >= since - 1.0]}")
+
     def last_diag(self):
         return self.diags[-1][1] if self.diags else None
 
@@ -125,7 +136,8 @@ def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, proce
         assert probe.until(lambda: not probe.last_diag().active[0], STALE + 3.0), "UAV 1 never went stale"
         detected = time.monotonic() - killed
         d = probe.last_diag()
-        assert d.active[1] and d.mpc_status in ("solved", "solved inaccurate")
+        assert d.active[1] and d.mpc_status in ("solved", "solved inaccurate"), (
+            f"{probe.history(killed)}\n--- relay:\n{g.log('relay')[-3000:]}\n--- ground:\n{g.log('ground')[-3000:]}")
         assert d.observation_age[0] > STALE
         # Held out of the MPC: its plans are zero while it is stale.
         probe.until(lambda: False, 0.5)
@@ -140,6 +152,38 @@ def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, proce
         assert ground.poll() is None
         print(f"stale detected {detected:.2f} s after the kill (stale_timeout {STALE} s); "
               f"re-admitted {readmitted:.2f} s after the restart command")
+    finally:
+        probe.close()
+    assert processes.stop(ground, signal.SIGINT) == 0, g.log("ground")
+
+
+def test_paused_ground_station_resumes_without_holding_every_uav_out(tmp_path, ros_domain, processes,
+                                                                     rclpy_context):
+    g = _Graph(tmp_path, ros_domain, processes)
+    g.start("relay")
+    g.start("uav1")
+    g.start("uav2")
+    ground = g.start("ground")
+    probe = _Probe(rclpy_context)
+    pause = STALE + 1.0
+    try:
+        assert probe.until(lambda: _both_active(probe) and len(probe.diags) >= 10, 45.0), g.log("ground")
+        os.killpg(ground.pid, signal.SIGSTOP)
+        paused = time.monotonic()
+        probe.until(lambda: False, pause)
+        os.killpg(ground.pid, signal.SIGCONT)
+        resumed = time.monotonic()
+        assert probe.until(lambda: any(t > resumed + 1.5 for t, _d in probe.diags), 10.0), g.log("ground")
+        after = [d for t, d in probe.diags if t > resumed]
+        # The first step after the pause judged observations older than the timeout ...
+        assert min(after[0].observation_age) > STALE, probe.history(paused)
+        # ... and still held no UAV out, nor did any step after it.
+        assert all(list(d.active) == [True, True] for d in after), probe.history(paused)
+        assert all(d.mpc_status in ("solved", "solved inaccurate") for d in after), probe.history(paused)
+        for i in (1, 2):
+            assert probe.until(lambda i=i: probe.failsafe(i) is False, 10.0), i
+        print(f"paused {pause:.1f} s; first step after it saw ages {list(after[0].observation_age)} s, "
+              f"all {len(after)} steps since kept both UAVs active")
     finally:
         probe.close()
     assert processes.stop(ground, signal.SIGINT) == 0, g.log("ground")

@@ -69,8 +69,8 @@ def test_records_netuav_topics_only(tmp_path, ros_domain, processes):
     # Not a netuav topic: never subscribed, so it must not wait for a subscriber.
     other = processes.start([sys.executable, str(PUBLISHER), "/other/chatter", "std_msgs/msg/String",
                              json.dumps({"data": "hello"}), "50", "0"], env=env)
-    for p in pubs:
-        assert _wait_exit(p, 60.0) == 0, "publisher failed (no subscription from the recorder?)"
+    for p, name in zip(pubs, ("pub_state.log", "pub_records.log")):
+        assert _wait_exit(p, 60.0) == 0, (tmp_path / name).read_text() + "\n--- recorder:\n" + log.read_text()
     time.sleep(0.3)
     assert rec.poll() is None
     assert processes.stop(rec, signal.SIGINT, timeout=20.0) == 0, log.read_text()

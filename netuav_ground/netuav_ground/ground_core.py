@@ -16,7 +16,12 @@ same downlink, which gives the target x_k - (y_k + gamma_k) (Sec. V). No
 side channel is needed.
 
 A UAV whose newest observation is older than ``stale_timeout_s`` is held out
-of the MPC (its row gets a zero plan) until its states resume.
+of the MPC (its row gets a zero plan) until its states resume. Steps that run
+late because the station itself stalled (scheduling, a pause of the process)
+run before the observations that queued meanwhile are taken (rclpy serves
+timers first), so the station's own lateness is discounted from a UAV's age
+until its next observation arrives; without that every UAV would look stale
+after a stall. A UAV that died during a stall is detected that much later.
 
 Input validation (issue #7): :func:`check_observation` is the ROS-free check
 of one received state message (id, finiteness, range, stamp);
@@ -109,7 +114,8 @@ class GroundConfig:
     train_every_step : bool
         Update the learner at every matched pair instead of once per episode.
     stale_timeout_s : float
-        Observations older than this hold a UAV out of the MPC, s.
+        Observations older than this hold a UAV out of the MPC, s (less
+        the station's own lateness since that UAV's last observation).
     reference : Reference
         The reference every UAV tracks.
     """
@@ -184,6 +190,8 @@ class GroundStationCore:
         self._obs_stamp = np.full(n, -np.inf)
         self._obs_pos = np.zeros((n, 2))
         self._u_prev = np.zeros((n, 2))
+        self._last_step_s = -math.inf
+        self._stall_discount_s = np.zeros(n)  # the station's lateness since each UAV's last observation
         self.step_count = 0
         self.rejected = 0  # malformed observations
         self.duplicates = 0  # observations with the stamp of the newest held one
@@ -242,6 +250,7 @@ class GroundStationCore:
             return "reordered"  # keep the newest observation
         self._obs_stamp[uav_index] = stamp_s
         self._obs_pos[uav_index] = pos
+        self._stall_discount_s[uav_index] = 0.0
         return "accepted"
 
     def ready(self) -> bool:
@@ -251,12 +260,21 @@ class GroundStationCore:
     def reset_observations(self) -> None:
         """Forget observations and plans (a new episode), keep what was learned."""
         self._obs_stamp[:] = -np.inf
+        self._last_step_s = -math.inf
+        self._stall_discount_s[:] = 0.0
         self._u_prev[:] = 0.0
         self.history = InputHistory(self.config.n_uav, self.config.mpc.horizon + 64)
         self.mpc.reset()
         self.collectors = self._new_collectors()
 
     # -- the control step ------------------------------------------------------
+    def _own_lateness(self, now_s: float) -> float:
+        """How late this step is after a stall of the station (0 for jitter under two periods)."""
+        period = self.config.control_period
+        since_last = now_s - self._last_step_s
+        self._last_step_s = now_s
+        return since_last - period if math.isfinite(since_last) and since_last > 2 * period else 0.0
+
     def step(self, now_s: float) -> GroundStep | None:
         """Run control step k at ``now_s``; None until every UAV was observed."""
         if not self.ready():
@@ -264,7 +282,8 @@ class GroundStationCore:
         cfg = self.config
         n = cfg.n_uav
         ages = now_s - self._obs_stamp
-        active = ages <= cfg.stale_timeout_s
+        self._stall_discount_s += self._own_lateness(now_s)
+        active = ages - self._stall_discount_s <= cfg.stale_timeout_s
         history = self.history.as_array()
         estimates = self._obs_pos.copy()
         for q in range(n):

@@ -88,3 +88,62 @@ def test_nonfinite_plan_is_replaced_by_zero_and_reported_as_fallback(monkeypatch
     assert step.status == "fallback" and np.all(step.plans == 0.0)
     step = core.step(0.2)  # the zero plan went into the input history, nothing non-finite kept
     assert np.isfinite(step.estimates).all()
+
+
+def _stale_core() -> GroundStationCore:
+    return GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
+                                          stale_timeout_s=1.0))
+
+
+def _observe_both(core: GroundStationCore, t: float, delay: float = 0.05) -> None:
+    for q in (0, 1):
+        core.on_observation(q, t - delay, np.array([0.0, 0.0]))
+
+
+def test_a_uav_that_stops_reporting_goes_stale_after_the_timeout():
+    core = _stale_core()
+    steps = []
+    for k in range(30):
+        t = 0.1 * k
+        if k < 10:
+            _observe_both(core, t)
+        else:
+            core.on_observation(1, t - 0.05, np.array([0.0, 0.0]))  # UAV 1 stopped at t = 0.9 (stamp 0.85)
+        steps.append(core.step(t))
+    # Stale once its newest stamp (0.85 s) is more than 1.0 s old, i.e. from t = 1.9 s on.
+    first_stale = next(s.time_s for s in steps if not s.active[0])
+    assert first_stale == pytest.approx(1.9)
+    assert all(s.active[1] for s in steps)
+    assert all(not s.active[0] and not s.plans[:, 0, :].any() for s in steps if s.time_s > 1.9)
+
+
+def test_a_stall_of_the_station_itself_does_not_make_every_uav_stale():
+    core = _stale_core()
+    for k in range(10):
+        _observe_both(core, 0.1 * k)
+        core.step(0.1 * k)
+    # The station stalls for 1.5 s and, as rclpy does, runs two steps before
+    # the observations that queued meanwhile are taken.
+    for t in (0.9 + 1.5, 0.9 + 1.54):
+        late = core.step(t)
+        assert late.observation_age_s.min() > 1.0 and late.active.all(), t
+    for t in (2.2, 2.3, 2.4):
+        _observe_both(core, t)
+    assert core.step(2.5).active.all()
+    # With its observations in, a UAV's discount is gone: UAV 2 reports on,
+    # UAV 1 does not, and is stale once its newest stamp (2.35 s) is over 1 s old.
+    steps = []
+    for k in range(26, 40):
+        core.on_observation(1, 0.1 * k - 0.05, np.array([0.0, 0.0]))
+        steps.append(core.step(0.1 * k))
+    assert next(s.time_s for s in steps if not s.active[0]) == pytest.approx(3.4)
+    assert all(s.active[1] for s in steps)
+
+
+def test_observations_that_keep_arriving_but_are_too_old_are_stale():
+    core = _stale_core()
+    for k in range(20):
+        t = 0.1 * k
+        _observe_both(core, t, delay=1.5)
+        step = core.step(t)
+    assert not step.active.any()

@@ -69,6 +69,7 @@ def main() -> int:
                     return 3
                 time.sleep(0.02)
             time.sleep(0.3)
+            print(f"publisher: matched on {topic}", file=sys.stderr, flush=True)
         while count == 0 or sent < count:
             msg = msg_type()
             now = node.get_clock().now().to_msg()
@@ -79,12 +80,14 @@ def main() -> int:
         if wait_subscriber is not None and hasattr(pub, "wait_for_all_acked"):
             from rclpy.duration import Duration
 
-            pub.wait_for_all_acked(Duration(seconds=5))  # reliable delivery done before exiting
+            acked = pub.wait_for_all_acked(Duration(seconds=5))  # reliable delivery done before exiting
+            print(f"publisher: sent {sent}, all acknowledged: {acked}", file=sys.stderr, flush=True)
     except KeyboardInterrupt:
         pass
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+        print("publisher: shut down", file=sys.stderr, flush=True)
     return 0
 
 
