@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import re
 import signal
+import subprocess
 import time
 from pathlib import Path
 
@@ -50,6 +51,7 @@ class _Graph:
         self.tmp, self.domain, self.processes = tmp_path, domain, processes
         self.params = _params(tmp_path)
         self.starts: dict[str, int] = {}
+        self.procs: dict[str, subprocess.Popen] = {}
 
     def start(self, name: str):
         args = ["--ros-args", "--params-file", str(self.params)]
@@ -61,7 +63,8 @@ class _Graph:
             i = int(name[-1])
             cmd = ros2_run_command("netuav_vehicle", "vehicle", [*args, "-r", f"__ns:=/uav{i}", "-p", f"uav_id:={i}"])
         n = self.starts[name] = self.starts.get(name, 0) + 1
-        return self.processes.start(cmd, env=ros_env(self.domain), log=self.tmp / f"{name}.{n}.log")
+        proc = self.procs[name] = self.processes.start(cmd, env=ros_env(self.domain), log=self.tmp / f"{name}.{n}.log")
+        return proc
 
     def log(self, name: str) -> str:
         return (self.tmp / f"{name}.{self.starts[name]}.log").read_text()
@@ -117,18 +120,22 @@ class _Probe:
         self.node.destroy_node()
 
 
+def _start(tmp_path: Path, domain: int, processes, context) -> tuple[_Graph, subprocess.Popen, _Probe]:
+    """Relay, both vehicles and the ground station, and a probe: (graph, ground process, probe)."""
+    g = _Graph(tmp_path, domain, processes)
+    for name in ("relay", "uav1", "uav2", "ground"):
+        g.start(name)
+    return g, g.procs["ground"], _Probe(context)
+
+
 def _both_active(probe: _Probe) -> bool:
     d = probe.last_diag()
     return d is not None and list(d.active) == [True, True]
 
 
 def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, processes, rclpy_context):
-    g = _Graph(tmp_path, ros_domain, processes)
-    g.start("relay")
-    uav1 = g.start("uav1")
-    g.start("uav2")
-    ground = g.start("ground")
-    probe = _Probe(rclpy_context)
+    g, ground, probe = _start(tmp_path, ros_domain, processes, rclpy_context)
+    uav1 = g.procs["uav1"]
     try:
         assert probe.until(lambda: _both_active(probe) and len(probe.diags) >= 10, 45.0), g.log("ground")
         processes.stop(uav1, signal.SIGKILL)
@@ -159,12 +166,7 @@ def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, proce
 
 def test_paused_ground_station_resumes_without_holding_every_uav_out(tmp_path, ros_domain, processes,
                                                                      rclpy_context):
-    g = _Graph(tmp_path, ros_domain, processes)
-    g.start("relay")
-    g.start("uav1")
-    g.start("uav2")
-    ground = g.start("ground")
-    probe = _Probe(rclpy_context)
+    g, ground, probe = _start(tmp_path, ros_domain, processes, rclpy_context)
     pause = STALE + 1.0
     try:
         assert probe.until(lambda: _both_active(probe) and len(probe.diags) >= 10, 45.0), g.log("ground")
@@ -191,12 +193,7 @@ def test_paused_ground_station_resumes_without_holding_every_uav_out(tmp_path, r
 
 def test_ground_restart_failsafe_then_resume_with_restored_learner(tmp_path, ros_domain, processes,
                                                                     rclpy_context):
-    g = _Graph(tmp_path, ros_domain, processes)
-    g.start("relay")
-    g.start("uav1")
-    g.start("uav2")
-    ground = g.start("ground")
-    probe = _Probe(rclpy_context)
+    g, ground, probe = _start(tmp_path, ros_domain, processes, rclpy_context)
     checkpoint = tmp_path / "learner.npz"
     try:
         # Episode ends every 2 s train the online learner and save the checkpoint.
