@@ -10,6 +10,8 @@ until SIGINT/SIGTERM.
 --wait-subscriber: before the first message, wait (up to TIMEOUT_S, default
 20 s) until a subscriber matched, then 0.3 s more; exit code 3 on timeout.  After the last
 message it then waits (up to 5 s) until every subscriber acknowledged it.
+A DDS teardown that hangs for more than 10 s is reported on stderr and cut
+short (the exit code stays that of the work).
 A field value "$seq" is replaced by the message's index (0, 1, ...), and
 "$now" by the node clock's time (a builtin_interfaces/Time), e.g.
 '{"header.stamp": "$now"}'.
@@ -19,12 +21,16 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import signal
 import sys
+import threading
 import time
 
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+TEARDOWN_TIMEOUT_S = 10.0
 
 
 def load_type(name: str):
@@ -60,13 +66,15 @@ def main() -> int:
     msg_type = load_type(type_name)
     pub = node.create_publisher(msg_type, topic, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     sent = 0
+    status = 0
     try:
         if wait_subscriber is not None:
             deadline = time.monotonic() + wait_subscriber
             while pub.get_subscription_count() == 0:
                 if time.monotonic() > deadline:
                     print(f"publisher: no subscriber on {topic} within {wait_subscriber} s", file=sys.stderr)
-                    return 3
+                    status = 3
+                    return status
                 time.sleep(0.02)
             time.sleep(0.3)
             print(f"publisher: matched on {topic}", file=sys.stderr, flush=True)
@@ -85,10 +93,22 @@ def main() -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        # A rare hang in the DDS teardown must not turn into a failure of
+        # the subscriber under test: it is reported and cut short.
+        watchdog = threading.Timer(TEARDOWN_TIMEOUT_S, _teardown_hung, args=(status,))
+        watchdog.daemon = True
+        watchdog.start()
         node.destroy_node()
         rclpy.try_shutdown()
+        watchdog.cancel()
         print("publisher: shut down", file=sys.stderr, flush=True)
-    return 0
+    return status
+
+
+def _teardown_hung(status: int) -> None:
+    print(f"publisher: DDS teardown still running after {TEARDOWN_TIMEOUT_S} s; exiting without it",
+          file=sys.stderr, flush=True)
+    os._exit(status)
 
 
 if __name__ == "__main__":
