@@ -12,6 +12,7 @@ in the real graph (scripts/run_graph.sh), where it is checked from the bag.
 
 from __future__ import annotations
 
+import re
 import subprocess
 
 import numpy as np
@@ -23,6 +24,10 @@ PERIOD = 0.1
 NU = 20
 UP, DOWN = 0.2, 0.3  # constant delays, s
 CUT = (8.0, 12.0)
+
+
+def _seconds(t) -> float:
+    return t.sec + t.nanosec * 1e-9
 
 
 def _scenario_text(cut_up: list[float] | None = None, cut_down: list[float] | None = None,
@@ -138,16 +143,24 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
 
     reader = Rosbag2McapReader(out / "bag")
     cut_sent, delivered_sent = [], []
+    released: dict[int, list[tuple[float, float]]] = {1: [], 2: []}  # per UAV: (sent, actual release)
     for _topic, msg, _ns in reader.decoded(["/netem/records"]):
         if msg.direction == 0:
-            sent = msg.sent.sec + msg.sent.nanosec * 1e-9
+            sent = _seconds(msg.sent)
             (cut_sent if msg.reason == "link_cut" else delivered_sent).append(sent)
+            if not msg.dropped:
+                released[msg.uav_id].append((sent, _seconds(msg.actual_release)))
     assert cut_sent, "the relay dropped no uplink packet as link_cut"
     c0, c1 = min(cut_sent), max(cut_sent)
-    assert 3.5 <= c1 - c0 <= 4.0, (c0, c1)
-    # The window counts from the relay's start, which precedes its first packet.
-    first_packet = min(cut_sent + delivered_sent)
-    assert CUT[0] - 3.0 <= c0 - first_packet <= CUT[0], (c0, first_packet)
+    # The window counts from the relay's start (its log says when): packets
+    # sent in [8, 12) s were cut.
+    relay_log = (out / "logs" / "delay_relay.log").read_text()
+    started = re.search(r"link time 0 at (\d+\.\d+) s", relay_log)
+    assert started, relay_log[-2000:]
+    t_relay = float(started.group(1))
+    eps = 1e-5  # the log's microseconds
+    assert CUT[0] - eps <= c0 - t_relay <= CUT[0] + 0.5, (c0 - t_relay, c1 - t_relay)
+    assert CUT[1] - 0.5 <= c1 - t_relay <= CUT[1] + eps, (c0 - t_relay, c1 - t_relay)
     run = load_bag_run(out / "bag")
     summary = summarize(run)
     report = {}
@@ -162,13 +175,17 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
         # Following the plan just before the cut (the ground station ran by then).
         before = (times > c0 - 1.0) & (times < exhausted - 3 * PERIOD)
         assert before.sum() >= 5 and not failsafe[before].any(), uav
-        # Recovery: back to normal within a few periods of cut end + uplink delay.
-        after = times > c1 + UP
-        first_ok = times[after & ~failsafe][0]
-        recovery = first_ok - (c1 + UP)
-        assert recovery < 5 * PERIOD, (uav, recovery)
-        assert not failsafe[times > first_ok].any(), uav
+        # Recovery: the first plan sent after the cut reaches the vehicle one
+        # uplink delay later, and it follows it within a few periods of that.
+        first_sent, first_release = min((s, r) for s, r in released[uav] if s > c1)
+        assert first_sent - c1 < 1.0 and abs(first_release - first_sent - UP) < 0.05, (first_sent, first_release)
+        first_ok = times[(times > c1) & ~failsafe][0]
+        recovery = first_ok - first_release
+        assert 0.0 < recovery < 5 * PERIOD, (uav, recovery)
+        # ... and keeps following until the graph shuts down (the last plan then lasts Nu periods).
+        last_release = max(r for _s, r in released[uav])
+        assert not failsafe[(times > first_ok) & (times < last_release + PERIOD)].any(), uav
         report[uav] = (round(exhausted - c0, 2), round(recovery, 3))
         assert summary["uavs"][uav]["failsafe_ticks"] >= 15
-    print(f"cut [{c0:.2f}, {c1:.2f}]; per UAV (failsafe after cut start [s], recovery after cut end + "
-          f"uplink delay [s]): {report}")
+    print(f"cut [{c0 - t_relay:.2f}, {c1 - t_relay:.2f}] s after the relay started; per UAV (failsafe after "
+          f"cut start [s], recovery after the first post-cut plan arrived [s]): {report}")

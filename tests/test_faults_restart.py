@@ -147,9 +147,10 @@ def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, proce
             f"{probe.history(killed)}\n--- relay:\n{g.log('relay')[-3000:]}\n--- ground:\n{g.log('ground')[-3000:]}")
         assert d.observation_age[0] > STALE
         # Held out of the MPC: its plans are zero while it is stale.
-        probe.until(lambda: False, 0.5)
-        stale_plans = [p for t, p in probe.plans if t > killed + detected + 0.3]
-        assert stale_plans and all(not any(p.inputs_x) and not any(p.inputs_y) for p in stale_plans)
+        settled = killed + detected + 0.3
+        assert probe.until(lambda: sum(t > settled for t, _p in probe.plans) >= 5, 10.0), "no plans while stale"
+        stale_plans = [p for t, p in probe.plans if t > settled]
+        assert all(not any(p.inputs_x) and not any(p.inputs_y) for p in stale_plans)
         restarted = time.monotonic()
         g.start("uav1")
         assert probe.until(lambda: _both_active(probe), 40.0), g.log("uav1")
@@ -173,10 +174,11 @@ def test_paused_ground_station_resumes_without_holding_every_uav_out(tmp_path, r
         os.killpg(ground.pid, signal.SIGSTOP)
         paused = time.monotonic()
         probe.until(lambda: False, pause)
+        resumed_stamp = time.time()  # steps computed after SIGCONT carry later stamps (ROS time)
         os.killpg(ground.pid, signal.SIGCONT)
         resumed = time.monotonic()
         assert probe.until(lambda: any(t > resumed + 1.5 for t, _d in probe.diags), 10.0), g.log("ground")
-        after = [d for t, d in probe.diags if t > resumed]
+        after = [d for _t, d in probe.diags if d.header.stamp.sec + d.header.stamp.nanosec * 1e-9 > resumed_stamp]
         # The first step after the pause judged observations older than the timeout ...
         assert min(after[0].observation_age) > STALE, probe.history(paused)
         # ... and still held no UAV out, nor did any step after it.
@@ -210,10 +212,13 @@ def test_ground_restart_failsafe_then_resume_with_restored_learner(tmp_path, ros
         restarted = time.monotonic()
         ground = g.start("ground")
         assert probe.until(lambda: len(probe.diags) > n_diag, 40.0), g.log("ground")
-        first = probe.diags[n_diag][1]
-        # A new process (its step counter restarted; the probe may miss the
-        # first few while discovery completes) that holds learned samples.
-        assert first.step < 30 and first.learner_samples > 0, (first.step, first.learner_samples)
+        received, first = probe.diags[n_diag]
+        old_last_step = probe.diags[n_diag - 1][1].step
+        # A new process (its step counter restarted: no more steps than
+        # periods since the start command; the probe may miss the first few
+        # while discovery completes) that holds learned samples.
+        assert first.step <= (received - restarted) / PERIOD + 1, (first.step, old_last_step)
+        assert first.learner_samples > 0, first.learner_samples
         assert all(d.learner_samples > 0 for _t, d in probe.diags[n_diag:])
         # Restored before its first control step, as the log says.
         restored = re.search(r"restored the learner from .* \((\d+) samples\)", g.log("ground"))

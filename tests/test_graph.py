@@ -9,20 +9,21 @@ import time
 from pathlib import Path
 
 import numpy as np
-from support.processes import REPO, ros_env
+from support.processes import REPO, ros_env, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 
 
-def _independent_counts(mcap_path: Path) -> tuple[dict[str, int], dict[str, str], list]:
-    """Read the bag with mcap + mcap_ros2 only (not our reader)."""
+def _independent_counts(mcap_path: Path) -> tuple[dict[str, int], dict[str, str], list, dict[str, list[int]]]:
+    """Read the bag with mcap + mcap_ros2 only (not our reader): counts, schemas, truth, log times."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
     counts: dict[str, int] = {}
     schemas: dict[str, str] = {}
     truth = []
+    log_times: dict[str, list[int]] = {}
     with open(mcap_path, "rb") as handle:
         reader = make_reader(handle, decoder_factories=[DecoderFactory()])
         header = reader.get_header()
@@ -37,9 +38,10 @@ def _independent_counts(mcap_path: Path) -> tuple[dict[str, int], dict[str, str]
             schemas[channel.topic] = schema.name
         for _schema, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            log_times.setdefault(channel.topic, []).append(message.log_time)
             if channel.topic == "/uav1/ground_truth" or channel.topic == "/uav2/ground_truth":
                 truth.append((decoded.uav_id, message.log_time, decoded.position.x, decoded.position.y))
-    return counts, schemas, truth
+    return counts, schemas, truth, log_times
 
 
 def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_run):
@@ -49,7 +51,7 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
     assert f"bag: {out / 'bag'}" in run.stdout
     bag = out / "bag"
     assert (bag / "metadata.yaml").is_file()
-    counts, schemas, truth = _independent_counts(bag / "bag_0.mcap")
+    counts, schemas, truth, log_times = _independent_counts(bag / "bag_0.mcap")
     expected = {"/uav1/state": "netuav_msgs/msg/UavState", "/ground/uav1/state": "netuav_msgs/msg/UavState",
                 "/ground/uav2/control": "netuav_msgs/msg/ControlSequence",
                 "/uav2/control": "netuav_msgs/msg/ControlSequence",
@@ -59,9 +61,11 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
                 "/ground/uav1/estimated_path": "nav_msgs/msg/Path"}
     for topic, type_name in expected.items():
         assert schemas.get(topic) == type_name, topic
-    # ~10 Hz for ~30 s on every per-UAV topic; the relay records every packet in both directions.
+    # 10 Hz on every per-UAV topic for most of the 30 s (how much depends on
+    # start-up); the relay records every packet in both directions.
     for topic in ("/uav1/state", "/uav2/state", "/ground/uav1/control"):
-        assert 200 <= counts[topic] <= 320, (topic, counts[topic])
+        span_s = (log_times[topic][-1] - log_times[topic][0]) * 1e-9
+        assert span_s >= 15.0 and abs((counts[topic] - 1) / span_s - 10.0) < 0.5, (topic, counts[topic], span_s)
     assert counts["/netem/records"] >= counts["/ground/uav1/state"] + counts["/uav1/control"]
 
     from netuav_sim.bag_evaluation import load_bag_run, summarize
@@ -89,10 +93,11 @@ def test_sigint_mid_run_leaves_valid_bag_and_no_processes(tmp_path, ros_domain):
                             env=ros_env(ros_domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not (out / "logs" / "ground_station.log").exists():
-            time.sleep(0.2)
-        time.sleep(8)
+        recorder_log = out / "logs" / "recorder.log"
+        # Mid-run: every node started and the recorder has the vehicles' topics.
+        assert wait_until(lambda: (out / "logs" / "ground_station.log").exists() and recorder_log.exists()
+                          and "recording /uav1/ground_truth" in recorder_log.read_text(), 60.0)
+        time.sleep(4)
         os.killpg(proc.pid, signal.SIGINT)
         output, _ = proc.communicate(timeout=60)
     finally:
@@ -100,7 +105,7 @@ def test_sigint_mid_run_leaves_valid_bag_and_no_processes(tmp_path, ros_domain):
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, output[-2000:]
     assert f"bag: {out / 'bag'}" in output
-    counts, _schemas, truth = _independent_counts(out / "bag" / "bag_0.mcap")
+    counts, _schemas, truth, _log_times = _independent_counts(out / "bag" / "bag_0.mcap")
     assert counts.get("/uav1/ground_truth", 0) > 20
     # Nothing of the graph survives: no process still has the run's directory on its command line.
     survivors = []

@@ -139,18 +139,27 @@ def test_vehicle_follows_buffer_and_rejects_bad_sequences(tmp_path, ros_domain, 
 
         # --- a valid sequence u = (1, 0), 20 long, stamped now
         start = len(h.states)
-        h.control_pub.publish(h.sequence(1.0, 0.0, 20))
+        sequence = h.sequence(1.0, 0.0, 20)
+        h.control_pub.publish(sequence)
         h.spin_for(2.0 + 1.5)
         run = h.states[start:]
     finally:
         h.close()
     active = [k for k, s in enumerate(run) if not s.failsafe]
-    assert 17 <= len(active) <= 20, [(s.failsafe, s.buffer_index) for s in run]
+    # A state reports the element its vehicle applied at the previous tick,
+    # whose time is the previous state's stamp: element round(f_l tau_u) + 1
+    # (Sec. II-B), failsafe past the 20th. Timer jitter or a stalled tick
+    # changes which elements are applied, never this relation.
+    sent = _seconds(sequence.header.stamp)
+    for prev, state in zip(run, run[1:]):
+        element = math.floor((_seconds(prev.header.stamp) - sent) / PERIOD + 0.5) + 1
+        if not state.failsafe:
+            assert state.buffer_index == element, (state.buffer_index, element)
+        elif state.seq > run[active[0]].seq:  # after the sequence was followed: exhausted
+            assert element > 20, (state.buffer_index, element)
+    assert 10 <= len(active) <= 20 and active[0] >= 1, [(s.failsafe, s.buffer_index) for s in run]
     assert active == list(range(active[0], active[0] + len(active)))  # one contiguous run
-    assert all(run[k].failsafe for k in range(active[-1] + 1, len(run)))  # exhausted -> failsafe again
     assert len(run) - active[-1] >= 5
-    assert [run[k].buffer_index for k in active] == list(range(run[active[0]].buffer_index,
-                                                               run[active[0]].buffer_index + len(active)))
     assert all(tuple(run[k].applied_input) == (1.0, 0.0) for k in active)
     assert all(0.0 <= run[k].uplink_delay < 2.1 for k in active)
     # x advances ~v per tick while the sequence lasts, then holds.

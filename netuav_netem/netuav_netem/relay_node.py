@@ -162,7 +162,7 @@ class DelayRelay:
         self._thread = threading.Thread(target=self._release_loop, name="delay_relay_release", daemon=True)
         self._thread.start()
         node.get_logger().info(
-            f"relaying {config.n_uav} UAV(s), seed {config.seed}: "
+            f"relaying {config.n_uav} UAV(s), seed {config.seed}, link time 0 at {self._t0_ns * 1e-9:.6f} s: "
             + "; ".join(f"{k}: {v['delay']}" for k, v in config.describe().items()))
 
     # ------------------------------------------------------------ arrival
