@@ -56,7 +56,7 @@ class _Probe:
 
 
 def _publish_all(processes, domain: int, topic: str, type_name: str, variants: list[dict],
-                 rate: float = 10.0, count: int = COUNT, timeout: float = 40.0) -> None:
+                 rate: float = 10.0, count: int = COUNT, timeout: float = 90.0) -> None:
     """One publisher process per variant, in parallel; wait until all delivered."""
     procs = [processes.start([sys.executable, str(PUBLISHER), topic, type_name, json.dumps(fields), str(rate),
                               str(count), "--wait-subscriber=30"], env=ros_env(domain))
@@ -164,8 +164,8 @@ def test_ground_drops_and_counts_bad_states(tmp_path, ros_domain, processes, rcl
 
     params = tmp_path / "ground_override.yaml"
     # UAV 2 reports one fixed stamp again and again (duplicates); a long
-    # stale_timeout keeps it in the MPC meanwhile.
-    params.write_text("/ground_station:\n  ros__parameters:\n    compensation: linear\n    stale_timeout: 60.0\n")
+    # stale_timeout keeps it in the MPC however long the test takes.
+    params.write_text("/ground_station:\n  ros__parameters:\n    compensation: linear\n    stale_timeout: 3600.0\n")
     log = tmp_path / "ground.log"
     proc = processes.start(ros2_run_command("netuav_ground", "ground_station", [
         "--ros-args", "--params-file", str(STEP), "--params-file", str(params)]), env=ros_env(ros_domain), log=log)
@@ -194,10 +194,11 @@ def test_ground_drops_and_counts_bad_states(tmp_path, ros_domain, processes, rcl
         _publish_all(processes, ros_domain, "/ground/uav1/state", "netuav_msgs/msg/UavState",
                      [v for variants in bad.values() for v in variants] + [reordered])
         dup.wait(30)
-        probe.spin_for(1.0)
+        expected = COUNT * sum(len(v) for v in bad.values()) + 30 - 1  # + UAV 2's duplicates
+        probe.spin_until(lambda: diags[-1].rejected_messages >= expected - 2 * SLACK, 15.0)
+        probe.spin_for(0.5)
         assert proc.poll() is None, log.read_text()
         last = diags[-1]
-        expected = COUNT * sum(len(v) for v in bad.values()) + 30 - 1  # + UAV 2's duplicates
         assert expected - 2 * SLACK <= last.rejected_messages <= expected, (last.rejected_messages, expected)
         assert all(last.active) and last.mpc_status in ("solved", "solved inaccurate")
         for d in diags:

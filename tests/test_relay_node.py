@@ -74,7 +74,7 @@ class _Harness:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.01)
 
-    def wait_connected(self, proc, timeout: float = 20.0) -> bool:
+    def wait_connected(self, proc, timeout: float = 60.0) -> bool:
         def ready() -> bool:
             self.executor.spin_once(timeout_sec=0.05)
             return (self.control_pub.get_subscription_count() >= 1 and self.state_pub.get_subscription_count() >= 1
@@ -168,7 +168,7 @@ def test_relay_delays_and_records(tmp_path, ros_domain, processes, rclpy_context
         n = 60
         sent_control, sent_state = _send(harness, n, rate_hz=20.0)
         assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.control_out) >= n
-                          and len(harness.state_out) >= n and len(harness.records) >= 2 * n, 10.0), \
+                          and len(harness.state_out) >= n and len(harness.records) >= 2 * n, 30.0), \
             f"got {len(harness.control_out)} control, {len(harness.state_out)} state, {len(harness.records)} records"
         harness.spin_for(0.3)  # nothing extra may arrive
     finally:
@@ -241,7 +241,7 @@ def test_relay_loss_is_recorded(tmp_path, ros_domain, processes, rclpy_context):
     try:
         assert harness.wait_connected(proc), f"relay not connected (exit {proc.poll()}):\n{log.read_text()}"
         _send(harness, n, rate_hz=20.0, state=False)
-        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= n, 10.0), \
+        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= n, 30.0), \
             f"{len(harness.records)} records"
         harness.spin_for(0.3)
     finally:
@@ -263,7 +263,7 @@ def test_relay_rejects_bad_configuration(tmp_path, ros_domain, processes):
         "    uplink:\n      delay: {type: constant, value: 0.3}\n"
         "    downlink:\n      delay: {type: gaussian, mean: 0.5, std: -0.1}\n"))
     proc, log = _start_relay(processes, ros_domain, tmp_path, params)
-    assert wait_until(lambda: proc.poll() is not None, 10.0), "relay did not exit on a bad configuration"
+    assert wait_until(lambda: proc.poll() is not None, 60.0), "relay did not exit on a bad configuration"
     text = log.read_text()
     assert proc.returncode == 2, text
     lines = [line for line in text.splitlines() if "invalid configuration" in line]

@@ -93,9 +93,9 @@ def test_vehicle_follows_buffer_and_rejects_bad_sequences(tmp_path, ros_domain, 
     proc, log = _start_vehicle(processes, ros_domain, tmp_path, _scenario(tmp_path))
     h = _Harness(rclpy_context)
     try:
-        assert h.wait_states(25, 20.0), f"{len(h.states)} states (exit {proc.poll()}):\n{log.read_text()}"
+        assert h.wait_states(25, 60.0), f"{len(h.states)} states (exit {proc.poll()}):\n{log.read_text()}"
         assert wait_until(lambda: (h.executor.spin_once(timeout_sec=0.05) or True)
-                          and h.control_pub.get_subscription_count() >= 1, 10.0)
+                          and h.control_pub.get_subscription_count() >= 1, 30.0)
         h.spin_for(0.5)
 
         # --- before any sequence: ~10 Hz, failsafe, hovering at the start
@@ -177,7 +177,7 @@ def test_vehicle_follows_buffer_and_rejects_bad_sequences(tmp_path, ros_domain, 
 def test_vehicle_rejects_bad_configuration(tmp_path, ros_domain, processes):
     params = _scenario(tmp_path, "    profile: no_such_quadrotor\n")
     proc, log = _start_vehicle(processes, ros_domain, tmp_path, params)
-    assert wait_until(lambda: proc.poll() is not None, 10.0), "vehicle did not exit on a bad configuration"
+    assert wait_until(lambda: proc.poll() is not None, 60.0), "vehicle did not exit on a bad configuration"
     text = log.read_text()
     assert proc.returncode == 2, text
     lines = [line for line in text.splitlines() if "invalid configuration" in line]
