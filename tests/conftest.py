@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 from support.domains import claim_domain  # noqa: E402
-from support.processes import REPO, ProcessGroup, ros_env  # noqa: E402
+from support.processes import REPO, ProcessGroup, ros_env, run_script  # noqa: E402
 
 # Never let discovery leave this machine, whatever the caller's shell had.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -68,5 +67,5 @@ def recorded_graph_run(tmp_path_factory: pytest.TempPathFactory) -> GraphRun:
     cmd = [str(REPO / "scripts" / "run_graph.sh"), "--config", str(REPO / "netuav_sim" / "config" / "step.yaml"),
            "--duration", "30", "--out", str(out), "--mode", "linear"]
     with claim_domain() as domain:
-        proc = subprocess.run(cmd, env=ros_env(domain), capture_output=True, text=True, timeout=150)
+        proc = run_script(cmd, env=ros_env(domain), timeout=150)
     return GraphRun(out, proc.returncode, proc.stdout, proc.stderr)

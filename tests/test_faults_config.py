@@ -11,14 +11,14 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from support.processes import REPO, ros2_run_command, ros_env
+from support.processes import REPO, ros2_run_command, ros_env, run_script
 
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 
 
 def _run(cmd: list[str], domain: int, timeout: float = 40.0) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(cmd, env=ros_env(domain), capture_output=True, text=True, timeout=timeout)
+    return run_script(cmd, env=ros_env(domain), timeout=timeout)
 
 
 def _one_message(proc: subprocess.CompletedProcess[str], *needles: str) -> str:

@@ -17,7 +17,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from support.processes import REPO, ros_env
+from support.processes import REPO, ros_env, run_script
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 PERIOD = 0.1
@@ -134,8 +134,8 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
     path = tmp_path / "cut_graph.yaml"
     path.write_text(_scenario_text(cut_up=list(CUT)))
     out = tmp_path / "run"
-    proc = subprocess.run([str(RUN_GRAPH), "--config", str(path), "--duration", "22", "--out", str(out)],
-                          env=ros_env(ros_domain), capture_output=True, text=True, timeout=100)
+    proc = run_script([str(RUN_GRAPH), "--config", str(path), "--duration", "22", "--out", str(out)],
+                      env=ros_env(ros_domain), timeout=100)
     assert proc.returncode == 0, proc.stderr[-3000:]
 
     from netuav_bag.rosbag2_mcap import Rosbag2McapReader

@@ -70,13 +70,39 @@ class ProcessGroup:
 
     def stop_all(self) -> None:
         for proc in reversed(self.procs):
-            self.stop(proc)
+            try:
+                self.stop(proc)
+            except subprocess.TimeoutExpired:  # unkillable (D state): go on with the others
+                pass
 
     def __enter__(self) -> ProcessGroup:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.stop_all()
+
+
+def run_script(cmd: Sequence[str], env: dict[str, str], timeout: float) -> subprocess.CompletedProcess[str]:
+    """Run a project script to completion, capturing its output.
+
+    On a timeout the script gets SIGINT first, so that its trap stops the
+    nodes it started in sessions of their own (SIGKILL would orphan them on a
+    domain a later test may claim); SIGKILL only if that does not end it.
+    Raises ``subprocess.TimeoutExpired`` after that cleanup.
+    """
+    proc = subprocess.Popen(list(cmd), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        stdout, stderr = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            stdout, stderr = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            stdout, stderr = proc.communicate()
+        raise subprocess.TimeoutExpired(list(cmd), timeout, output=stdout, stderr=stderr) from None
+    return subprocess.CompletedProcess(list(cmd), proc.returncode, stdout, stderr)
 
 
 def wait_until(predicate, timeout: float, interval: float = 0.05) -> bool:
