@@ -156,8 +156,8 @@ def test_sigkill_then_recover(tmp_path, ros_domain, processes):
     pub = processes.start(_publisher("/uav1/state", "netuav_msgs/msg/UavState", {"uav_id": 1, "seq": "$seq"},
                                      count=n, rate=100.0),
                           env=ros_env(ros_domain), log=tmp_path / "pub.log")
-    assert _wait_exit(pub, 60.0) == 0
-    time.sleep(0.5)
+    assert _wait_exit(pub, 60.0) == 0, (tmp_path / "pub.log").read_text()
+    time.sleep(2.0)  # delivered (acknowledged); let the recorder write them out
     processes.stop(rec, signal.SIGKILL)
     mcap_path = next(bag.glob("*.mcap"))
     assert not (bag / "metadata.yaml").exists()

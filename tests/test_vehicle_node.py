@@ -44,7 +44,7 @@ class _Harness:
 
         from netuav_msgs.msg import ControlSequence, UavState
 
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
         self.node = rclpy.create_node("vehicle_test", context=context)
         self.clock = self.node.get_clock()
