@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import subprocess
-import time
 
 from support.processes import REPO
 
@@ -24,12 +23,9 @@ PLOTS = ("fig1_uplink.png", "fig2_compensation.png", "fig2_bars.png", "fig3_batc
 
 def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     out = tmp_path / "results"
-    start = time.monotonic()
     proc = subprocess.run([str(REPRODUCE), "--quick", "--out", str(out)], capture_output=True, text=True,
                           timeout=240)
-    elapsed = time.monotonic() - start
     assert proc.returncode == 0, proc.stderr[-4000:]
-    assert elapsed < 240
     # A progress line per task on stderr.
     assert "] 1/" in proc.stderr and "fig2 online seed" in proc.stderr, proc.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())

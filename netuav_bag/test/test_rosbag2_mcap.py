@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import shutil
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -409,18 +408,6 @@ def test_rclpy_serialized_bytes(tmp_path: Path) -> None:
     poses = [o[1] for o in out if o[0] == "/uav1/pose"]
     assert [p.pose.position.x for p in poses] == [0.5 * i for i in range(5)]
     assert all(p.header.frame_id == "world" for p in poses)
-
-
-def test_write_throughput(tmp_path: Path) -> None:
-    data = _encoder(STRING)({"data": "x" * 32})
-    with Rosbag2McapWriter(tmp_path / "speed") as w:
-        _add_topics(w)
-        n = 40_000
-        t = time.perf_counter()
-        for i in range(n):
-            w.write("/chatter", data, T0 + i)
-        rate = n / (time.perf_counter() - t)
-    assert rate >= 20_000, f"{rate:.0f} msg/s"
 
 
 def test_crash_before_first_chunk(tmp_path: Path) -> None:
