@@ -30,13 +30,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from netuav_common.ros_params import flat_parameters
+from netuav_common.spin_node import run_node
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
 from .link import LinkModel
@@ -299,35 +298,19 @@ class DelayRelay:
 
 
 def main(args: Sequence[str] | None = None) -> int:
+    """Console script ``delay_relay``."""
     argv = list(sys.argv if args is None else args)
     # Hand the GIL over quickly, so the release thread is not held up by the
     # executor thread for the default 5 ms switch interval.
     sys.setswitchinterval(_GIL_SWITCH_INTERVAL_S)
-    rclpy.init(args=argv)
-    node = Node(NODE_NAME, allow_undeclared_parameters=True, automatically_declare_parameters_from_overrides=True)
-    try:
-        config = relay_config_from_parameters(flat_parameters(node), params_file_dir(argv))
-    except (ValueError, TypeError, KeyError) as exc:
-        print(f"{NODE_NAME}: invalid configuration: {exc}", file=sys.stderr, flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
-        return 2
-    relay = DelayRelay(node, config)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
+
+    def stop(relay: DelayRelay) -> str:
         relay.stop()
-        # The context is already shut down after a signal: no /rosout, plain stderr.
-        print(f"[{NODE_NAME}] stopping: {relay.released} released, {relay.dropped} dropped, "
-              f"{relay.pending} pending discarded", file=sys.stderr, flush=True)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        return f"{relay.released} released, {relay.dropped} dropped, {relay.pending} pending discarded"
+
+    return run_node(NODE_NAME, argv,
+                    lambda node: relay_config_from_parameters(flat_parameters(node), params_file_dir(argv)),
+                    DelayRelay, stop)
 
 
 if __name__ == "__main__":

@@ -40,15 +40,14 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from netuav_common.ros_params import flat_parameters
+from netuav_common.spin_node import run_node
 from netuav_msgs.msg import ControlSequence, UavState
 
 from .parameters import VehicleConfig, vehicle_config_from_parameters
@@ -261,31 +260,15 @@ class VehicleNode:
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv if args is None else args)
-    rclpy.init(args=argv)
-    node = Node(NODE_NAME, allow_undeclared_parameters=True, automatically_declare_parameters_from_overrides=True)
-    try:
-        config = vehicle_config_from_parameters(flat_parameters(node))
-    except (ValueError, TypeError, KeyError) as exc:
-        print(f"{NODE_NAME}: invalid configuration: {exc}", file=sys.stderr, flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
-        return 2
-    vehicle = VehicleNode(node, config)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        # The context is already shut down after a signal: no /rosout, plain stderr.
-        print(f"[{NODE_NAME}] stopping: {vehicle.summary()}", file=sys.stderr, flush=True)
+    """Console script ``vehicle``."""
+
+    def stop(vehicle: VehicleNode) -> str:
+        summary = vehicle.summary()
         vehicle.close()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        return summary
+
+    return run_node(NODE_NAME, list(sys.argv if args is None else args),
+                    lambda node: vehicle_config_from_parameters(flat_parameters(node)), VehicleNode, stop)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,70 @@
+"""The console-script skeleton that the relay and vehicle nodes share (rclpy).
+
+The one module of netuav_common that imports rclpy (the others are ROS-free):
+start a node whose parameters come from the command line and params files,
+turn them into a validated configuration (exit code 2 with one line naming
+the problem, before anything runs), spin until SIGINT/SIGTERM, and print one
+``stopping:`` summary line on stderr (the context is already shut down after
+a signal, so /rosout is gone).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from typing import TypeVar
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+ConfigT = TypeVar("ConfigT")
+AdapterT = TypeVar("AdapterT")
+
+
+def run_node(node_name: str, argv: Sequence[str], configure: Callable[[Node], ConfigT],
+             start: Callable[[Node, ConfigT], AdapterT], stop: Callable[[AdapterT], str]) -> int:
+    """Run one node until shutdown; the body of a console script's ``main``.
+
+    Parameters
+    ----------
+    node_name : str
+        The node's name, also the prefix of its messages on stderr.
+    argv : sequence of str
+        The process arguments (``--ros-args`` included).
+    configure : callable
+        ``configure(node) -> config``; raises ValueError, TypeError or
+        KeyError for a bad configuration.
+    start : callable
+        ``start(node, config) -> adapter``: creates the node's topics and timers.
+    stop : callable
+        ``stop(adapter) -> summary``: stops the adapter, returns the text of
+        the ``stopping:`` line.
+
+    Returns
+    -------
+    int
+        The exit code: 0 after a clean shutdown, 2 for a bad configuration.
+    """
+    rclpy.init(args=list(argv))
+    node = Node(node_name, allow_undeclared_parameters=True, automatically_declare_parameters_from_overrides=True)
+    try:
+        config = configure(node)
+    except (ValueError, TypeError, KeyError) as exc:
+        print(f"{node_name}: invalid configuration: {exc}", file=sys.stderr, flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+    adapter = start(node, config)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        print(f"[{node_name}] stopping: {stop(adapter)}", file=sys.stderr, flush=True)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
