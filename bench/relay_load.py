@@ -34,17 +34,13 @@ import time
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
+from netuav_common.rclpy_node import reliable_qos
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
-DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-SINK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
+SINK_QOS = reliable_qos(2000)
+RECORDS_QOS = reliable_qos(200)
 _SENTINEL = 0x0123456789ABCDEF
 PHASE_BASE = 1_000_000_000
 
@@ -94,9 +90,7 @@ def run_pub(args: argparse.Namespace) -> int:
     rclpy.init()
     node = rclpy.create_node("bench_load_pub")
     topics = topics_for(args.topics, args.n_uav)
-    qos = DATA_QOS if args.depth == 10 else QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=args.depth, reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE)
+    qos = reliable_qos(args.depth)
     pubs = [node.create_publisher(t, name, qos) for name, t in topics]
     templates = {t: template(t) for t in (UavState, ControlSequence)}
     bufs = [bytearray(templates[t][0]) for _, t in topics]

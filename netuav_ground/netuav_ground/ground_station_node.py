@@ -40,18 +40,16 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from netuav_common.rclpy_node import DATA_QOS, reliable_qos
 from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 
 from .ground_core import MAX_AGE_S, MAX_FUTURE_S, GroundStationCore, check_observation
 from .parameters import ground_config_from_parameters
 
-DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
-                      history=HistoryPolicy.KEEP_LAST)
 # Deeper reader queue for the downlink: a burst must not overwrite states
 # before validation has seen and counted them.
-INPUT_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
-                       history=HistoryPolicy.KEEP_LAST)
+INPUT_QOS = reliable_qos(50)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
 PATH_LENGTH = 600  # poses kept per estimated path (60 s at 10 Hz)

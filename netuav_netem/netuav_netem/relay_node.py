@@ -32,10 +32,9 @@ from typing import Any
 
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
 from netuav_common.ros_params import flat_parameters
-from netuav_common.spin_node import run_node
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
 from .link import LinkModel
@@ -56,15 +55,11 @@ ROUTES: tuple[tuple[str, str, str, type], ...] = (
 
 _DIRECTION_CODE = {"uplink": DelayRecord.DIRECTION_UPLINK, "downlink": DelayRecord.DIRECTION_DOWNLINK}
 
-DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
 # The relay's own input queues: deeper than the publishers' keep-last 10 (the
 # QoS stays compatible), so a scheduling stall of the relay process on a busy
 # machine delays packets instead of overwriting them in its reader history.
-INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
-RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
+INPUT_QOS = reliable_qos(1000)
+RECORDS_QOS = reliable_qos(200)
 
 # Longest single wait of the release thread, s: bounds the effect of a jump of
 # the ROS clock (e.g. sim time) on a pending release; not a polling period.

@@ -44,10 +44,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
 from netuav_common.ros_params import flat_parameters
-from netuav_common.spin_node import run_node
 from netuav_msgs.msg import ControlSequence, UavState
 
 from .parameters import VehicleConfig, vehicle_config_from_parameters
@@ -62,12 +61,9 @@ FRAME_ID = "world"
 WARN_THROTTLE_S = 5.0
 DIAGNOSTICS_PERIOD_S = 1.0
 
-DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
 # Deeper reader queue for the uplink: a burst (or a stalled executor) must not
 # overwrite sequences before validation has seen and counted them.
-INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+INPUT_QOS = reliable_qos(50)
 
 
 def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:

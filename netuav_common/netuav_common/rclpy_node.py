@@ -1,11 +1,15 @@
-"""The console-script skeleton that the relay and vehicle nodes share (rclpy).
+"""What the netuav nodes share on the rclpy side: the data QoS and a main skeleton.
 
-The one module of netuav_common that imports rclpy (the others are ROS-free):
-start a node whose parameters come from the command line and params files,
-turn them into a validated configuration (exit code 2 with one line naming
-the problem, before anything runs), spin until SIGINT/SIGTERM, and print one
-``stopping:`` summary line on stderr (the context is already shut down after
-a signal, so /rosout is gone).
+The one module of netuav_common that imports rclpy (the others are ROS-free).
+
+* :func:`reliable_qos` / :data:`DATA_QOS`: every netuav data topic is
+  reliable and volatile, so any publisher matches any reader; only the
+  depth differs between publishers (10) and the readers' input queues.
+* :func:`run_node`: start a node whose parameters come from the command line
+  and params files, turn them into a validated configuration (exit code 2
+  with one line naming the problem, before anything runs), spin until
+  SIGINT/SIGTERM, and print one ``stopping:`` summary line on stderr (the
+  context is already shut down after a signal, so /rosout is gone).
 """
 
 from __future__ import annotations
@@ -17,9 +21,29 @@ from typing import TypeVar
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 ConfigT = TypeVar("ConfigT")
 AdapterT = TypeVar("AdapterT")
+
+
+def reliable_qos(depth: int) -> QoSProfile:
+    """Reliable, volatile, keep-last ``depth``: the QoS of every netuav data topic.
+
+    Parameters
+    ----------
+    depth : int
+        History depth (publishers: 10; input queues deeper, see each node).
+
+    Returns
+    -------
+    QoSProfile
+    """
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+DATA_QOS = reliable_qos(10)
 
 
 def run_node(node_name: str, argv: Sequence[str], configure: Callable[[Node], ConfigT],
