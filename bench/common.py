@@ -128,6 +128,7 @@ def python_command(script: str, *args: str) -> list[str]:
 
 
 def read_json_lines(text: str) -> list[dict[str, Any]]:
+    """The JSON objects of the lines of ``text`` that hold one (other lines are skipped)."""
     out = []
     for line in text.splitlines():
         line = line.strip()

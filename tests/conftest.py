@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+# support/ for the helpers, the repository root for the bench harness (bench/).
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).parent))
 
 from support.domains import claim_domain  # noqa: E402

@@ -6,11 +6,9 @@ import json
 import math
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
 
 
 def test_bench_quick(tmp_path):

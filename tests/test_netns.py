@@ -28,7 +28,6 @@ Skipped (with the reason) where network namespaces cannot be made.
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -125,14 +124,9 @@ def _in(ns: str, cmd: list[str]) -> list[str]:
 
 
 def _events(log: Path) -> list[dict]:
-    out = []
-    for line in log.read_text(errors="replace").splitlines():
-        if line.startswith("{"):
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError:
-                pass
-    return out
+    from bench.common import read_json_lines
+
+    return read_json_lines(log.read_text(errors="replace"))
 
 
 def _latest_failsafe(events: list[dict], since: float) -> dict[int, bool]:
