@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import re
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -134,6 +135,7 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
     path = tmp_path / "cut_graph.yaml"
     path.write_text(_scenario_text(cut_up=list(CUT)))
     out = tmp_path / "run"
+    launched = time.time()
     proc = run_script([str(RUN_GRAPH), "--config", str(path), "--duration", "22", "--out", str(out)],
                       env=ros_env(ros_domain), timeout=100)
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -143,13 +145,14 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
 
     reader = Rosbag2McapReader(out / "bag")
     cut_sent, delivered_sent = [], []
-    released: dict[int, list[tuple[float, float]]] = {1: [], 2: []}  # per UAV: (sent, actual release)
+    # per UAV: (sent, scheduled release, actual release) of the delivered uplink packets
+    released: dict[int, list[tuple[float, float, float]]] = {1: [], 2: []}
     for _topic, msg, _ns in reader.decoded(["/netem/records"]):
         if msg.direction == 0:
             sent = _seconds(msg.sent)
             (cut_sent if msg.reason == "link_cut" else delivered_sent).append(sent)
             if not msg.dropped:
-                released[msg.uav_id].append((sent, _seconds(msg.actual_release)))
+                released[msg.uav_id].append((sent, _seconds(msg.scheduled_release), _seconds(msg.actual_release)))
     assert cut_sent, "the relay dropped no uplink packet as link_cut"
     c0, c1 = min(cut_sent), max(cut_sent)
     # The window counts from the relay's start (its log says when): packets
@@ -159,6 +162,7 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
     assert started, relay_log[-2000:]
     t_relay = float(started.group(1))
     eps = 1e-5  # the log's microseconds
+    assert launched <= t_relay <= min(cut_sent + delivered_sent), (launched, t_relay)
     assert CUT[0] - eps <= c0 - t_relay <= CUT[0] + 0.5, (c0 - t_relay, c1 - t_relay)
     assert CUT[1] - 0.5 <= c1 - t_relay <= CUT[1] + eps, (c0 - t_relay, c1 - t_relay)
     run = load_bag_run(out / "bag")
@@ -177,14 +181,17 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
         assert before.sum() >= 5 and not failsafe[before].any(), uav
         # Recovery: the first plan sent after the cut reaches the vehicle one
         # uplink delay later, and it follows it within a few periods of that.
-        first_sent, first_release = min((s, r) for s, r in released[uav] if s > c1)
-        assert first_sent - c1 < 1.0 and abs(first_release - first_sent - UP) < 0.05, (first_sent, first_release)
+        first_sent, first_scheduled, first_release = min(p for p in released[uav] if p[0] > c1)
+        assert first_sent - c1 < 1.0 and first_scheduled - first_sent == pytest.approx(UP, abs=1e-6), \
+            (first_sent, first_scheduled)
+        assert 0.0 <= first_release - first_scheduled < 0.5, (first_scheduled, first_release)
         first_ok = times[(times > c1) & ~failsafe][0]
         recovery = first_ok - first_release
         assert 0.0 < recovery < 5 * PERIOD, (uav, recovery)
         # ... and keeps following until the graph shuts down (the last plan then lasts Nu periods).
-        last_release = max(r for _s, r in released[uav])
-        assert not failsafe[(times > first_ok) & (times < last_release + PERIOD)].any(), uav
+        last_release = max(r for _s, _r, r in released[uav])
+        following = (times > first_ok) & (times < last_release + PERIOD)
+        assert following.sum() >= 30 and not failsafe[following].any(), (uav, following.sum())
         report[uav] = (round(exhausted - c0, 2), round(recovery, 3))
         assert summary["uavs"][uav]["failsafe_ticks"] >= 15
     print(f"cut [{c0 - t_relay:.2f}, {c1 - t_relay:.2f}] s after the relay started; per UAV (failsafe after "

@@ -146,18 +146,26 @@ def test_vehicle_follows_buffer_and_rejects_bad_sequences(tmp_path, ros_domain, 
     finally:
         h.close()
     active = [k for k, s in enumerate(run) if not s.failsafe]
+    assert 10 <= len(active) <= 20 and active[0] >= 1, [(s.failsafe, s.buffer_index) for s in run]
     # A state reports the element its vehicle applied at the previous tick,
     # whose time is the previous state's stamp: element round(f_l tau_u) + 1
     # (Sec. II-B), failsafe past the 20th. Timer jitter or a stalled tick
     # changes which elements are applied, never this relation.
     sent = _seconds(sequence.header.stamp)
+    checked = 0
     for prev, state in zip(run, run[1:]):
-        element = math.floor((_seconds(prev.header.stamp) - sent) / PERIOD + 0.5) + 1
+        if state.seq != prev.seq + 1:
+            continue  # a state lost on the way: the previous tick's time is unknown
+        steps = (_seconds(prev.header.stamp) - sent) / PERIOD
+        element = math.floor(steps + 0.5) + 1
+        # Within float noise of a half period either neighbour is right.
+        allowed = {element, element + 1} if abs(steps % 1.0 - 0.5) < 1e-5 else {element}
         if not state.failsafe:
-            assert state.buffer_index == element, (state.buffer_index, element)
+            assert state.buffer_index in allowed, (state.buffer_index, allowed)
+            checked += 1
         elif state.seq > run[active[0]].seq:  # after the sequence was followed: exhausted
-            assert element > 20, (state.buffer_index, element)
-    assert 10 <= len(active) <= 20 and active[0] >= 1, [(s.failsafe, s.buffer_index) for s in run]
+            assert max(allowed) > 20, (state.buffer_index, allowed)
+    assert checked >= 10, checked
     assert active == list(range(active[0], active[0] + len(active)))  # one contiguous run
     assert len(run) - active[-1] >= 5
     assert all(tuple(run[k].applied_input) == (1.0, 0.0) for k in active)

@@ -68,7 +68,8 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[Node], Co
     Returns
     -------
     int
-        The exit code: 0 after a clean shutdown, 2 for a bad configuration.
+        The exit code: 0 after a clean shutdown, 1 if ``stop`` failed, 2 for
+        a bad configuration.
     """
     rclpy.init(args=list(argv))
     node = Node(node_name, allow_undeclared_parameters=True, automatically_declare_parameters_from_overrides=True)
@@ -82,13 +83,18 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[Node], Co
     adapter = start(node, config)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    code = 0
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        print(f"[{node_name}] stopping: {stop(adapter)}", file=sys.stderr, flush=True)
+        try:
+            summary = stop(adapter)
+        except Exception as exc:  # noqa: BLE001 - still say so, and still release DDS
+            summary, code = f"stop failed: {exc!r}", 1
+        print(f"[{node_name}] stopping: {summary}", file=sys.stderr, flush=True)
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code

@@ -19,9 +19,13 @@ A UAV whose newest observation is older than ``stale_timeout_s`` is held out
 of the MPC (its row gets a zero plan) until its states resume. Steps that run
 late because the station itself stalled (scheduling, a pause of the process)
 run before the observations that queued meanwhile are taken (rclpy serves
-timers first), so the station's own lateness is discounted from a UAV's age
-until its next observation arrives; without that every UAV would look stale
-after a stall. A UAV that died during a stall is detected that much later.
+timers first, and hands them over oldest first), so the station's own
+lateness (the part of a gap between steps over two periods, less one
+period) is discounted from each UAV's age until that UAV's accepted stamps
+have advanced as much; without that every UAV would look stale after a
+stall. The cost: a UAV that died during a stall is detected that much later,
+and while every step runs over two periods late, detection takes
+``stale_timeout_s / period`` steps rather than ``stale_timeout_s``.
 
 Input validation (issue #7): :func:`check_observation` is the ROS-free check
 of one received state message (id, finiteness, range, stamp);
@@ -191,7 +195,7 @@ class GroundStationCore:
         self._obs_pos = np.zeros((n, 2))
         self._u_prev = np.zeros((n, 2))
         self._last_step_s = -math.inf
-        self._stall_discount_s = np.zeros(n)  # the station's lateness since each UAV's last observation
+        self._stall_discount_s = np.zeros(n)  # the station's own lateness not yet made up by newer stamps
         self.step_count = 0
         self.rejected = 0  # malformed observations
         self.duplicates = 0  # observations with the stamp of the newest held one
@@ -248,9 +252,13 @@ class GroundStationCore:
         if stamp_s < self._obs_stamp[uav_index]:
             self.reordered += 1
             return "reordered"  # keep the newest observation
+        # The queued observations arrive oldest first, and a step may run
+        # between two of them: the discount shrinks by what the stamps
+        # advance, so the UAV's age as judged never drops before they catch up.
+        advance = stamp_s - self._obs_stamp[uav_index]  # inf for the first observation
+        self._stall_discount_s[uav_index] = max(0.0, self._stall_discount_s[uav_index] - advance)
         self._obs_stamp[uav_index] = stamp_s
         self._obs_pos[uav_index] = pos
-        self._stall_discount_s[uav_index] = 0.0
         return "accepted"
 
     def ready(self) -> bool:

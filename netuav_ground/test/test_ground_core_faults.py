@@ -122,21 +122,44 @@ def test_a_stall_of_the_station_itself_does_not_make_every_uav_stale():
     for k in range(10):
         _observe_both(core, 0.1 * k)
         core.step(0.1 * k)
-    # The station stalls for 1.5 s and, as rclpy does, runs two steps before
-    # the observations that queued meanwhile are taken.
-    for t in (0.9 + 1.5, 0.9 + 1.54):
+    # The station stalls from 0.9 s to 2.4 s and, as rclpy does, runs two
+    # steps before the observations that queued meanwhile are taken ...
+    for t in (2.4, 2.44):
         late = core.step(t)
         assert late.observation_age_s.min() > 1.0 and late.active.all(), t
-    for t in (2.2, 2.3, 2.4):
-        _observe_both(core, t)
-    assert core.step(2.5).active.all()
-    # With its observations in, a UAV's discount is gone: UAV 2 reports on,
-    # UAV 1 does not, and is stale once its newest stamp (2.35 s) is over 1 s old.
+    # ... which then arrive oldest first, with steps in between.
+    _observe_both(core, 1.0)
+    mid_drain = core.step(2.5)
+    assert mid_drain.observation_age_s.min() > 1.5 and mid_drain.active.all()
+    for k in range(11, 26):
+        _observe_both(core, round(0.1 * k, 10))
+    assert core.step(2.6).active.all()
+    # Stamps caught up, the discount is gone: UAV 2 reports on, UAV 1 does not,
+    # and is stale once its newest stamp (2.45 s) is over 1 s old.
     steps = []
-    for k in range(26, 40):
+    for k in range(27, 40):
         core.on_observation(1, 0.1 * k - 0.05, np.array([0.0, 0.0]))
         steps.append(core.step(0.1 * k))
-    assert next(s.time_s for s in steps if not s.active[0]) == pytest.approx(3.4)
+    assert next(s.time_s for s in steps if not s.active[0]) == pytest.approx(3.5)
+    assert all(s.active[1] for s in steps)
+
+
+def test_a_uav_that_died_before_a_stall_is_detected_that_much_later():
+    core = _stale_core()
+    for k in range(10):
+        if k <= 5:
+            core.on_observation(0, 0.1 * k - 0.05, np.array([0.0, 0.0]))  # UAV 1's last stamp: 0.45 s
+        core.on_observation(1, 0.1 * k - 0.05, np.array([0.0, 0.0]))
+        core.step(0.1 * k)
+    # Without a stall it would be stale from 1.5 s on; the station stalls from
+    # 0.9 s to 2.4 s (1.4 s late), UAV 2's queued states arrive, UAV 1's never.
+    steps = [core.step(2.4)]
+    for k in range(10, 30):
+        core.on_observation(1, 0.1 * k - 0.05, np.array([0.0, 0.0]))
+        if k >= 25:
+            steps.append(core.step(0.1 * k))
+    # Stale once 0.45 s + 1.4 s + 1.0 s has passed: from 2.9 s on.
+    assert next(s.time_s for s in steps if not s.active[0]) == pytest.approx(2.9)
     assert all(s.active[1] for s in steps)
 
 

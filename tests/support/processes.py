@@ -85,7 +85,7 @@ class ProcessGroup:
 def run_script(cmd: Sequence[str], env: dict[str, str], timeout: float) -> subprocess.CompletedProcess[str]:
     """Run a project script to completion, capturing its output.
 
-    On a timeout the script gets SIGINT first, so that its trap stops the
+    On a timeout (or an interrupted test run) the script gets SIGINT first, so that its trap stops the
     nodes it started in sessions of their own (SIGKILL would orphan them on a
     domain a later test may claim); SIGKILL only if that does not end it.
     Raises ``subprocess.TimeoutExpired`` after that cleanup.
@@ -94,14 +94,16 @@ def run_script(cmd: Sequence[str], env: dict[str, str], timeout: float) -> subpr
                             start_new_session=True)
     try:
         stdout, stderr = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
+    except BaseException as exc:  # a timeout, or the test run interrupted: never orphan the graph
         os.killpg(proc.pid, signal.SIGINT)
         try:
             stdout, stderr = proc.communicate(timeout=60)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             stdout, stderr = proc.communicate()
-        raise subprocess.TimeoutExpired(list(cmd), timeout, output=stdout, stderr=stderr) from None
+        if isinstance(exc, subprocess.TimeoutExpired):
+            raise subprocess.TimeoutExpired(list(cmd), timeout, output=stdout, stderr=stderr) from None
+        raise
     return subprocess.CompletedProcess(list(cmd), proc.returncode, stdout, stderr)
 
 

@@ -92,6 +92,9 @@ def main() -> int:
             print(f"publisher: sent {sent}, all acknowledged: {acked}", file=sys.stderr, flush=True)
     except KeyboardInterrupt:
         pass
+    except Exception:
+        status = 1  # the watchdog must not turn a failure into exit code 0
+        raise
     finally:
         # A rare hang in the DDS teardown must not turn into a failure of
         # the subscriber under test: it is reported and cut short.
