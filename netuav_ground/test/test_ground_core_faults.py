@@ -95,9 +95,32 @@ def _stale_core() -> GroundStationCore:
                                           stale_timeout_s=1.0))
 
 
+def _observe(core: GroundStationCore, q: int, t: float, delay: float = 0.05) -> None:
+    core.on_observation(q, t - delay, np.array([0.0, 0.0]))
+
+
 def _observe_both(core: GroundStationCore, t: float, delay: float = 0.05) -> None:
     for q in (0, 1):
-        core.on_observation(q, t - delay, np.array([0.0, 0.0]))
+        _observe(core, q, t, delay)
+
+
+def _first_stale(steps: list, q: int) -> float:
+    return next(s.time_s for s in steps if not s.active[q])
+
+
+def _only_uav_2_reports(core: GroundStationCore, ks: range, step_from: int) -> list:
+    """UAV 2 reports at 0.1 k for k in ``ks``; the station steps from ``step_from`` on."""
+    steps = []
+    for k in ks:
+        _observe(core, 1, 0.1 * k)
+        if k >= step_from:
+            steps.append(core.step(0.1 * k))
+    return steps
+
+
+def _assert_only_uav_1_stale_from(steps: list, t: float) -> None:
+    assert _first_stale(steps, 0) == pytest.approx(t)
+    assert all(s.active[1] for s in steps)
 
 
 def test_a_uav_that_stops_reporting_goes_stale_after_the_timeout():
@@ -108,11 +131,10 @@ def test_a_uav_that_stops_reporting_goes_stale_after_the_timeout():
         if k < 10:
             _observe_both(core, t)
         else:
-            core.on_observation(1, t - 0.05, np.array([0.0, 0.0]))  # UAV 1 stopped at t = 0.9 (stamp 0.85)
+            _observe(core, 1, t)  # UAV 1 stopped at t = 0.9 (stamp 0.85)
         steps.append(core.step(t))
     # Stale once its newest stamp (0.85 s) is more than 1.0 s old, i.e. from t = 1.9 s on.
-    first_stale = next(s.time_s for s in steps if not s.active[0])
-    assert first_stale == pytest.approx(1.9)
+    assert _first_stale(steps, 0) == pytest.approx(1.9)
     assert all(s.active[1] for s in steps)
     assert all(not s.active[0] and not s.plans[:, 0, :].any() for s in steps if s.time_s > 1.9)
 
@@ -136,31 +158,21 @@ def test_a_stall_of_the_station_itself_does_not_make_every_uav_stale():
     assert core.step(2.6).active.all()
     # Stamps caught up, the discount is gone: UAV 2 reports on, UAV 1 does not,
     # and is stale once its newest stamp (2.45 s) is over 1 s old.
-    steps = []
-    for k in range(27, 40):
-        core.on_observation(1, 0.1 * k - 0.05, np.array([0.0, 0.0]))
-        steps.append(core.step(0.1 * k))
-    assert next(s.time_s for s in steps if not s.active[0]) == pytest.approx(3.5)
-    assert all(s.active[1] for s in steps)
+    _assert_only_uav_1_stale_from(_only_uav_2_reports(core, range(27, 40), 27), 3.5)
 
 
 def test_a_uav_that_died_before_a_stall_is_detected_that_much_later():
     core = _stale_core()
     for k in range(10):
         if k <= 5:
-            core.on_observation(0, 0.1 * k - 0.05, np.array([0.0, 0.0]))  # UAV 1's last stamp: 0.45 s
-        core.on_observation(1, 0.1 * k - 0.05, np.array([0.0, 0.0]))
+            _observe(core, 0, 0.1 * k)  # UAV 1's last stamp: 0.45 s
+        _observe(core, 1, 0.1 * k)
         core.step(0.1 * k)
     # Without a stall it would be stale from 1.5 s on; the station stalls from
     # 0.9 s to 2.4 s (1.4 s late), UAV 2's queued states arrive, UAV 1's never.
-    steps = [core.step(2.4)]
-    for k in range(10, 30):
-        core.on_observation(1, 0.1 * k - 0.05, np.array([0.0, 0.0]))
-        if k >= 25:
-            steps.append(core.step(0.1 * k))
+    steps = [core.step(2.4), *_only_uav_2_reports(core, range(10, 30), 25)]
     # Stale once 0.45 s + 1.4 s + 1.0 s has passed: from 2.9 s on.
-    assert next(s.time_s for s in steps if not s.active[0]) == pytest.approx(2.9)
-    assert all(s.active[1] for s in steps)
+    _assert_only_uav_1_stale_from(steps, 2.9)
 
 
 def test_observations_that_keep_arriving_but_are_too_old_are_stale():
