@@ -19,6 +19,7 @@ import time
 import numpy as np
 import pytest
 from support.processes import REPO, ros_env, run_script
+from support.stamps import stamp_seconds
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 PERIOD = 0.1
@@ -26,9 +27,6 @@ NU = 20
 UP, DOWN = 0.2, 0.3  # constant delays, s
 CUT = (8.0, 12.0)
 
-
-def _seconds(t) -> float:
-    return t.sec + t.nanosec * 1e-9
 
 
 def _scenario_text(cut_up: list[float] | None = None, cut_down: list[float] | None = None,
@@ -149,10 +147,11 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
     released: dict[int, list[tuple[float, float, float]]] = {1: [], 2: []}
     for _topic, msg, _ns in reader.decoded(["/netem/records"]):
         if msg.direction == 0:
-            sent = _seconds(msg.sent)
+            sent = stamp_seconds(msg.sent)
             (cut_sent if msg.reason == "link_cut" else delivered_sent).append(sent)
             if not msg.dropped:
-                released[msg.uav_id].append((sent, _seconds(msg.scheduled_release), _seconds(msg.actual_release)))
+                released[msg.uav_id].append(
+                    (sent, stamp_seconds(msg.scheduled_release), stamp_seconds(msg.actual_release)))
     assert cut_sent, "the relay dropped no uplink packet as link_cut"
     c0, c1 = min(cut_sent), max(cut_sent)
     # The window counts from the relay's start (its log says when): packets

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 from support.processes import ros2_run_command, ros_env, wait_until
+from support.stamps import stamp_seconds
 
 PERIOD = 0.1
 NU = 10
@@ -128,6 +129,11 @@ def _start(tmp_path: Path, domain: int, processes, context) -> tuple[_Graph, sub
     return g, g.procs["ground"], _Probe(context)
 
 
+def _both_following(probe: _Probe) -> bool:
+    """Both vehicles' newest states say they follow a plan (not failsafe)."""
+    return probe.failsafe(1) is False and probe.failsafe(2) is False
+
+
 def _both_active(probe: _Probe) -> bool:
     d = probe.last_diag()
     return d is not None and list(d.active) == [True, True]
@@ -178,14 +184,13 @@ def test_paused_ground_station_resumes_without_holding_every_uav_out(tmp_path, r
         os.killpg(ground.pid, signal.SIGCONT)
         resumed = time.monotonic()
         assert probe.until(lambda: any(t > resumed + 1.5 for t, _d in probe.diags), 10.0), g.log("ground")
-        after = [d for _t, d in probe.diags if d.header.stamp.sec + d.header.stamp.nanosec * 1e-9 > resumed_stamp]
+        after = [d for _t, d in probe.diags if stamp_seconds(d.header.stamp) > resumed_stamp]
         # The first step after the pause judged observations older than the timeout ...
         assert min(after[0].observation_age) > STALE, probe.history(paused)
         # ... and still held no UAV out, nor did any step after it.
         assert all(list(d.active) == [True, True] for d in after), probe.history(paused)
         assert all(d.mpc_status in ("solved", "solved inaccurate") for d in after), probe.history(paused)
-        for i in (1, 2):
-            assert probe.until(lambda i=i: probe.failsafe(i) is False, 10.0), i
+        assert probe.until(lambda: _both_following(probe), 10.0), (probe.failsafe(1), probe.failsafe(2))
         print(f"paused {pause:.1f} s; first step after it saw ages {list(after[0].observation_age)} s, "
               f"all {len(after)} steps since kept both UAVs active")
     finally:
@@ -201,7 +206,7 @@ def test_ground_restart_failsafe_then_resume_with_restored_learner(tmp_path, ros
         # Episode ends every 2 s train the online learner and save the checkpoint.
         assert probe.until(lambda: _both_active(probe) and probe.last_diag().learner_samples > 0
                            and checkpoint.is_file(), 50.0), g.log("ground")
-        assert probe.until(lambda: probe.failsafe(1) is False and probe.failsafe(2) is False, 10.0)
+        assert probe.until(lambda: _both_following(probe), 10.0)
         processes.stop(ground, signal.SIGKILL)  # a crash: only the episode-end saves count
         killed = time.monotonic()
         # The vehicles run out of plan after Nu periods (+ uplink delay) and hold.
@@ -223,8 +228,7 @@ def test_ground_restart_failsafe_then_resume_with_restored_learner(tmp_path, ros
         # Restored before its first control step, as the log says.
         restored = re.search(r"restored the learner from .* \((\d+) samples\)", g.log("ground"))
         assert restored and int(restored.group(1)) > 0, g.log("ground")
-        for i in (1, 2):
-            assert probe.until(lambda i=i: probe.failsafe(i) is False, 10.0), i
+        assert probe.until(lambda: _both_following(probe), 10.0), (probe.failsafe(1), probe.failsafe(2))
         resumed = time.monotonic() - restarted
         print(f"vehicles in failsafe {failsafe_after:.2f} s after the ground station died; control resumed "
               f"{resumed:.2f} s after the restart command; restored learner_samples {first.learner_samples}")

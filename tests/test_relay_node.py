@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 from support.processes import ros2_run_command, ros_env, wait_until
+from support.stamps import stamp_seconds
 
 DATA_QOS_DEPTH = 10
 
@@ -27,9 +28,6 @@ def _start_relay(processes, ros_domain, tmp_path: Path, params: Path):
     cmd = ros2_run_command("netuav_netem", "delay_relay", ["--ros-args", "--params-file", str(params)])
     return processes.start(cmd, env=ros_env(ros_domain), log=log), log
 
-
-def _seconds(t) -> float:
-    return t.sec + t.nanosec * 1e-9
 
 
 def _ns(t) -> int:
@@ -149,7 +147,7 @@ def _realized(received: list[tuple[float, bytes]], msg_type) -> dict[int, tuple[
     out = {}
     for t, data in received:
         msg = deserialize_message(data, msg_type)
-        out[msg.seq] = (t - _seconds(msg.header.stamp), data)
+        out[msg.seq] = (t - stamp_seconds(msg.header.stamp), data)
     return out
 
 

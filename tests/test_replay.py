@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 from support.processes import REPO, ros2_run_command, ros_env
+from support.stamps import stamp_seconds
 
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 
@@ -20,7 +21,7 @@ def _recorded_observations(mcap_path):
         reader = make_reader(handle, decoder_factories=[DecoderFactory()])
         for _s, _channel, message, msg in reader.iter_decoded_messages(
                 topics=["/ground/uav1/state", "/ground/uav2/state"]):
-            rows.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, msg.uav_id,
+            rows.append((stamp_seconds(msg.header.stamp), msg.uav_id,
                          msg.position.x, msg.position.y))
             log_times.append(message.log_time * 1e-9)
     return np.array(rows), min(log_times), max(log_times)
@@ -60,7 +61,7 @@ def test_replayed_observations_feed_a_ground_station_on_the_bag_clock(recorded_g
     assert player.returncode == 0, (tmp_path / "player.log").read_text()[-2000:]
     assert len(diagnostics) > 50, (tmp_path / "ground.log").read_text()[-2000:]
     assert {d.compensation_mode for d in diagnostics} == {"none"}
-    stamps = np.array([d.header.stamp.sec + d.header.stamp.nanosec * 1e-9 for d in diagnostics])
+    stamps = np.array([stamp_seconds(d.header.stamp) for d in diagnostics])
     # The ground station ran on the bag's clock, not on the wall clock of the replay.
     assert first_log - 1.0 <= stamps.min() and stamps.max() <= last_log + 1.0
     # Mode none: its estimate is the newest replayed observation, one of the recorded positions.

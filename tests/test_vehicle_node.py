@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from support.processes import ros2_run_command, ros_env, wait_until
+from support.stamps import stamp_seconds
 
 PERIOD = 0.1
 GAIN = 0.05
@@ -30,9 +31,6 @@ def _start_vehicle(processes, ros_domain, tmp_path: Path, params: Path, uav_id: 
         "--ros-args", "-r", f"__ns:=/uav{uav_id}", "-p", f"uav_id:={uav_id}", "--params-file", str(params)])
     return processes.start(cmd, env=ros_env(ros_domain), log=log), log
 
-
-def _seconds(t) -> float:
-    return t.sec + t.nanosec * 1e-9
 
 
 class _Harness:
@@ -100,7 +98,7 @@ def test_vehicle_follows_buffer_and_rejects_bad_sequences(tmp_path, ros_domain, 
 
         # --- before any sequence: ~10 Hz, failsafe, hovering at the start
         first = list(h.states)
-        stamps = [_seconds(s.header.stamp) for s in first]
+        stamps = [stamp_seconds(s.header.stamp) for s in first]
         dts = [b - a for a, b in zip(stamps, stamps[1:])]
         assert abs(statistics.median(dts) - PERIOD) < 0.01, dts
         assert [s.seq for s in first] == list(range(first[0].seq, first[0].seq + len(first)))
@@ -151,12 +149,12 @@ def test_vehicle_follows_buffer_and_rejects_bad_sequences(tmp_path, ros_domain, 
     # whose time is the previous state's stamp: element round(f_l tau_u) + 1
     # (Sec. II-B), failsafe past the 20th. Timer jitter or a stalled tick
     # changes which elements are applied, never this relation.
-    sent = _seconds(sequence.header.stamp)
+    sent = stamp_seconds(sequence.header.stamp)
     checked = 0
     for prev, state in zip(run, run[1:]):
         if state.seq != prev.seq + 1:
             continue  # a state lost on the way: the previous tick's time is unknown
-        steps = (_seconds(prev.header.stamp) - sent) / PERIOD
+        steps = (stamp_seconds(prev.header.stamp) - sent) / PERIOD
         element = math.floor(steps + 0.5) + 1
         # Within float noise of a half period either neighbour is right.
         allowed = {element, element + 1} if abs(steps % 1.0 - 0.5) < 1e-5 else {element}
