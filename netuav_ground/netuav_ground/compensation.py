@@ -32,9 +32,15 @@ __all__ = [
     "StateEstimator",
     "TrainingPairCollector",
     "ESTIMATOR_MODES",
+    "FEATURE_SETS",
+    "EXTRA_DIM",
+    "StandardizedLearner",
+    "feature_vector",
 ]
 
-ESTIMATOR_MODES = ("none", "linear", "batch", "online")
+#: Every compensation mode, the one list the ground station, the simulator and
+#: the experiments use. ``oracle`` is the bound: the true current state.
+ESTIMATOR_MODES = ("none", "linear", "batch", "online", "oracle")
 
 
 def linear_compensation(
@@ -125,8 +131,101 @@ class InputHistory:
 
 LearnerFactory = Callable[[], Any]
 
+#: What the learner sees: the paper's {y, gamma} (4-D), or that plus the
+#: observed velocity and the input the UAV applied when it was measured (8-D;
+#: beyond the paper).
+FEATURE_SETS = ("paper", "extended")
+#: Observation fields beyond the position that the ``extended`` set uses:
+#: velocity (vx, vy) m/s and applied input (ux, uy), both from the same message.
+EXTRA_DIM = 4
+#: Pairs an online learner with standardised features waits for before it
+#: fixes the feature scale (the scale of a kernel model cannot change later).
+SCALER_WARMUP_PAIRS = 100
 
-def _default_factory(mode: str, c: float, length_scale: float, budget: int) -> LearnerFactory:
+
+def feature_vector(y: np.ndarray, gamma: np.ndarray, extra: np.ndarray, feature_set: str) -> np.ndarray:
+    """The learner's input for one step: ``[y, gamma]`` or ``[y, gamma, extra]``."""
+    if feature_set == "paper":
+        return np.concatenate([y, gamma])
+    return np.concatenate([y, gamma, extra])
+
+
+def feature_dim(feature_set: str) -> int:
+    """Length of :func:`feature_vector` for ``feature_set``."""
+    return 4 if feature_set == "paper" else 4 + EXTRA_DIM
+
+
+class StandardizedLearner:
+    """A learner behind a fixed per-feature standardisation ``(x - mean) / std``.
+
+    ``fit`` (batch) sets the scale from its data every time; ``partial_fit``
+    (online) holds the first :data:`SCALER_WARMUP_PAIRS` rows back, fixes the
+    scale on them and from then on passes every row through, because the
+    kernel matrix of an online learner is only valid for one scale.
+    """
+
+    def __init__(self, inner: Any, warmup: int = SCALER_WARMUP_PAIRS) -> None:
+        self.inner = inner
+        self.warmup = int(warmup)
+        self.mean: np.ndarray | None = None
+        self.scale: np.ndarray | None = None
+        self._held_x: list[np.ndarray] = []
+        self._held_y: list[np.ndarray] = []
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.inner.n_samples) if self.mean is not None else 0
+
+    def _set_scale(self, x: np.ndarray) -> None:
+        std = x.std(axis=0)
+        self.mean = x.mean(axis=0)
+        self.scale = np.where(std > 1e-9, std, 1.0)  # a constant feature keeps its unit
+
+    def _transform(self, x: np.ndarray) -> np.ndarray:
+        assert self.mean is not None and self.scale is not None
+        return (x - self.mean) / self.scale
+
+    def fit(self, x: np.ndarray, z: np.ndarray) -> StandardizedLearner:
+        self._set_scale(np.asarray(x, dtype=float))
+        self.inner.fit(self._transform(x), z)
+        return self
+
+    def partial_fit(self, x: np.ndarray, z: np.ndarray) -> StandardizedLearner:
+        if self.mean is None:
+            self._held_x.extend(np.atleast_2d(x))
+            self._held_y.extend(np.atleast_2d(z))
+            if len(self._held_x) < self.warmup:
+                return self
+            x, z = np.array(self._held_x), np.array(self._held_y)
+            self._held_x, self._held_y = [], []
+            self._set_scale(x)
+        self.inner.partial_fit(self._transform(np.atleast_2d(x)), np.atleast_2d(z))
+        return self
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        if self.mean is None:
+            return np.zeros((np.atleast_2d(x).shape[0], 2))
+        return np.asarray(self.inner.predict(self._transform(np.atleast_2d(x))))
+
+    def get_state(self) -> dict[str, Any]:
+        state = {f"inner.{k}": v for k, v in self.inner.get_state().items()} if self.mean is not None else {}
+        state["scaler_mean"] = np.zeros(0) if self.mean is None else self.mean
+        state["scaler_scale"] = np.zeros(0) if self.scale is None else self.scale
+        state["held_x"] = np.array(self._held_x, dtype=float)
+        state["held_y"] = np.array(self._held_y, dtype=float)
+        return state
+
+    def set_state(self, state: dict[str, Any], inner_type: Any) -> None:
+        mean = np.asarray(state["scaler_mean"], dtype=float)
+        if mean.size:
+            self.mean = mean
+            self.scale = np.asarray(state["scaler_scale"], dtype=float)
+            self.inner = inner_type.from_state({k[len("inner."):]: state[k] for k in state if k.startswith("inner.")})
+        self._held_x = list(np.asarray(state["held_x"], dtype=float))
+        self._held_y = list(np.asarray(state["held_y"], dtype=float))
+
+
+def _default_factory(mode: str, c: float, length_scale: float, budget: int, standardize: bool) -> LearnerFactory:
     """LS-SVR factory for ``mode``.
 
     The batch learner is built once here to validate its parameters early; the
@@ -134,7 +233,11 @@ def _default_factory(mode: str, c: float, length_scale: float, budget: int) -> L
     """
     if mode == "batch":
         LSSVR(c, length_scale)
+        if standardize:
+            return lambda: StandardizedLearner(LSSVR(c, length_scale))
         return lambda: LSSVR(c, length_scale)
+    if standardize:
+        return lambda: StandardizedLearner(OnlineLSSVR(c, length_scale, budget))
     return lambda: OnlineLSSVR(c, length_scale, budget)
 
 
@@ -148,15 +251,21 @@ class StateEstimator:
     ``"linear"``
         ``x_hat = y + gamma`` (eq. 4).
     ``"batch"``
-        ``x_hat = y + gamma + f(y, gamma)``; :meth:`end_episode` refits a batch
+        ``x_hat = y + gamma + f(features)``; :meth:`end_episode` refits a batch
         :class:`~netuav_ground.lssvr.LSSVR` on all pairs collected so far.
     ``"online"``
         Same estimate with an :class:`~netuav_ground.lssvr.OnlineLSSVR` of fixed
-        budget, updated with the episode's new pairs at :meth:`end_episode`, or
-        at every :meth:`add_training_pair` if ``train_every_step``.
+        budget. With ``train_every_step`` (the paper's online learning) every
+        pair is queued by :meth:`add_training_pair` and learned at the next
+        :meth:`train_pending` (incremental add, decremental prune at the
+        budget); otherwise the episode's pairs are learned at :meth:`end_episode`.
+    ``"oracle"``
+        Not an estimator: the owner uses the true state. Here it behaves as
+        ``linear`` (the owner's fallback when no true state is at hand).
 
-    The learner's feature is ``concat(y, gamma)`` (4-D) and its target the
-    residual ``x_true - (y + gamma)``.  Before any training the learned term is 0.
+    The learner's features are :func:`feature_vector` of ``feature_set``,
+    standardised if ``standardize``; its target the residual
+    ``x_true - (y + gamma)``. Before any training the learned term is 0.
 
     Parameters
     ----------
@@ -169,7 +278,11 @@ class StateEstimator:
     budget : int
         Online sample budget.
     train_every_step : bool
-        Online mode only: update the learner at every training pair.
+        Online mode only (ignored otherwise): learn every pair as it comes.
+    feature_set : str
+        One of ``FEATURE_SETS``.
+    standardize : bool
+        Standardise the features (see :class:`StandardizedLearner`).
     learner_factory : callable, optional
         Zero-argument factory of the learner: must provide ``fit(X, Y)`` and
         ``predict`` (batch) or ``partial_fit(X, Y)`` and ``predict`` (online),
@@ -185,24 +298,30 @@ class StateEstimator:
         c: float = 10.0,
         length_scale: float = 1.0,
         budget: int = 3000,
-        train_every_step: bool = False,
+        train_every_step: bool = True,
+        feature_set: str = "paper",
+        standardize: bool = False,
     ) -> None:
         if mode not in ESTIMATOR_MODES:
             raise ValueError(f"mode must be one of {ESTIMATOR_MODES}, got {mode!r}")
         if not isinstance(model, PlanningModel):
             raise ValueError(f"model must be a PlanningModel, got {type(model).__name__}")
-        if train_every_step and mode != "online":
-            raise ValueError("train_every_step is only allowed with mode='online'")
+        if feature_set not in FEATURE_SETS:
+            raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}, got {feature_set!r}")
         self.mode = mode
         self.model = model
-        self.train_every_step = bool(train_every_step)
+        self.train_every_step = bool(train_every_step) and mode == "online"
+        self.feature_set = feature_set
+        self.feature_dim = feature_dim(feature_set)
+        self.standardize = bool(standardize)
         if learner_factory is None:
-            learner_factory = _default_factory(mode, c, length_scale, budget)
+            learner_factory = _default_factory(mode, c, length_scale, budget, self.standardize)
         self._factory = learner_factory
         self._learner: Any = learner_factory() if mode == "online" else None
         self._features: list[np.ndarray] = []  # batch: all pairs; online: pending pairs
         self._targets: list[np.ndarray] = []
         self._last_update_time_s = 0.0
+        self.pairs_seen = 0  # training pairs given to this estimator
 
     @property
     def uses_learner(self) -> bool:
@@ -226,7 +345,10 @@ class StateEstimator:
         """Wall time (duration, s) of the most recent learner update; 0 if none."""
         return self._last_update_time_s
 
-    def estimate(self, y: np.ndarray, gamma: np.ndarray) -> np.ndarray:
+    def _extra(self, extra: np.ndarray | None) -> np.ndarray:
+        return np.zeros(EXTRA_DIM) if extra is None else finite_array("extra", extra, (EXTRA_DIM,))
+
+    def estimate(self, y: np.ndarray, gamma: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
         """State estimate ``x_hat(k)`` from the delayed observation.
 
         Parameters
@@ -235,6 +357,8 @@ class StateEstimator:
             Delayed observation ``y(k | k - tau_d)``.
         gamma : array_like, shape (2,)
             Linear compensation of eq. 4.
+        extra : array_like, shape (4,), optional
+            Observed velocity and applied input (``extended`` features; zeros if None).
 
         Returns
         -------
@@ -246,10 +370,12 @@ class StateEstimator:
         ga = finite_array("gamma", gamma, (2,))
         x_hat = ya + ga
         if self._learner is not None and self._learner.n_samples > 0:
-            x_hat += np.asarray(self._learner.predict(np.concatenate([ya, ga])[None, :]))[0]
+            feature = feature_vector(ya, ga, self._extra(extra), self.feature_set)
+            x_hat += np.asarray(self._learner.predict(feature[None, :]))[0]
         return x_hat
 
-    def add_training_pair(self, y: np.ndarray, gamma: np.ndarray, x_true: np.ndarray) -> None:
+    def add_training_pair(self, y: np.ndarray, gamma: np.ndarray, x_true: np.ndarray,
+                          extra: np.ndarray | None = None) -> None:
         """Store one training pair (ignored in modes without a learner).
 
         Parameters
@@ -257,21 +383,34 @@ class StateEstimator:
         y, gamma, x_true : array_like, shape (2,)
             Delayed observation, linear compensation and the true state at
             the same control step.
+        extra : array_like, shape (4,), optional
+            Observed velocity and applied input that went with ``y``.
         """
         ya = finite_array("y", y, (2,))
         ga = finite_array("gamma", gamma, (2,))
         xa = finite_array("x_true", x_true, (2,))
+        ea = self._extra(extra)
         if not self.uses_learner:
             return
-        feature = np.concatenate([ya, ga])
-        target = xa - (ya + ga)
-        if self.train_every_step:
-            self._update_learner(
-                lambda: self._learner.partial_fit(feature[None, :], target[None, :])
-            )
-            return
-        self._features.append(feature)
-        self._targets.append(target)
+        self._features.append(feature_vector(ya, ga, ea, self.feature_set))
+        self._targets.append(xa - (ya + ga))
+        self.pairs_seen += 1
+
+    def train_pending(self) -> int:
+        """Online, pair by pair: learn every queued pair now (eqs. 9-10); returns how many.
+
+        A no-op (0) in the other modes and in the per-episode online variant.
+        """
+        if not self.train_every_step or not self._features:
+            return 0
+        x, z = np.array(self._features), np.array(self._targets)
+        self._features.clear()
+        self._targets.clear()
+        t0 = time.perf_counter()
+        for i in range(x.shape[0]):  # one incremental (and decremental) update per pair
+            self._learner.partial_fit(x[i:i + 1], z[i:i + 1])
+        self._last_update_time_s = (time.perf_counter() - t0) / x.shape[0]
+        return int(x.shape[0])
 
     def end_episode(self) -> None:
         """Train on the collected pairs (batch: refit on all; online: add new)."""
@@ -287,14 +426,14 @@ class StateEstimator:
         nothing of this estimator, so it may run in another thread while
         :meth:`estimate` goes on with the current learner. Install its result
         with :meth:`install_learner`. Pairs added meanwhile wait for the next
-        episode.
+        episode. Online learning pair by pair has no episode job.
 
         Returns
         -------
         callable or None
             ``job() -> (learner, seconds it took)``.
         """
-        if not self.uses_learner or not self._features:
+        if not self.uses_learner or not self._features or self.train_every_step:
             return None
         x = np.array(self._features)
         z = np.array(self._targets)
@@ -327,11 +466,6 @@ class StateEstimator:
         self._learner = learner
         self._last_update_time_s = float(update_time_s)
 
-    def _update_learner(self, update: Callable[[], Any]) -> None:
-        t0 = time.perf_counter()
-        update()
-        self._last_update_time_s = time.perf_counter() - t0
-
     def get_state(self) -> dict[str, Any]:
         """Plain-array state for ``np.savez``; learner keys are prefixed ``learner.``.
 
@@ -340,7 +474,7 @@ class StateEstimator:
         """
         state: dict[str, Any] = {
             "mode": self.mode,
-            "features": np.array(self._features, dtype=float).reshape(-1, 4),
+            "features": np.array(self._features, dtype=float).reshape(-1, self.feature_dim),
             "targets": np.array(self._targets, dtype=float).reshape(-1, 2),
             "trained_count": self.sample_count,
         }
@@ -354,7 +488,11 @@ class StateEstimator:
         mode = str(state["mode"])
         if mode != self.mode:
             raise ValueError(f"state mode {mode!r} does not match estimator mode {self.mode!r}")
-        feats = np.asarray(state["features"], dtype=float).reshape(-1, 4)
+        feats = np.asarray(state["features"], dtype=float)
+        if feats.size and (feats.ndim != 2 or feats.shape[1] != self.feature_dim):
+            raise ValueError(f"state features have shape {feats.shape}, not (n, {self.feature_dim}) of "
+                             f"feature set {self.feature_set!r}")
+        feats = feats.reshape(-1, self.feature_dim)
         targs = np.asarray(state["targets"], dtype=float).reshape(-1, 2)
         if feats.shape[0] != targs.shape[0] or not (
             np.isfinite(feats).all() and np.isfinite(targs).all()
@@ -366,7 +504,10 @@ class StateEstimator:
             learner_state = {
                 k[len("learner.") :]: state[k] for k in state if k.startswith("learner.")
             }
-            self._learner = type(self._learner).from_state(learner_state)
+            if isinstance(self._learner, StandardizedLearner):
+                self._learner.set_state(learner_state, type(self._learner.inner))
+            else:
+                self._learner = type(self._learner).from_state(learner_state)
         elif self.mode == "batch":
             trained = int(state["trained_count"])
             if trained:
@@ -409,7 +550,7 @@ class TrainingPairCollector:
             raise ValueError(f"max_records must be an integer >= 1, got {max_records!r}")
         self.tolerance_s = float(tolerance_s)
         self.max_age_s = float(max_age_s)
-        self._records: deque[tuple[float, np.ndarray, np.ndarray]] = deque(maxlen=max_records)
+        self._records: deque[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = deque(maxlen=max_records)
         self._latest = -math.inf
 
     def __len__(self) -> int:
@@ -421,7 +562,7 @@ class TrainingPairCollector:
         while self._records and self._records[0][0] < horizon:
             self._records.popleft()
 
-    def record(self, t: float, y: np.ndarray, gamma: np.ndarray) -> None:
+    def record(self, t: float, y: np.ndarray, gamma: np.ndarray, extra: np.ndarray | None = None) -> None:
         """Record the observation and compensation used at control time ``t``.
 
         Parameters
@@ -429,6 +570,8 @@ class TrainingPairCollector:
         t : float
             Control-step time in seconds (finite).
         y, gamma : array_like, shape (2,)
+        extra : array_like, shape (4,), optional
+            Observed velocity and applied input that went with ``y`` (zeros if None).
         """
         if not math.isfinite(t):
             raise ValueError(f"t must be finite, got {t!r}")
@@ -436,6 +579,7 @@ class TrainingPairCollector:
             float(t),
             finite_array("y", y, (2,)).copy(),
             finite_array("gamma", gamma, (2,)).copy(),
+            np.zeros(EXTRA_DIM) if extra is None else finite_array("extra", extra, (EXTRA_DIM,)).copy(),
         )
         if self._records and t < self._records[-1][0]:
             # Out-of-order record: insert at its place to keep the deque sorted.
@@ -446,7 +590,7 @@ class TrainingPairCollector:
         self._latest = max(self._latest, float(t))
         self._expire()
 
-    def match(self, stamp: float, x: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    def match(self, stamp: float, x: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
         """Pair records near ``stamp`` with the true state ``x``.
 
         Parameters
@@ -458,17 +602,17 @@ class TrainingPairCollector:
 
         Returns
         -------
-        list of (y, gamma, x)
+        list of (y, gamma, extra, x)
             Matched items, in time order; they are removed from the collector.
         """
         if not math.isfinite(stamp):
             raise ValueError(f"stamp must be finite, got {stamp!r}")
         xa = finite_array("x", x, (2,)).copy()
-        matched: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        kept: deque[tuple[float, np.ndarray, np.ndarray]] = deque(maxlen=self._records.maxlen)
+        matched: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        kept: deque[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = deque(maxlen=self._records.maxlen)
         for rec in self._records:
             if abs(rec[0] - stamp) <= self.tolerance_s:
-                matched.append((rec[1], rec[2], xa))
+                matched.append((rec[1], rec[2], rec[3], xa))
             else:
                 kept.append(rec)
         self._records = kept

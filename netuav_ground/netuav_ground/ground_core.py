@@ -45,14 +45,22 @@ from typing import Any
 
 import numpy as np
 
-from .compensation import InputHistory, StateEstimator, TrainingPairCollector, linear_compensation
+from .compensation import (
+    ESTIMATOR_MODES,
+    EXTRA_DIM,
+    FEATURE_SETS,
+    InputHistory,
+    StateEstimator,
+    TrainingPairCollector,
+    linear_compensation,
+)
 from .mpc import JointMPC, MPCConfig
 from .reference import Reference, StepReference
 
 __all__ = ["GroundConfig", "GroundStationCore", "GroundStep", "COMPENSATION_MODES", "OBSERVATION_REJECT_REASONS",
            "check_observation"]
 
-COMPENSATION_MODES = ("none", "linear", "batch", "online")
+COMPENSATION_MODES = ESTIMATOR_MODES
 
 #: Why a received state message is dropped (the ground node counts by these).
 #: ``reordered`` observations are not counted as rejected: they still train
@@ -110,13 +118,21 @@ class GroundConfig:
     mpc : MPCConfig
         Joint MPC configuration (its ``n_uav`` is the fleet size).
     compensation : str
-        One of ``none``, ``linear``, ``batch``, ``online``.
+        One of ``COMPENSATION_MODES``; ``oracle`` uses the true current
+        state (the bound of what any compensation can do), which the caller
+        hands to :meth:`GroundStationCore.step`.
     learner_c, learner_length_scale : float
         LS-SVR regularisation weight and RBF length scale.
     learner_budget : int
         Samples the online learner keeps (>= 1).
     train_every_step : bool
-        Update the learner at every matched pair instead of once per episode.
+        Online mode: learn every matched pair as it arrives (the paper's
+        online LS-SVR; :meth:`GroundStationCore.train_pending`) instead of
+        once per episode.
+    learner_features : str
+        One of ``FEATURE_SETS`` (``paper``: {y, gamma}).
+    learner_standardize : bool
+        Standardise the learner's features.
     stale_timeout_s : float
         Observations older than this hold a UAV out of the MPC, s (less
         the station's own lateness since that UAV's last observation).
@@ -129,7 +145,9 @@ class GroundConfig:
     learner_c: float = 10.0
     learner_length_scale: float = 1.0
     learner_budget: int = 3000
-    train_every_step: bool = False
+    train_every_step: bool = True
+    learner_features: str = "paper"
+    learner_standardize: bool = False
     stale_timeout_s: float = 5.0
     reference: Reference = field(default_factory=StepReference)
 
@@ -137,6 +155,9 @@ class GroundConfig:
         if self.compensation not in COMPENSATION_MODES:
             raise ValueError(
                 f"compensation must be one of {', '.join(COMPENSATION_MODES)}; got {self.compensation!r}")
+        if self.learner_features not in FEATURE_SETS:
+            raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}; "
+                             f"got {self.learner_features!r}")
         if not (isinstance(self.learner_budget, int) and self.learner_budget >= 1):
             raise ValueError(f"learner.budget must be an integer >= 1, got {self.learner_budget!r}")
         for name, value in (("learner.c", self.learner_c), ("learner.length_scale", self.learner_length_scale),
@@ -187,12 +208,14 @@ class GroundStationCore:
         self.estimators = [
             StateEstimator(config.compensation, config.mpc.model, c=config.learner_c,
                            length_scale=config.learner_length_scale, budget=config.learner_budget,
-                           train_every_step=config.train_every_step)
+                           train_every_step=config.train_every_step, feature_set=config.learner_features,
+                           standardize=config.learner_standardize)
             for _ in range(n)
         ]
         self.collectors = self._new_collectors()
         self._obs_stamp = np.full(n, -np.inf)
         self._obs_pos = np.zeros((n, 2))
+        self._obs_extra = np.zeros((n, EXTRA_DIM))  # observed velocity and applied input
         self._u_prev = np.zeros((n, 2))
         self._last_step_s = -math.inf
         self._stall_discount_s = np.zeros(n)  # the station's own lateness not yet made up by newer stamps
@@ -202,7 +225,7 @@ class GroundStationCore:
         self.reordered = 0  # observations older than the newest held one (learner only)
         self.nonfinite_replaced = 0  # non-finite estimates/plans replaced before use
         self.last_learner_update_s = 0.0
-        self.last_learner_update_time = -1.0
+        self.learner_updates = 0  # pairs learned one by one (online, train_every_step)
 
     def _new_collectors(self) -> list[TrainingPairCollector]:
         # Pairs match within half a control period; a pair waits at most for
@@ -211,17 +234,22 @@ class GroundStationCore:
         return [TrainingPairCollector(tolerance_s=period / 2, max_age_s=30.0) for _ in range(self.config.n_uav)]
 
     # -- inputs -------------------------------------------------------------
-    def on_observation(self, uav_index: int, stamp_s: float, position_xy: np.ndarray) -> bool:
+    def on_observation(self, uav_index: int, stamp_s: float, position_xy: np.ndarray,
+                       extra: np.ndarray | None = None) -> bool:
         """Take one delayed observation of UAV ``uav_index`` (0-based).
 
         Returns False when it is malformed (counted in :attr:`rejected`), a
         duplicate or older than the newest one already held; a late
         observation still feeds the learner. See :meth:`offer_observation`.
         """
-        return self.offer_observation(uav_index, stamp_s, position_xy) == "accepted"
+        return self.offer_observation(uav_index, stamp_s, position_xy, extra) == "accepted"
 
-    def offer_observation(self, uav_index: int, stamp_s: float, position_xy: np.ndarray) -> str:
+    def offer_observation(self, uav_index: int, stamp_s: float, position_xy: np.ndarray,
+                          extra: np.ndarray | None = None) -> str:
         """Like :meth:`on_observation`, but say what happened.
+
+        ``extra`` is the observed (vx, vy, ux, uy): velocity and applied input
+        of the same message, for the ``extended`` feature set (zeros if None).
 
         Returns
         -------
@@ -233,22 +261,20 @@ class GroundStationCore:
         """
         try:
             pos = np.asarray(position_xy, dtype=float)
+            ext = np.zeros(EXTRA_DIM) if extra is None else np.asarray(extra, dtype=float)
             stamp_s = float(stamp_s)
         except (TypeError, ValueError):
             self.rejected += 1
             return "malformed"
         if not (0 <= uav_index < self.config.n_uav) or pos.shape != (2,) or not np.all(np.isfinite(pos)) \
-                or not math.isfinite(stamp_s):
+                or ext.shape != (EXTRA_DIM,) or not np.all(np.isfinite(ext)) or not math.isfinite(stamp_s):
             self.rejected += 1
             return "malformed"
         if stamp_s == self._obs_stamp[uav_index]:
             self.duplicates += 1
             return "duplicate"
-        for y, gamma, x_true in self.collectors[uav_index].match(stamp_s, pos):
-            estimator = self.estimators[uav_index]
-            estimator.add_training_pair(y, gamma, x_true)
-            if estimator.last_update_time_s > 0:
-                self.last_learner_update_s = estimator.last_update_time_s
+        for y, gamma, extra_k, x_true in self.collectors[uav_index].match(stamp_s, pos):
+            self.estimators[uav_index].add_training_pair(y, gamma, x_true, extra_k)
         if stamp_s < self._obs_stamp[uav_index]:
             self.reordered += 1
             return "reordered"  # keep the newest observation
@@ -259,6 +285,7 @@ class GroundStationCore:
         self._stall_discount_s[uav_index] = max(0.0, self._stall_discount_s[uav_index] - advance)
         self._obs_stamp[uav_index] = stamp_s
         self._obs_pos[uav_index] = pos
+        self._obs_extra[uav_index] = ext
         return "accepted"
 
     def ready(self) -> bool:
@@ -283,11 +310,22 @@ class GroundStationCore:
         self._last_step_s = now_s
         return since_last - period if math.isfinite(since_last) and since_last > 2 * period else 0.0
 
-    def step(self, now_s: float) -> GroundStep | None:
-        """Run control step k at ``now_s``; None until every UAV was observed."""
+    def step(self, now_s: float, true_positions: np.ndarray | None = None) -> GroundStep | None:
+        """Run control step k at ``now_s``; None until every UAV was observed.
+
+        ``true_positions`` (N, 2), the UAVs' true x-y now, is needed by the
+        ``oracle`` mode only (elsewhere ignored).
+        """
         if not self.ready():
             return None
         cfg = self.config
+        oracle = cfg.compensation == "oracle"
+        if oracle:
+            if true_positions is None:
+                raise ValueError("oracle compensation needs the UAVs' true positions at every step")
+            truth = np.asarray(true_positions, dtype=float)
+            if truth.shape != (cfg.n_uav, 2) or not np.all(np.isfinite(truth)):
+                raise ValueError(f"true_positions must be finite of shape ({cfg.n_uav}, 2), got {truth.shape}")
         n = cfg.n_uav
         ages = now_s - self._obs_stamp
         self._stall_discount_s += self._own_lateness(now_s)
@@ -297,13 +335,13 @@ class GroundStationCore:
         for q in range(n):
             gamma = linear_compensation(history[:, q, :], max(ages[q], 0.0), cfg.mpc.model)
             y = self._obs_pos[q]
-            estimate = self.estimators[q].estimate(y, gamma)
+            estimate = truth[q].copy() if oracle else self.estimators[q].estimate(y, gamma, self._obs_extra[q])
             if not np.all(np.isfinite(estimate)):  # a diverged learner must not reach OSQP
                 self.nonfinite_replaced += 1
                 estimate = y + gamma
             estimates[q] = estimate
             if active[q]:
-                self.collectors[q].record(now_s, y, gamma)
+                self.collectors[q].record(now_s, y, gamma, self._obs_extra[q])
         reference = cfg.reference.horizon(now_s, cfg.mpc.horizon, cfg.control_period, n)
         # A stale UAV is frozen in the joint problem: it tracks its own estimate.
         ref = np.where(active[None, :, None], reference, estimates[None, :, :])
@@ -323,6 +361,21 @@ class GroundStationCore:
             solve_time_s=self.mpc.solve_time_s, iterations=self.mpc.iterations)
         self.step_count += 1
         return result
+
+    def train_pending(self) -> int:
+        """Online, pair by pair: learn the pairs matched since the last call; returns how many.
+
+        The owner calls it after a step's plans are out (the node after
+        publishing them), so learning never delays a plan.
+        """
+        learned = 0
+        for estimator in self.estimators:
+            n = estimator.train_pending()
+            if n:
+                learned += n
+                self.last_learner_update_s = estimator.last_update_time_s
+        self.learner_updates += learned
+        return learned
 
     def end_episode(self) -> None:
         """Train the batch/online learners on the episode's pairs (paper's iterations)."""

@@ -7,7 +7,9 @@ the same way. Keys (dotted, as ROS flattens nested YAML):
 =============================  =========================================
 ``n_uav``                      fleet size N (>= 1)
 ``control_period``             1/f_l, s (default 0.1)
-``compensation``               none | linear | batch | online
+``compensation``               none | linear | batch | online | oracle
+                               (oracle: the true state, the bound; the
+                               node reads /uav<i>/ground_truth for it)
 ``mpc.horizon``                Np (>= 1, default 20)
 ``mpc.control_horizon``        Nu (1..Np, default 20)
 ``mpc.q_weight``, ``mpc.r_weight``   Q = q I, R = r I (2, 10)
@@ -18,7 +20,12 @@ the same way. Keys (dotted, as ROS flattens nested YAML):
 ``learner.c``                  LS-SVR weight c (> 0)
 ``learner.length_scale``       RBF length scale (> 0)
 ``learner.budget``             online budget (>= 1, default 3000)
-``learner.train_every_step``   update at every pair, not per episode
+``learner.train_every_step``   online: learn every pair as it arrives
+                               (default true, the paper); false: once
+                               per episode
+``learner.features``           paper ({y, gamma}) | extended (+ observed
+                               velocity and applied input)
+``learner.standardize``        standardise the features (default false)
 ``learner.episode_length``     s between learner updates in a live run
                                (the paper's iterations; 0: never)
 ``learner.checkpoint``         .npz to restore from and save to ("" none)
@@ -63,7 +70,9 @@ GROUND_DEFAULTS: dict[str, Any] = {
     "learner.c": 10.0,
     "learner.length_scale": 1.0,
     "learner.budget": 3000,
-    "learner.train_every_step": False,
+    "learner.train_every_step": True,
+    "learner.features": "paper",
+    "learner.standardize": False,
     "learner.episode_length": 30.0,
     "learner.checkpoint": "",
     "stale_timeout": 5.0,
@@ -117,7 +126,8 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
     config = GroundConfig(
         mpc=mpc, compensation=as_str(p, "compensation"), learner_c=as_float(p, "learner.c"),
         learner_length_scale=as_float(p, "learner.length_scale"), learner_budget=as_int(p, "learner.budget"),
-        train_every_step=as_bool(p, "learner.train_every_step"), stale_timeout_s=as_float(p, "stale_timeout"),
+        train_every_step=as_bool(p, "learner.train_every_step"), learner_features=as_str(p, "learner.features"),
+        learner_standardize=as_bool(p, "learner.standardize"), stale_timeout_s=as_float(p, "stale_timeout"),
         reference=reference)
     settings = GroundNodeSettings(as_float(p, "learner.episode_length"), as_str(p, "learner.checkpoint"),
                                   as_int(p, "seed"))

@@ -4,12 +4,14 @@ import numpy as np
 import pytest
 
 from netuav_ground.compensation import (
+    SCALER_WARMUP_PAIRS,
     InputHistory,
     StateEstimator,
     TrainingPairCollector,
     delay_steps,
     linear_compensation,
 )
+from netuav_ground.lssvr import LSSVR
 from netuav_ground.planning_model import PlanningModel
 
 MODEL = PlanningModel(v=0.05, control_period=0.1)
@@ -107,7 +109,7 @@ def test_estimator_none_and_linear():
 
 
 def test_estimator_unknown_mode():
-    with pytest.raises(ValueError, match="none.*linear.*batch.*online"):
+    with pytest.raises(ValueError, match="none.*linear.*batch.*online.*oracle"):
         StateEstimator("kalman", MODEL)
 
 
@@ -138,10 +140,10 @@ def _mean_error(est, data):
     )
 
 
-@pytest.mark.parametrize("mode", ["batch", "online"])
-def test_learning_modes_reduce_error_vs_linear(mode):
+@pytest.mark.parametrize("mode, every_pair", [("batch", False), ("online", False), ("online", True)])
+def test_learning_modes_reduce_error_vs_linear(mode, every_pair):
     rng = np.random.default_rng(5)
-    est = StateEstimator(mode, MODEL, c=100.0, length_scale=1.0, budget=120)
+    est = StateEstimator(mode, MODEL, c=100.0, length_scale=1.0, budget=120, train_every_step=every_pair)
     lin = StateEstimator("linear", MODEL)
     test_data = _episode(rng, 100)
     before = _mean_error(est, test_data)
@@ -149,8 +151,10 @@ def test_learning_modes_reduce_error_vs_linear(mode):
     for _ in range(2):
         for y, g, x in zip(*_episode(rng), strict=True):
             est.add_training_pair(y, g, x)
+            est.train_pending()
         est.end_episode()
     assert est.sample_count == (300 if mode == "batch" else 120)
+    assert est.pairs_seen == 300
     assert est.last_update_time_s > 0.0
     assert _mean_error(est, test_data) < 0.2 * _mean_error(lin, test_data)
 
@@ -160,7 +164,10 @@ def test_online_every_step_and_checkpoint(tmp_path):
     est = StateEstimator("online", MODEL, budget=30, train_every_step=True)
     for i, (y, g, x) in enumerate(zip(*_episode(rng, 50), strict=True)):
         est.add_training_pair(y, g, x)
+        assert est.sample_count == min(i, 30)  # queued, learned at the next train_pending
+        assert est.train_pending() == 1
         assert est.sample_count == min(i + 1, 30)
+    assert est.episode_job() is None  # nothing left for an episode update
     path = tmp_path / "est.npz"
     np.savez(path, **est.get_state())
     restored = StateEstimator("online", MODEL, budget=30, train_every_step=True)
@@ -188,18 +195,19 @@ def test_batch_checkpoint_roundtrip(tmp_path):
     np.testing.assert_allclose(restored.estimate(y, g), est.estimate(y, g), atol=1e-12)
 
 
-def test_train_every_step_only_online():
-    with pytest.raises(ValueError, match="train_every_step"):
-        StateEstimator("batch", MODEL, train_every_step=True)
+def test_train_every_step_applies_to_online_only():
+    assert not StateEstimator("batch", MODEL, train_every_step=True).train_every_step
+    assert StateEstimator("online", MODEL).train_every_step  # the paper's online learning is the default
 
 
 def test_collector_matches_within_tolerance_and_removes():
     col = TrainingPairCollector(tolerance_s=0.02, max_age_s=100.0)
     for k in range(10):
-        col.record(0.1 * k, np.array([k, 0.0]), np.array([0.0, k]))
+        col.record(0.1 * k, np.array([k, 0.0]), np.array([0.0, k]), np.full(4, float(k)))
     out = col.match(0.31, np.array([7.0, 7.0]))
     assert len(out) == 1
-    y, g, x = out[0]
+    y, g, extra, x = out[0]
+    np.testing.assert_array_equal(extra, [3.0] * 4)
     np.testing.assert_array_equal(y, [3.0, 0.0])
     np.testing.assert_array_equal(g, [0.0, 3.0])
     np.testing.assert_array_equal(x, [7.0, 7.0])
@@ -239,8 +247,8 @@ def test_episode_job_trains_a_new_learner_without_touching_the_live_one():
         return y + g + 0.2 * np.tanh(y)
 
     for mode in ("online", "batch"):
-        direct = StateEstimator(mode, PlanningModel(), budget=40)
-        threaded = StateEstimator(mode, PlanningModel(), budget=40)
+        direct = StateEstimator(mode, PlanningModel(), budget=40, train_every_step=False)
+        threaded = StateEstimator(mode, PlanningModel(), budget=40, train_every_step=False)
         for y, g in pairs:
             direct.add_training_pair(y, g, truth(y, g))
             threaded.add_training_pair(y, g, truth(y, g))
@@ -256,3 +264,76 @@ def test_episode_job_trains_a_new_learner_without_touching_the_live_one():
                                    rtol=1e-12, atol=1e-12)
         assert threaded.sample_count == direct.sample_count > 0 and threaded.last_update_time_s == seconds
     assert StateEstimator("linear", PlanningModel()).episode_job() is None
+
+
+def test_online_pair_by_pair_equals_batch_fit_below_budget():
+    """Below the budget, learning pair by pair (eq. 9) gives the batch LS-SVR of the same pairs (eq. 6)."""
+    rng = np.random.default_rng(11)
+    ys, gs, xs = _episode(rng, 80)
+    online = StateEstimator("online", MODEL, c=10.0, length_scale=1.0, budget=200)
+    for y, g, x in zip(ys, gs, xs, strict=True):
+        online.add_training_pair(y, g, x)
+        online.train_pending()
+    batch = LSSVR(10.0, 1.0).fit(np.hstack([ys, gs]), xs - (ys + gs))
+    probe = rng.uniform(-2, 2, (20, 4))
+    for f in probe:
+        expected = f[:2] + f[2:] + batch.predict(f[None, :])[0]
+        np.testing.assert_allclose(online.estimate(f[:2], f[2:]), expected, atol=1e-8)
+
+
+def test_extended_features_use_the_observed_velocity_and_input():
+    """A residual that depends only on the observed velocity is learnt by the extended set, not the paper's."""
+    rng = np.random.default_rng(12)
+    n = 200
+    ys, gs = rng.uniform(-2, 2, (n, 2)), rng.uniform(-0.5, 0.5, (n, 2))
+    extras = rng.uniform(-1, 1, (n, 4))
+    residual = 0.5 * extras[:, :2]  # lag proportional to the velocity
+    xs = ys + gs + residual
+    errors = {}
+    for features in ("paper", "extended"):
+        est = StateEstimator("batch", MODEL, c=100.0, length_scale=1.0, feature_set=features)
+        for y, g, x, e in zip(ys[:150], gs[:150], xs[:150], extras[:150], strict=True):
+            est.add_training_pair(y, g, x, e)
+        est.end_episode()
+        errors[features] = np.mean([np.linalg.norm(est.estimate(y, g, e) - x)
+                                    for y, g, x, e in zip(ys[150:], gs[150:], xs[150:], extras[150:], strict=True)])
+    linear = np.mean(np.linalg.norm(residual[150:], axis=1))
+    assert errors["extended"] < 0.3 * linear
+    assert errors["paper"] > 0.7 * linear  # the paper's features cannot see the velocity
+
+
+def test_standardized_batch_equals_a_fit_on_standardized_data():
+    rng = np.random.default_rng(13)
+    ys, gs, xs = _episode(rng, 60)
+    ys = ys * 5.0  # features of very different scales
+    xs = ys + gs + np.array([_residual(y / 5.0, g) for y, g in zip(ys, gs, strict=True)])
+    est = StateEstimator("batch", MODEL, c=10.0, length_scale=1.0, standardize=True)
+    for y, g, x in zip(ys, gs, xs, strict=True):
+        est.add_training_pair(y, g, x)
+    est.end_episode()
+    feats = np.hstack([ys, gs])
+    mean, std = feats.mean(axis=0), feats.std(axis=0)
+    reference = LSSVR(10.0, 1.0).fit((feats - mean) / std, xs - (ys + gs))
+    probe = np.array([1.0, -2.0, 0.1, 0.2])
+    expected = probe[:2] + probe[2:] + reference.predict(((probe - mean) / std)[None, :])[0]
+    np.testing.assert_allclose(est.estimate(probe[:2], probe[2:]), expected, atol=1e-10)
+
+
+def test_standardized_online_waits_for_its_scale_then_learns_and_checkpoints(tmp_path):
+    rng = np.random.default_rng(14)
+    ys, gs, xs = _episode(rng, 150)
+    est = StateEstimator("online", MODEL, budget=120, standardize=True)
+    for i, (y, g, x) in enumerate(zip(ys, gs, xs, strict=True)):
+        est.add_training_pair(y, g, x)
+        est.train_pending()
+        if i + 1 < SCALER_WARMUP_PAIRS:
+            assert est.sample_count == 0  # held back until the scale is fixed
+    assert est.sample_count == 120
+    path = tmp_path / "s.npz"
+    np.savez(path, **est.get_state())
+    restored = StateEstimator("online", MODEL, budget=120, standardize=True)
+    with np.load(path) as data:
+        restored.set_state(dict(data))
+    probe_y, probe_g = np.array([0.4, 0.1]), np.array([0.0, -0.2])
+    np.testing.assert_allclose(restored.estimate(probe_y, probe_g), est.estimate(probe_y, probe_g), atol=1e-9)
+    assert np.linalg.norm(est.estimate(probe_y, probe_g) - (probe_y + probe_g)) > 1e-3  # it learnt something

@@ -1,0 +1,83 @@
+"""GroundStationCore's compensation modes: the oracle bound and online learning pair by pair."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from netuav_ground.ground_core import COMPENSATION_MODES, GroundConfig, GroundStationCore
+from netuav_ground.mpc import MPCConfig
+
+PERIOD = 0.1
+
+
+def _core(mode: str, **kw) -> GroundStationCore:
+    return GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2), compensation=mode, **kw))
+
+
+def test_oracle_estimates_are_the_true_positions():
+    core = _core("oracle")
+    core.on_observation(0, 0.0, np.array([0.0, 0.0]))
+    core.on_observation(1, 0.0, np.array([1.0, 1.0]))
+    truth = np.array([[0.3, -0.2], [1.5, 0.9]])
+    step = core.step(2.0, true_positions=truth)
+    assert step is not None
+    np.testing.assert_array_equal(step.estimates, truth)
+    np.testing.assert_array_equal(step.observations, [[0.0, 0.0], [1.0, 1.0]])  # what arrived, for the record
+
+
+def test_oracle_without_truth_is_an_error_and_non_finite_truth_is_refused():
+    core = _core("oracle")
+    core.on_observation(0, 0.0, np.zeros(2))
+    core.on_observation(1, 0.0, np.zeros(2))
+    with pytest.raises(ValueError, match="true positions"):
+        core.step(0.5)
+    with pytest.raises(ValueError, match="finite"):
+        core.step(0.5, true_positions=np.array([[np.nan, 0.0], [0.0, 0.0]]))
+
+
+def test_oracle_is_a_listed_mode():
+    assert "oracle" in COMPENSATION_MODES
+
+
+def _run_steps(core: GroundStationCore, steps: int, delay_steps: int, learn: bool) -> list[int]:
+    """Observations arrive ``delay_steps`` periods late; the true state is a slow drift."""
+    samples = []
+    for k in range(steps):
+        t = k * PERIOD
+        sent = k - delay_steps
+        if sent >= 0:
+            for q in range(2):
+                # Each UAV lags the integrator model a little: a residual to learn.
+                core.on_observation(q, sent * PERIOD, np.array([0.01 * sent + 0.1 * q, -0.01 * sent]))
+        core.step(t)
+        if learn:
+            core.train_pending()
+        samples.append(core.learner_samples)
+    return samples
+
+
+def test_online_learns_every_pair_as_it_arrives():
+    """Pairs are matched once the state of their own step arrives, and learned at once."""
+    core = _core("online", learner_budget=50)
+    samples = _run_steps(core, 80, delay_steps=5, learn=True)
+    # The first step runs when the first observation is in (k = 5); its pair
+    # waits for the state measured at that step, 5 periods later still.
+    first = next(i for i, s in enumerate(samples) if s > 0)
+    assert first == 10
+    # From then on the learner grows by one pair per UAV per step until the budget.
+    assert samples[first + 10] - samples[first] == 20
+    assert samples[-1] == 100  # 2 UAVs at the budget of 50
+    assert core.learner_updates > 100  # pruning went on past the budget
+    assert all(e.pairs_seen == core.learner_updates // 2 for e in core.estimators)
+
+
+def test_pairs_wait_for_train_pending_and_per_episode_online_waits_for_the_episode():
+    core = _core("online", learner_budget=50)
+    assert max(_run_steps(core, 30, delay_steps=5, learn=False)) == 0  # queued, not learned
+    assert core.train_pending() > 0 and core.learner_samples > 0
+    per_episode = _core("online", learner_budget=50, train_every_step=False)
+    _run_steps(per_episode, 30, delay_steps=5, learn=True)
+    assert per_episode.learner_samples == 0
+    per_episode.end_episode()
+    assert per_episode.learner_samples > 0
