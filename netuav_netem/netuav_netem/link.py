@@ -8,11 +8,14 @@ caller pushes delivered packets into a
 
 Ordering
 --------
-Delays are drawn independently per packet, so with a random delay model a
-later packet can arrive before an earlier one (reordering, not FIFO).  That is
-realistic for the paper's Gaussian delays and intended: the vehicle-side
-buffer keeps the packet with the newest time stamp (paper Sec. II-B), and the
-ground side must likewise not assume in-order observations.
+By default (``order: independent``) delays are drawn independently per
+packet, so with a random delay model a later packet can arrive before an
+earlier one (reordering, not FIFO). That is what the paper's setup implies:
+its vehicle-side buffer compares time stamps and keeps the newest sequence
+(Sec. II-B), which only matters if packets can overtake each other. With
+``order: fifo`` a packet is never released before the one sent before it on
+the same link (a FIFO queue): its release time is the later of its own and
+the previous packet's, and its reported delay is the one it really had.
 
 Reproducibility
 ---------------
@@ -39,6 +42,7 @@ from .loss_models import LossModel, NoLoss, loss_model_from_spec
 
 __all__ = [
     "DIRECTIONS",
+    "LINK_ORDERS",
     "LinkModel",
     "Transit",
     "link_from_spec",
@@ -55,6 +59,9 @@ _LINK_DOMAIN = 0x6E6574  # "net"
 REASON_NONE = ""
 REASON_LOSS = "loss"
 REASON_LINK_CUT = "link_cut"
+
+#: Packet ordering of a link (see the module docstring).
+LINK_ORDERS = ("independent", "fifo")
 
 
 @dataclass(frozen=True)
@@ -165,10 +172,8 @@ class LinkModel:
     rng : numpy.random.Generator or int
         Randomness for this link (typically :func:`link_rng`); an int is
         used as a seed.  Required.
-
-    Notes
-    -----
-    Packets are not kept in order: see the module docstring.
+    order : {"independent", "fifo"}
+        Whether packets may overtake each other (see the module docstring).
     """
 
     def __init__(
@@ -177,7 +182,10 @@ class LinkModel:
         loss: LossModel | None = None,
         cut_windows: Sequence[tuple[float, float]] = (),
         rng: np.random.Generator | int | None = None,
+        order: str = "independent",
     ) -> None:
+        if order not in LINK_ORDERS:
+            raise ValueError(f"order must be one of {', '.join(LINK_ORDERS)}, got {order!r}")
         if not isinstance(delay, DelayModel):
             raise ValueError(f"delay must be a DelayModel, got {type(delay).__name__}")
         if loss is None:
@@ -197,6 +205,8 @@ class LinkModel:
         self.cut_windows = _parse_cut_windows(list(cut_windows), "cut_windows")
         # Separate streams so the loss model never shifts the delay sequence.
         self._delay_rng, self._loss_rng = rng.spawn(2)
+        self.order = order
+        self._last_release_s = -math.inf  # fifo: release time of the last delivered packet
 
     def is_cut(self, t: float) -> bool:
         """True if time ``t`` lies in a cut window ``[start, end)``."""
@@ -224,10 +234,15 @@ class LinkModel:
             reason = REASON_LOSS
         else:
             reason = REASON_NONE
+        release = t + delay
+        if self.order == "fifo" and reason == REASON_NONE:
+            release = max(release, self._last_release_s)  # wait behind the packet before it
+            delay = release - t
+            self._last_release_s = release
         return Transit(
             send_time_s=t,
             delay_s=delay,
-            release_time_s=t + delay,
+            release_time_s=release,
             dropped=reason != REASON_NONE,
             reason=reason,
         )
@@ -238,6 +253,7 @@ class LinkModel:
             "delay": self.delay.describe(),
             "loss": self.loss.describe(),
             "cut_windows": [[s, e] for s, e in self.cut_windows],
+            "order": self.order,
         }
 
 
@@ -255,7 +271,8 @@ def link_from_spec(
     :func:`~netuav_netem.delay_models.delay_model_from_spec`), ``loss``
     (optional, see :func:`~netuav_netem.loss_models.loss_model_from_spec`;
     default no loss), ``cut_windows`` (optional, ``[[start, end], ...]``
-    seconds, ``end`` may be ``.inf`` in YAML).  Unknown keys are rejected.
+    seconds, ``end`` may be ``.inf`` in YAML), ``order`` (optional,
+    ``independent`` or ``fifo``).  Unknown keys are rejected.
 
     Parameters
     ----------
@@ -279,8 +296,11 @@ def link_from_spec(
     _direction_index(direction)
     w = where if where is not None else f"uav{uav_id}.{direction}"
     spec = _require_mapping(spec, w)
-    _check_keys(spec, w, ["delay"], ["loss", "cut_windows"])
+    _check_keys(spec, w, ["delay"], ["loss", "cut_windows", "order"])
     delay = delay_model_from_spec(spec["delay"], f"{w}.delay", base_dir)
     loss = loss_model_from_spec(spec.get("loss"), f"{w}.loss")
     windows = _parse_cut_windows(spec.get("cut_windows", []), f"{w}.cut_windows")
-    return LinkModel(delay, loss, windows, rng=link_rng(seed, uav_id, direction))
+    order = spec.get("order", "independent")
+    if order not in LINK_ORDERS:
+        raise ValueError(f"{w}.order must be one of {', '.join(LINK_ORDERS)}, got {order!r}")
+    return LinkModel(delay, loss, windows, rng=link_rng(seed, uav_id, direction), order=order)

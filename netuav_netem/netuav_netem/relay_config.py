@@ -9,6 +9,7 @@ models with flat keys that this module turns into the nested specs of
     uplink.delay.variance: 0.2           # s^2 (the paper's notation), or .std
     uplink.loss.type: none               # none | bernoulli | gilbert_elliott
     uplink.cut_windows: [10.0, 15.0]     # flat [start, end, start, end, ...], s
+    uplink.order: independent            # independent (packets may overtake) | fifo
     downlink.delay.type: schedule        # Gaussian segments:
     downlink.delay.start: [0.0, 60.0]    #   segment start times, s
     downlink.delay.mean: [1.5, 2.5]

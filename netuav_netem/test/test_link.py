@@ -163,3 +163,25 @@ def test_link_from_spec_custom_where_and_direction() -> None:
         link_from_spec({"delay": {"type": "constant", "value": 0}, "x": 0}, 0, 0, "uplink", where="cfg.links[0]")
     with pytest.raises(ValueError, match="direction must be one of"):
         link_from_spec({"delay": {"type": "constant", "value": 0}}, 0, 0, "up")
+
+
+def test_fifo_link_never_reorders_and_only_delays_overtakers() -> None:
+    """Against the same draws on an independent link: release = running max of send + delay."""
+    spec = {"delay": {"type": "gaussian", "mean": 2.5, "variance": 0.2}}
+    fifo = link_from_spec({**spec, "order": "fifo"}, seed=3, uav_id=1, direction="downlink")
+    free = link_from_spec(spec, seed=3, uav_id=1, direction="downlink")
+    sends = [0.1 * k for k in range(500)]
+    free_release = np.array([free.transmit(t).release_time_s for t in sends])
+    fifo_transits = [fifo.transmit(t) for t in sends]
+    fifo_release = np.array([tr.release_time_s for tr in fifo_transits])
+    assert np.any(np.diff(free_release) < 0)  # the independent link does reorder at this spread
+    assert np.all(np.diff(fifo_release) >= 0)
+    np.testing.assert_allclose(fifo_release, np.maximum.accumulate(free_release), atol=1e-12)
+    for tr, t in zip(fifo_transits, sends, strict=True):
+        assert tr.delay_s == pytest.approx(tr.release_time_s - t)
+    assert fifo.describe()["order"] == "fifo"
+
+
+def test_unknown_link_order_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"uav1\.uplink\.order must be one of independent, fifo"):
+        link_from_spec({"delay": {"type": "constant", "value": 0.0}, "order": "lifo"}, 0, 1, "uplink")
