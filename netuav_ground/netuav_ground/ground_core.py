@@ -226,6 +226,7 @@ class GroundStationCore:
         self.nonfinite_replaced = 0  # non-finite estimates/plans replaced before use
         self.last_learner_update_s = 0.0
         self.learner_updates = 0  # pairs learned one by one (online, train_every_step)
+        self.learning = True  # False: matched pairs are dropped (a test episode learns nothing)
 
     def _new_collectors(self) -> list[TrainingPairCollector]:
         # Pairs match within half a control period; a pair waits at most for
@@ -274,7 +275,8 @@ class GroundStationCore:
             self.duplicates += 1
             return "duplicate"
         for y, gamma, extra_k, x_true in self.collectors[uav_index].match(stamp_s, pos):
-            self.estimators[uav_index].add_training_pair(y, gamma, x_true, extra_k)
+            if self.learning:
+                self.estimators[uav_index].add_training_pair(y, gamma, x_true, extra_k)
         if stamp_s < self._obs_stamp[uav_index]:
             self.reordered += 1
             return "reordered"  # keep the newest observation

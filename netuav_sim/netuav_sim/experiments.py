@@ -1,4 +1,4 @@
-"""The paper's four experiments (Sec. VI, Figs. 1-4) on the in-process simulator.
+"""The paper's experiments (Sec. VI, Figs. 1-4) and a map of when learning helps, on the in-process simulator.
 
 ROS-free: each experiment is a plain function of (seed, variant, config)
 that builds its scenario in code, runs :class:`~netuav_sim.simulator.Simulator`
@@ -11,6 +11,12 @@ Definitions
 Tracking / training error
     The paper's error, per time step: mean over ticks and UAVs of the x-y
     distance to the reference (:meth:`EpisodeResult.tracking_error`), m.
+Gap closed
+    Per seed, on the same test episode: ``(e_linear - e_mode) / (e_linear -
+    e_oracle)``, where ``oracle`` is handed the true current state (the
+    bound of any compensation). 0 is linear compensation, 1 the bound;
+    summarised as the mean with a 95 % Student-t interval over seeds
+    (:mod:`netuav_sim.statistics`).
 Settling time (Fig. 1)
     First time after which the fleet-mean distance to the reference stays
     within ``settling_fraction`` (5 %) of its initial value (0.1414 m for
@@ -19,19 +25,23 @@ Settling time (Fig. 1)
 Overshoot (Fig. 1)
     Maximum over ticks and UAVs of the projection of ``position - target``
     on the step direction (0 if no UAV passes the target), m.
-Recovery iterations (Fig. 4)
-    Number of post-switch iterations whose training error is above the
-    pre-switch level (the maximum training error of the last
-    ``recovery_window`` pre-switch iterations) before the first one at or
-    under it; 0 means no degradation. Censored at the number of post-switch
-    iterations if it never gets back.
+Back under 0.4 m (Fig. 4, the paper's criterion)
+    First post-switch iteration (0-based) from which the training error
+    stays under 0.4 m to the end; censored at the number of post-switch
+    iterations if the last one is not under it.
+Recovery iterations (Fig. 4, kept for comparison)
+    Post-switch iterations above a level before the first one at or under it.
 Input chattering (Fig. 2)
     Mean ``|delta u|`` of the applied inputs over ticks, axes and UAVs.
+Observation age at use
+    ``now - stamp`` of the observation each control step used: with
+    independent per-packet delays and keep-newest it is below the per-packet
+    delay, since a late packet is overtaken by a younger one.
 
 Seeds: the scenario's ``seed`` is the experiment seed; the simulator draws
-each episode's link randomness from (seed, episode index). Every test
-episode uses episode index ``test_episode`` whatever the mode, so the modes
-compared in one seed see the same delay realisations (common random
+each episode's link (and wind) randomness from (seed, episode index). Every
+test episode uses episode index ``test_episode`` whatever the mode, so the
+modes compared in one seed see the same delay realisations (common random
 numbers) in the test.
 """
 
@@ -39,7 +49,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -49,31 +59,43 @@ from netuav_netem.relay_config import relay_config_from_parameters
 
 from .scenario import Scenario
 from .simulator import EpisodeResult, Simulator
+from .statistics import gap_closed, mean_ci, mean_std
 
 __all__ = [
     "ExperimentConfig",
     "Task",
     "EXPERIMENTS",
     "FIG2_MODES",
+    "FIG2_FEATURE_VARIANTS",
     "FIG3_MODES",
+    "PROFILES",
     "base_scenario",
     "gaussian_delay",
     "settling_time",
     "overshoot",
     "recovery_iterations",
+    "back_under_level",
     "mean_std",
     "make_tasks",
     "summarize",
     "run_task",
 ]
 
-EXPERIMENTS = ("fig1", "fig2", "fig3", "fig4")
-FIG2_MODES = ("none", "linear", "batch", "online")
-FIG3_MODES = ("batch", "online")
+EXPERIMENTS = ("fig1", "fig2", "fig3", "fig4", "map", "ages")
+FIG2_MODES = ("none", "linear", "batch", "online", "oracle")
+#: Beyond the paper: the online learner with other features (learner.features, learner.standardize).
+FIG2_FEATURE_VARIANTS = {"online_standardized": ("paper", True), "online_extended": ("extended", False),
+                         "online_extended_standardized": ("extended", True)}
+FIG3_MODES = ("batch", "online", "linear", "oracle")
+MAP_MODES = ("linear", "oracle", "batch", "online")
+LEARNING_MODES = ("batch", "online")
+PROFILES = ("crazyflie_agile", "crazyflie_sluggish")
+LINK_ORDERS = ("independent", "fifo")
 STEP_START = (0.0, 0.0)
 STEP_TARGET = (2.0, -2.0)
 WAYPOINT_TIMES = (0.0, 15.0, 30.0, 45.0)
 WAYPOINT_POINTS = (2.0, -2.0, 4.0, 0.0, 2.0, 2.0, 0.0, 0.0)
+PAPER_LEVEL_M = 0.4  # Fig. 4: "kept stable under 0.4 m training error"
 
 
 @dataclass(frozen=True)
@@ -94,33 +116,40 @@ class ExperimentConfig:
         modes of Fig. 2.
     fig3_duration_s, fig3_iterations : float, int
         Step episode length and training iterations of Fig. 3 (35 s at
-        10 Hz gives about 300 training pairs per UAV and iteration: the
-        first ~5 s of an episode produce none, since a pair needs the
-        delayed state of its own step).
+        10 Hz gives about 300 training pairs per UAV and iteration, so a
+        budget of 3000 fills in about 10 iterations and 22 keep it at the
+        budget for at least as long).
     fig4_duration_s, fig4_iterations_before, fig4_iterations_after : float, int, int
         Fig. 4: iterations with downlink N(1.5, 0.2), then with N(2.5, 0.2).
+    map_delays : tuple of float
+        Downlink means of the learning map, s.
+    map_duration_s, map_train_episodes : float, int
+        Waypoint episode length and training iterations of each map cell.
     budget : int
         Online LS-SVR budget, per UAV (one learner per UAV).
     learner_c, learner_length_scale : float
-        LS-SVR regularisation and RBF length scale (features [y, gamma], m).
+        LS-SVR regularisation and RBF length scale.
     train_every_step : bool
-        Online learner updated at every pair instead of once per iteration.
+        Online learner updated at every pair (the paper) instead of once per iteration.
+    velocity_feedforward : bool
+        Vehicles also get the planned velocity (not the paper's setup, which
+        hands them a position reference only).
+    wind_mean_xy, wind_gust_std : tuple of float, float
+        Seeded wind (m/s): constant part and gust standard deviation.
     delay_variance : float
         Variance of every Gaussian delay, s^2 (paper: 0.2).
     uplink_mean_s : float
         Uplink delay mean of Figs. 2-4, s (paper: 0.7).
     downlink_mean_s : float
         Downlink delay mean of Figs. 2-3, s (paper: 2.5).
+    link_order : str
+        ``independent`` (packets may overtake; the paper's figures) or ``fifo``.
     fig4_means_s : tuple of float
         Fig. 4's downlink means before and after the switch, s.
     test_episode : int
         Episode index of every test episode (common random numbers).
     recovery_window : int
         Pre-switch iterations that set Fig. 4's pre-switch level.
-    online_exact_refresh : bool
-        Diagnostic only: refit the online learner exactly
-        (``OnlineLSSVR.refresh``) after every iteration, to separate the
-        online algorithm from numerical drift of its incremental updates.
     """
 
     seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
@@ -129,21 +158,27 @@ class ExperimentConfig:
     fig2_duration_s: float = 60.0
     fig2_train_episodes: int = 6
     fig3_duration_s: float = 35.0
-    fig3_iterations: int = 14
+    fig3_iterations: int = 22
     fig4_duration_s: float = 35.0
     fig4_iterations_before: int = 10
-    fig4_iterations_after: int = 5
+    fig4_iterations_after: int = 8
+    map_delays: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0)
+    map_duration_s: float = 60.0
+    map_train_episodes: int = 4
     budget: int = 3000
     learner_c: float = 10.0
     learner_length_scale: float = 1.0
-    train_every_step: bool = False
+    train_every_step: bool = True
+    velocity_feedforward: bool = False
+    wind_mean_xy: tuple[float, float] = (0.0, 0.0)
+    wind_gust_std: float = 0.0
     delay_variance: float = 0.2
     uplink_mean_s: float = 0.7
     downlink_mean_s: float = 2.5
+    link_order: str = "independent"
     fig4_means_s: tuple[float, float] = (1.5, 2.5)
     test_episode: int = 1000
     recovery_window: int = 3
-    online_exact_refresh: bool = False
 
     @classmethod
     def full(cls, seeds: int = 5) -> ExperimentConfig:
@@ -153,9 +188,10 @@ class ExperimentConfig:
     @classmethod
     def quick(cls, seeds: int = 2) -> ExperimentConfig:
         """A smoke-test run: short episodes, few iterations, a small budget."""
-        return cls(seeds=tuple(range(1, seeds + 1)), fig1_duration_s=15.0, fig2_duration_s=20.0,
-                   fig2_train_episodes=2, fig3_duration_s=12.0, fig3_iterations=4, fig4_duration_s=12.0,
-                   fig4_iterations_before=3, fig4_iterations_after=3, budget=120, recovery_window=2)
+        return cls(seeds=tuple(range(1, seeds + 1)), fig1_duration_s=15.0, fig1_delays=(0.0, 1.0),
+                   fig2_duration_s=20.0, fig2_train_episodes=2, fig3_duration_s=12.0, fig3_iterations=6,
+                   fig4_duration_s=12.0, fig4_iterations_before=3, fig4_iterations_after=3, map_delays=(1.0,),
+                   map_duration_s=15.0, map_train_episodes=1, budget=60, recovery_window=2)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""
@@ -164,7 +200,7 @@ class ExperimentConfig:
 
 @dataclass(frozen=True)
 class Task:
-    """One unit of work: experiment, seed, variant (delay mean or mode)."""
+    """One unit of work: experiment, seed, variant (delay mean, mode or map cell)."""
 
     experiment: str
     seed: int
@@ -178,13 +214,19 @@ class Task:
     def cost(self) -> float:
         """Rough relative cost, to start the longest tasks first."""
         c = self.config
+        learning = self.variant.startswith(LEARNING_MODES)
         if self.experiment == "fig1":
             return c.fig1_duration_s
         if self.experiment == "fig2":
-            return c.fig2_duration_s * (1 + (c.fig2_train_episodes if self.variant in ("batch", "online") else 0))
+            return c.fig2_duration_s * (1 + (c.fig2_train_episodes if learning else 0))
         if self.experiment == "fig3":
-            return c.fig3_duration_s * (c.fig3_iterations + 1) * (2.0 if self.variant == "batch" else 1.5)
-        return c.fig4_duration_s * (c.fig4_iterations_before + c.fig4_iterations_after + 4) * 1.5
+            return c.fig3_duration_s * (c.fig3_iterations + 1) * (3.0 if self.variant == "batch" else
+                                                                  2.0 if learning else 1.0)
+        if self.experiment == "map":
+            return c.map_duration_s * (2 * c.map_train_episodes + 4) * 1.5
+        if self.experiment == "ages":
+            return c.fig2_duration_s
+        return c.fig4_duration_s * 2 * (c.fig4_iterations_before + c.fig4_iterations_after + 2) * 1.5
 
 
 # -- scenarios ------------------------------------------------------------------
@@ -201,26 +243,31 @@ def gaussian_delay(prefix: str, mean: float, variance: float) -> dict[str, Any]:
 
 
 def base_scenario(seed: int, reference: str = "step", compensation: str = "linear",
-                  config: ExperimentConfig | None = None) -> Scenario:
+                  config: ExperimentConfig | None = None, profiles: Sequence[str] = PROFILES,
+                  features: str = "paper", standardize: bool = False) -> Scenario:
     """The paper's setup (Sec. VI) as a scenario, like ``config/step.yaml``.
 
     Parameters
     ----------
     seed : int
-        The scenario seed (link randomness).
+        The scenario seed (link and wind randomness).
     reference : {"step", "waypoints"}
     compensation : str
         Ground station compensation mode.
     config : ExperimentConfig, optional
-        Learner settings and delays.
+        Learner settings, vehicles, wind and delays.
+    profiles : sequence of str
+        Vehicle profile of each UAV (default: the two shipped profiles).
+    features, standardize : str, bool
+        The learner's feature set and standardisation.
     """
     cfg = config or ExperimentConfig()
     ground: dict[str, Any] = {
         "compensation": compensation, "mpc.horizon": 20, "mpc.control_horizon": 20, "mpc.q_weight": 2.0,
         "mpc.r_weight": 10.0, "mpc.state_bound": 10.0, "mpc.input_bound": 1.0,
         "learner.c": cfg.learner_c, "learner.length_scale": cfg.learner_length_scale,
-        "learner.budget": cfg.budget, "learner.train_every_step": bool(cfg.train_every_step
-                                                                     and compensation == "online")}
+        "learner.budget": cfg.budget, "learner.train_every_step": cfg.train_every_step,
+        "learner.features": features, "learner.standardize": standardize}
     if reference == "step":
         ground.update({"reference.type": "step", "reference.target": list(STEP_TARGET)})
     elif reference == "waypoints":
@@ -229,13 +276,15 @@ def base_scenario(seed: int, reference: str = "step", compensation: str = "linea
     else:
         raise ValueError(f"reference must be step or waypoints, got {reference!r}")
     relay = {**gaussian_delay("uplink", cfg.uplink_mean_s, cfg.delay_variance),
-             **gaussian_delay("downlink", cfg.downlink_mean_s, cfg.delay_variance)}
+             **gaussian_delay("downlink", cfg.downlink_mean_s, cfg.delay_variance),
+             "uplink.order": cfg.link_order, "downlink.order": cfg.link_order}
     return Scenario(
         shared={"n_uav": 2, "control_period": 0.1, "planning_gain": 0.05, "seed": int(seed)},
         ground=ground,
-        vehicle={"profiles": ["crazyflie_agile", "crazyflie_sluggish"],
+        vehicle={"profiles": list(profiles),
                  "initial_positions": [STEP_START[0], STEP_START[1], STEP_START[0], STEP_START[1]],
-                 "altitude": 1.0},
+                 "altitude": 1.0, "velocity_feedforward": cfg.velocity_feedforward,
+                 "wind.mean": list(cfg.wind_mean_xy), "wind.gust_std": cfg.wind_gust_std},
         relay=relay, simulation={"duration": 60.0, "episodes": 1})
 
 
@@ -321,12 +370,23 @@ def recovery_iterations(errors: Sequence[float], switch_index: int, window: int 
     return int(e.size - switch_index), False, level
 
 
-def mean_std(values: Sequence[float]) -> dict[str, float | int]:
-    """``{"mean", "std", "n"}`` over seeds; std is the sample std (ddof=1), 0 for n = 1."""
-    v = np.asarray(values, dtype=float)
-    if v.size == 0:
-        raise ValueError("mean_std of no values")
-    return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else 0.0, "n": int(v.size)}
+def back_under_level(errors: Sequence[float], switch_index: int, level: float = PAPER_LEVEL_M) -> tuple[int, bool]:
+    """First post-switch iteration (0-based) from which every training error stays under ``level``.
+
+    Returns
+    -------
+    (int, bool)
+        The iteration and whether it got there; censored at the number of
+        post-switch iterations (and False) if the last iteration is not under.
+    """
+    post = np.asarray(errors, dtype=float)[switch_index:]
+    if post.size == 0:
+        raise ValueError("no post-switch iterations")
+    above = np.flatnonzero(~(post < level))
+    if above.size == 0:
+        return 0, True
+    last = int(above[-1])
+    return (int(post.size), False) if last == post.size - 1 else (last + 1, True)
 
 
 # -- experiments ------------------------------------------------------------------
@@ -340,37 +400,51 @@ def _series(result: EpisodeResult, stride: int = 1) -> dict[str, Any]:
             "error": result.tracking_error_per_step()[sl].round(4).tolist()}
 
 
-def _per_uav_samples(sim: Simulator) -> list[int]:
-    return [int(e.sample_count) for e in sim.ground.estimators]
+def _delays_seen(result: EpisodeResult) -> dict[str, float]:
+    """Per-packet downlink delays against the observation ages the estimator used."""
+    delays = np.concatenate([np.asarray(d, dtype=float) for d in result.downlink_delays])
+    ages = result.observation_ages()
+    return {"downlink_delay_mean_s": float(delays.mean()), "downlink_delay_std_s": float(delays.std()),
+            "observation_age_mean_s": float(ages.mean()), "observation_age_std_s": float(ages.std())}
 
 
-def _train(sim: Simulator, iterations: int, duration_s: float, config: ExperimentConfig,
-           on_iteration: Any = None) -> tuple[list[float], list[list[int]], list[float]]:
-    """``iterations`` training episodes; returns errors, per-UAV samples and learner update times."""
-    errors: list[float] = []
-    samples: list[list[int]] = []
-    update_s: list[float] = []
+def _test_metrics(result: EpisodeResult) -> dict[str, Any]:
+    return {"tracking_error_m": result.tracking_error(), "input_chattering": result.input_chattering(),
+            **_delays_seen(result)}
+
+
+def _train(sim: Simulator, iterations: int, duration_s: float,
+           on_iteration: Callable[[Simulator, int], None] | None = None) -> dict[str, list[Any]]:
+    """``iterations`` training episodes; per iteration the error, per-UAV samples and pairs seen."""
+    out: dict[str, list[Any]] = {"train_error_m": [], "train_samples": [], "pairs_seen": [], "learner_update_s": []}
     for i in range(iterations):
         if on_iteration is not None:
             on_iteration(sim, i)
-        result = sim.run_episode(duration_s)
-        errors.append(result.tracking_error())
+        out["train_error_m"].append(sim.run_episode(duration_s).tracking_error())
         t0 = time.perf_counter()
         sim.end_episode()
-        if config.online_exact_refresh and sim.ground.config.compensation == "online":
-            for estimator in sim.ground.estimators:
-                learner = getattr(estimator, "_learner", None)
-                if learner is not None:
-                    learner.refresh()
-        update_s.append(time.perf_counter() - t0)
-        samples.append(_per_uav_samples(sim))
-    return errors, samples, update_s
+        out["learner_update_s"].append(time.perf_counter() - t0)
+        out["train_samples"].append([int(e.sample_count) for e in sim.ground.estimators])
+        out["pairs_seen"].append([int(e.pairs_seen) for e in sim.ground.estimators])
+    return out
 
 
 def _test(sim: Simulator, duration_s: float, config: ExperimentConfig) -> EpisodeResult:
-    """One test episode at the common episode index; the learners are not trained on it."""
+    """One test episode at the common episode index; the learners do not learn from it."""
     sim.episode = config.test_episode
-    return sim.run_episode(duration_s)
+    sim.ground.learning = False
+    try:
+        return sim.run_episode(duration_s)
+    finally:
+        sim.ground.learning = True
+
+
+def _learned_then_tested(scenario: Scenario, mode: str, episodes: int, duration_s: float,
+                         config: ExperimentConfig) -> tuple[EpisodeResult, dict[str, list[Any]]]:
+    """Train a learning mode for ``episodes`` iterations (none for the others), then test."""
+    sim = Simulator(scenario)
+    training = _train(sim, episodes, duration_s) if mode.startswith(LEARNING_MODES) else {}
+    return _test(sim, duration_s, config), training
 
 
 def run_fig1(seed: int, mean_delay: float, config: ExperimentConfig) -> dict[str, Any]:
@@ -387,109 +461,250 @@ def run_fig1(seed: int, mean_delay: float, config: ExperimentConfig) -> dict[str
             "tracking_error_m": result.tracking_error(), "series": _series(result, 2)}
 
 
-def run_fig2(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
+def run_fig2(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any]:
     """Fig. 2: waypoints, downlink N(2.5, .2), uplink N(0.7, .2); train (learning modes) then test."""
-    sim = Simulator(base_scenario(seed, "waypoints", mode, config))
-    errors: list[float] = []
-    samples: list[list[int]] = []
-    if mode in ("batch", "online"):
-        errors, samples, _ = _train(sim, config.fig2_train_episodes, config.fig2_duration_s, config)
-    result = _test(sim, config.fig2_duration_s, config)
-    return {"tracking_error_m": result.tracking_error(), "input_chattering": result.input_chattering(),
-            "train_error_m": errors, "train_samples": samples, "series": _series(result, 2)}
+    features, standardize = FIG2_FEATURE_VARIANTS.get(variant, ("paper", False))
+    mode = "online" if variant in FIG2_FEATURE_VARIANTS else variant
+    scenario = base_scenario(seed, "waypoints", mode, config, features=features, standardize=standardize)
+    result, training = _learned_then_tested(scenario, mode, config.fig2_train_episodes, config.fig2_duration_s,
+                                            config)
+    return {**_test_metrics(result), **training, "series": _series(result, 2)}
 
 
 def run_fig3(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
-    """Fig. 3: step, ``fig3_iterations`` training iterations, then a test episode."""
+    """Fig. 3: step, ``fig3_iterations`` training iterations (also for linear and oracle), then a test."""
     sim = Simulator(base_scenario(seed, "step", mode, config))
     t0 = time.perf_counter()
-    errors, samples, update_s = _train(sim, config.fig3_iterations, config.fig3_duration_s, config)
+    training = _train(sim, config.fig3_iterations, config.fig3_duration_s)
     train_wall = time.perf_counter() - t0
     result = _test(sim, config.fig3_duration_s, config)
-    return {"test_tracking_error_m": result.tracking_error(), "train_error_m": errors,
-            "train_samples": samples, "final_train_samples": max(samples[-1]) if samples else 0,
-            "learner_update_s": update_s, "train_wall_s": train_wall, "series": _series(result, 2)}
+    samples = training["train_samples"]
+    out = {"test_tracking_error_m": result.tracking_error(), **training, **_delays_seen(result),
+           "final_train_samples": max(samples[-1]) if samples else 0, "train_wall_s": train_wall,
+           "series": _series(result, 2)}
+    if mode == "online":
+        at_budget = [min(s) >= config.budget for s in samples]
+        fill = at_budget.index(True) + 1 if any(at_budget) else len(samples)  # 1-based iteration it filled
+        seen, held = sum(training["pairs_seen"][-1]), sum(samples[-1])
+        out.update(fill_iteration=fill, iterations_at_budget=int(sum(at_budget)),
+                   pruned_fraction=(seen - held) / seen if seen else 0.0)
+    return out
 
 
-def run_fig4(seed: int, config: ExperimentConfig) -> dict[str, Any]:
-    """Fig. 4: online learner; downlink N(1.5, .2) then N(2.5, .2) after the switch; tests at both."""
+def run_fig4(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
+    """Fig. 4: downlink N(1.5, .2), then N(2.5, .2) after the switch; tests at both.
+
+    ``mode`` is ``online`` (the paper's learner), ``linear`` (the paired
+    reference on the same episodes) or ``online_2.5`` (a learner trained
+    only at the post-switch delay, for as many iterations).
+    """
     before, after = config.fig4_means_s
-    scen = {m: base_scenario(seed, "step", "online", replace(config, downlink_mean_s=m)) for m in (before, after)}
+    compensation = "linear" if mode == "linear" else "online"
+    scen = {m: base_scenario(seed, "step", compensation, replace(config, downlink_mean_s=m)) for m in (before, after)}
     relays = {m: relay_config_from_parameters(s.node_parameters("relay"), s.base_dir) for m, s in scen.items()}
-    sim = Simulator(scen[before])
-    switch = config.fig4_iterations_before
+    switch = 0 if mode == "online_2.5" else config.fig4_iterations_before
+    sim = Simulator(scen[after if switch == 0 else before])
 
     def set_delay(s: Simulator, i: int) -> None:
         # The ground station (and its learner) persists; only the links change.
         s.relay_config = relays[before if i < switch else after]
 
-    errors, samples, _ = _train(sim, switch + config.fig4_iterations_after, config.fig4_duration_s, config,
-                                set_delay)
-    count, recovered, level = recovery_iterations(errors, switch, config.recovery_window)
-    out: dict[str, Any] = {"train_error_m": errors, "train_samples": samples, "recovery_iterations": count,
-                           "recovered": recovered, "pre_switch_level_m": level, "switch_index": switch}
+    training = _train(sim, config.fig4_iterations_before + config.fig4_iterations_after, config.fig4_duration_s,
+                      set_delay)
+    errors = training["train_error_m"]
+    out: dict[str, Any] = {**training, "switch_index": config.fig4_iterations_before}
+    if mode == "online":
+        count, recovered, level = recovery_iterations(errors, config.fig4_iterations_before, config.recovery_window)
+        back, got_back = back_under_level(errors, config.fig4_iterations_before)
+        out.update(recovery_iterations=count, recovered=recovered, pre_switch_level_m=level,
+                   back_under_0p4_m_iteration=back, back_under_0p4_m=got_back)
     for m in (before, after):
         sim.relay_config = relays[m]
         test = _test(sim, config.fig4_duration_s, config)
         out[f"test_tracking_error_m.delay_{m:g}"] = test.tracking_error()
         out[f"series.delay_{m:g}"] = _series(test, 2)
-        # The linear compensation at the same delay and test episode, for context.
-        lin = Simulator(base_scenario(seed, "step", "linear", replace(config, downlink_mean_s=m)))
-        out[f"linear_tracking_error_m.delay_{m:g}"] = _test(lin, config.fig4_duration_s, config).tracking_error()
     return out
+
+
+def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, Any]:
+    """One cell of the learning map: ``<profile>/<feedforward 0|1>/<downlink mean>``, every MAP_MODES mode.
+
+    Both UAVs fly the cell's profile on the waypoint task; linear and oracle
+    are tested once, the learning modes after ``map_train_episodes``.
+    """
+    profile, ff, delay = cell.split("/")
+    cfg = replace(config, velocity_feedforward=ff == "1", downlink_mean_s=float(delay))
+    errors = {}
+    for mode in MAP_MODES:
+        scenario = base_scenario(seed, "waypoints", mode, cfg, profiles=(profile, profile))
+        result, _ = _learned_then_tested(scenario, mode, cfg.map_train_episodes, cfg.map_duration_s, cfg)
+        errors[mode] = result.tracking_error()
+    return {"tracking_error_m": errors, "profile": profile, "feedforward": ff == "1", "delay_s": float(delay),
+            "gap_closed": {m: gap_closed(errors["linear"], errors[m], errors["oracle"]) for m in LEARNING_MODES}}
+
+
+def run_ages(seed: int, order: str, config: ExperimentConfig) -> dict[str, Any]:
+    """Fig. 2's test episode under linear compensation on an independent or a FIFO link: delay as seen."""
+    cfg = replace(config, link_order=order)
+    result = _test(Simulator(base_scenario(seed, "waypoints", "linear", cfg)), cfg.fig2_duration_s, cfg)
+    return _test_metrics(result)
+
+
+def map_cells(config: ExperimentConfig) -> list[str]:
+    """Every map cell name, ``<profile>/<feedforward 0|1>/<downlink mean>``."""
+    return [f"{p}/{ff}/{d:g}" for p in PROFILES for ff in (0, 1) for d in config.map_delays]
 
 
 def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENTS) -> list[Task]:
     """Every (experiment, seed, variant) of ``config``, longest first."""
-    tasks: list[Task] = []
-    for seed in config.seeds:
-        if "fig1" in experiments:
-            tasks += [Task("fig1", seed, f"{d:g}", config) for d in config.fig1_delays]
-        if "fig2" in experiments:
-            tasks += [Task("fig2", seed, m, config) for m in FIG2_MODES]
-        if "fig3" in experiments:
-            tasks += [Task("fig3", seed, m, config) for m in FIG3_MODES]
-        if "fig4" in experiments:
-            tasks.append(Task("fig4", seed, "online", config))
+    variants: dict[str, list[str]] = {
+        "fig1": [f"{d:g}" for d in config.fig1_delays],
+        "fig2": [*FIG2_MODES, *FIG2_FEATURE_VARIANTS],
+        "fig3": list(FIG3_MODES),
+        "fig4": ["online", "linear", "online_2.5"],
+        "map": map_cells(config),
+        "ages": list(LINK_ORDERS),
+    }
+    tasks = [Task(e, seed, v, config) for seed in config.seeds for e in EXPERIMENTS if e in experiments
+             for v in variants[e]]
     return sorted(tasks, key=lambda t: -t.cost())
+
+
+_RUNNERS: dict[str, Callable[[int, str, ExperimentConfig], dict[str, Any]]] = {
+    "fig1": lambda seed, variant, config: run_fig1(seed, float(variant), config),
+    "fig2": run_fig2, "fig3": run_fig3, "fig4": run_fig4, "map": run_map_cell, "ages": run_ages}
 
 
 def run_task(task: Task) -> dict[str, Any]:
     """Run one task; returns its metrics with ``experiment``, ``seed``, ``variant`` and ``wall_s``."""
-    t0 = time.perf_counter()
-    if task.experiment == "fig1":
-        out = run_fig1(task.seed, float(task.variant), task.config)
-    elif task.experiment == "fig2":
-        out = run_fig2(task.seed, task.variant, task.config)
-    elif task.experiment == "fig3":
-        out = run_fig3(task.seed, task.variant, task.config)
-    elif task.experiment == "fig4":
-        out = run_fig4(task.seed, task.config)
-    else:
+    if task.experiment not in _RUNNERS:
         raise ValueError(f"unknown experiment {task.experiment!r}")
-    out.update(experiment=task.experiment, seed=task.seed, variant=task.variant,
-               wall_s=time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    out = _RUNNERS[task.experiment](task.seed, task.variant, task.config)
+    out.update(experiment=task.experiment, seed=task.seed, variant=task.variant, wall_s=time.perf_counter() - t0)
     return out
 
 
+# -- summary ------------------------------------------------------------------------
 def _by(results: Sequence[dict[str, Any]], experiment: str, variant: str | None = None) -> list[dict[str, Any]]:
     rows = [r for r in results if r["experiment"] == experiment and (variant is None or r["variant"] == variant)]
     return sorted(rows, key=lambda r: r["seed"])
 
 
-def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> dict[str, dict[str, float | int]]:
-    """Flat dotted keys -> ``{"mean", "std", "n"}`` over seeds.
+def _paired(a: Sequence[dict[str, Any]], b: Sequence[dict[str, Any]], key: str) -> list[float]:
+    """Per-seed ``a[key] - b[key]`` over the seeds both have."""
+    other = {r["seed"]: r[key] for r in b}
+    return [r[key] - other[r["seed"]] for r in a if r["seed"] in other]
 
-    Keys: ``fig1.settling_time_s.<mean>``, ``fig1.overshoot_m.<mean>``,
-    ``fig1.unsettled.<mean>`` (fraction), ``fig2.tracking_error_m.<mode>``,
-    ``fig2.input_chattering.<mode>``, ``fig3.test_tracking_error_m.<mode>``,
-    ``fig3.final_train_samples.<mode>`` (per UAV), ``fig3.train_error_m.<mode>.iter_NN``,
-    ``fig3.train_samples.<mode>.iter_NN``, ``fig4.recovery_iterations``,
-    ``fig4.recovered`` (fraction), ``fig4.test_tracking_error_m.delay_<m>``,
-    ``fig4.linear_tracking_error_m.delay_<m>``, ``fig4.train_error_m.iter_NN``.
+
+def _gaps(rows: Sequence[dict[str, Any]], linear: Sequence[dict[str, Any]], oracle: Sequence[dict[str, Any]],
+          key: str) -> list[float]:
+    lin = {r["seed"]: r[key] for r in linear}
+    orc = {r["seed"]: r[key] for r in oracle}
+    return [gap_closed(lin[r["seed"]], r[key], orc[r["seed"]]) for r in rows if r["seed"] in lin and r["seed"] in orc]
+
+
+def _summarize_fig2(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> None:
+    linear, oracle = _by(results, "fig2", "linear"), _by(results, "fig2", "oracle")
+    for mode in (*FIG2_MODES, *FIG2_FEATURE_VARIANTS):
+        rows = _by(results, "fig2", mode)
+        if not rows:
+            continue
+        out[f"fig2.tracking_error_m.{mode}"] = mean_std([r["tracking_error_m"] for r in rows])
+        out[f"fig2.input_chattering.{mode}"] = mean_std([r["input_chattering"] for r in rows])
+        if mode not in ("none", "oracle") and linear and oracle:
+            out[f"fig2.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "tracking_error_m"))
+        if mode in ("batch", "online") and linear:
+            out[f"fig2.chattering_paired_minus_linear.{mode}"] = mean_ci(_paired(rows, linear, "input_chattering"))
+            out[f"fig2.tracking_paired_minus_linear_m.{mode}"] = mean_ci(_paired(rows, linear, "tracking_error_m"))
+    if linear and oracle:
+        out["fig2.linear_minus_oracle_m"] = mean_ci(_paired(linear, oracle, "tracking_error_m"))
+        out["observation_age_s.downlink.mean"] = mean_std([r["observation_age_mean_s"] for r in linear])
+        out["observation_age_s.downlink.std"] = mean_std([r["observation_age_std_s"] for r in linear])
+        out["downlink_delay_s.mean"] = mean_std([r["downlink_delay_mean_s"] for r in linear])
+        out["downlink_delay_s.std"] = mean_std([r["downlink_delay_std_s"] for r in linear])
+
+
+def _summarize_fig3(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> None:
+    linear, oracle = _by(results, "fig3", "linear"), _by(results, "fig3", "oracle")
+    for mode in FIG3_MODES:
+        rows = _by(results, "fig3", mode)
+        if not rows:
+            continue
+        out[f"fig3.test_tracking_error_m.{mode}"] = mean_std([r["test_tracking_error_m"] for r in rows])
+        out[f"fig3.final_train_samples.{mode}"] = mean_std([r["final_train_samples"] for r in rows])
+        if mode in LEARNING_MODES and linear and oracle:
+            out[f"fig3.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "test_tracking_error_m"))
+        for i in range(len(rows[0]["train_error_m"])):
+            out[f"fig3.train_error_m.{mode}.iter_{i + 1:02d}"] = mean_std([r["train_error_m"][i] for r in rows])
+            out[f"fig3.train_samples.{mode}.iter_{i + 1:02d}"] = mean_std([max(r["train_samples"][i]) for r in rows])
+        if mode == "online":
+            for key in ("pruned_fraction", "iterations_at_budget", "fill_iteration"):
+                out[f"fig3.{key}.online"] = mean_std([r[key] for r in rows])
+    online, batch = _by(results, "fig3", "online"), _by(results, "fig3", "batch")
+    if online and batch:
+        out["fig3.test_paired_online_minus_batch_m"] = mean_ci(_paired(online, batch, "test_tracking_error_m"))
+
+
+def _summarize_fig4(results: Sequence[dict[str, Any]], config: ExperimentConfig, out: dict[str, Any]) -> None:
+    rows = _by(results, "fig4", "online")
+    if not rows:
+        return
+    out["fig4.back_under_0p4_m.iteration"] = mean_std([r["back_under_0p4_m_iteration"] for r in rows])
+    out["fig4.back_under_0p4_m.fraction"] = mean_std([1.0 if r["back_under_0p4_m"] else 0.0 for r in rows])
+    out["fig4.recovery_iterations"] = mean_std([r["recovery_iterations"] for r in rows])
+    out["fig4.recovered"] = mean_std([1.0 if r["recovered"] else 0.0 for r in rows])
+    out["fig4.pre_switch_level_m"] = mean_std([r["pre_switch_level_m"] for r in rows])
+    for variant in ("online", "linear", "online_2.5"):
+        vrows = _by(results, "fig4", variant)
+        for m in config.fig4_means_s:
+            if vrows:
+                out[f"fig4.test_tracking_error_m.{variant}.delay_{m:g}"] = mean_std(
+                    [r[f"test_tracking_error_m.delay_{m:g}"] for r in vrows])
+        for i in range(len(vrows[0]["train_error_m"]) if vrows else 0):
+            out[f"fig4.train_error_m.{variant}.iter_{i + 1:02d}"] = mean_std([r["train_error_m"][i] for r in vrows])
+    linear, reference = _by(results, "fig4", "linear"), _by(results, "fig4", "online_2.5")
+    by_seed = {r["seed"]: r["train_error_m"] for r in linear}
+    ref_seed = {r["seed"]: r["train_error_m"] for r in reference}
+    for i in range(len(rows[0]["train_error_m"])):
+        if by_seed:
+            out[f"fig4.paired_online_minus_linear_m.iter_{i + 1:02d}"] = mean_ci(
+                [r["train_error_m"][i] - by_seed[r["seed"]][i] for r in rows if r["seed"] in by_seed])
+        if ref_seed and i >= config.fig4_iterations_before:
+            out[f"fig4.paired_online_minus_reference_m.iter_{i + 1:02d}"] = mean_ci(
+                [r["train_error_m"][i] - ref_seed[r["seed"]][i] for r in rows if r["seed"] in ref_seed])
+
+
+def _summarize_map(results: Sequence[dict[str, Any]], config: ExperimentConfig, out: dict[str, Any]) -> None:
+    for cell in map_cells(config):
+        rows = _by(results, "map", cell)
+        if not rows:
+            continue
+        profile, ff, delay = cell.split("/")
+        prefix = "map_ff" if ff == "1" else "map"
+        for mode in LEARNING_MODES:
+            out[f"{prefix}.gap_closed.{mode}.{profile}.{delay}"] = mean_ci([r["gap_closed"][mode] for r in rows])
+        for mode in MAP_MODES:
+            out[f"{prefix}.tracking_error_m.{mode}.{profile}.{delay}"] = mean_std(
+                [r["tracking_error_m"][mode] for r in rows])
+
+
+def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> dict[str, Any]:
+    """Flat dotted keys -> ``{"mean", "std", "n"}`` over seeds (plus ``ci95`` where an interval is given).
+
+    Main keys: ``fig1.{settling_time_s,overshoot_m,unsettled,tracking_error_m}.<mean>``;
+    ``fig2.{tracking_error_m,input_chattering}.<mode>``, ``fig2.gap_closed.<mode>``,
+    ``fig2.chattering_paired_minus_linear.<mode>``, ``fig2.linear_minus_oracle_m``;
+    ``fig3.test_tracking_error_m.<mode>``, ``fig3.gap_closed.<mode>``,
+    ``fig3.{pruned_fraction,iterations_at_budget,fill_iteration}.online``,
+    ``fig3.train_error_m.<mode>.iter_NN``; ``fig4.back_under_0p4_m.iteration``,
+    ``fig4.paired_online_minus_linear_m.iter_NN``, ``fig4.train_error_m.<variant>.iter_NN``;
+    ``map.gap_closed.<mode>.<profile>.<delay>`` (``map_ff`` with velocity
+    feed-forward); ``observation_age_s.downlink.mean`` (Fig. 2 linear test),
+    ``ages.<order>.{observation_age_mean_s,downlink_delay_mean_s,tracking_error_m}``.
     Iterations are numbered from 1. Experiments without results are left out.
     """
-    out: dict[str, dict[str, float | int]] = {}
+    out: dict[str, Any] = {}
     for d in config.fig1_delays:
         rows = _by(results, "fig1", f"{d:g}")
         if rows:
@@ -498,39 +713,13 @@ def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> di
             out[f"fig1.overshoot_m.{key}"] = mean_std([r["overshoot_m"] for r in rows])
             out[f"fig1.unsettled.{key}"] = mean_std([0.0 if r["settled"] else 1.0 for r in rows])
             out[f"fig1.tracking_error_m.{key}"] = mean_std([r["tracking_error_m"] for r in rows])
-    for mode in FIG2_MODES:
-        rows = _by(results, "fig2", mode)
-        if rows:
-            out[f"fig2.tracking_error_m.{mode}"] = mean_std([r["tracking_error_m"] for r in rows])
-            out[f"fig2.input_chattering.{mode}"] = mean_std([r["input_chattering"] for r in rows])
-    for mode in FIG3_MODES:
-        rows = _by(results, "fig3", mode)
-        if rows:
-            out[f"fig3.test_tracking_error_m.{mode}"] = mean_std([r["test_tracking_error_m"] for r in rows])
-            out[f"fig3.final_train_samples.{mode}"] = mean_std([r["final_train_samples"] for r in rows])
-            for i in range(len(rows[0]["train_error_m"])):
-                out[f"fig3.train_error_m.{mode}.iter_{i + 1:02d}"] = mean_std([r["train_error_m"][i] for r in rows])
-                out[f"fig3.train_samples.{mode}.iter_{i + 1:02d}"] = mean_std(
-                    [max(r["train_samples"][i]) for r in rows])
-    rows = _by(results, "fig4")
-    if rows:
-        out["fig4.recovery_iterations"] = mean_std([r["recovery_iterations"] for r in rows])
-        out["fig4.recovered"] = mean_std([1.0 if r["recovered"] else 0.0 for r in rows])
-        out["fig4.pre_switch_level_m"] = mean_std([r["pre_switch_level_m"] for r in rows])
-        for m in config.fig4_means_s:
-            out[f"fig4.test_tracking_error_m.delay_{m:g}"] = mean_std(
-                [r[f"test_tracking_error_m.delay_{m:g}"] for r in rows])
-            out[f"fig4.linear_tracking_error_m.delay_{m:g}"] = mean_std(
-                [r[f"linear_tracking_error_m.delay_{m:g}"] for r in rows])
-        # Diagnostic: recovery to the steady level of a learner trained only at
-        # the new delay (Fig. 3's online run of the same seed, last iterations).
-        steady = {r["seed"]: float(np.max(r["train_error_m"][-config.recovery_window:]))
-                  for r in _by(results, "fig3", "online")}
-        if all(r["seed"] in steady for r in rows):
-            rec = [recovery_iterations(r["train_error_m"], r["switch_index"], config.recovery_window,
-                                       level=steady[r["seed"]]) for r in rows]
-            out["fig4.recovery_iterations_vs_fig3_level"] = mean_std([c for c, _, _ in rec])
-            out["fig4.fig3_steady_level_m"] = mean_std([lv for _, _, lv in rec])
-        for i in range(len(rows[0]["train_error_m"])):
-            out[f"fig4.train_error_m.iter_{i + 1:02d}"] = mean_std([r["train_error_m"][i] for r in rows])
+    _summarize_fig2(results, out)
+    _summarize_fig3(results, out)
+    _summarize_fig4(results, config, out)
+    _summarize_map(results, config, out)
+    for order in LINK_ORDERS:
+        rows = _by(results, "ages", order)
+        for key in ("observation_age_mean_s", "observation_age_std_s", "downlink_delay_mean_s", "tracking_error_m"):
+            if rows:
+                out[f"ages.{order}.{key}"] = mean_std([r[key] for r in rows])
     return out

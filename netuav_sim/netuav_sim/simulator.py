@@ -12,8 +12,10 @@ same tick:
 
 1. every vehicle measures its state at t and sends it down its downlink;
 2. observations whose release time is <= t reach the ground station;
-3. the ground station runs its control step at t and sends each UAV its
-   sequence up its uplink;
+3. the ground station runs its control step at t (the ``oracle`` mode is
+   handed the true positions of step 1) and sends each UAV its sequence up
+   its uplink; then the online learner learns the pairs matched in step 2
+   (after the plans are out, as in the node);
 4. sequences whose release time is <= t reach the vehicles' buffers;
 5. every vehicle picks its input for t from its buffer (its setpoint moves);
 6. physics advances to t + T (physics_hz * T steps).
@@ -62,6 +64,7 @@ class EpisodeResult:
     solve_time_s: np.ndarray  # (K,) MPC step time, NaN when it did not run
     mpc_status: list[str]
     learner_samples: np.ndarray  # (K,)
+    observation_age_s: np.ndarray  # (K, N) age of the observation each step used, s; NaN before it started
     uplink_delays: list[list[float]]  # per UAV, sampled delays of sent packets, s
     downlink_delays: list[list[float]]
     wall_time_s: float = 0.0
@@ -88,6 +91,11 @@ class EpisodeResult:
     def input_chattering(self) -> float:
         """Mean |delta u| of the applied inputs over ticks, axes and UAVs."""
         return float(np.abs(np.diff(self.applied_inputs, axis=0)).mean())
+
+    def observation_ages(self) -> np.ndarray:
+        """Ages of the observations the estimator used, every step and UAV (1-D), s."""
+        ages = self.observation_age_s
+        return ages[np.isfinite(ages)]
 
     def final_distance(self) -> np.ndarray:
         """Each UAV's final x-y distance to the reference (N,), m."""
@@ -137,7 +145,7 @@ class Simulator:
         relay = dataclasses.replace(self.relay_config, seed=self._episode_seed())
         uplinks = [relay.link(q + 1, "uplink") for q in range(n)]
         downlinks = [relay.link(q + 1, "downlink") for q in range(n)]
-        to_ground: ReleaseScheduler[tuple[int, float, np.ndarray]] = ReleaseScheduler()
+        to_ground: ReleaseScheduler[tuple[int, float, np.ndarray, np.ndarray]] = ReleaseScheduler()
         to_vehicles: ReleaseScheduler[tuple[int, float, np.ndarray, int]] = ReleaseScheduler()
         self.ground.reset_observations()
 
@@ -151,6 +159,7 @@ class Simulator:
         solve = np.full(ticks, np.nan)
         status: list[str] = []
         samples = np.zeros(ticks, dtype=int)
+        ages = np.full((ticks, n), np.nan)
         up_delays: list[list[float]] = [[] for _ in range(n)]
         down_delays: list[list[float]] = [[] for _ in range(n)]
 
@@ -167,12 +176,14 @@ class Simulator:
                     transit = downlinks[q].transmit(t)
                     if transit.delivered:
                         down_delays[q].append(transit.delay_s)
-                        to_ground.push(transit.release_time_s, (q, m.stamp, np.asarray(m.position[:2])))
-                for q, stamp, xy in to_ground.pop_due(t + _CLOCK_EPS):
-                    self.ground.on_observation(q, stamp, xy)
-                step = self.ground.step(t)
+                        extra = np.array((*m.velocity[:2], *m.applied_input))
+                        to_ground.push(transit.release_time_s, (q, m.stamp, np.asarray(m.position[:2]), extra))
+                for q, stamp, xy, extra in to_ground.pop_due(t + _CLOCK_EPS):
+                    self.ground.on_observation(q, stamp, xy, extra)
+                step = self.ground.step(t, positions[k, :, :2])
                 if step is not None:
                     estimates[k] = step.estimates
+                    ages[k] = step.observation_age_s
                     solve[k] = step.solve_time_s
                     status.append(step.status)
                     for q in range(n):
@@ -182,6 +193,7 @@ class Simulator:
                             to_vehicles.push(transit.release_time_s, (q, t, step.plans[:, q, :].copy(), step.step))
                 else:
                     status.append("waiting")
+                self.ground.train_pending()
                 for q, stamp, inputs, seq in to_vehicles.pop_due(t + _CLOCK_EPS):
                     vehicles[q].receive_sequence(stamp, inputs, seq)
                 for q, vehicle in enumerate(vehicles):
@@ -193,7 +205,7 @@ class Simulator:
                 world.step(substeps)
         wall = time.perf_counter() - start
         result = EpisodeResult(times, reference, positions, estimates, applied, index, failsafe, solve, status,
-                               samples, up_delays, down_delays, wall_time_s=wall, episode=self.episode)
+                               samples, ages, up_delays, down_delays, wall_time_s=wall, episode=self.episode)
         self.episode += 1
         return result
 
