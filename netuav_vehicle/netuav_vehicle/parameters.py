@@ -2,18 +2,25 @@
 
 Shared by the vehicle node and the in-process simulator. Keys:
 
-======================  ===================================================
-``uav_id``              this UAV's id, 1-based (node namespace /uav<id>)
-``n_uav``               fleet size (only checked against uav_id)
-``control_period``      1/f_l, s (default 0.1)
-``planning_gain``       v: the setpoint moves v * u per control period
-``profiles``            profile names; UAV i takes profiles[(i-1) % len]
-``profile``             this UAV's profile, overriding ``profiles``
-``initial_positions``   flat [x1, y1, x2, y2, ...] per UAV, m (default 0)
-``altitude``            flight altitude, m (default 1)
-``physics_hz``          physics rate, Hz (default 240)
-``expected_length``     Nu a ControlSequence must have (0: any length)
-======================  ===================================================
+===========================  ======================================================
+``uav_id``                   this UAV's id, 1-based (node namespace /uav<id>)
+``n_uav``                    fleet size (only checked against uav_id)
+``seed``                     random seed, >= 0; the node's wind is seeded [seed, uav_id]
+``control_period``           1/f_l, s (default 0.1)
+``planning_gain``            v: the setpoint moves v * u per control period
+``profiles``                 profile names; UAV i takes profiles[(i-1) % len]
+``profile``                  this UAV's profile, overriding ``profiles``
+``initial_positions``        flat [x1, y1, x2, y2, ...] per UAV, m (default 0)
+``altitude``                 flight altitude, m (default 1)
+``physics_hz``               physics rate, Hz (default 240)
+``expected_length``          Nu a ControlSequence must have (0: any length)
+``velocity_feedforward``     also pass the setpoint's ramp velocity to the position
+                             controller (default false: the paper's vehicles track
+                             a position reference only, Sec. II-A)
+``wind.mean``                constant wind [wx, wy], m/s (default [0, 0])
+``wind.gust_std``            gust standard deviation per axis, m/s (default 0)
+``wind.gust_time_constant``  gust correlation time, s (default 2)
+===========================  ======================================================
 """
 
 from __future__ import annotations
@@ -23,9 +30,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from netuav_common.typed_params import as_float, as_int, as_list, as_str, with_defaults
+from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
 
 from .profiles import QuadrotorParams, get_profile
+from .wind import WindConfig
 
 __all__ = ["VEHICLE_DEFAULTS", "VehicleConfig", "vehicle_config_from_parameters"]
 
@@ -41,6 +49,10 @@ VEHICLE_DEFAULTS: dict[str, Any] = {
     "altitude": 1.0,
     "physics_hz": 240,
     "expected_length": 0,
+    "velocity_feedforward": False,
+    "wind.mean": [0.0, 0.0],
+    "wind.gust_std": 0.0,
+    "wind.gust_time_constant": 2.0,
 }
 
 
@@ -56,6 +68,9 @@ class VehicleConfig:
     altitude: float
     physics_hz: int
     expected_length: int | None
+    seed: int = 0
+    velocity_feedforward: bool = False
+    wind: WindConfig = WindConfig()
 
 
 def vehicle_config_from_parameters(params: Mapping[str, Any]) -> VehicleConfig:
@@ -89,7 +104,18 @@ def vehicle_config_from_parameters(params: Mapping[str, Any]) -> VehicleConfig:
     expected = as_int(p, "expected_length")
     if expected < 0:
         raise ValueError(f"expected_length must be >= 0 (0: any), got {expected}")
+    seed = as_int(p, "seed")
+    if seed < 0:
+        raise ValueError(f"seed must be >= 0, got {seed}")
+    mean = as_list(p, "wind.mean")
+    if len(mean) != 2:
+        raise ValueError(f"wind.mean must be [wx, wy] m/s, got {mean!r}")
+    wind = WindConfig(mean_xy=(as_float({"wind.mean": mean[0]}, "wind.mean"),
+                               as_float({"wind.mean": mean[1]}, "wind.mean")),
+                      gust_std=as_float(p, "wind.gust_std"),
+                      gust_time_constant=as_float(p, "wind.gust_time_constant"))
     return VehicleConfig(
         uav_id=uav_id, params=get_profile(name), initial_position=(xy[0], xy[1], as_float(p, "altitude")),
         control_period=as_float(p, "control_period"), planning_gain=as_float(p, "planning_gain"),
-        altitude=as_float(p, "altitude"), physics_hz=as_int(p, "physics_hz"), expected_length=expected or None)
+        altitude=as_float(p, "altitude"), physics_hz=as_int(p, "physics_hz"), expected_length=expected or None,
+        seed=seed, velocity_feedforward=as_bool(p, "velocity_feedforward"), wind=wind)

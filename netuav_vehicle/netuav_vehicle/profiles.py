@@ -105,7 +105,8 @@ class QuadrotorParams:
     motor_time_constant : float
         Time constant of the first-order motor lag [s], > 0.
     drag_coefficient : float
-        Linear aerodynamic drag [N s/m]: ``F = -drag_coefficient * v``, >= 0.
+        Linear aerodynamic drag [N s/m] on the air-relative velocity:
+        ``F = -drag_coefficient * (v - wind)``, >= 0.
     pos_xy, pos_z : PIDGains
         Outer position loop gains (output: acceleration [m/s^2]).
     att_rp, att_yaw : PIDGains

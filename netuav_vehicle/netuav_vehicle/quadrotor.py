@@ -11,7 +11,9 @@ Each vehicle runs a cascaded controller:
 * inner attitude PID at the physics rate (default 240 Hz) -> body torques;
 * X-configuration mixer -> four rotor speed commands clipped to
   ``[0, max_rpm]`` -> first-order motor lag -> rotor forces and drag torque,
-  plus linear aerodynamic drag, applied to the pybullet body.
+  plus linear aerodynamic drag on the air-relative velocity (``F = -c (v - w)``
+  with the horizontal wind ``w`` of :meth:`Quadrotor.set_wind`), applied to the
+  pybullet body.
 
 Performance note: the per-step code uses plain floats and the ``math``
 module only, reads the body state with exactly two pybullet calls and writes
@@ -135,6 +137,7 @@ class Quadrotor:
         self._svx = self._svy = self._svz = 0.0
         self._fax = self._fay = self._faz = 0.0
         self._syaw = 0.0
+        self._wind_x = self._wind_y = 0.0
 
         # Controller memory.
         self._ix = self._iy = self._iz = 0.0
@@ -204,6 +207,26 @@ class Quadrotor:
         # at the setpoint velocity, so ramps are tracked without an integrator.
         k = self._cd / self._m
         self._fax, self._fay, self._faz = k * svx, k * svy, k * svz
+
+    def set_wind(self, wx: float, wy: float) -> None:
+        """Set the horizontal wind velocity (east, north) [m/s] the drag acts against.
+
+        The controller does not know the wind; it is a disturbance.
+
+        Raises
+        ------
+        ValueError
+            If either component is not finite.
+        """
+        x, y = float(wx), float(wy)
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError(f"wind (wx, wy) must be finite, got {(wx, wy)!r}")
+        self._wind_x, self._wind_y = x, y
+
+    @property
+    def wind(self) -> tuple[float, float]:
+        """Current horizontal wind velocity (east, north) [m/s]."""
+        return (self._wind_x, self._wind_y)
 
     def set_yaw_setpoint(self, yaw: float) -> None:
         """Set the yaw setpoint [rad] (finite; wrapped to (-pi, pi]).
@@ -393,10 +416,10 @@ class Quadrotor:
         tby = d * (-f0 + f1 + f2 - f3)
         tbz = kyaw * (-f0 + f1 - f2 + f3)
 
-        # World-frame force: thrust along body z plus linear drag.
+        # World-frame force: thrust along body z plus linear drag on the airspeed.
         cd = self._cd
-        fx = r02 * t_act - cd * vx
-        fy = r12 * t_act - cd * vy
+        fx = r02 * t_act - cd * (vx - self._wind_x)
+        fy = r12 * t_act - cd * (vy - self._wind_y)
         fz = r22 * t_act - cd * vz
         # World-frame torque: R * body torque.
         twx = r00 * tbx + r01 * tby + r02 * tbz

@@ -8,7 +8,11 @@ that follows the planning model of the paper (eqs. 2-3)::
 
 At every control tick the buffer picks ``u(k)`` from the newest received
 sequence, the setpoint ``x = (x, y)`` advances by ``v * u(k)`` and is handed,
-at the fixed altitude, to the quadrotor's position controller.  In failsafe
+at the fixed altitude, to the quadrotor's position controller (with the
+setpoint's ramp velocity as feed-forward only if ``velocity_feedforward``; by
+default the fixed controllers track the position reference alone, as the
+paper's vehicles do, Sec. II-A).  An optional :class:`~netuav_vehicle.wind.WindModel`
+sets the quadrotor's wind at every tick.  In failsafe
 the buffer yields ``u = (0, 0)`` so the setpoint holds (hold position).  With
 ``|u| <= 1``, ``v = 0.05`` and a 0.1 s period the setpoint moves at most
 0.05 m per tick per axis (0.5 m/s).
@@ -27,6 +31,7 @@ import numpy as np
 
 from netuav_vehicle.input_buffer import BufferOutput, InputBuffer
 from netuav_vehicle.quadrotor import Quadrotor
+from netuav_vehicle.wind import WindModel
 
 __all__ = ["TickReport", "Measurement", "VehicleCore"]
 
@@ -136,8 +141,12 @@ class VehicleCore:
         Required sequence length ``Nu`` (see :class:`InputBuffer`).
     velocity_feedforward : bool, optional
         Also pass the setpoint's ramp velocity ``v u / control_period`` to the
-        position controller so it tracks the moving setpoint without lag
-        (default True).
+        position controller so it tracks the moving setpoint without lag.
+        Default False: the paper's vehicles track a position reference with
+        fixed position/attitude controllers (Sec. II-A), so they lag a ramp.
+    wind : WindModel or None, optional
+        Wind disturbance; at every :meth:`control_tick` the quadrotor's wind
+        is set to ``wind.velocity(now_s)``.  None (default): still air.
     """
 
     def __init__(
@@ -148,7 +157,8 @@ class VehicleCore:
         v: float = 0.05,
         altitude: float = 1.0,
         expected_length: int | None = None,
-        velocity_feedforward: bool = True,
+        velocity_feedforward: bool = False,
+        wind: WindModel | None = None,
     ) -> None:
         if isinstance(uav_id, bool) or not isinstance(uav_id, (int, np.integer)) or uav_id < 0:
             raise ValueError(f"uav_id must be an integer >= 0, got {uav_id!r}")
@@ -166,6 +176,9 @@ class VehicleCore:
         self._buffer = InputBuffer(control_period=control_period, expected_length=expected_length)
         self._period = self._buffer.control_period
         self._ff = bool(velocity_feedforward)
+        if wind is not None and not isinstance(wind, WindModel):
+            raise ValueError(f"wind must be a WindModel or None, got {type(wind).__name__}")
+        self._wind = wind
 
         pos = quad.state().position
         self._sx = float(pos[0])
@@ -268,8 +281,8 @@ class VehicleCore:
         """Run one control tick at time ``now_s``.
 
         Selects ``u(k)`` from the buffer, advances the planar setpoint by
-        ``v * u(k)`` (held in failsafe) and sets the quadrotor's position
-        setpoint ``(x, y, altitude)``.
+        ``v * u(k)`` (held in failsafe), sets the quadrotor's position
+        setpoint ``(x, y, altitude)`` and, with a wind model, its wind.
 
         Parameters
         ----------
@@ -300,6 +313,8 @@ class VehicleCore:
         else:
             vx = vy = 0.0
         self._quad.set_position_setpoint(self._sx, self._sy, self._altitude, vx, vy, 0.0)
+        if self._wind is not None:
+            self._quad.set_wind(*self._wind.velocity(now_s))
         self._last_input = (u1, u2)
         self._last_index = out.index
         self._last_failsafe = out.failsafe

@@ -53,6 +53,7 @@ from .parameters import VehicleConfig, vehicle_config_from_parameters
 from .quadrotor import QuadrotorWorld
 from .sequence_check import REJECT_REASONS, check_sequence
 from .vehicle_core import Measurement, VehicleCore
+from .wind import WindModel
 
 __all__ = ["VehicleNode", "flat_parameters", "quaternion_from_rpy", "main"]
 
@@ -92,8 +93,9 @@ class VehicleNode:
         i = config.uav_id
         self.world = QuadrotorWorld(physics_hz=config.physics_hz)
         quad = self.world.add_vehicle(config.params, config.initial_position)
+        wind = WindModel(config.wind, [config.seed, i]) if config.wind.enabled else None
         self.core = VehicleCore(i, quad, config.control_period, config.planning_gain, config.altitude,
-                                config.expected_length)
+                                config.expected_length, config.velocity_feedforward, wind)
         self.substeps = max(1, int(round(config.physics_hz * config.control_period)))
         self.rejected: Counter[str] = Counter()
         self.stale = 0  # accepted by validation, discarded by the buffer (not newer)

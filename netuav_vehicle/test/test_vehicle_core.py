@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import pytest
 from netuav_vehicle.profiles import get_profile
 from netuav_vehicle.quadrotor import QuadrotorWorld
 from netuav_vehicle.vehicle_core import Measurement, TickReport, VehicleCore
+from netuav_vehicle.wind import WindConfig, WindModel
 
 T = 0.1
 STEPS_PER_TICK = 24  # 240 Hz physics, 10 Hz control
@@ -26,9 +28,10 @@ def world() -> Iterator[QuadrotorWorld]:
         yield w
 
 
-def _core(world: QuadrotorWorld, start: tuple[float, float, float] = (1.0, -2.0, 1.0)) -> VehicleCore:
+def _core(world: QuadrotorWorld, start: tuple[float, float, float] = (1.0, -2.0, 1.0),
+          **kwargs: Any) -> VehicleCore:
     quad = world.add_vehicle(get_profile("crazyflie_agile"), start)
-    return VehicleCore(uav_id=3, quad=quad, control_period=T, v=0.05, altitude=1.0)
+    return VehicleCore(uav_id=3, quad=quad, control_period=T, v=0.05, altitude=1.0, **kwargs)
 
 
 def test_no_sequence_fails_safe_and_holds(world: QuadrotorWorld) -> None:
@@ -85,8 +88,8 @@ def test_delayed_stamp_applies_the_matching_element(world: QuadrotorWorld) -> No
     assert rep.index == 9 and rep.input == pytest.approx((0.9, 0.0))
 
 
-def test_quad_follows_the_setpoint_ramp(world: QuadrotorWorld) -> None:
-    core = _core(world, (0.0, 0.0, 1.0))
+def test_quad_follows_the_setpoint_ramp_with_feedforward(world: QuadrotorWorld) -> None:
+    core = _core(world, (0.0, 0.0, 1.0), velocity_feedforward=True)
     u = np.tile((1.0, -0.5), (20, 1))  # 0.5 m/s east, 0.25 m/s south
     errors = []
     now = 0.0
@@ -139,3 +142,92 @@ def test_rejects_bad_sequences_and_arguments(world: QuadrotorWorld) -> None:
         VehicleCore(-1, quad)
     with pytest.raises(ValueError, match="expected_length"):
         VehicleCore(0, quad, expected_length=20).receive_sequence(0.0, np.zeros((5, 2)))
+
+
+def _tick_lags(core: VehicleCore, world: QuadrotorWorld, u: tuple[float, float], seconds: float) -> np.ndarray:
+    """Setpoint minus position (x) right after each control tick, zero-delay constant input."""
+    lags = []
+    for k in range(int(round(seconds / T))):
+        now = T * k
+        core.receive_sequence(now, np.tile(u, (20, 1)), seq=k)
+        rep = core.control_tick(now)
+        lags.append(rep.setpoint[0] - core.measure(now).position[0])
+        world.step(STEPS_PER_TICK)
+    return np.array(lags)
+
+
+@pytest.mark.parametrize(("feedforward", "ramp_lag"), [(False, (3.2 + 0.01 / 0.027) * 0.5 / 4.0), (True, 0.0)])
+def test_default_tracks_position_only_and_lags_the_ramp(feedforward: bool, ramp_lag: float) -> None:
+    """Steady lag behind the 0.5 m/s setpoint staircase, with and without velocity feed-forward.
+
+    Position loop (agile: kp 4, kd 3.2 on setpoint minus measured velocity, drag
+    feed-forward c/m on the setpoint velocity): at a steady ramp the commanded
+    acceleration equals the drag c v / m, so the lag is (kd + c/m) v / kp without
+    feed-forward (setpoint velocity 0) and 0 with it.  The setpoint is a 10 Hz
+    staircase sampled by the 60 Hz outer loop: right after a tick it is
+    v (T - T_outer) / 2 further ahead than on average.
+    """
+    with QuadrotorWorld(physics_hz=240) as world:
+        kwargs = {"velocity_feedforward": True} if feedforward else {}
+        core = _core(world, (0.0, 0.0, 1.0), **kwargs)
+        lags = _tick_lags(core, world, (1.0, 0.0), 12.0)
+    expected = ramp_lag + 0.5 * (T - 4.0 / 240.0) / 2.0
+    assert lags[-30:].mean() == pytest.approx(expected, abs=0.002)
+    assert np.ptp(lags[-30:]) < 0.002  # steady
+
+
+def _hover_in_wind(wind: WindModel | None, profile: str = "crazyflie_agile",
+                   seconds: float = 15.0) -> np.ndarray:
+    """Positions (x, y) after each tick of a vehicle holding (0, 0, 1) (no plan: failsafe hold)."""
+    with QuadrotorWorld(physics_hz=240) as world:
+        quad = world.add_vehicle(get_profile(profile), (0.0, 0.0, 1.0))
+        core = VehicleCore(1, quad, T, 0.05, 1.0, wind=wind)
+        xy = []
+        for k in range(int(round(seconds / T))):
+            core.control_tick(T * k)
+            world.step(STEPS_PER_TICK)
+            xy.append(core.measure(T * (k + 1)).position[:2])
+    return np.array(xy)
+
+
+@pytest.mark.parametrize("profile", ["crazyflie_agile", "crazyflie_sluggish"])
+def test_constant_wind_pushes_a_hovering_vehicle_to_a_steady_offset(profile: str) -> None:
+    """Drag on the airspeed c (w - v) against the P position loop: offset c w / (m kp) along w.
+
+    Agile: 0.01 / (0.027 * 4) = 0.0926 m per m/s; sluggish 0.02 / (0.0324 * 1) = 0.617.
+    """
+    w = (1.0, -0.5)
+    params = get_profile(profile)
+    xy = _hover_in_wind(WindModel(WindConfig(mean_xy=w), [0, 1]), profile)
+    gain = params.drag_coefficient / (params.mass * params.pos_xy.kp)
+    assert gain == pytest.approx({"crazyflie_agile": 0.0926, "crazyflie_sluggish": 0.617}[profile], rel=1e-3)
+    np.testing.assert_allclose(xy[-1], (gain * w[0], gain * w[1]), rtol=0.005)
+    assert np.abs(xy[-20:] - xy[-1]).max() < 0.002  # holds: no further drift
+    assert np.linalg.norm(xy[0]) < 0.5 * np.linalg.norm(xy[-1])  # got there by drifting
+
+
+def test_still_air_wind_model_changes_nothing() -> None:
+    """A zero-wind model gives bitwise the trajectory of a vehicle without one."""
+    with_model = _hover_in_wind(WindModel(WindConfig(), [0, 1]), seconds=3.0)
+    without = _hover_in_wind(None, seconds=3.0)
+    assert np.array_equal(with_model, without)
+
+
+def test_gusts_move_the_vehicle_reproducibly() -> None:
+    cfg = WindConfig(gust_std=0.5, gust_time_constant=1.0)
+    a, b = (_hover_in_wind(WindModel(cfg, [4, 1]), seconds=3.0) for _ in range(2))
+    c = _hover_in_wind(WindModel(cfg, [4, 2]), seconds=3.0)
+    assert np.array_equal(a, b)
+    assert not np.allclose(a, c, atol=1e-4)
+    assert np.abs(a).max() > 1e-3
+
+
+def test_wind_argument_is_checked(world: QuadrotorWorld) -> None:
+    quad = world.add_vehicle(get_profile("crazyflie_agile"), (0.0, 0.0, 1.0))
+    with pytest.raises(ValueError, match="wind"):
+        VehicleCore(0, quad, wind=WindConfig())  # type: ignore[arg-type]
+    for bad in ((math.nan, 0.0), (0.0, math.inf)):
+        with pytest.raises(ValueError, match="wind"):
+            quad.set_wind(*bad)
+    quad.set_wind(1.0, 2)
+    assert quad.wind == (1.0, 2.0)
