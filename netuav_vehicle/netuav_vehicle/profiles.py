@@ -177,9 +177,10 @@ def hover_rpm(params: QuadrotorParams) -> float:
 
 PROFILES: dict[str, QuadrotorParams] = {
     # Tight tuning, fast motors: a 1 m step in x settles (5 %) in about 1.9 s
-    # without overshoot.  No xy integrator: the drag feed-forward and the
-    # velocity feed-forward make ramps track without one, and an integrator
-    # only adds overshoot on steps.
+    # without overshoot.  No xy integrator: with the velocity feed-forward
+    # (and the drag feed-forward) ramps track without one; without it a ramp
+    # lags (kd + c/m) v / kp (step_response.ramp_lag), and an integrator only
+    # adds overshoot on steps.
     "crazyflie_agile": QuadrotorParams(
         name="crazyflie_agile",
         mass=0.027,
