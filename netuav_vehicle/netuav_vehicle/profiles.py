@@ -105,7 +105,8 @@ class QuadrotorParams:
     motor_time_constant : float
         Time constant of the first-order motor lag [s], > 0.
     drag_coefficient : float
-        Linear aerodynamic drag [N s/m]: ``F = -drag_coefficient * v``, >= 0.
+        Linear aerodynamic drag [N s/m] on the air-relative velocity:
+        ``F = -drag_coefficient * (v - wind)``, >= 0.
     pos_xy, pos_z : PIDGains
         Outer position loop gains (output: acceleration [m/s^2]).
     att_rp, att_yaw : PIDGains
@@ -176,9 +177,10 @@ def hover_rpm(params: QuadrotorParams) -> float:
 
 PROFILES: dict[str, QuadrotorParams] = {
     # Tight tuning, fast motors: a 1 m step in x settles (5 %) in about 1.9 s
-    # without overshoot.  No xy integrator: the drag feed-forward and the
-    # velocity feed-forward make ramps track without one, and an integrator
-    # only adds overshoot on steps.
+    # without overshoot.  No xy integrator: with the velocity feed-forward
+    # (and the drag feed-forward) ramps track without one; without it a ramp
+    # lags (kd + c/m) v / kp (step_response.ramp_lag), and an integrator only
+    # adds overshoot on steps.
     "crazyflie_agile": QuadrotorParams(
         name="crazyflie_agile",
         mass=0.027,
