@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Run the ROS 2 node graph of one scenario and record it:
 #   scripts/run_graph.sh [--config FILE] [--n-uav N] [--duration S] [--out DIR]
-#                        [--mode none|linear|batch|online]
+#                        [--mode none|linear|batch|online|oracle]  (checked by check_scenario)
 # Starts the recorder, the delay relay, one vehicle per UAV and the ground
 # station, each with `ros2 run` (or the project's stand-in), waits for the
 # duration, stops them in order (recorder last) and prints where the bag is.
@@ -32,8 +32,6 @@ config="$(cd "$(dirname "$config")" && pwd)/$(basename "$config")"
 if [ -n "$n_uav" ] && ! [[ "$n_uav" =~ ^[1-9][0-9]*$ ]]; then
   netuav_error "--n-uav must be an integer >= 1, got '$n_uav'"; exit 2
 fi
-case "$mode" in ""|none|linear|batch|online) ;; *)
-  netuav_error "--mode must be one of none, linear, batch, online; got '$mode'"; exit 2 ;; esac
 
 netuav_prepare
 netuav_claim_domain

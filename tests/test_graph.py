@@ -121,3 +121,27 @@ def test_sigint_mid_run_leaves_valid_bag_and_no_processes(tmp_path, ros_domain):
             if str(out) in cmdline:
                 survivors.append(cmdline)
     assert not survivors, survivors
+
+
+def test_online_ground_station_learns_during_the_run(recorded_graph_run):
+    """step.yaml runs the online LS-SVR: it learns pair by pair, not only at episode ends (every 20 s)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    bag = recorded_graph_run.out / "bag" / "bag_0.mcap"
+    rows = []
+    with open(bag, "rb") as handle:
+        reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+        for _schema, _channel, _message, msg in reader.iter_decoded_messages(topics=["/ground/diagnostics"]):
+            update = msg.learner_last_update.sec + msg.learner_last_update.nanosec * 1e-9
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            rows.append((stamp, update, msg.learner_samples, msg.compensation_mode))
+    assert rows and {mode for *_, mode in rows} == {"online"}
+    learning = [(stamp, update, samples) for stamp, update, samples, _ in rows if samples > 0]
+    assert len(learning) > 50, f"the learner held samples in only {len(learning)} of {len(rows)} steps"
+    # Once learning, every step's latest update is at most a second old, and
+    # the sample count grows within the first episode (before 20 s of steps).
+    ages = [stamp - update for stamp, update, _ in learning]
+    assert max(ages) <= 1.0, max(ages)
+    first_episode = [samples for stamp, _, samples in learning if stamp - rows[0][0] < 18.0]
+    assert len(set(first_episode)) > 10, first_episode[:20]

@@ -29,7 +29,7 @@ def _recorded_observations(mcap_path):
 
 def test_replayed_observations_feed_a_ground_station_on_the_bag_clock(recorded_graph_run, tmp_path, ros_domain,
                                                                       processes, rclpy_context):
-    """The recorded run used linear compensation; the replay runs a ground station with none."""
+    """The recorded run used the online LS-SVR; the replay runs a ground station with none."""
     assert recorded_graph_run.returncode == 0, recorded_graph_run.stderr[-2000:]
     out = recorded_graph_run.out
     observations, first_log, last_log = _recorded_observations(out / "bag" / "bag_0.mcap")

@@ -1,24 +1,44 @@
-"""scripts/reproduce.sh --quick: every summary key, the plots and the report."""
+"""scripts/reproduce.sh --quick: every summary key, the plots and the report; the committed report is the code's."""
 
 from __future__ import annotations
 
 import json
 import math
 import subprocess
+import sys
 
 from support.processes import REPO
 
 REPRODUCE = REPO / "scripts" / "reproduce.sh"
+MODES = ("none", "linear", "batch", "online", "oracle")
 REQUIRED = (
-    [f"fig1.settling_time_s.{d}" for d in ("0.0", "0.5", "1.0", "1.5")]
-    + [f"fig1.overshoot_m.{d}" for d in ("0.0", "0.5", "1.0", "1.5")]
-    + [f"fig2.tracking_error_m.{m}" for m in ("none", "linear", "batch", "online")]
-    + [f"fig2.input_chattering.{m}" for m in ("none", "linear", "batch", "online")]
-    + ["fig3.test_tracking_error_m.online", "fig3.test_tracking_error_m.batch",
-       "fig3.final_train_samples.online", "fig3.final_train_samples.batch",
-       "fig4.recovery_iterations", "fig4.test_tracking_error_m.delay_1.5", "fig4.test_tracking_error_m.delay_2.5"]
+    [f"fig1.settling_time_s.{d}" for d in ("0.0", "1.0")]
+    + [f"fig1.overshoot_m.{d}" for d in ("0.0", "1.0")]
+    + [f"fig2.tracking_error_m.{m}" for m in MODES]
+    + [f"fig2.input_chattering.{m}" for m in MODES]
+    + ["fig3.test_tracking_error_m.online", "fig3.test_tracking_error_m.batch", "fig3.test_tracking_error_m.oracle",
+       "fig3.final_train_samples.online", "fig3.final_train_samples.batch", "fig3.pruned_fraction.online",
+       "fig3.iterations_at_budget.online", "fig3.fill_iteration.online",
+       "fig4.back_under_0p4_m.iteration", "fig4.recovery_iterations",
+       "fig4.test_tracking_error_m.online.delay_1.5", "fig4.test_tracking_error_m.online.delay_2.5",
+       "observation_age_s.downlink.mean", "downlink_delay_s.mean", "ages.fifo.observation_age_mean_s",
+       "profiles.crazyflie_agile.settling_time_s", "profiles.crazyflie_sluggish.ramp_lag_m"]
 )
-PLOTS = ("fig1_uplink.png", "fig2_compensation.png", "fig2_bars.png", "fig3_batch_online.png", "fig4_adaptation.png")
+WITH_INTERVAL = (
+    [f"fig2.gap_closed.{m}" for m in ("linear", "batch", "online", "online_extended")]
+    + ["fig3.gap_closed.online", "fig3.gap_closed.batch", "fig2.chattering_paired_minus_linear.online",
+       "fig4.paired_online_minus_linear_m.iter_01", "fig4.paired_online_minus_linear_m.iter_06"]
+    + [f"map.gap_closed.{m}.{p}.1" for m in ("online", "batch") for p in ("crazyflie_agile", "crazyflie_sluggish")]
+    + ["map_ff.gap_closed.online.crazyflie_agile.1"]
+)
+PLOTS = ("fig1_uplink.png", "fig2_compensation.png", "fig2_bars.png", "fig3_batch_online.png", "fig4_adaptation.png",
+         "map_gap_closed.png")
+
+
+def _current_digest() -> str:
+    out = subprocess.run([sys.executable, "-m", "netuav_sim.source_digest"], capture_output=True, text=True,
+                         timeout=120, check=True)
+    return out.stdout.strip().splitlines()[-1]
 
 
 def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
@@ -30,27 +50,45 @@ def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     assert "] 1/" in proc.stderr and "fig2 online seed" in proc.stderr, proc.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
     for key in REQUIRED:
-        assert key in summary, key
         stat = summary[key]
         assert set(stat) >= {"mean", "std", "n"}, (key, stat)
         assert all(isinstance(stat[f], (int, float)) and math.isfinite(stat[f]) for f in ("mean", "std", "n")), \
             (key, stat)
-        assert stat["n"] == 2, (key, stat)  # --quick runs two seeds
-    for stat in summary.values():
-        assert math.isfinite(stat["mean"]) and math.isfinite(stat["std"])
-    # Quick budget is 120 per UAV: the online learner holds at most that many.
-    assert summary["fig3.final_train_samples.online"]["mean"] <= 120
-    assert summary["fig3.final_train_samples.batch"]["mean"] > summary["fig3.final_train_samples.online"]["mean"]
+    for key in WITH_INTERVAL:
+        stat = summary[key]
+        assert len(stat["ci95"]) == 2, (key, stat)
+        if stat["mean"] is not None:  # None: every seed's linear-to-oracle gap was under 1 mm
+            assert stat["ci95"][0] <= stat["mean"] <= stat["ci95"][1], (key, stat)
+    assert summary["fig2.gap_closed.linear"]["mean"] in (0.0, None)  # linear closes nothing, by definition
+    assert summary["fig3.test_tracking_error_m.online"]["n"] == 2
+    # Quick budget is 60 per UAV: the online learner holds that many, prunes the rest, and stays at the
+    # budget at least as long as it took to fill it.
+    assert summary["fig3.final_train_samples.online"]["mean"] == 60
+    assert summary["fig3.final_train_samples.batch"]["mean"] > 60
+    assert 0 < summary["fig3.pruned_fraction.online"]["mean"] < 1
+    assert summary["fig3.iterations_at_budget.online"]["mean"] >= summary["fig3.fill_iteration.online"]["mean"]
+    # Delay as seen: keep-newest uses younger observations than the per-packet delay; FIFO does not reorder.
+    assert summary["observation_age_s.downlink.mean"]["mean"] < summary["downlink_delay_s.mean"]["mean"]
+    assert summary["ages.fifo.observation_age_mean_s"]["mean"] > summary["observation_age_s.downlink.mean"]["mean"]
+    assert summary["source_digest"] == _current_digest()
     for name in PLOTS:
         path = out / name
         assert path.is_file() and path.stat().st_size > 10_000, name
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     report = (out / "report.md").read_text()
-    for needle in ("Comparison with the paper", "Fig. 1", "Fig. 2", "Fig. 3", "Fig. 4", "+-", "seeds [1, 2]",
-                   *PLOTS):
+    for needle in ("The paper's claims", "What bounds the gain", "Fig. 1", "Fig. 2", "Fig. 3", "Fig. 4",
+                   "gap closed", "95 %", "seeds [1, 2]", "reproduced", *PLOTS):
         assert needle in report, needle
     run = json.loads((out / "run.json").read_text())
     assert run["seeds"] == [1, 2] and run["mode"] == "quick"
+
+
+def test_committed_report_is_the_codes():
+    """docs/reproduce was generated by today's sources: regenerate it (scripts/reproduce.sh --out docs/reproduce)."""
+    committed = json.loads((REPO / "docs" / "reproduce" / "summary.json").read_text())
+    assert committed.get("source_digest") == _current_digest(), (
+        "docs/reproduce/summary.json is stale: code it depends on changed; rerun scripts/reproduce.sh --out "
+        "docs/reproduce")
 
 
 def test_reproduce_rejects_bad_arguments(tmp_path):

@@ -1,11 +1,20 @@
 """ROS 2 node ``ground_station``: a thin rclpy adapter around GroundStationCore.
 
-Subscribes to every UAV's delayed state (``/ground/uav<i>/state``), runs the
-joint MPC at f_l on the ROS clock once all UAVs were observed, and publishes
+Subscribes to every UAV's delayed state (``/ground/uav<i>/state``; in the
+``oracle`` mode also to its undelayed ``/uav<i>/ground_truth``, the bound no
+compensation can beat), runs the joint MPC at f_l on the ROS clock once all
+UAVs were observed, and publishes
 one ControlSequence per UAV (``/ground/uav<i>/control``), GroundDiagnostics
 (``/ground/diagnostics``) and, in frame ``world``, each UAV's estimated path
 (``/ground/uav<i>/estimated_path``) and the reference (``/ground/reference_path``)
 as nav_msgs/Path. Parameters: see :mod:`netuav_ground.parameters`.
+
+Learning: in ``online`` mode (with ``learner.train_every_step``, the
+default) every training pair matched since the last step is learned right
+after that step's plans are published, so learning never delays a plan;
+``GroundDiagnostics.learner_last_update`` is the time of the latest update.
+Batch (and per-episode online) learning runs once per
+``learner.episode_length`` in a worker thread.
 
 Input validation: every received UavState is checked with
 :func:`~netuav_ground.ground_core.check_observation` (uav_id of the topic,
@@ -95,6 +104,12 @@ class GroundStationNode(Node):
             self.create_subscription(UavState, f"/ground/uav{q + 1}/state",
                                      lambda msg, q=q: self._on_state(q, msg), INPUT_QOS)
         self._seq = [0] * n
+        self._oracle = self.config.compensation == "oracle"
+        self._truth = np.full((n, 2), np.nan)  # oracle: newest ground truth per UAV
+        if self._oracle:
+            for q in range(n):
+                self.create_subscription(UavState, f"/uav{q + 1}/ground_truth",
+                                         lambda msg, q=q: self._on_truth(q, msg), INPUT_QOS)
         self._learner_update_stamp = Time()
         self._logged_counts: dict[str, int] = {}
         self._warned_at: dict[str, float] = {}
@@ -160,8 +175,9 @@ class GroundStationNode(Node):
                 max_future_s=MAX_FUTURE_S, max_age_s=MAX_AGE_S)
             if problem is not None:
                 return self._reject(*problem)
+            extra = np.array((v.x, v.y, *msg.applied_input))
             with self._lock:
-                outcome = self.core.offer_observation(q, stamp, np.array((p.x, p.y)))
+                outcome = self.core.offer_observation(q, stamp, np.array((p.x, p.y)), extra)
             if outcome == "duplicate":
                 self._reject("duplicate", f"UAV {q + 1}: stamp {stamp:.3f} (seq {msg.seq}) was received already")
             elif outcome == "reordered":
@@ -170,6 +186,12 @@ class GroundStationNode(Node):
                 self._reject("malformed", f"UAV {q + 1}: the core refused the observation")
         except Exception as exc:  # noqa: BLE001 - one bad message must not stop the station
             self._reject("error", f"UAV {q + 1}: {type(exc).__name__}: {exc}")
+
+    def _on_truth(self, q: int, msg: UavState) -> None:
+        xy = np.array((msg.position.x, msg.position.y), dtype=float)
+        if np.all(np.isfinite(xy)):  # a NaN must not reach the MPC through the oracle either
+            with self._lock:
+                self._truth[q] = xy
 
     def reject_counts(self) -> dict[str, int]:
         """Dropped state messages per reason, plus ``reordered`` (used for learning only)."""
@@ -219,8 +241,10 @@ class GroundStationNode(Node):
     def _on_tick(self) -> None:
         now = self._now()
         with self._lock:
+            if self._oracle and not np.all(np.isfinite(self._truth)):
+                return  # the oracle waits for every UAV's ground truth
             try:
-                step = self.core.step(now)
+                step = self.core.step(now, self._truth if self._oracle else None)
             except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
                 # Skip this step (the vehicles' buffers bridge it) rather than stop the station.
                 self.get_logger().error(f"control step failed, skipped: {exc}", throttle_duration_sec=5.0)
@@ -245,6 +269,9 @@ class GroundStationNode(Node):
             self._seq[q] += 1
         self._publish_diagnostics(stamp, step)
         self._publish_paths(stamp, step)
+        with self._lock:  # after the plans are out: learning never delays them
+            if self.core.train_pending():
+                self._learner_update_stamp = stamp
 
     def _publish_diagnostics(self, stamp: Time, step) -> None:
         msg = GroundDiagnostics()

@@ -56,6 +56,8 @@ from typing import Any
 import numpy as np
 
 from netuav_netem.relay_config import relay_config_from_parameters
+from netuav_vehicle.profiles import get_profile
+from netuav_vehicle.step_response import ramp_lag, step_response
 
 from .scenario import Scenario
 from .simulator import EpisodeResult, Simulator
@@ -81,7 +83,7 @@ __all__ = [
     "run_task",
 ]
 
-EXPERIMENTS = ("fig1", "fig2", "fig3", "fig4", "map", "ages")
+EXPERIMENTS = ("profiles", "fig1", "fig2", "fig3", "fig4", "map", "ages")
 FIG2_MODES = ("none", "linear", "batch", "online", "oracle")
 #: Beyond the paper: the online learner with other features (learner.features, learner.standardize).
 FIG2_FEATURE_VARIANTS = {"online_standardized": ("paper", True), "online_extended": ("extended", False),
@@ -224,7 +226,7 @@ class Task:
                                                                   2.0 if learning else 1.0)
         if self.experiment == "map":
             return c.map_duration_s * (2 * c.map_train_episodes + 4) * 1.5
-        if self.experiment == "ages":
+        if self.experiment in ("ages", "profiles"):
             return c.fig2_duration_s
         return c.fig4_duration_s * 2 * (c.fig4_iterations_before + c.fig4_iterations_after + 2) * 1.5
 
@@ -543,6 +545,13 @@ def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
             "gap_closed": {m: gap_closed(errors["linear"], errors[m], errors["oracle"]) for m in LEARNING_MODES}}
 
 
+def run_profile(seed: int, profile: str, config: ExperimentConfig) -> dict[str, Any]:
+    """The vehicle profile alone: a 1 m position step, and the lag behind a 0.5 m/s ramp (no seed: no noise)."""
+    params = get_profile(profile)
+    return {**step_response(params), "ramp_lag_m": ramp_lag(params, 0.5, False),
+            "ramp_lag_ff_m": ramp_lag(params, 0.5, True)}
+
+
 def run_ages(seed: int, order: str, config: ExperimentConfig) -> dict[str, Any]:
     """Fig. 2's test episode under linear compensation on an independent or a FIFO link: delay as seen."""
     cfg = replace(config, link_order=order)
@@ -558,6 +567,7 @@ def map_cells(config: ExperimentConfig) -> list[str]:
 def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENTS) -> list[Task]:
     """Every (experiment, seed, variant) of ``config``, longest first."""
     variants: dict[str, list[str]] = {
+        "profiles": list(PROFILES),
         "fig1": [f"{d:g}" for d in config.fig1_delays],
         "fig2": [*FIG2_MODES, *FIG2_FEATURE_VARIANTS],
         "fig3": list(FIG3_MODES),
@@ -566,13 +576,13 @@ def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENT
         "ages": list(LINK_ORDERS),
     }
     tasks = [Task(e, seed, v, config) for seed in config.seeds for e in EXPERIMENTS if e in experiments
-             for v in variants[e]]
+             for v in variants[e] if e != "profiles" or seed == config.seeds[0]]  # profiles: deterministic
     return sorted(tasks, key=lambda t: -t.cost())
 
 
 _RUNNERS: dict[str, Callable[[int, str, ExperimentConfig], dict[str, Any]]] = {
     "fig1": lambda seed, variant, config: run_fig1(seed, float(variant), config),
-    "fig2": run_fig2, "fig3": run_fig3, "fig4": run_fig4, "map": run_map_cell, "ages": run_ages}
+    "profiles": run_profile, "fig2": run_fig2, "fig3": run_fig3, "fig4": run_fig4, "map": run_map_cell, "ages": run_ages}
 
 
 def run_task(task: Task) -> dict[str, Any]:
@@ -705,6 +715,10 @@ def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> di
     Iterations are numbered from 1. Experiments without results are left out.
     """
     out: dict[str, Any] = {}
+    for profile in PROFILES:
+        for r in _by(results, "profiles", profile):
+            for key in ("rise_time_s", "overshoot_m", "settling_time_s", "ramp_lag_m", "ramp_lag_ff_m"):
+                out[f"profiles.{profile}.{key}"] = mean_std([r[key]])
     for d in config.fig1_delays:
         rows = _by(results, "fig1", f"{d:g}")
         if rows:

@@ -15,12 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from .experiments import FIG2_MODES, FIG3_MODES
+from .experiments import FIG2_FEATURE_VARIANTS, FIG2_MODES, FIG3_MODES, PROFILES
 
-__all__ = ["write_report", "fmt", "comparison", "analysis"]
+__all__ = ["write_report", "fmt", "fmt_ci", "comparison", "analysis"]
 
 Summary = Mapping[str, Mapping[str, float]]
-_COLORS = {"none": "tab:gray", "linear": "tab:red", "batch": "tab:blue", "online": "tab:green"}
+_COLORS = {"none": "tab:gray", "linear": "tab:red", "batch": "tab:blue", "online": "tab:green", "oracle": "k",
+           "online_2.5": "tab:purple"}
 
 
 def fmt(stat: Mapping[str, float] | None, digits: int = 4) -> str:
@@ -95,7 +96,7 @@ def _plot_fig2(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     seed = rows[0]["seed"]
     fig, axes = plt.subplots(2, 3, figsize=(15, 7.5))
     first = {r["variant"]: r for r in rows if r["seed"] == seed}
-    for col, mode in enumerate(("linear", "batch", "online")):
+    for col, mode in enumerate(("linear", "online", "oracle")):
         if mode not in first:
             continue
         s = first[mode]["series"]
@@ -141,11 +142,10 @@ def _plot_fig3(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
         samples = np.array([[max(s) for s in r["train_samples"]] for r in mrows], dtype=float)
         it = np.arange(1, err.shape[1] + 1)
         _band(axes[0], it, err, _COLORS[mode], mode)
-        _band(axes[1], it, samples, _COLORS[mode], mode)
+        if mode in ("batch", "online"):
+            _band(axes[1], it, samples, _COLORS[mode], mode)
         s = mrows[0]["series"]
-        pos = np.asarray(s["positions"])
         axes[2].plot(s["times"], np.asarray(s["error"]), color=_COLORS[mode], label=f"{mode}, seed {mrows[0]['seed']}")
-        del pos
     axes[0].set(xlabel="iteration", ylabel="training error (m)", title="(a) training error per iteration")
     axes[1].set(xlabel="iteration (after training)", ylabel="samples per UAV", title="(b) training samples")
     axes[2].set(xlabel="t (s)", ylabel="fleet-mean distance (m)", title="(c) test episode")
@@ -159,18 +159,20 @@ def _plot_fig3(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
 
 
 def _plot_fig4(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str | None:
-    rows = _rows(results, "fig4")
+    rows = _rows(results, "fig4", "online")
     if not rows:
         return None
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
-    err = np.array([r["train_error_m"] for r in rows])
-    it = np.arange(1, err.shape[1] + 1)
-    _band(axes[0], it, err, _COLORS["online"], "online, training error")
+    for variant, label in (("online", "online (switch)"), ("linear", "linear, same episodes"),
+                           ("online_2.5", "online, trained at 2.5 s only")):
+        vrows = _rows(results, "fig4", variant)
+        if vrows:
+            err = np.array([r["train_error_m"] for r in vrows])
+            _band(axes[0], np.arange(1, err.shape[1] + 1), err, _COLORS[variant], label)
     switch = rows[0]["switch_index"]
     axes[0].axvline(switch + 0.5, color="k", ls=":", label="downlink switch 1.5 -> 2.5 s")
-    axes[0].axhline(float(np.mean([r["pre_switch_level_m"] for r in rows])), color="tab:orange", ls="--",
-                    label="pre-switch level (seed mean)")
-    axes[0].set(xlabel="iteration", ylabel="training error (m)", title="(a) adaptation")
+    axes[0].axhline(0.4, color="tab:orange", ls="--", label="paper's 0.4 m")
+    axes[0].set(xlabel="iteration", ylabel="training error (m)", title="(a) adaptation, mean +- std over seeds")
     axes[0].legend(fontsize=7)
     delays = [k.split("delay_")[1] for k in rows[0] if k.startswith("series.delay_")]
     for ax, d, letter in zip(axes[1:], delays, "bc"):
@@ -183,134 +185,213 @@ def _plot_fig4(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     return name
 
 
-def _disjoint_below(a: Mapping[str, float] | None, b: Mapping[str, float] | None) -> bool:
-    """True if mean+std of ``a`` is below mean-std of ``b``."""
-    if a is None or b is None:
-        return False
-    return a["mean"] + a["std"] < b["mean"] - b["std"]
+def fmt_ci(stat: Mapping[str, Any] | None, digits: int = 3) -> str:
+    """``mean [low, high]`` of an entry with a 95 % interval (``n/a`` if missing or undefined)."""
+    if stat is None or stat.get("mean") is None or not np.isfinite(stat["mean"]):
+        return "n/a"
+    low, high = stat.get("ci95", [stat["mean"], stat["mean"]])
+    return f"{stat['mean']:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def _below_zero(stat: Mapping[str, Any] | None) -> bool:
+    """The 95 % interval lies entirely below zero."""
+    return bool(stat and stat.get("ci95") and stat["ci95"][1] is not None and stat["ci95"][1] < 0)
+
+
+def _verdict(ok: bool) -> str:
+    return "**reproduced**" if ok else "**not reproduced**"
+
+
+def _mean(summary: Summary, key: str) -> float | None:
+    stat = summary.get(key)
+    return None if stat is None or stat.get("mean") is None else float(stat["mean"])
 
 
 def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
-    """The paper's claims next to this run's numbers, one markdown bullet each."""
+    """The paper's claims next to this run's numbers: criterion, numbers, interval, verdict."""
     s = summary
     lines: list[str] = []
-    d = [str(float(x)) for x in config.get("fig1_delays", [])]
-    st = [s.get(f"fig1.settling_time_s.{k}") for k in d]
-    ov = [s.get(f"fig1.overshoot_m.{k}") for k in d]
-    if all(x is not None for x in st + ov) and st:
-        st_m = [x["mean"] for x in st if x is not None]
-        ov_m = [x["mean"] for x in ov if x is not None]
-        mono_s = all(b >= a for a, b in zip(st_m, st_m[1:]))
-        mono_o = all(b >= a for a, b in zip(ov_m, ov_m[1:]))
+    delays = [str(float(x)) for x in config.get("fig1_delays", [])]
+    st = [_mean(s, f"fig1.settling_time_s.{d}") for d in delays]
+    ov = [_mean(s, f"fig1.overshoot_m.{d}") for d in delays]
+    un = [_mean(s, f"fig1.unsettled.{d}") for d in delays]
+    if st and None not in st + ov + un:
+        mono_s = all(b >= a for a, b in zip(st, st[1:]))  # type: ignore[operator]
+        mono_o = all(b >= a for a, b in zip(ov, ov[1:]))  # type: ignore[operator]
+        censored = any(u and u > 0 for u in un)
         lines.append(
-            f"- **Fig. 1 (settling time and overshoot grow with the uplink delay).** Settling time "
-            f"{' -> '.join(f'{v:.2f}' for v in st_m)} s and overshoot {' -> '.join(f'{v:.3f}' for v in ov_m)} m "
-            f"for means {', '.join(d)} s: settling time {'grows monotonically' if mono_s else 'is NOT monotone'}, "
-            f"overshoot {'grows monotonically' if mono_o else 'is NOT monotone'} -> "
-            f"{'reproduced' if mono_s and mono_o else 'only partly reproduced'}.")
-    lin, bat, onl = (s.get(f"fig2.tracking_error_m.{m}") for m in ("linear", "batch", "online"))
-    if lin and bat and onl:
-        ok_b, ok_o = _disjoint_below(bat, lin), _disjoint_below(onl, lin)
-        gain_b = 100 * (1 - bat["mean"] / lin["mean"])
-        gain_o = 100 * (1 - onl["mean"] / lin["mean"])
-        lines.append(
-            f"- **Fig. 2 (learning beats linear compensation).** Test tracking error linear {fmt(lin)} m, "
-            f"batch {fmt(bat)} m ({gain_b:+.1f} % better), online {fmt(onl)} m ({gain_o:+.1f} % better). "
-            f"Non-overlapping mean +- std: batch {'yes' if ok_b else 'no'}, online {'yes' if ok_o else 'no'} -> "
-            f"{'reproduced' if ok_b and ok_o else 'NOT reproduced at this criterion'}.")
-        cl, cb, co = (s.get(f"fig2.input_chattering.{m}") for m in ("linear", "batch", "online"))
-        if cl and cb and co:
-            smoother = cb["mean"] < cl["mean"] and co["mean"] < cl["mean"]
+            f"- **Fig. 1: settling time and overshoot grow with the uplink delay.** Criterion: the seed means "
+            f"grow with the delay mean. Settling {' / '.join(f'{v:.2f}' for v in st)} s (unsettled fraction "
+            f"{' / '.join(f'{v:.1f}' for v in un)}), overshoot {' / '.join(f'{v:.3f}' for v in ov)} m for uplink "
+            f"means {' / '.join(delays)} s. Overshoot {'grows' if mono_o else 'does not grow monotonically'}; "
+            f"settling time {'grows' if mono_s else 'does not grow monotonically'}"
+            f"{' (censored at the episode length where the fleet never settles)' if censored else ''} -> "
+            f"{_verdict(mono_s and mono_o and not censored)}"
+            f"{' for the overshoot only' if mono_o and not (mono_s and not censored) else ''}.")
+    lin = s.get("fig2.tracking_error_m.linear")
+    for mode in ("batch", "online"):
+        paired, gap = s.get(f"fig2.tracking_paired_minus_linear_m.{mode}"), s.get(f"fig2.gap_closed.{mode}")
+        if lin and paired and gap:
             lines.append(
-                f"- **Fig. 2 (learning gives smoother inputs).** Mean |delta u|: linear {fmt(cl, 5)}, "
-                f"batch {fmt(cb, 5)}, online {fmt(co, 5)} -> "
-                f"{'reproduced (lower for both learners)' if smoother else 'NOT reproduced'}.")
-    tb, to = s.get("fig3.test_tracking_error_m.batch"), s.get("fig3.test_tracking_error_m.online")
-    nb, no = s.get("fig3.final_train_samples.batch"), s.get("fig3.final_train_samples.online")
-    if tb and to and nb and no:
-        rel = 100 * (to["mean"] / tb["mean"] - 1)
-        budget = int(config.get("budget", 0))
-        ok = abs(rel) <= 5 and no["mean"] <= budget
+                f"- **Fig. 2: {mode} learning beats linear compensation** (waypoints, downlink N(2.5, 0.2)). "
+                f"Criterion: the 95 % interval of the per-seed difference {mode} - linear on the same test episode "
+                f"lies below 0. Difference {fmt_ci(paired, 4)} m (linear {fmt(lin, 3)} m); gap closed "
+                f"{fmt_ci(gap, 2)} of the linear-to-oracle gap of {fmt_ci(s.get('fig2.linear_minus_oracle_m'), 4)} m "
+                f"-> {_verdict(_below_zero(paired))}.")
+    for mode in ("batch", "online"):
+        ch = s.get(f"fig2.chattering_paired_minus_linear.{mode}")
+        if ch:
+            lines.append(
+                f"- **Fig. 2: {mode} learning gives smoother inputs than linear.** Criterion: the 95 % interval of "
+                f"the per-seed difference in mean |delta u| lies below 0. Difference {fmt_ci(ch, 5)} (linear "
+                f"{fmt(s.get('fig2.input_chattering.linear'), 5)}) -> {_verdict(_below_zero(ch))}.")
+    pair, ton, tba = (s.get("fig3.test_paired_online_minus_batch_m"), s.get("fig3.test_tracking_error_m.online"),
+                      s.get("fig3.test_tracking_error_m.batch"))
+    if pair and ton and tba:
+        tol = 0.05 * float(tba["mean"])
+        low, high = pair["ci95"]
+        ok = -tol <= low and high <= tol
         lines.append(
-            f"- **Fig. 3 (online as accurate as batch with far fewer samples; paper 0.3982 vs 0.3975 m).** "
-            f"Test error online {fmt(to)} m vs batch {fmt(tb)} m ({rel:+.1f} %), with "
-            f"{no['mean']:.0f} (budget {budget}) vs {nb['mean']:.0f} samples per UAV -> "
-            f"{'reproduced' if ok else 'NOT reproduced'} (criterion: within 5 % and at most the budget).")
-    rec = s.get("fig4.recovery_iterations")
-    if rec:
-        t1, t2 = s.get("fig4.test_tracking_error_m.delay_1.5"), s.get("fig4.test_tracking_error_m.delay_2.5")
-        l1, l2 = s.get("fig4.linear_tracking_error_m.delay_1.5"), s.get("fig4.linear_tracking_error_m.delay_2.5")
-        frac = s.get("fig4.recovered")
+            f"- **Fig. 3: online as accurate as batch with far fewer samples** (paper 0.3982 vs 0.3975 m). "
+            f"Criterion: the 95 % interval of the per-seed difference online - batch lies within +-5 % of batch's "
+            f"error (+-{tol:.4f} m). Online {fmt(ton)} m with {fmt(s.get('fig3.final_train_samples.online'), 0)} "
+            f"samples per UAV, batch {fmt(tba)} m with {fmt(s.get('fig3.final_train_samples.batch'), 0)}; difference "
+            f"{fmt_ci(pair, 4)} m; the online learner pruned {fmt(s.get('fig3.pruned_fraction.online'), 3)} of the "
+            f"pairs it saw and was at its budget for {fmt(s.get('fig3.iterations_at_budget.online'), 1)} iterations "
+            f"after filling it in {fmt(s.get('fig3.fill_iteration.online'), 1)} -> {_verdict(ok)}. Gap closed: "
+            f"online {fmt_ci(s.get('fig3.gap_closed.online'), 2)}, batch {fmt_ci(s.get('fig3.gap_closed.batch'), 2)}.")
+    back, frac = s.get("fig4.back_under_0p4_m.iteration"), s.get("fig4.back_under_0p4_m.fraction")
+    if back and frac:
+        after = int(config.get("fig4_iterations_after", 0))
+        ok = frac["mean"] == 1.0 and back["mean"] <= 3
         lines.append(
-            f"- **Fig. 4 (back to the pre-switch training error within 3 iterations).** Recovery "
-            f"{fmt(rec, 2)} iterations (recovered in {100 * (frac['mean'] if frac else 0):.0f} % of seeds) -> "
-            f"{'reproduced' if rec['mean'] <= 3 else 'NOT reproduced'}. Test error after training: "
-            f"{fmt(t1)} m at 1.5 s (linear {fmt(l1)} m), {fmt(t2)} m at 2.5 s (linear {fmt(l2)} m).")
+            "- **Fig. 4: after the switch from N(1.5, 0.2) to N(2.5, 0.2), the training error is back under 0.4 m "
+            "within 3 iterations and stays there** (the paper's criterion). First post-switch iteration from which "
+            f"it stays under 0.4 m: {fmt(back, 2)} (censored at {after} when never), reached in "
+            f"{100 * frac['mean']:.0f} % of seeds -> {_verdict(ok)}.")
     return lines
 
 
 def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
-    """Why the findings that do not reproduce do not, with the evidence in this run's numbers."""
+    """What bounds the learning gain, from this run's numbers."""
     s = summary
     lines: list[str] = []
-    rec = s.get("fig4.recovery_iterations")
-    l1, l2 = s.get("fig4.linear_tracking_error_m.delay_1.5"), s.get("fig4.linear_tracking_error_m.delay_2.5")
-    level = s.get("fig4.pre_switch_level_m")
-    alt, steady = s.get("fig4.recovery_iterations_vs_fig3_level"), s.get("fig4.fig3_steady_level_m")
-    t2, f3 = s.get("fig4.test_tracking_error_m.delay_2.5"), s.get("fig3.test_tracking_error_m.online")
-    if rec and l1 and l2 and level:
+    lin, orc = s.get("fig2.tracking_error_m.linear"), s.get("fig2.tracking_error_m.oracle")
+    gap = s.get("fig2.linear_minus_oracle_m")
+    if lin and orc and gap:
+        share = 100 * gap["mean"] / lin["mean"] if lin["mean"] else float("nan")
         lines.append(
-            "- **Fig. 4 recovery.** The pre-switch level is set at a 1.5 s downlink delay "
-            f"({fmt(level)} m). After the switch the delay itself raises the error floor: on the same test "
-            f"episode the linear compensation goes from {fmt(l1)} m at 1.5 s to {fmt(l2)} m at 2.5 s "
-            f"(+{l2['mean'] - l1['mean']:.3f} m), with no learner involved. A learner cannot be expected to bring "
-            "the 2.5 s error under the 1.5 s level, so the recovery count as defined by the issue is censored "
-            f"({fmt(rec, 2)}), which is a property of the criterion, not of the learner. Measured against the "
-            "steady training error of an online learner trained only at 2.5 s (Fig. 3, same seed, max of its "
-            f"last {config.get('recovery_window')} iterations: {fmt(steady)} m) the recovery takes "
-            f"{fmt(alt, 2)} iterations"
-            + (f", and the final model's 2.5 s test error {fmt(t2)} m matches Fig. 3's online test error "
-               f"{fmt(f3)} m, which is the paper's own comparison (\"as accurate as ... Fig. 3(c)\")."
-               if t2 and f3 else "."))
-    budget_iter = None
-    for key in sorted(k for k in s if k.startswith("fig3.train_samples.online.iter_")):
-        if s[key]["mean"] >= int(config.get("budget", 0)):
-            budget_iter = key.rsplit("_", 1)[1]
-            break
-    if budget_iter is not None:
-        on = s.get(f"fig3.train_error_m.online.iter_{budget_iter}")
-        ba = s.get(f"fig3.train_error_m.batch.iter_{budget_iter}")
-        if on and ba and on["mean"] > ba["mean"] + ba["std"]:
-            lines.append(
-                f"- **Fig. 3 spike at iteration {int(budget_iter)}.** The online training error jumps to {fmt(on)} m "
-                f"(batch {fmt(ba)} m) in the last iteration before the budget is reached, and is back at batch's "
-                "level right after. Both learners hold the same samples until then, so the difference is "
-                "numerical: `OnlineLSSVR._grow` (netuav_ground/netuav_ground/lssvr.py) appends each "
-                "iteration's ~300 samples with the block-inverse update and never checks or refreshes the inverse "
-                "below the budget (`refresh_interval` 10000), so its error compounds by roughly 10^3 per "
-                "append: the online model's predictions differ from an exact LS-SVR fit on the same samples by "
-                "~1e-3 m after 4 appends and by ~0.3 m after 10. At the budget `_replace`'s residual check "
-                "triggers an exact refresh, which is why the spike disappears. Rerun with "
-                "`--online-exact-refresh` (refit after every iteration) to see the online curve follow batch.")
+            f"- **The bound is small.** Even the oracle, which knows every UAV's true current state, tracks the "
+            f"Fig. 2 waypoints with {fmt(orc, 3)} m against linear compensation's {fmt(lin, 3)} m: the whole gap any "
+            f"estimator can close is {fmt_ci(gap, 4)} m ({share:.1f} % of the error). Most of the tracking error is "
+            "the planner's: its integrator model (A = I, B = vI) has the vehicle at its setpoint at once, while "
+            "the vehicles' position loops lag the moving setpoint (the ramp lags below), and the transients "
+            "towards each new waypoint are the MPC's own. No estimate of the current state removes either.")
+    ages, delay = s.get("observation_age_s.downlink.mean"), s.get("downlink_delay_s.mean")
+    if ages and delay:
+        lines.append(
+            f"- **Delay as seen.** Per-packet downlink delay {fmt(delay, 3)} s, but the observation the estimator "
+            f"used was {fmt(ages, 3)} s old on average (std {fmt(s.get('observation_age_s.downlink.std'), 3)} s): "
+            "with independent per-packet delays a late packet is overtaken by a younger one and keep-newest uses "
+            "the younger. On an order-preserving (FIFO) link the age at use is "
+            f"{fmt(s.get('ages.fifo.observation_age_mean_s'), 3)} s (per-packet {fmt(s.get('ages.fifo.downlink_delay_mean_s'), 3)} s, "
+            f"since a packet waits behind a slower one), and the linear compensation's error "
+            f"{fmt(s.get('ages.fifo.tracking_error_m'), 3)} m against {fmt(s.get('ages.independent.tracking_error_m'), 3)} m. "
+            "The paper's figures use independent delays: its buffer compares time stamps to keep the newest "
+            "sequence (Sec. II-B), which only matters if packets can overtake each other.")
+    agile = [s.get(f"profiles.crazyflie_agile.{k}") for k in ("settling_time_s", "ramp_lag_m")]
+    slug = [s.get(f"profiles.crazyflie_sluggish.{k}") for k in ("settling_time_s", "ramp_lag_m")]
+    if None not in agile + slug:
+        lines.append(
+            f"- **The two vehicles differ.** A 1 m position step settles (5 %) in {agile[0]['mean']:.2f} s "  # type: ignore[index]
+            f"(agile) and {slug[0]['mean']:.2f} s (sluggish); behind a setpoint moving at 0.5 m/s they lag "  # type: ignore[index]
+            f"{agile[1]['mean']:.3f} m and {slug[1]['mean']:.3f} m without velocity feed-forward, and about 0 with it "  # type: ignore[index]
+            "(`profiles.*`). This lag is what the learner can learn: it is the part of x - (y + gamma) that the "
+            "integrator model misses.")
+    feats = [(m, s.get(f"fig2.gap_closed.{m}")) for m in
+             ("online", "online_standardized", "online_extended", "online_extended_standardized")]
+    if all(g for _, g in feats):
+        lines.append(
+            "- **Features (beyond the paper).** Gap closed on Fig. 2 by the online learner with the paper's "
+            "{y, gamma}, standardised, with the observed velocity and applied input added, and both: "
+            + ", ".join(f"{m} {fmt_ci(g, 2)}" for m, g in feats) + ".")
     lines.append(
-        "- **Tuning.** None: the learner runs with the scenario files' c = "
-        f"{config.get('learner_c')} and length scale {config.get('learner_length_scale')} m on unscaled "
-        "features [y, gamma] (m); both are command-line options (`--c`, `--length-scale`). The learning gain "
-        "over linear is ~5-10 %, smaller than the paper's plots suggest: the residual the learner corrects is "
-        "the vehicles' lag behind the integrator planning model (A = I, B = vI), which is small for the shipped "
-        "quadrotor profiles, and the tracking error per step is dominated by the transient towards each new "
-        "reference, which no estimator removes (without any delay the Fig. 2 waypoints give about 0.30 m for seed 1, "
-        "against about 0.48 m with linear compensation at the paper's delays).")
+        f"- **Settings.** The learner was not tuned: c = {config.get('learner_c')}, RBF length scale "
+        f"{config.get('learner_length_scale')} (in metres for the paper's features), budget {config.get('budget')}; "
+        f"vehicles {'with' if config.get('velocity_feedforward') else 'without'} velocity feed-forward (the paper's "
+        "vehicles track a position reference with fixed position and attitude controllers, Sec. II-A; the map "
+        "below has both).")
     return lines
 
 
+def _map_table(summary: Summary, config: Mapping[str, Any]) -> list[str]:
+    delays = [f"{d:g}" for d in config.get("map_delays", [])]
+    if not delays:
+        return []
+    lines = ["| vehicles | velocity feed-forward | mode | " + " | ".join(f"{d} s" for d in delays) + " |",
+             "|---|---|---|" + "---|" * len(delays)]
+    for prefix, ff in (("map", "no"), ("map_ff", "yes")):
+        for profile in PROFILES:
+            for mode in ("online", "batch"):
+                cells = [fmt_ci(summary.get(f"{prefix}.gap_closed.{mode}.{profile}.{d}"), 2) for d in delays]
+                if any(c != "n/a" for c in cells):
+                    lines.append(f"| {profile} | {ff} | {mode} | " + " | ".join(cells) + " |")
+            denominators = []
+            for d in delays:
+                lin = summary.get(f"{prefix}.tracking_error_m.linear.{profile}.{d}")
+                orc = summary.get(f"{prefix}.tracking_error_m.oracle.{profile}.{d}")
+                denominators.append(f"{lin['mean'] - orc['mean']:.4f}" if lin and orc else "n/a")
+            lines.append(f"| {profile} | {ff} | linear - oracle (m) | " + " | ".join(denominators) + " |")
+    return lines
+
+
+def _plot_map(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) -> str | None:
+    delays = list(config.get("map_delays", []))
+    if not delays or not any(k.startswith("map.gap_closed.") for k in summary):
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
+    for ax, (prefix, title) in zip(axes, (("map", "position reference only"), ("map_ff", "with velocity feed-forward"))):
+        for profile, style in zip(PROFILES, ("-", "--")):
+            for mode in ("online", "batch"):
+                stats = [summary.get(f"{prefix}.gap_closed.{mode}.{profile}.{d:g}") for d in delays]
+                mean = np.array([st["mean"] if st else np.nan for st in stats], dtype=float)
+                low = np.array([st["ci95"][0] if st and st.get("ci95") else np.nan for st in stats], dtype=float)
+                high = np.array([st["ci95"][1] if st and st.get("ci95") else np.nan for st in stats], dtype=float)
+                ax.plot(delays, mean, style, marker="o", color=_COLORS[mode], label=f"{mode}, {profile}")
+                ax.fill_between(delays, low, high, color=_COLORS[mode], alpha=0.1)
+        ax.axhline(0, color="tab:red", lw=0.8, label="linear (0)")
+        ax.axhline(1, color="k", lw=0.8, ls=":", label="oracle (1)")
+        ax.set(xlabel="downlink delay mean (s)", title=title)
+    axes[0].set_ylabel("gap closed (mean, 95 % CI)")
+    axes[0].legend(fontsize=6)
+    fig.tight_layout()
+    name = "map_gap_closed.png"
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return name
+
 def _table(summary: Summary, keys: Sequence[tuple[str, str]], digits: int = 4) -> list[str]:
-    lines = ["| quantity | mean +- std | n |", "|---|---|---|"]
+    lines = ["| quantity | mean +- std | 95 % CI | n |", "|---|---|---|---|"]
     for key, label in keys:
         stat = summary.get(key)
         n = stat.get("n", "") if stat else ""
-        lines.append(f"| {label} (`{key}`) | {fmt(stat, digits)} | {n} |")
+        ci = fmt_ci(stat, digits) if stat and "ci95" in stat else ""
+        lines.append(f"| {label} (`{key}`) | {fmt(stat, digits)} | {ci} | {n} |")
     return lines
+
+
+def _iteration_table(summary: Summary, prefix: str, columns: Sequence[tuple[str, str]]) -> list[str]:
+    iters = sorted({k.rsplit(".", 1)[1] for k in summary if k.startswith(prefix) and ".iter_" in k})
+    if not iters:
+        return []
+    lines = ["| iteration | " + " | ".join(label for _, label in columns) + " |", "|---|" + "---|" * len(columns)]
+    for i in iters:
+        cells = []
+        for key, _ in columns:
+            stat = summary.get(f"{key}.{i}")
+            cells.append(fmt_ci(stat, 4) if stat and "ci95" in stat else fmt(stat, 0 if "samples" in key else 4))
+        lines.append(f"| {int(i[5:])} | " + " | ".join(cells) + " |")
+    return lines + [""]
 
 
 def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any]], run: Mapping[str, Any],
@@ -318,6 +399,7 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
     """Write the plots and ``report.md`` into ``out``; returns the report's path."""
     out = Path(out)
     images: list[str] = []
+    config = run.get("config", {})
     if plots:
         import matplotlib
 
@@ -328,87 +410,110 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
             name = plot(out, results, plt)
             if name:
                 images.append(name)
-        if (out / "fig2_bars.png").exists():
+        if (out / "fig2_bars.png").exists() and "fig2_compensation.png" in images:
             images.insert(images.index("fig2_compensation.png") + 1, "fig2_bars.png")
-    config = run.get("config", {})
+        name = _plot_map(out, summary, config, plt)
+        if name:
+            images.append(name)
+    means = config.get("fig4_means_s", [1.5, 2.5])
     md: list[str] = [
-        "# netuav: reproduction of the paper's Figs. 1-4", "",
+        "# netuav: reproduction of the paper's Figs. 1-4, and when learning helps", "",
         f"Run: **{run.get('mode')}**, seeds {run.get('seeds')}, {run.get('jobs')} worker processes on "
-        f"{run.get('cpu_count')} cores, wall time {run.get('wall_time_s', 0):.0f} s. Every number is "
-        "mean +- sample std (ddof 1) over the seeds; `n` is the number of seeds. Machine-readable: "
-        "`summary.json` (flat dotted keys, each `{mean, std, n}`), per-task series in `results.json`, "
-        "configuration in `run.json`.", "",
-        "## Comparison with the paper", "",
+        f"{run.get('cpu_count')} cores, wall time {run.get('wall_time_s', 0):.0f} s, sources "
+        f"`{run.get('source_digest', 'n/a')}`. Numbers are mean +- sample std (ddof 1) over the seeds; "
+        "where an interval is given it is the 95 % Student-t interval of the mean over seeds, of a quantity "
+        "formed per seed on the same test episode (common random numbers). **Gap closed** = (e_linear - e_mode) / "
+        "(e_linear - e_oracle): 0 is linear compensation (eq. 4), 1 the oracle, which is handed each UAV's true "
+        "current state and so bounds what any compensation can win. `n` is the number of seeds "
+        "(`n_undefined` counts seeds whose linear-to-oracle gap was under 1 mm, where the ratio is undefined). "
+        "Machine-readable: `summary.json` (flat dotted keys), per-task series in `results.json`, configuration "
+        "in `run.json`.", "",
+        "## The paper's claims", "",
         *comparison(summary, config), "",
-        "### Where and why it differs", "",
+        "## What bounds the gain", "",
         *analysis(summary, config), "",
     ]
     if notes:
         md += [notes, ""]
+    md += ["## The vehicles", "",
+           "Each profile alone in pybullet: a 1 m position-setpoint step from hover, and the steady lag behind a "
+           "setpoint moving at 0.5 m/s, with and without velocity feed-forward.", ""]
+    keys = [(f"profiles.{p}.{k}", f"{p}: {label}") for p in PROFILES for k, label in
+            (("rise_time_s", "rise time 10-90 % (s)"), ("settling_time_s", "settling time 5 % (s)"),
+             ("overshoot_m", "overshoot (m)"), ("ramp_lag_m", "ramp lag (m)"),
+             ("ramp_lag_ff_m", "ramp lag with feed-forward (m)"))]
+    md += _table(summary, keys) + [""]
     delays = [str(float(x)) for x in config.get("fig1_delays", [])]
     md += ["## Fig. 1: uplink delay compensation", "",
-           "Step (0,0) -> (2,-2), no downlink delay, compensation `none` (nothing to compensate on the downlink), "
-           f"uplink N(mean, {config.get('delay_variance')}) (variance), mean 0 = constant zero delay, "
-           f"{config.get('fig1_duration_s')} s episode. Settling: first time after which the fleet-mean distance "
-           "stays within 5 % of the initial 2.828 m (0.1414 m); unsettled episodes are censored at the episode "
-           "length (`fig1.unsettled.*` = fraction). Overshoot: max over time and UAVs of the projection past the "
-           "target along the step direction.", ""]
-    keys: list[tuple[str, str]] = []
+           "Step (0,0) -> (2,-2), no downlink delay, compensation `none`, uplink N(mean, "
+           f"{config.get('delay_variance')}) (variance), mean 0 = constant zero delay, {config.get('fig1_duration_s')} s "
+           "episode. Settling: first time after which the fleet-mean distance stays within 5 % of the initial "
+           "2.828 m; an episode that never settles is censored at its length (`fig1.unsettled.*` = fraction). "
+           "Overshoot: max over time and UAVs of the projection past the target along the step.", ""]
+    keys = []
     for d in delays:
-        keys += [(f"fig1.settling_time_s.{d}", f"settling time, mean {d} s"),
+        keys += [(f"fig1.settling_time_s.{d}", f"settling time (s), mean {d} s"),
                  (f"fig1.overshoot_m.{d}", f"overshoot (m), mean {d} s"),
                  (f"fig1.unsettled.{d}", f"unsettled fraction, mean {d} s")]
     md += _table(summary, keys) + [""]
-    md += ["## Fig. 2: none / linear / batch / online compensation", "",
-           f"Waypoints {list(zip(*[iter([2.0, -2.0, 4.0, 0.0, 2.0, 2.0, 0.0, 0.0])] * 2))} at t = 0, 15, 30, 45 s, "
-           f"downlink N({config.get('downlink_mean_s')}, {config.get('delay_variance')}), uplink "
-           f"N({config.get('uplink_mean_s')}, {config.get('delay_variance')}). Learning modes train for "
-           f"{config.get('fig2_train_episodes')} iterations of {config.get('fig2_duration_s')} s; every mode is then "
-           f"measured on the same test episode (episode index {config.get('test_episode')}, common random numbers).",
-           ""]
+    md += ["## Fig. 2: compensation modes on the waypoint task", "",
+           f"Waypoints (2,-2), (4,0), (2,2), (0,0) at t = 0, 15, 30, 45 s; downlink N({config.get('downlink_mean_s')}, "
+           f"{config.get('delay_variance')}), uplink N({config.get('uplink_mean_s')}, {config.get('delay_variance')}). "
+           f"Learning modes train for {config.get('fig2_train_episodes')} iterations of {config.get('fig2_duration_s')} s "
+           f"(online: every pair as it arrives); every mode is then measured on the same test episode, without "
+           "learning during it. The `online_*` rows go beyond the paper: standardised features, and the observed "
+           "velocity and applied input added to {y, gamma}.", ""]
     keys = []
-    for m in FIG2_MODES:
+    for m in (*FIG2_MODES, *FIG2_FEATURE_VARIANTS):
         keys += [(f"fig2.tracking_error_m.{m}", f"tracking error (m), {m}"),
                  (f"fig2.input_chattering.{m}", f"input chattering, {m}")]
+        if m not in ("none", "oracle"):
+            keys.append((f"fig2.gap_closed.{m}", f"gap closed, {m}"))
+    keys += [("fig2.linear_minus_oracle_m", "linear - oracle (m)")]
+    keys += [(f"fig2.{q}.{m}", f"{label}, {m} - linear") for m in ("batch", "online") for q, label in
+             (("tracking_paired_minus_linear_m", "tracking error difference (m)"),
+              ("chattering_paired_minus_linear", "chattering difference"))]
     md += _table(summary, keys) + [""]
     md += ["## Fig. 3: batch vs online LS-SVR", "",
-           f"Step reference, {config.get('fig3_iterations')} iterations of {config.get('fig3_duration_s')} s "
-           f"(about 300 pairs per UAV per iteration), one learner per UAV, online budget {config.get('budget')} "
-           f"per UAV, c = {config.get('learner_c')}, RBF length scale {config.get('learner_length_scale')} m, "
-           f"training {'every step' if config.get('train_every_step') else 'once per iteration'}. Samples are "
-           "counted per UAV (the larger of the two learners).", ""]
+           f"Step reference, {config.get('fig3_iterations')} iterations of {config.get('fig3_duration_s')} s, one "
+           f"learner per UAV, online budget {config.get('budget')} per UAV (incremental add and decremental prune "
+           "of the smallest |alpha|, eqs. 9-10, at every pair), batch refitted on every pair after each iteration; "
+           "linear and oracle fly the same iterations for reference. Samples are per UAV (the larger learner).", ""]
     keys = [(f"fig3.test_tracking_error_m.{m}", f"test tracking error (m), {m}") for m in FIG3_MODES]
-    keys += [(f"fig3.final_train_samples.{m}", f"final training samples per UAV, {m}") for m in FIG3_MODES]
+    keys += [(f"fig3.gap_closed.{m}", f"gap closed, {m}") for m in ("online", "batch")]
+    keys += [("fig3.test_paired_online_minus_batch_m", "online - batch (m)")]
+    keys += [(f"fig3.{k}.online", label) for k, label in (("fill_iteration", "iteration the budget filled"),
+                                                          ("iterations_at_budget", "iterations at the budget"),
+                                                          ("pruned_fraction", "pruned fraction of pairs seen"))]
+    keys += [(f"fig3.final_train_samples.{m}", f"final samples per UAV, {m}") for m in ("online", "batch")]
     md += _table(summary, keys) + [""]
-    iters = sorted({k.rsplit(".", 1)[1] for k in summary if k.startswith("fig3.train_error_m.")})
-    if iters:
-        md += ["| iteration | train error batch (m) | train error online (m) | samples batch | samples online |",
-               "|---|---|---|---|---|"]
-        for i in iters:
-            md.append(f"| {int(i[5:])} | {fmt(summary.get(f'fig3.train_error_m.batch.{i}'))} | "
-                      f"{fmt(summary.get(f'fig3.train_error_m.online.{i}'))} | "
-                      f"{fmt(summary.get(f'fig3.train_samples.batch.{i}'), 0)} | "
-                      f"{fmt(summary.get(f'fig3.train_samples.online.{i}'), 0)} |")
-        md.append("")
+    md += _iteration_table(summary, "fig3.train_error_m.", [
+        (f"fig3.train_error_m.{m}", f"train error {m} (m)") for m in FIG3_MODES] + [
+        (f"fig3.train_samples.{m}", f"samples {m}") for m in ("batch", "online")])
     md += ["## Fig. 4: adaptation to a downlink switch", "",
            f"Online learner, step reference, {config.get('fig4_iterations_before')} iterations with downlink "
-           f"N({config.get('fig4_means_s', [0, 0])[0]}, 0.2), then {config.get('fig4_iterations_after')} with "
-           f"N({config.get('fig4_means_s', [0, 0])[1]}, 0.2), {config.get('fig4_duration_s')} s each. Recovery: "
-           "post-switch iterations above the pre-switch level (max training error of the last "
-           f"{config.get('recovery_window')} pre-switch iterations) before the first one back at or under it "
-           "(0 = no degradation; censored at the number of post-switch iterations). Then a test episode at "
-           "each delay with the final model, and the linear compensation on the same test episode.", ""]
-    keys = [("fig4.recovery_iterations", "recovery iterations"), ("fig4.recovered", "fraction of seeds recovered"),
+           f"N({means[0]}, 0.2), then {config.get('fig4_iterations_after')} with N({means[1]}, 0.2), "
+           f"{config.get('fig4_duration_s')} s each. The linear compensation flies the same episodes (paired "
+           f"difference per iteration), and a reference learner is trained only at {means[1]} s for as many "
+           "iterations. Then a test episode at each delay.", ""]
+    keys = [("fig4.back_under_0p4_m.iteration", "first post-switch iteration staying under 0.4 m"),
+            ("fig4.back_under_0p4_m.fraction", "fraction of seeds that got there"),
+            ("fig4.recovery_iterations", "iterations to the pre-switch level"),
             ("fig4.pre_switch_level_m", "pre-switch level (m)")]
-    for m in config.get("fig4_means_s", []):
-        keys += [(f"fig4.test_tracking_error_m.delay_{m:g}", f"test tracking error (m), online, delay {m:g} s"),
-                 (f"fig4.linear_tracking_error_m.delay_{m:g}", f"test tracking error (m), linear, delay {m:g} s")]
+    for v in ("online", "linear", "online_2.5"):
+        keys += [(f"fig4.test_tracking_error_m.{v}.delay_{m:g}", f"test error (m), {v}, delay {m:g} s") for m in means]
     md += _table(summary, keys) + [""]
-    iters = sorted({k.rsplit(".", 1)[1] for k in summary if k.startswith("fig4.train_error_m.")})
-    if iters:
-        md += ["| iteration | train error (m) |", "|---|---|"]
-        md += [f"| {int(i[5:])} | {fmt(summary.get(f'fig4.train_error_m.{i}'))} |" for i in iters]
-        md.append("")
+    md += _iteration_table(summary, "fig4.train_error_m.online.", [
+        ("fig4.train_error_m.online", "train error online (m)"), ("fig4.train_error_m.linear", "linear (m)"),
+        ("fig4.paired_online_minus_linear_m", "online - linear (m), 95 % CI"),
+        ("fig4.train_error_m.online_2.5", f"learner trained at {means[1]} s only (m)")])
+    md += ["## When learning helps: a map", "",
+           f"Gap closed (mean [95 % CI] over {len(run.get('seeds', []))} seeds) on the waypoint task, both UAVs of "
+           f"one profile, downlink means {list(config.get('map_delays', []))} s (variance 0.2), uplink N(0.7, 0.2), "
+           f"{config.get('map_train_episodes')} training iterations of {config.get('map_duration_s')} s, then one test "
+           "episode for every mode. The linear - oracle rows give the gap in metres: where it is a few millimetres, "
+           "the ratio is noise.", ""]
+    md += _map_table(summary, config) + [""]
     if images:
         md += ["## Plots", ""] + [f"![{name}]({name})" for name in images] + [""]
     md += ["## Configuration", "", "```json"]

@@ -1,4 +1,4 @@
-"""Reproduce the paper's Figs. 1-4 on the in-process simulator.
+"""Reproduce the paper's Figs. 1-4, and map when learning helps, on the in-process simulator.
 
     scripts/reproduce.sh [--quick] [--seeds N] [--out DIR] [--jobs J] [--only fig1,fig3]
 
@@ -7,7 +7,8 @@ machine's cores; progress goes to stderr. Writes to DIR (default
 ``results/``): ``summary.json`` (flat dotted keys, each ``{"mean", "std",
 "n"}`` over seeds), ``results.json`` (every task's metrics and series),
 ``run.json`` (configuration, seeds, wall times), the PNG plots and
-``report.md``.
+``report.md``. ``summary.json`` also holds ``source_digest``
+(:mod:`netuav_sim.source_digest`) of the code that produced it.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from pathlib import Path  # noqa: E402
 from typing import Any, TextIO  # noqa: E402
 
 from .experiments import EXPERIMENTS, ExperimentConfig, Task, make_tasks, run_task, summarize  # noqa: E402
+from .source_digest import source_digest  # noqa: E402
 
 __all__ = ["main", "parse_args", "run_tasks", "ProgressBar"]
 
@@ -95,13 +97,11 @@ def run_tasks(tasks: list[Task], jobs: int, stream: TextIO = sys.stderr) -> list
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Command-line arguments."""
     p = argparse.ArgumentParser(prog="reproduce", description=__doc__.split("\n\n")[0])
-    p.add_argument("--quick", action="store_true", help="2 seeds, short episodes, few iterations, budget 120")
+    p.add_argument("--quick", action="store_true", help="2 seeds, short episodes, few iterations, budget 60")
     p.add_argument("--seeds", type=int, default=None, help="number of seeds, 1..N (default 5; --quick: 2)")
     p.add_argument("--out", type=Path, default=Path("results"), help="output directory (default results/)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
     p.add_argument("--only", default=",".join(EXPERIMENTS), help="comma-separated experiments (default all)")
-    p.add_argument("--online-exact-refresh", action="store_true",
-                   help="diagnostic: refit the online learner exactly after every iteration")
     p.add_argument("--c", type=float, default=None, help="LS-SVR c (default 10)")
     p.add_argument("--length-scale", type=float, default=None, help="LS-SVR RBF length scale, m (default 1)")
     p.add_argument("--no-plots", action="store_true", help="write summary and report without plots")
@@ -123,8 +123,6 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
     else:
         config = ExperimentConfig.full(args.seeds or 5)
     changes: dict[str, Any] = {}
-    if args.online_exact_refresh:
-        changes["online_exact_refresh"] = True
     if args.c is not None:
         changes["learner_c"] = args.c
     if args.length_scale is not None:
@@ -149,6 +147,7 @@ def _rebuild(out: Path, plots: bool) -> int:
     fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in run["config"].items()}
     config = ExperimentConfig(**fields)
     summary = summarize(results, config)
+    summary["source_digest"] = run.get("source_digest", "")
     (out / "summary.json").write_text(json.dumps(_finite_json(summary), indent=2, sort_keys=True) + "\n")
     from .report import write_report
 
@@ -170,13 +169,15 @@ def main(argv: list[str] | None = None) -> int:
     jobs = max(1, min(args.jobs, len(tasks)))
     print(f"reproduce: {len(tasks)} tasks ({', '.join(experiments)}), seeds {list(config.seeds)}, "
           f"{jobs} processes, {'quick' if args.quick else 'full'} run -> {out}", file=sys.stderr)
+    digest = source_digest()  # of the code that runs now, before anything can change it
     t0 = time.perf_counter()
     results = run_tasks(tasks, jobs)
     wall = time.perf_counter() - t0
     summary = summarize(results, config)
+    summary["source_digest"] = digest
     run = {"mode": "quick" if args.quick else "full", "config": config.to_dict(), "seeds": list(config.seeds),
            "experiments": list(experiments), "jobs": jobs, "cpu_count": os.cpu_count(),
-           "python": platform.python_version(), "wall_time_s": wall,
+           "python": platform.python_version(), "wall_time_s": wall, "source_digest": digest,
            "task_wall_s": {f"{r['experiment']} {r['variant']} seed {r['seed']}": r["wall_s"] for r in results}}
     (out / "summary.json").write_text(json.dumps(_finite_json(summary), indent=2, sort_keys=True) + "\n")
     (out / "results.json").write_text(json.dumps(_finite_json(results)) + "\n")

@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from netuav_ground.ground_core import COMPENSATION_MODES
+
 from .scenario import Scenario
 from .simulator import Simulator
 
@@ -21,7 +23,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="check_scenario", description=__doc__.split("\n")[0])
     parser.add_argument("scenario")
     parser.add_argument("--n-uav", type=int, default=None)
-    parser.add_argument("--mode", default=None, help="compensation mode override")
+    parser.add_argument("--mode", default=None, choices=COMPENSATION_MODES, help="compensation mode override")
     args = parser.parse_args(argv)
     try:
         scenario = Scenario.from_file(args.scenario)

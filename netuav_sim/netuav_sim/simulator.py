@@ -40,6 +40,7 @@ from netuav_netem.scheduler import ReleaseScheduler
 from netuav_vehicle.parameters import vehicle_config_from_parameters
 from netuav_vehicle.quadrotor import QuadrotorWorld
 from netuav_vehicle.vehicle_core import VehicleCore
+from netuav_vehicle.wind import WindModel
 
 from .scenario import Scenario
 
@@ -114,7 +115,7 @@ class Simulator:
     -----
     The ground station (and so the learner) persists across episodes, as in
     the paper's training iterations; vehicles and links start afresh each
-    episode, with link random streams seeded from (seed, episode).
+    episode, with link and wind random streams seeded from (seed, episode).
     """
 
     def __init__(self, scenario: Scenario) -> None:
@@ -167,7 +168,9 @@ class Simulator:
         with QuadrotorWorld(physics_hz=physics_hz) as world:
             vehicles = [
                 VehicleCore(vc.uav_id, world.add_vehicle(vc.params, vc.initial_position), vc.control_period,
-                            vc.planning_gain, vc.altitude, vc.expected_length)
+                            vc.planning_gain, vc.altitude, vc.expected_length,
+                            velocity_feedforward=vc.velocity_feedforward,
+                            wind=WindModel(vc.wind, [relay.seed, vc.uav_id]) if vc.wind.enabled else None)
                 for vc in self.vehicle_configs]
             for k, t in enumerate(times):
                 for q, vehicle in enumerate(vehicles):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -12,7 +13,7 @@ from netuav_sim.experiments import (
     base_scenario,
     gaussian_delay,
     make_tasks,
-    mean_std,
+    back_under_level,
     overshoot,
     recovery_iterations,
     run_task,
@@ -20,6 +21,7 @@ from netuav_sim.experiments import (
     summarize,
 )
 from netuav_sim.reproduce import ProgressBar, parse_args
+from netuav_sim.statistics import gap_closed, mean_ci, mean_std
 
 
 def test_settling_time_is_first_time_after_which_it_stays_inside():
@@ -79,9 +81,13 @@ def test_scenarios_follow_the_paper():
 def test_tasks_cover_every_experiment_seed_and_variant():
     config = ExperimentConfig.quick(3)
     tasks = make_tasks(config)
-    assert len(tasks) == 3 * (4 + 4 + 2 + 1)
-    assert {(t.experiment, t.variant) for t in tasks} >= {("fig1", "0"), ("fig1", "1.5"), ("fig2", "online"),
-                                                        ("fig3", "batch"), ("fig4", "online")}
+    # per seed: fig1 2 delays, fig2 5 modes + 3 feature variants, fig3 4 modes, fig4 3 variants, map 2 profiles x
+    # 2 feed-forward x 1 delay, ages 2 link orders; the deterministic profiles once.
+    assert len(tasks) == 3 * (2 + 8 + 4 + 3 + 4 + 2) + 2
+    assert {(t.experiment, t.variant) for t in tasks} >= {
+        ("fig1", "0"), ("fig1", "1"), ("fig2", "online"), ("fig2", "oracle"), ("fig2", "online_extended"),
+        ("fig3", "batch"), ("fig3", "oracle"), ("fig4", "online"), ("fig4", "linear"),
+        ("map", "crazyflie_sluggish/1/1"), ("ages", "fifo"), ("profiles", "crazyflie_agile")}
     assert tasks[0].cost() >= tasks[-1].cost()
 
 
@@ -114,3 +120,44 @@ def test_progress_bar_and_arguments():
     assert args.quick and args.seeds == 3 and str(args.out) == "x"
     with pytest.raises(SystemExit):
         parse_args(["--only", "fig7"])
+
+
+def test_mean_ci_is_the_student_t_interval():
+    values = [1.0, 2.0, 4.0, 5.0]
+    stat = mean_ci(values)
+    # Closed form: mean 3, sample std sqrt(10/3), t(0.975, 3) = 3.182446305284263.
+    half = 3.182446305284263 * math.sqrt(10 / 3) / 2
+    assert stat["mean"] == 3.0 and stat["n"] == 4
+    assert stat["ci95"] == pytest.approx([3.0 - half, 3.0 + half])
+    undefined = mean_ci([1.0, math.nan, 3.0])
+    assert undefined["n"] == 2 and undefined["n_undefined"] == 1 and undefined["mean"] == 2.0
+    assert mean_ci([0.5])["ci95"] == [0.5, 0.5]
+
+
+def test_gap_closed_is_zero_for_linear_one_for_the_oracle_and_undefined_without_a_gap():
+    assert gap_closed(0.5, 0.5, 0.3) == 0.0
+    assert gap_closed(0.5, 0.3, 0.3) == 1.0
+    assert gap_closed(0.5, 0.45, 0.3) == pytest.approx(0.25)
+    assert gap_closed(0.5, 0.6, 0.3) == pytest.approx(-0.5)  # worse than linear
+    assert math.isnan(gap_closed(0.5, 0.5, 0.4995))  # under 1 mm: nothing to close
+
+
+def test_back_under_level_needs_to_stay_under():
+    errors = [0.3, 0.3, 0.5, 0.38, 0.45, 0.39, 0.35]  # switch at index 2
+    assert back_under_level(errors, 2) == (3, True)  # from post-switch iteration 3 on it stays under 0.4
+    assert back_under_level([0.3, 0.35, 0.3], 1) == (0, True)
+    assert back_under_level([0.3, 0.39, 0.41], 1) == (2, False)  # censored: the last one is above
+
+
+def test_online_pair_by_pair_and_the_map_are_deterministic():
+    from dataclasses import replace
+
+    config = replace(ExperimentConfig.quick(1), fig2_duration_s=8.0, fig2_train_episodes=1, map_duration_s=6.0,
+                     budget=20)
+    tasks = [t for t in make_tasks(config, ("fig2", "map")) if t.variant in ("online", "crazyflie_agile/0/1")]
+    assert len(tasks) == 2
+    first, second = [run_task(t) for t in tasks], [run_task(t) for t in tasks]
+    for a, b in zip(first, second, strict=True):
+        for timing in ("wall_s", "learner_update_s"):  # wall-clock times, not results
+            a.pop(timing, None), b.pop(timing, None)
+        assert json.dumps(a, sort_keys=True, default=str) == json.dumps(b, sort_keys=True, default=str)

@@ -20,8 +20,13 @@ def _scenario(**overrides) -> Scenario:
 
 
 def test_no_delay_closed_loop_reaches_step_reference():
-    sim = Simulator(_scenario(relay=NO_DELAY,
-                              ground={"compensation": "none"}))
+    """With the velocity feed-forward the vehicles follow the planner's integrator model: both reach the step.
+
+    (Without it the sluggish profile keeps oscillating around the target at
+    zero delay; the reproduction report shows that.)
+    """
+    sim = Simulator(_scenario(relay=NO_DELAY, ground={"compensation": "none"},
+                              vehicle={"velocity_feedforward": True}))
     result = sim.run_episode(30.0)
     # The reference (2, -2) is in the stored series, independent of the MPC.
     assert np.allclose(result.reference[-1], [2.0, -2.0])
@@ -73,3 +78,27 @@ def test_invalid_scenario_is_rejected_before_running(tmp_path):
     bad.write_text("/ground_station:\n  ros__parameters:\n    mpc: {horizon: 0}\n")
     with pytest.raises(ValueError, match="horizon"):
         Simulator(Scenario.from_file(bad))
+
+
+def test_oracle_estimates_are_the_true_positions_and_ages_are_recorded():
+    result = Simulator(_scenario(ground={"compensation": "oracle"})).run_episode(20.0)
+    started = np.isfinite(result.estimates[:, 0, 0])
+    assert started.sum() > 150
+    np.testing.assert_allclose(result.estimates[started], result.positions[started, :, :2], atol=1e-12)
+    ages = result.observation_ages()
+    # Keep-newest under N(2.5, 0.2) per packet: the observation used is younger than the packets' mean delay.
+    assert ages.size == 2 * started.sum() and 1.5 < ages.mean() < np.concatenate(result.downlink_delays).mean()
+
+
+def test_velocity_feedforward_and_wind_reach_the_vehicles():
+    """The same seed without feed-forward lags more; a gusty wind moves the fleet, the same way for the same seed."""
+    plain = Simulator(_scenario(relay=NO_DELAY)).run_episode(10.0)
+    ff = Simulator(_scenario(relay=NO_DELAY, vehicle={"velocity_feedforward": True})).run_episode(10.0)
+    assert plain.tracking_error() > ff.tracking_error() + 0.01
+    hold = {"compensation": "none", "reference.type": "step", "reference.target": [0.0, 0.0]}
+    calm = Simulator(_scenario(relay=NO_DELAY, ground=hold)).run_episode(5.0)
+    wind = {"wind.mean": [1.0, 0.0], "wind.gust_std": 1.0}
+    windy = Simulator(_scenario(relay=NO_DELAY, ground=hold, vehicle=wind)).run_episode(5.0)
+    again = Simulator(_scenario(relay=NO_DELAY, ground=hold, vehicle=wind)).run_episode(5.0)
+    assert np.abs(windy.positions - calm.positions).max() > 0.01  # the hold point is disturbed
+    np.testing.assert_array_equal(windy.positions, again.positions)  # gusts seeded from the scenario
