@@ -75,3 +75,35 @@ def test_plans_once_every_uav_was_observed(ros_domain, processes, rclpy_context)
     assert list(plan.reference_x[:1]) == [2.0] and list(plan.reference_y[:1]) == [-2.0]
     assert diagnostics and diagnostics[-1].compensation_mode == "linear"
     assert list(diagnostics[-1].uav_ids) == [1, 2]
+
+
+def test_oracle_mode_estimates_the_ground_truth(ros_domain, processes, rclpy_context):
+    """In the oracle mode the ground station's estimate is the UAV's undelayed ground truth, not its observation."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    from netuav_msgs.msg import GroundDiagnostics
+
+    processes.start(ros2_run_command("netuav_ground", "ground_station",
+                                     ["--ros-args", "--params-file", str(STEP),
+                                      "-p", "ground_station:compensation:=oracle"]), env=ros_env(ros_domain))
+    import rclpy
+
+    node = rclpy.create_node("netuav_test_oracle_probe", context=rclpy_context)
+    diagnostics: list = []
+    node.create_subscription(GroundDiagnostics, "/ground/diagnostics", diagnostics.append, 10)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    for uav in (1, 2):
+        for topic, x in ((f"/ground/uav{uav}/state", 0.0), (f"/uav{uav}/ground_truth", 1.5 + uav)):
+            processes.start([sys.executable, str(PUBLISHER), topic, "netuav_msgs/msg/UavState",
+                             json.dumps({"uav_id": uav, "header.stamp": "$now", "position.x": x,
+                                         "position.y": -0.5})], env=ros_env(ros_domain))
+    end = time.monotonic() + 30
+    while time.monotonic() < end and len(diagnostics) < 5:
+        executor.spin_once(timeout_sec=0.05)
+    executor.shutdown()
+    node.destroy_node()
+    assert len(diagnostics) >= 5, "no diagnostics from the oracle ground station"
+    last = diagnostics[-1]
+    assert last.compensation_mode == "oracle"
+    assert list(last.estimate_x) == [2.5, 3.5] and list(last.estimate_y) == [-0.5, -0.5]

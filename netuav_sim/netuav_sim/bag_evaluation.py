@@ -7,7 +7,9 @@ Reads, with :class:`netuav_bag.rosbag2_mcap.Rosbag2McapReader`:
 * ``/ground/uav<i>/control`` (ControlSequence): the reference r(k+1) each
   plan was computed for (held until the next plan);
 * ``/netem/records`` (DelayRecord): the realized delays per direction;
-* ``/ground/diagnostics`` (GroundDiagnostics): MPC solve time and learner size.
+* ``/ground/diagnostics`` (GroundDiagnostics): MPC solve time, learner size, and
+  the age of the observation each step used (the delay as the estimator saw
+  it, which keep-newest makes smaller than the per-packet delay).
 
 The configured delay distributions come from the scenario file that
 ``scripts/run_graph.sh`` copies next to the bag (``../scenario.yaml``).
@@ -45,6 +47,7 @@ class BagRun:
     # direction -> (uav, sampled, realized = actual - sent, release error = actual - scheduled)
     dropped: dict[str, int] = field(default_factory=dict)  # "direction" and "direction.reason" -> count
     diagnostics: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # t, solve ms, samples
+    observation_ages: np.ndarray = field(default_factory=lambda: np.zeros(0))  # s, every step and active UAV
     topic_counts: dict[str, int] = field(default_factory=dict)
 
 
@@ -61,6 +64,7 @@ def load_bag_run(bag: str | Path) -> BagRun:
     delays: dict[str, list] = defaultdict(list)
     dropped: dict[str, int] = defaultdict(int)
     diagnostics = []
+    ages: list[float] = []
     wanted = [t for t in run.topic_counts if t.endswith("/ground_truth") or t == "/netem/records"
               or t == "/ground/diagnostics" or (t.startswith("/ground/uav") and t.endswith("/control"))]
     for topic, msg, _log_ns in reader.decoded(wanted):
@@ -77,6 +81,7 @@ def load_bag_run(bag: str | Path) -> BagRun:
                                           _t(msg.actual_release) - _t(msg.scheduled_release)))
         elif topic == "/ground/diagnostics":
             diagnostics.append((_t(msg.header.stamp), msg.solve_time_ms, msg.learner_samples))
+            ages.extend(a for a, active in zip(msg.observation_age, msg.active) if active)
         elif len(msg.reference_x):
             reference[msg.uav_id].append((_t(msg.header.stamp), msg.reference_x[0], msg.reference_y[0]))
     run.truth = {u: np.array(v) for u, v in truth.items()}
@@ -84,6 +89,7 @@ def load_bag_run(bag: str | Path) -> BagRun:
     run.delays = dict(delays)
     run.dropped = dict(dropped)
     run.diagnostics = np.array(diagnostics) if diagnostics else np.zeros((0, 3))
+    run.observation_ages = np.array(ages, dtype=float)
     return run
 
 
@@ -136,6 +142,9 @@ def summarize(run: BagRun, scenario: Scenario | None = None) -> dict[str, Any]:
             model = relay.link(1, direction).delay
             entry.update(configured_mean_s=float(model.mean_at(0.0)), configured_std_s=float(model.std_at(0.0)))
         out["delays"][direction] = entry
+    if run.observation_ages.size:
+        out["delays"]["downlink"].update(observation_age_mean_s=float(run.observation_ages.mean()),
+                                         observation_age_std_s=float(run.observation_ages.std()))
     if len(run.diagnostics):
         solve = run.diagnostics[:, 1]
         out["mpc"] = {"steps": int(len(solve)), "solve_ms_median": float(np.median(solve)),
@@ -157,6 +166,10 @@ def format_table(summary: dict[str, Any]) -> str:
         lines.append(f"{direction:<8}  {e['packets']:>7d}  {e['dropped']:>7d}  "
                      f"{e.get('realized_mean_s', math.nan):>10.3f} / {e.get('realized_std_s', math.nan):.3f}  "
                      f"{e.get('configured_mean_s', math.nan):>12.3f} / {e.get('configured_std_s', math.nan):.3f}")
+    down = summary["delays"].get("downlink", {})
+    if "observation_age_mean_s" in down:
+        lines.append(f"observation age at use (downlink, as the estimator saw it): mean "
+                     f"{down['observation_age_mean_s']:.3f} s, std {down['observation_age_std_s']:.3f} s")
     if summary["mpc"]:
         m = summary["mpc"]
         lines.append("")
