@@ -41,6 +41,9 @@ def _scenario_text(cut_up: list[float] | None = None, cut_down: list[float] | No
         "    reference:\n      type: step\n      target: [2.0, -2.0]\n"
         "/**/vehicle:\n  ros__parameters:\n    profiles: [crazyflie_agile, crazyflie_sluggish]\n"
         "    initial_positions: [0.0, 0.0, 0.0, 0.0]\n    altitude: 1.0\n"
+        # Fault handling is checked on vehicles that track the plan without lag; the
+        # position-only loop (the default) is measured in netuav_vehicle's tests.
+        "    velocity_feedforward: true\n"
         f"/delay_relay:\n  ros__parameters:\n    uplink:\n      delay: {{type: constant, value: {UP}}}\n"
         + windows(cut_up)
         + f"    downlink:\n      delay: {{type: constant, value: {DOWN}}}\n"

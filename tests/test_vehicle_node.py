@@ -188,3 +188,19 @@ def test_vehicle_rejects_bad_configuration(tmp_path, ros_domain, processes):
     assert proc.returncode == 2, text
     lines = [line for line in text.splitlines() if "invalid configuration" in line]
     assert len(lines) == 1 and "no_such_quadrotor" in lines[0], text
+
+
+def test_vehicle_drifts_with_the_configured_wind(tmp_path, ros_domain, processes, rclpy_context):
+    """wind.mean reaches the physics: hovering in 1 m/s east wind, the agile UAV settles
+    c w / (m kp) = 0.01 * 1 / (0.027 * 4) = 0.093 m downwind (steady drag against the P loop)."""
+    params = _scenario(tmp_path, "    wind:\n      mean: [1.0, 0.0]\n      gust_std: 0.0\n")
+    proc, log = _start_vehicle(processes, ros_domain, tmp_path, params)
+    h = _Harness(rclpy_context)
+    try:
+        assert h.wait_states(50, 60.0), f"{len(h.states)} states (exit {proc.poll()}):\n{log.read_text()}"
+    finally:
+        h.close()
+    last = h.states[-1]
+    assert last.failsafe  # no plan: holding (0, 0)
+    assert abs(last.position.x - 0.0926) < 0.01 and abs(last.position.y) < 0.005, last.position
+    assert processes.stop(proc, signal.SIGINT) == 0, log.read_text()
