@@ -16,6 +16,7 @@ REQUIRED = (
     + [f"fig1.overshoot_m.{d}" for d in ("0.0", "1.0")]
     + [f"fig2.tracking_error_m.{m}" for m in MODES]
     + [f"fig2.input_chattering.{m}" for m in MODES]
+    + [f"fig2.estimation_error_m.{m}" for m in MODES]
     + ["fig3.test_tracking_error_m.online", "fig3.test_tracking_error_m.batch", "fig3.test_tracking_error_m.oracle",
        "fig3.final_train_samples.online", "fig3.final_train_samples.batch", "fig3.pruned_fraction.online",
        "fig3.iterations_at_budget.online", "fig3.fill_iteration.online",
@@ -70,6 +71,8 @@ def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     # Delay as seen: keep-newest uses younger observations than the per-packet delay; FIFO does not reorder.
     assert summary["observation_age_s.downlink.mean"]["mean"] < summary["downlink_delay_s.mean"]["mean"]
     assert summary["ages.fifo.observation_age_mean_s"]["mean"] > summary["observation_age_s.downlink.mean"]["mean"]
+    assert summary["fig2.estimation_error_m.oracle"]["mean"] == 0.0  # the oracle's estimate is the true state
+    assert summary["fig2.estimation_error_m.linear"]["mean"] < summary["fig2.estimation_error_m.none"]["mean"]
     assert summary["source_digest"] == _current_digest()
     for name in PLOTS:
         path = out / name

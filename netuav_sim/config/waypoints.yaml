@@ -21,6 +21,7 @@
       c: 10.0
       length_scale: 1.0
       budget: 3000
+      train_every_step: true   # online: learn every pair as it arrives (the paper)
       episode_length: 20.0
     reference:
       type: waypoints
@@ -31,6 +32,9 @@
     profiles: [crazyflie_agile, crazyflie_sluggish]
     initial_positions: [0.0, 0.0, 0.0, 0.0]
     altitude: 1.0
+    # The paper's vehicles track a position reference only (Sec. II-A);
+    # true also hands them the planned velocity.
+    velocity_feedforward: false
 /delay_relay:
   ros__parameters:
     uplink:

@@ -412,7 +412,7 @@ def _delays_seen(result: EpisodeResult) -> dict[str, float]:
 
 def _test_metrics(result: EpisodeResult) -> dict[str, Any]:
     return {"tracking_error_m": result.tracking_error(), "input_chattering": result.input_chattering(),
-            **_delays_seen(result)}
+            "estimation_error_m": result.estimation_error(), **_delays_seen(result)}
 
 
 def _train(sim: Simulator, iterations: int, duration_s: float,
@@ -582,7 +582,8 @@ def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENT
 
 _RUNNERS: dict[str, Callable[[int, str, ExperimentConfig], dict[str, Any]]] = {
     "fig1": lambda seed, variant, config: run_fig1(seed, float(variant), config),
-    "profiles": run_profile, "fig2": run_fig2, "fig3": run_fig3, "fig4": run_fig4, "map": run_map_cell, "ages": run_ages}
+    "profiles": run_profile, "fig2": run_fig2, "fig3": run_fig3, "fig4": run_fig4, "map": run_map_cell,
+    "ages": run_ages}
 
 
 def run_task(task: Task) -> dict[str, Any]:
@@ -622,6 +623,7 @@ def _summarize_fig2(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> N
             continue
         out[f"fig2.tracking_error_m.{mode}"] = mean_std([r["tracking_error_m"] for r in rows])
         out[f"fig2.input_chattering.{mode}"] = mean_std([r["input_chattering"] for r in rows])
+        out[f"fig2.estimation_error_m.{mode}"] = mean_std([r["estimation_error_m"] for r in rows])
         if mode not in ("none", "oracle") and linear and oracle:
             out[f"fig2.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "tracking_error_m"))
         if mode in ("batch", "online") and linear:

@@ -19,7 +19,7 @@ from .experiments import FIG2_FEATURE_VARIANTS, FIG2_MODES, FIG3_MODES, PROFILES
 
 __all__ = ["write_report", "fmt", "fmt_ci", "comparison", "analysis"]
 
-Summary = Mapping[str, Mapping[str, float]]
+Summary = Mapping[str, Any]  # key -> {mean, std, n[, ci95]}, and source_digest
 _COLORS = {"none": "tab:gray", "linear": "tab:red", "batch": "tab:blue", "online": "tab:green", "oracle": "k",
            "online_2.5": "tab:purple"}
 
@@ -219,15 +219,15 @@ def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
         mono_s = all(b >= a for a, b in zip(st, st[1:]))  # type: ignore[operator]
         mono_o = all(b >= a for a, b in zip(ov, ov[1:]))  # type: ignore[operator]
         censored = any(u and u > 0 for u in un)
+        settle = ("censored at the episode length in some seeds (never within 5 %)" if censored
+                  else "grows" if mono_s else "does not grow monotonically")
         lines.append(
             f"- **Fig. 1: settling time and overshoot grow with the uplink delay.** Criterion: the seed means "
-            f"grow with the delay mean. Settling {' / '.join(f'{v:.2f}' for v in st)} s (unsettled fraction "
-            f"{' / '.join(f'{v:.1f}' for v in un)}), overshoot {' / '.join(f'{v:.3f}' for v in ov)} m for uplink "
-            f"means {' / '.join(delays)} s. Overshoot {'grows' if mono_o else 'does not grow monotonically'}; "
-            f"settling time {'grows' if mono_s else 'does not grow monotonically'}"
-            f"{' (censored at the episode length where the fleet never settles)' if censored else ''} -> "
-            f"{_verdict(mono_s and mono_o and not censored)}"
-            f"{' for the overshoot only' if mono_o and not (mono_s and not censored) else ''}.")
+            f"grow with the delay mean, and every episode settles. Settling {' / '.join(f'{v:.2f}' for v in st)} s "
+            f"(unsettled fraction {' / '.join(f'{v:.1f}' for v in un)}), overshoot "
+            f"{' / '.join(f'{v:.3f}' for v in ov)} m for uplink means {' / '.join(delays)} s. Overshoot "
+            f"{'grows' if mono_o else 'does not grow monotonically'} -> {_verdict(mono_o)}; settling time {settle} "
+            f"-> {_verdict(mono_s and not censored)}.")
     lin = s.get("fig2.tracking_error_m.linear")
     for mode in ("batch", "online"):
         paired, gap = s.get(f"fig2.tracking_paired_minus_linear_m.{mode}"), s.get(f"fig2.gap_closed.{mode}")
@@ -287,6 +287,15 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             "the planner's: its integrator model (A = I, B = vI) has the vehicle at its setpoint at once, while "
             "the vehicles' position loops lag the moving setpoint (the ramp lags below), and the transients "
             "towards each new waypoint are the MPC's own. No estimate of the current state removes either.")
+    est = [(m, s.get(f"fig2.estimation_error_m.{m}")) for m in ("none", "linear", "batch", "online", "oracle")]
+    if all(e for _, e in est):
+        lines.append(
+            "- **Estimation against tracking.** The oracle bounds the *estimation* error (it is 0 there), not the "
+            "tracking error: mean |x_hat - x| on the Fig. 2 test episode is "
+            + ", ".join(f"{m} {fmt(e, 4)} m" for m, e in est)
+            + ". A learner that biases its estimate towards where the lagging vehicle is going can track better "
+            "than the true state does, because the planner's model is wrong; a gap closed above 1 means exactly "
+            "that.")
     ages, delay = s.get("observation_age_s.downlink.mean"), s.get("downlink_delay_s.mean")
     if ages and delay:
         lines.append(
@@ -294,9 +303,11 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             f"used was {fmt(ages, 3)} s old on average (std {fmt(s.get('observation_age_s.downlink.std'), 3)} s): "
             "with independent per-packet delays a late packet is overtaken by a younger one and keep-newest uses "
             "the younger. On an order-preserving (FIFO) link the age at use is "
-            f"{fmt(s.get('ages.fifo.observation_age_mean_s'), 3)} s (per-packet {fmt(s.get('ages.fifo.downlink_delay_mean_s'), 3)} s, "
+            f"{fmt(s.get('ages.fifo.observation_age_mean_s'), 3)} s (per-packet "
+            f"{fmt(s.get('ages.fifo.downlink_delay_mean_s'), 3)} s, "
             f"since a packet waits behind a slower one), and the linear compensation's error "
-            f"{fmt(s.get('ages.fifo.tracking_error_m'), 3)} m against {fmt(s.get('ages.independent.tracking_error_m'), 3)} m. "
+            f"{fmt(s.get('ages.fifo.tracking_error_m'), 3)} m against "
+            f"{fmt(s.get('ages.independent.tracking_error_m'), 3)} m. "
             "The paper's figures use independent delays: its buffer compares time stamps to keep the newest "
             "sequence (Sec. II-B), which only matters if packets can overtake each other.")
     agile = [s.get(f"profiles.crazyflie_agile.{k}") for k in ("settling_time_s", "ramp_lag_m")]
@@ -350,7 +361,8 @@ def _plot_map(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) 
     if not delays or not any(k.startswith("map.gap_closed.") for k in summary):
         return None
     fig, axes = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
-    for ax, (prefix, title) in zip(axes, (("map", "position reference only"), ("map_ff", "with velocity feed-forward"))):
+    panels = (("map", "position reference only"), ("map_ff", "with velocity feed-forward"))
+    for ax, (prefix, title) in zip(axes, panels):
         for profile, style in zip(PROFILES, ("-", "--")):
             for mode in ("online", "batch"):
                 stats = [summary.get(f"{prefix}.gap_closed.{mode}.{profile}.{d:g}") for d in delays]
@@ -446,7 +458,8 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
     delays = [str(float(x)) for x in config.get("fig1_delays", [])]
     md += ["## Fig. 1: uplink delay compensation", "",
            "Step (0,0) -> (2,-2), no downlink delay, compensation `none`, uplink N(mean, "
-           f"{config.get('delay_variance')}) (variance), mean 0 = constant zero delay, {config.get('fig1_duration_s')} s "
+           f"{config.get('delay_variance')}) (variance), mean 0 = constant zero delay, "
+           f"{config.get('fig1_duration_s')} s "
            "episode. Settling: first time after which the fleet-mean distance stays within 5 % of the initial "
            "2.828 m; an episode that never settles is censored at its length (`fig1.unsettled.*` = fraction). "
            "Overshoot: max over time and UAVs of the projection past the target along the step.", ""]
@@ -459,7 +472,8 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
     md += ["## Fig. 2: compensation modes on the waypoint task", "",
            f"Waypoints (2,-2), (4,0), (2,2), (0,0) at t = 0, 15, 30, 45 s; downlink N({config.get('downlink_mean_s')}, "
            f"{config.get('delay_variance')}), uplink N({config.get('uplink_mean_s')}, {config.get('delay_variance')}). "
-           f"Learning modes train for {config.get('fig2_train_episodes')} iterations of {config.get('fig2_duration_s')} s "
+           f"Learning modes train for {config.get('fig2_train_episodes')} iterations of "
+           f"{config.get('fig2_duration_s')} s "
            f"(online: every pair as it arrives); every mode is then measured on the same test episode, without "
            "learning during it. The `online_*` rows go beyond the paper: standardised features, and the observed "
            "velocity and applied input added to {y, gamma}.", ""]
@@ -467,6 +481,7 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
     for m in (*FIG2_MODES, *FIG2_FEATURE_VARIANTS):
         keys += [(f"fig2.tracking_error_m.{m}", f"tracking error (m), {m}"),
                  (f"fig2.input_chattering.{m}", f"input chattering, {m}")]
+        keys.append((f"fig2.estimation_error_m.{m}", f"estimation error |x_hat - x| (m), {m}"))
         if m not in ("none", "oracle"):
             keys.append((f"fig2.gap_closed.{m}", f"gap closed, {m}"))
     keys += [("fig2.linear_minus_oracle_m", "linear - oracle (m)")]

@@ -93,6 +93,11 @@ class EpisodeResult:
         """Mean |delta u| of the applied inputs over ticks, axes and UAVs."""
         return float(np.abs(np.diff(self.applied_inputs, axis=0)).mean())
 
+    def estimation_error(self) -> float:
+        """Mean over the steps that ran and the UAVs of ``|x_hat - x|`` (x-y), m."""
+        ran = np.isfinite(self.estimates[:, 0, 0])
+        return float(np.linalg.norm(self.estimates[ran] - self.positions[ran, :, :2], axis=2).mean())
+
     def observation_ages(self) -> np.ndarray:
         """Ages of the observations the estimator used, every step and UAV (1-D), s."""
         ages = self.observation_age_s

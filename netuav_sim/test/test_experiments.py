@@ -10,10 +10,10 @@ import pytest
 
 from netuav_sim.experiments import (
     ExperimentConfig,
+    back_under_level,
     base_scenario,
     gaussian_delay,
     make_tasks,
-    back_under_level,
     overshoot,
     recovery_iterations,
     run_task,
