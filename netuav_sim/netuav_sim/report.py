@@ -56,6 +56,14 @@ def _trajectory(ax: Any, series: Mapping[str, Any], title: str) -> None:
     ax.set_ylabel("position (m)")
 
 
+def _save(fig: Any, out: Path, name: str, plt: Any) -> str:
+    """Lay out, write ``out/name`` and close ``fig``; returns ``name``."""
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
 def _plot_fig1(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str | None:
     rows = _rows(results, "fig1")
     if not rows:
@@ -82,11 +90,7 @@ def _plot_fig1(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     axes[2].set(xlabel="uplink delay mean (s)", title="(c) settling time (o) and overshoot (s)")
     for ax in axes[:2]:
         ax.legend(fontsize=6)
-    fig.tight_layout()
-    name = "fig1_uplink.png"
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return name
+    return _save(fig, out, "fig1_uplink.png", plt)
 
 
 def _plot_fig2(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str | None:
@@ -108,10 +112,7 @@ def _plot_fig2(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
         axes[1, col].set(xlabel="t (s)", ylabel="applied input", title=f"({'def'[col]}) {mode}: inputs")
     axes[0, 0].legend(fontsize=6)
     axes[1, 0].legend(fontsize=6)
-    fig.tight_layout()
-    name = "fig2_compensation.png"
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
+    name = _save(fig, out, "fig2_compensation.png", plt)
     # error/chattering bars
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
     modes = [m for m in FIG2_MODES if any(r["variant"] == m for r in rows)]
@@ -123,9 +124,7 @@ def _plot_fig2(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
         ax.set_ylabel(label)
     axes[0].set_title("test tracking error, mean +- std over seeds", fontsize=9)
     axes[1].set_title("input chattering", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(out / "fig2_bars.png", dpi=110)
-    plt.close(fig)
+    _save(fig, out, "fig2_bars.png", plt)
     return name
 
 
@@ -151,11 +150,7 @@ def _plot_fig3(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     axes[2].set(xlabel="t (s)", ylabel="fleet-mean distance (m)", title="(c) test episode")
     for ax in axes:
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    name = "fig3_batch_online.png"
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return name
+    return _save(fig, out, "fig3_batch_online.png", plt)
 
 
 def _plot_fig4(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str | None:
@@ -178,11 +173,7 @@ def _plot_fig4(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     for ax, d, letter in zip(axes[1:], delays, "bc"):
         _trajectory(ax, rows[0][f"series.delay_{d}"], f"({letter}) test, downlink mean {d} s, seed {rows[0]['seed']}")
     axes[1].legend(fontsize=6)
-    fig.tight_layout()
-    name = "fig4_adaptation.png"
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return name
+    return _save(fig, out, "fig4_adaptation.png", plt)
 
 
 def fmt_ci(stat: Mapping[str, Any] | None, digits: int = 3) -> str:
@@ -190,7 +181,8 @@ def fmt_ci(stat: Mapping[str, Any] | None, digits: int = 3) -> str:
     if stat is None or stat.get("mean") is None or not np.isfinite(stat["mean"]):
         return "n/a"
     low, high = stat.get("ci95", [stat["mean"], stat["mean"]])
-    return f"{stat['mean']:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+    undefined = f" ({stat['n_undefined']} seeds undefined)" if stat.get("n_undefined") else ""
+    return f"{stat['mean']:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]{undefined}"
 
 
 def _below_zero(stat: Mapping[str, Any] | None) -> bool:
@@ -376,11 +368,7 @@ def _plot_map(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) 
         ax.set(xlabel="downlink delay mean (s)", title=title)
     axes[0].set_ylabel("gap closed (mean, 95 % CI)")
     axes[0].legend(fontsize=6)
-    fig.tight_layout()
-    name = "map_gap_closed.png"
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return name
+    return _save(fig, out, "map_gap_closed.png", plt)
 
 def _table(summary: Summary, keys: Sequence[tuple[str, str]], digits: int = 4) -> list[str]:
     lines = ["| quantity | mean +- std | 95 % CI | n |", "|---|---|---|---|"]
