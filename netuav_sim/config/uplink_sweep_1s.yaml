@@ -31,9 +31,8 @@
     profiles: [crazyflie_agile, crazyflie_sluggish]
     initial_positions: [0.0, 0.0, 0.0, 0.0]
     altitude: 1.0
-    # The paper's vehicles track a position reference only (Sec. II-A);
-    # true also hands them the planned velocity.
-    velocity_feedforward: false
+    # velocity_feedforward: false (the default): the paper's vehicles track a
+    # position reference only (Sec. II-A); true also hands them the planned velocity.
 /delay_relay:
   ros__parameters:
     uplink:
