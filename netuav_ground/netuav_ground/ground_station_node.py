@@ -12,9 +12,11 @@ as nav_msgs/Path. Parameters: see :mod:`netuav_ground.parameters`.
 Learning: in ``online`` mode (with ``learner.train_every_step``, the
 default) every training pair matched since the last step is learned right
 after that step's plans are published, so learning never delays a plan;
-``GroundDiagnostics.learner_last_update`` is the time of the latest update.
+``GroundDiagnostics.learner_last_update`` is the time of the latest update,
+and ``learner.checkpoint`` is written every ``learner.episode_length``.
 Batch (and per-episode online) learning runs once per
-``learner.episode_length`` in a worker thread.
+``learner.episode_length`` in a worker thread, and the checkpoint is written
+when it is installed.
 
 Input validation: every received UavState is checked with
 :func:`~netuav_ground.ground_core.check_observation` (uav_id of the topic,
@@ -227,6 +229,11 @@ class GroundStationNode(Node):
             self._next_episode += self.settings.episode_length_s
             if self._training is None and (job := self.core.episode_job()) is not None:
                 self._training = self._trainer.submit(job)
+            elif self._training is None and self.core.learner_samples:  # learning pair by pair: no job
+                try:
+                    self.save_checkpoint()
+                except OSError as exc:
+                    self.get_logger().error(f"learner checkpoint failed: {exc}")
 
     def finish_training(self) -> None:
         """At shutdown: wait for a learner update in flight and keep what it learned."""
