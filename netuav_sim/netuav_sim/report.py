@@ -272,13 +272,19 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     gap = s.get("fig2.linear_minus_oracle_m")
     if lin and orc and gap:
         share = 100 * gap["mean"] / lin["mean"] if lin["mean"] else float("nan")
+        if gap["ci95"][1] < 0:
+            size = (f"the oracle tracks *worse* than linear compensation: {fmt(orc, 3)} m against {fmt(lin, 3)} m, "
+                    f"difference {fmt_ci(gap, 4)} m. The gap-closed ratio then has no meaning as a share of a bound")
+        else:
+            size = (f"the oracle tracks with {fmt(orc, 3)} m against linear compensation's {fmt(lin, 3)} m: the whole "
+                    f"gap any estimator can close is {fmt_ci(gap, 4)} m ({share:.1f} % of the error)")
         lines.append(
-            f"- **The bound is small.** Even the oracle, which knows every UAV's true current state, tracks the "
-            f"Fig. 2 waypoints with {fmt(orc, 3)} m against linear compensation's {fmt(lin, 3)} m: the whole gap any "
-            f"estimator can close is {fmt_ci(gap, 4)} m ({share:.1f} % of the error). Most of the tracking error is "
-            "the planner's: its integrator model (A = I, B = vI) has the vehicle at its setpoint at once, while "
-            "the vehicles' position loops lag the moving setpoint (the ramp lags below), and the transients "
-            "towards each new waypoint are the MPC's own. No estimate of the current state removes either.")
+            f"- **The bound is small.** On the Fig. 2 waypoints {size}. Most of the tracking error is the "
+            "planner's: its integrator model (A = I, B = vI) describes the vehicles' *setpoints* exactly, while "
+            "their positions lag the moving setpoint (the ramp lags below), and the transients towards each new "
+            "waypoint are the MPC's own. Linear compensation, y + gamma, estimates a point biased towards the "
+            "setpoint, which is what the planner's model needs; the true position is not, so a more accurate "
+            "position estimate need not track better.")
     est = [(m, s.get(f"fig2.estimation_error_m.{m}")) for m in ("none", "linear", "batch", "online", "oracle")]
     if all(e for _, e in est):
         lines.append(
