@@ -3,13 +3,15 @@
 <package format="3">
   <name>netuav_bag</name>
   <version>0.1.0</version>
-  <description>Recorder and player of netuav: rosbag2-compatible MCAP bags without rosbag2.</description>
+  <description>Recorder, player and Foxglove bridge of netuav: rosbag2-compatible MCAP bags without rosbag2.</description>
   <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>netuav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <!-- foxglove-sdk (PyPI; no rosdep key): the bridge's WebSocket server -->
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-mcap-ros2-support</exec_depend>

@@ -13,13 +13,13 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml") + glob("config/*.json")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="netuav maintainers",
     maintainer_email="maintainers@netuav.invalid",
-    description="Recorder and player of netuav: rosbag2-compatible MCAP bags without rosbag2.",
+    description="Recorder, player and Foxglove bridge of netuav: rosbag2-compatible MCAP bags without rosbag2.",
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={
@@ -27,6 +27,7 @@ setup(
             "recorder = netuav_bag.recorder_node:main",
             "player = netuav_bag.player_node:main",
             "recover_bag = netuav_bag.recover:main",
+            "foxglove_bridge = netuav_bag.foxglove_bridge_node:main",
         ],
     },
 )

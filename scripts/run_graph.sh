@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Run the ROS 2 node graph of one scenario and record it:
 #   scripts/run_graph.sh [--config FILE] [--n-uav N] [--duration S] [--out DIR]
-#                        [--mode none|linear|batch|online]
+#                        [--mode none|linear|batch|online] [--foxglove [PORT]]
 # Starts the recorder, the delay relay, one vehicle per UAV and the ground
 # station, each with `ros2 run` (or the project's stand-in), waits for the
 # duration, stops them in order (recorder last) and prints where the bag is.
 # Ctrl-C at any time stops everything the same way and leaves a valid bag.
+# --foxglove also starts the Foxglove bridge (netuav_bag foxglove_bridge) on
+# ws://127.0.0.1:PORT (default 8765) to watch the run live in the Foxglove app.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 
@@ -14,7 +16,8 @@ n_uav=""
 duration=30
 out=""
 mode=""
-usage() { sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+foxglove=""
+usage() { sed -n '2,10p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config="$2"; shift 2 ;;
@@ -22,6 +25,8 @@ while [ $# -gt 0 ]; do
     --duration) duration="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --mode) mode="$2"; shift 2 ;;
+    --foxglove)
+      if [[ "${2:-}" =~ ^[0-9]+$ ]]; then foxglove="$2"; shift 2; else foxglove=8765; shift; fi ;;
     -h|--help) usage; exit 0 ;;
     *) netuav_error "unknown option $1"; usage >&2; exit 2 ;;
   esac
@@ -31,6 +36,9 @@ config="$(cd "$(dirname "$config")" && pwd)/$(basename "$config")"
 [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]] || { netuav_error "--duration must be a number of seconds, got '$duration'"; exit 2; }
 if [ -n "$n_uav" ] && ! [[ "$n_uav" =~ ^[1-9][0-9]*$ ]]; then
   netuav_error "--n-uav must be an integer >= 1, got '$n_uav'"; exit 2
+fi
+if [ -n "$foxglove" ] && { [ "$foxglove" -lt 1 ] || [ "$foxglove" -gt 65535 ]; }; then
+  netuav_error "--foxglove PORT must be in 1..65535, got '$foxglove'"; exit 2
 fi
 case "$mode" in ""|none|linear|batch|online) ;; *)
   netuav_error "--mode must be one of none, linear, batch, online; got '$mode'"; exit 2 ;; esac
@@ -81,6 +89,10 @@ trap 'stop_all' EXIT
 
 netuav_log "scenario $(basename "$config"): $n_uav UAVs for ${duration}s${mode:+, compensation $mode}, ROS_DOMAIN_ID=$ROS_DOMAIN_ID; logs in $out/logs"
 start recorder netuav_bag recorder --ros-args -p "output:=$out/bag"
+if [ -n "$foxglove" ]; then  # stopped just before the recorder
+  start foxglove_bridge netuav_bag foxglove_bridge --ros-args -p "port:=$foxglove"
+  netuav_log "Foxglove: open ws://127.0.0.1:$foxglove in the app (layout: netuav_bag/config/foxglove_layout.json)"
+fi
 sleep 1
 start delay_relay netuav_netem delay_relay "${common[@]}"
 for ((i = 1; i <= n_uav; i++)); do

@@ -49,19 +49,10 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from netuav_bag.msg_definitions import message_definition, type_hash
-from netuav_bag.recording import (
-    DEFAULT_TOPIC_PREFIXES,
-    PublisherQos,
-    choose_subscription_qos,
-    load_message_class,
-    offered_qos_string,
-    policy_name,
-    topic_selected,
-)
+from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
+from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
 from netuav_bag.rosbag2_mcap import DEFAULT_CHUNK_SIZE, Rosbag2McapWriter
 
 NODE_NAME = "recorder"
@@ -170,28 +161,6 @@ def read_config(overrides: dict[str, Any]) -> RecorderConfig:
     )
 
 
-def _duration_ns(d: Any) -> int | None:
-    try:
-        return int(d.nanoseconds)
-    except (AttributeError, TypeError, ValueError):
-        return None
-
-
-def publisher_qos(profile: Any) -> PublisherQos:
-    """rclpy QoSProfile of a discovered publisher -> plain values."""
-    return PublisherQos(
-        reliability=policy_name(profile.reliability),
-        durability=policy_name(profile.durability),
-        history=policy_name(profile.history),
-        depth=int(profile.depth),
-        deadline_ns=_duration_ns(profile.deadline),
-        lifespan_ns=_duration_ns(profile.lifespan),
-        liveliness=policy_name(profile.liveliness),
-        liveliness_lease_duration_ns=_duration_ns(profile.liveliness_lease_duration),
-        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
-    )
-
-
 class Recorder:
     """The recorder's subscriptions and writer; everything runs on the executor thread."""
 
@@ -201,7 +170,8 @@ class Recorder:
         self.log = node.get_logger()
         self.writer = Rosbag2McapWriter(config.output, chunk_size=config.chunk_size, compression=config.compression)
         self.subscriptions: dict[str, Any] = {}
-        self.ignored: set[str] = set()
+        self._discovery = TopicDiscovery(node, config.topics, config.topic_prefixes, config.qos_depth,
+                                         config.keep_all, self._subscribe)
         self.counts: dict[str, int] = {}
         self._stopped = False
         self._unflushed = False
@@ -215,53 +185,22 @@ class Recorder:
     # -- discovery -------------------------------------------------------------
 
     def discover(self) -> None:
-        if self._stopped:
-            return
-        for name, types in self.node.get_topic_names_and_types():
-            if name in self.subscriptions or name in self.ignored:
-                continue
-            if not topic_selected(name, self.config.topics, self.config.topic_prefixes):
-                continue
-            self._try_subscribe(name, list(types))
+        if not self._stopped:
+            self._discovery.poll()
 
-    def _try_subscribe(self, name: str, types: list[str]) -> None:
-        if len(types) != 1:
-            self.log.warning(f"not recording {name}: it has several types {types}")
-            self.ignored.add(name)
-            return
-        type_name = types[0]
-        infos = self.node.get_publishers_info_by_topic(name)
-        if not infos:
-            return  # subscribers only so far: wait for a publisher (its QoS)
-        try:
-            msg_class = load_message_class(type_name)
-            definition = message_definition(type_name)
-            rihs = type_hash(type_name)
-        except (ImportError, AttributeError, LookupError, ValueError) as exc:
-            self.log.warning(f"not recording {name} [{type_name}]: {exc}")
-            self.ignored.add(name)
-            return
-        pubs = [publisher_qos(i.qos_profile) for i in infos]
-        choice = choose_subscription_qos(pubs, self.config.qos_depth)
-        qos = QoSProfile(
-            history=HistoryPolicy.KEEP_ALL if self.config.keep_all else HistoryPolicy.KEEP_LAST,
-            depth=choice.depth,
-            reliability=ReliabilityPolicy.RELIABLE
-            if choice.reliability == "reliable"
-            else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL
-            if choice.durability == "transient_local"
-            else DurabilityPolicy.VOLATILE,
-        )
-        self.writer.add_topic(name, type_name, definition, rihs, offered_qos_string(pubs))
+    def _subscribe(self, topic: DiscoveredTopic) -> None:
+        name = topic.name
+        self.writer.add_topic(name, topic.type_name, topic.definition, topic.type_hash,
+                              offered_qos_string(topic.publishers))
         self.counts[name] = 0
         holder: list[Any] = []
-        sub = self.node.create_subscription(msg_class, name, self._callback(name, holder), qos, raw=True)
+        sub = self.node.create_subscription(topic.msg_class, name, self._callback(name, holder), topic.qos, raw=True)
         holder.append(sub)
         self.subscriptions[name] = sub
+        n = len(topic.publishers)
         self.log.info(
-            f"recording {name} [{type_name}] ({choice.reliability}, {choice.durability}, "
-            f"{len(infos)} publisher{'s' if len(infos) != 1 else ''})"
+            f"recording {name} [{topic.type_name}] ({topic.reliability}, {topic.durability}, "
+            f"{n} publisher{'s' if n != 1 else ''})"
         )
 
     # -- messages --------------------------------------------------------------

@@ -1,0 +1,125 @@
+"""Node ``foxglove_bridge``: the graph's topics, live, to the Foxglove app over WebSocket.
+
+Usage::
+
+    ros2_run netuav_bag foxglove_bridge --ros-args [-p port:=8765] [-p host:=127.0.0.1]
+
+then open ``ws://127.0.0.1:8765`` in the Foxglove app ("Open connection",
+"Foxglove WebSocket").  Topics are found as the recorder finds them (same
+prefixes, same QoS choice) and advertised with the ``ros2msg`` schema the
+recorder writes into bags and ``cdr`` encoding; the serialized messages are
+forwarded as received, never deserialized.  The server is the Foxglove SDK's
+(subprotocol ``foxglove.sdk.v1``, the SDK's name of the Foxglove WebSocket
+protocol v1); its per-client outbox drops the oldest message when a client
+is slow.  Diagnostics (diagnostic_msgs/DiagnosticArray) on
+``/foxglove_bridge/diagnostics``, forwarded too.  Parameters and their
+validation: :mod:`netuav_bag.live_bridge`.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import foxglove
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from foxglove import Channel, Schema
+from rclpy.node import Node
+
+from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
+from netuav_bag.live_bridge import (
+    DIAGNOSTICS_TOPIC,
+    NODE_NAME,
+    BridgeConfig,
+    BridgeStats,
+    SdkDropReports,
+    bridge_config_from_parameters,
+)
+from netuav_common.rclpy_node import DATA_QOS, run_node
+from netuav_common.ros_params import flat_parameters
+
+
+class _Listener:
+    """foxglove.websocket.ServerListener: keeps BridgeStats' view of the subscriptions."""
+
+    def __init__(self, stats: BridgeStats) -> None:
+        self.stats = stats
+
+    def on_subscribe(self, client: Any, channel: Any) -> None:
+        self.stats.subscribed(client.id, channel.topic)
+
+    def on_unsubscribe(self, client: Any, channel: Any) -> None:
+        self.stats.unsubscribed(client.id, channel.topic)
+
+
+class FoxgloveBridge:
+    def __init__(self, node: Node, config: BridgeConfig) -> None:
+        self.node = node
+        self.stats = BridgeStats()
+        self.drops = SdkDropReports()
+        # The SDK's Rust log records reach Python's logging (stderr, the node's log) once this is called.
+        foxglove.set_log_level(logging.INFO)
+        logging.getLogger("foxglove").addHandler(self.drops)
+        self._reported_full = 0
+        self.server = foxglove.start_server(name="netuav", host=config.host, port=config.port,
+                                            server_listener=_Listener(self.stats),
+                                            message_backlog_size=config.client_backlog)
+        self.channels: dict[str, Channel] = {}
+        self.subscriptions: list[Any] = []
+        self._diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
+        self._discovery = TopicDiscovery(node, config.topics, config.topic_prefixes, config.qos_depth, False,
+                                         self._forward)
+        node.create_timer(config.discovery_period, self._discovery.poll)
+        node.create_timer(config.diagnostics_period, self._publish_diagnostics)
+        node.get_logger().info(f"Foxglove WebSocket server on ws://{config.host}:{self.server.port}")
+        print(f"[{NODE_NAME}] listening on ws://{config.host}:{self.server.port}", file=sys.stderr, flush=True)
+
+    def _forward(self, topic: DiscoveredTopic) -> None:
+        schema = Schema(name=topic.type_name, encoding="ros2msg", data=topic.definition.encode())
+        channel = Channel(topic.name, schema=schema, message_encoding="cdr",
+                          metadata={"topic_type_hash": topic.type_hash})
+        self.channels[topic.name] = channel
+        self.stats.add_topic(topic.name)
+        forwarded = self.stats.forwarded
+        log = channel.log
+        name = topic.name
+
+        def on_message(data: bytes) -> None:
+            log(data, log_time=time.time_ns())
+            forwarded[name] += 1
+
+        self.subscriptions.append(self.node.create_subscription(topic.msg_class, name, on_message, topic.qos,
+                                                                raw=True))
+        self.node.get_logger().info(f"forwarding {name} [{topic.type_name}] ({topic.reliability}, "
+                                    f"{topic.durability})")
+
+    def _publish_diagnostics(self) -> None:
+        warn, message, values = self.stats.status(self.drops, self._reported_full)
+        self._reported_full = self.drops.outbox_full
+        status = DiagnosticStatus(level=DiagnosticStatus.WARN if warn else DiagnosticStatus.OK, name=NODE_NAME,
+                                  message=message, hardware_id="netuav",
+                                  values=[KeyValue(key=k, value=v) for k, v in values])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.node.get_clock().now().to_msg()
+        self._diag_pub.publish(array)
+
+    def stop(self) -> str:
+        self.server.stop()
+        logging.getLogger("foxglove").removeHandler(self.drops)
+        total = sum(self.stats.forwarded.values())
+        return (f"{total} messages forwarded on {len(self.channels)} topics to {len(self.stats.clients_seen)} "
+                f"client(s); SDK outbox-full reports {self.drops.outbox_full}")
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Console script ``foxglove_bridge``."""
+    return run_node(NODE_NAME, list(sys.argv if args is None else args),
+                    lambda node: bridge_config_from_parameters(flat_parameters(node)), FoxgloveBridge,
+                    FoxgloveBridge.stop)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
