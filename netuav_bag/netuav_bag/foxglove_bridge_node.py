@@ -19,7 +19,9 @@ validation: :mod:`netuav_bag.live_bridge`.
 from __future__ import annotations
 
 import logging
+import os
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -40,6 +42,8 @@ from netuav_bag.live_bridge import (
 )
 from netuav_common.rclpy_node import DATA_QOS, run_node
 from netuav_common.ros_params import flat_parameters
+
+STOP_TIMEOUT_S = 2.0
 
 
 class _Listener:
@@ -64,6 +68,7 @@ class FoxgloveBridge:
         foxglove.set_log_level(logging.INFO)
         logging.getLogger("foxglove").addHandler(self.drops)
         self._reported_full = 0
+        self.stalled = False
         self.server = foxglove.start_server(name="netuav", host=config.host, port=config.port,
                                             server_listener=_Listener(self.stats),
                                             message_backlog_size=config.client_backlog)
@@ -107,18 +112,35 @@ class FoxgloveBridge:
         self._diag_pub.publish(array)
 
     def stop(self) -> str:
-        self.server.stop()
+        # The SDK's stop waits until every client's outbox is sent: a client that stopped reading (a
+        # frozen app) would hold it for as long as it stays connected, so it gets STOP_TIMEOUT_S.
+        stopper = threading.Thread(target=self.server.stop, name="foxglove-stop", daemon=True)
+        stopper.start()
+        stopper.join(STOP_TIMEOUT_S)
+        self.stalled = stopper.is_alive()
         logging.getLogger("foxglove").removeHandler(self.drops)
         total = sum(self.stats.forwarded.values())
         return (f"{total} messages forwarded on {len(self.channels)} topics to {len(self.stats.clients_seen)} "
-                f"client(s); SDK outbox-full reports {self.drops.outbox_full}")
+                f"client(s); SDK outbox-full reports {self.drops.outbox_full}"
+                + (f"; server stop abandoned after {STOP_TIMEOUT_S:.0f} s (a client stopped reading)"
+                   if self.stalled else ""))
 
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console script ``foxglove_bridge``."""
-    return run_node(NODE_NAME, list(sys.argv if args is None else args),
-                    lambda node: bridge_config_from_parameters(flat_parameters(node)), FoxgloveBridge,
-                    FoxgloveBridge.stop)
+    bridges: list[FoxgloveBridge] = []
+
+    def start(node: Node, config: BridgeConfig) -> FoxgloveBridge:
+        bridges.append(FoxgloveBridge(node, config))
+        return bridges[0]
+
+    code = run_node(NODE_NAME, list(sys.argv if args is None else args),
+                    lambda node: bridge_config_from_parameters(flat_parameters(node)), start, FoxgloveBridge.stop)
+    if bridges and bridges[0].stalled:
+        # The SDK's exit hook would wait for the stalled client again; DDS is already released.
+        sys.stderr.flush()
+        os._exit(code)
+    return code
 
 
 if __name__ == "__main__":

@@ -154,7 +154,7 @@ class BridgeStats:
             seen = len(self.clients_seen)
         total = sum(self.forwarded.values())
         warn = drops.outbox_full > previous_outbox_full
-        message = (f"slow client: messages dropped (SDK outbox of a client full)" if warn
+        message = ("slow client: messages dropped (SDK outbox of a client full)" if warn
                    else f"{len(subscribed)} subscribed client(s), {len(self.forwarded)} topics")
         values = [("topics", str(len(self.forwarded))),
                   ("messages_forwarded", str(total)),
