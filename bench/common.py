@@ -55,6 +55,20 @@ def null_figure(reason: str, **extra: Any) -> dict[str, Any]:
     return out
 
 
+def highest_lossless_rate(phases: Sequence[dict[str, Any]]) -> float:
+    """Highest offered rate of a ramp with nothing lost at it and every lower rate.
+
+    Each phase has ``offered``, ``achieved`` (rates, msg/s) and ``lost``; where
+    the generator fell short of the offer, what it achieved counts instead.
+    """
+    ok = 0.0
+    for ph in phases:
+        if ph["lost"] != 0:
+            break
+        ok = ph["offered"] if ph["achieved"] >= 0.95 * ph["offered"] else ph["achieved"]
+    return ok
+
+
 def timed(fn, *args: Any) -> float:
     t = time.perf_counter()
     fn(*args)

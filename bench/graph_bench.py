@@ -7,14 +7,20 @@ are skipped.  ``graph.deadline_miss_fraction.n<N>`` = misses / intervals,
 all streams pooled.  Backlog: the relay's release lateness (DelayRecord
 ``actual - scheduled``) in the last third of the run minus the first third
 (medians); growing if > 5 ms.  ``graph.realtime_ok.n<N>`` is 1 when the miss
-fraction is < 1 % and there is no growing backlog, else 0.
+fraction is < 1 % and there is no growing backlog, else 0.  The ``n10_bridge``
+variant runs the same 10-UAV graph with ``--foxglove`` and a WebSocket client
+subscribed to every channel (as the Foxglove app with the shipped layout
+would be, and more), to show what the bridge costs the graph.
 """
 
 from __future__ import annotations
 
 import os
+import socket
 import subprocess
 import tempfile
+import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -70,31 +76,78 @@ def evaluate(bag: Path, n: int) -> dict[str, Any]:
             "lateness_p99_ms": float(np.percentile(lat[:, 1], 99)) if len(lat) else float("nan")}
 
 
+def _watch(port: int, stop: threading.Event, seen: dict[str, int]) -> None:
+    """A Foxglove-app-like client: subscribe to every channel as it appears, read until ``stop``."""
+    from support.foxglove_client import FoxgloveClient
+
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            client = FoxgloveClient(f"ws://127.0.0.1:{port}").connect()
+            break
+        except OSError:
+            if time.monotonic() > deadline or stop.is_set():
+                return
+            time.sleep(0.5)
+    subscribed: set[str] = set()
+    while not stop.is_set():
+        client.pump(0.5)
+        new = sorted(set(client.channels) - subscribed)
+        if new:
+            client.subscribe(new)
+            subscribed.update(new)
+    seen["frames"] = len(client.frames)
+    seen["topics"] = len(subscribed)
+    client.close()
+
+
+def _graph_run(n: int, run_dir: Path, duration: float, bridge: bool) -> tuple[subprocess.CompletedProcess, dict]:
+    seen: dict[str, int] = {}
+    with claim_domain() as domain:
+        cmd = [str(REPO / "scripts" / "run_graph.sh"), "--n-uav", str(n), "--duration", str(duration),
+               "--out", str(run_dir)]
+        stop = threading.Event()
+        watcher = None
+        if bridge:
+            with socket.socket() as s:
+                s.bind(("127.0.0.1", 0))
+                port = s.getsockname()[1]
+            cmd += ["--foxglove", str(port)]
+            watcher = threading.Thread(target=_watch, args=(port, stop, seen))
+            watcher.start()
+        try:
+            proc = subprocess.run(cmd, env=ros_env(domain), capture_output=True, text=True,
+                                  timeout=duration + 120, start_new_session=True)
+        finally:
+            stop.set()
+            if watcher is not None:
+                watcher.join()
+    return proc, seen
+
+
 def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     out: dict[str, Any] = {}
+    variants = [(n, f"n{n}", False) for n in NS] + [(10, "n10_bridge", True)]
     if quick:
-        for n in NS:
-            for key in (f"graph.realtime_ok.n{n}", f"graph.deadline_miss_fraction.n{n}"):
+        for _n, tag, _bridge in variants:
+            for key in (f"graph.realtime_ok.{tag}", f"graph.deadline_miss_fraction.{tag}"):
                 out[key] = null_figure("skipped in --quick (a graph run takes >= 30 s)", unit="")
         return out
     work = work or Path(tempfile.mkdtemp(prefix="netuav-bench-graph-"))
     duration = float(os.environ.get("NETUAV_BENCH_GRAPH_S", "30"))
-    for n in NS:
-        run_dir = work / f"n{n}"
-        with claim_domain() as domain:
-            cmd = [str(REPO / "scripts" / "run_graph.sh"), "--n-uav", str(n), "--duration", str(duration),
-                   "--out", str(run_dir)]
-            proc = subprocess.run(cmd, env=ros_env(domain), capture_output=True, text=True,
-                                  timeout=duration + 120, start_new_session=True)
-        if proc.returncode != 0 or not (run_dir / "bag").exists():
-            reason = f"run_graph.sh exit {proc.returncode}: {proc.stderr[-300:]}"
-            out[f"graph.realtime_ok.n{n}"] = null_figure(reason, unit="")
-            out[f"graph.deadline_miss_fraction.n{n}"] = null_figure(reason, unit="")
+    for n, tag, bridge in variants:
+        run_dir = work / tag
+        proc, seen = _graph_run(n, run_dir, duration, bridge)
+        if proc.returncode != 0 or not (run_dir / "bag").exists() or (bridge and not seen.get("frames")):
+            reason = f"run_graph.sh exit {proc.returncode}: {proc.stderr[-300:]}; client {seen}"
+            out[f"graph.realtime_ok.{tag}"] = null_figure(reason, unit="")
+            out[f"graph.deadline_miss_fraction.{tag}"] = null_figure(reason, unit="")
             continue
         ev = evaluate(run_dir / "bag", n)
         frac = ev["misses"] / ev["intervals"] if ev["intervals"] else float("nan")
         growing = bool(ev["lateness_growth_ms"] > 5.0)
         ok = float(frac < 0.01 and not growing and ev["missing_streams"] == 0)
-        out[f"graph.deadline_miss_fraction.n{n}"] = figure([frac], "fraction", duration_s=duration, **ev)
-        out[f"graph.realtime_ok.n{n}"] = figure([ok], "bool", backlog_growing=growing)
+        extra = {"client": seen} if bridge else {}
+        out[f"graph.deadline_miss_fraction.{tag}"] = figure([frac], "fraction", duration_s=duration, **ev, **extra)
+        out[f"graph.realtime_ok.{tag}"] = figure([ok], "bool", backlog_growing=growing)
     return out

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .common import Processes, claim_domain, figure, python_command, ros2_run_command, ros_env
+from .common import Processes, claim_domain, figure, highest_lossless_rate, python_command, ros2_run_command, ros_env
 
 PHASE_BASE = 1_000_000_000
 
@@ -70,12 +70,7 @@ def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     for k in range(repeats):
         r = session(work, rates, seconds, f"rec{k}")
         ramps.append(r["phases"])
-        ok = 0.0
-        for ph in r["phases"]:
-            if ph["lost"] != 0:
-                break
-            ok = ph["offered"] if ph["achieved"] >= 0.95 * ph["offered"] else ph["achieved"]
-        best.append(ok)
+        best.append(highest_lossless_rate(r["phases"]))
     return {"recorder.max_msgs_per_s": figure(best, "msg/s", ramps=ramps, seconds_per_rate=seconds,
                                               note="highest rate with every message in the bag, at it and below; "
                                                    "capped by what the generator achieved")}

@@ -23,7 +23,16 @@ from typing import Any
 
 import numpy as np
 
-from .common import Processes, claim_domain, figure, null_figure, python_command, ros2_run_command, ros_env
+from .common import (
+    Processes,
+    claim_domain,
+    figure,
+    highest_lossless_rate,
+    null_figure,
+    python_command,
+    ros2_run_command,
+    ros_env,
+)
 
 PHASE_BASE = 1_000_000_000
 
@@ -147,12 +156,7 @@ def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     for k in range(pt_repeats):
         r = passthrough_run(work, rates, pt_seconds, f"pass{k}")
         ramps.append(r)
-        ok = 0.0
-        for ph in r["phases"]:
-            if ph["lost"] != 0:
-                break
-            ok = ph["offered"] if ph["achieved"] >= 0.95 * ph["offered"] else ph["achieved"]
-        best.append(ok)
+        best.append(highest_lossless_rate(r["phases"]))
     if best:
         out["relay.max_passthrough_msgs_per_s"] = figure(best, "msg/s", ramps=ramps, seconds_per_rate=pt_seconds,
                                                          note="highest offered rate (msg/s into the relay) with "

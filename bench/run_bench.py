@@ -41,6 +41,12 @@ Keys
     the ROS graph (run_graph.sh) for 30 s: control deadline misses and backlog.
 ``recorder.max_msgs_per_s``
     small messages into MCAP with none lost (target >= 20000).
+``bridge.added_latency_ms.p50`` / ``.p99``
+    Foxglove bridge: a WebSocket client's receive time - the bridge's DDS receive time, 200 msg/s, ms.
+``bridge.max_msgs_per_s``
+    highest offered rate with every message at one WebSocket client.
+``graph.realtime_ok.n10_bridge``, ``graph.deadline_miss_fraction.n10_bridge``
+    as ``.n10``, with ``--foxglove`` and a WebSocket client subscribed to every topic.
 """
 
 from __future__ import annotations
@@ -61,7 +67,7 @@ if __package__ in (None, ""):
 
 from bench import common  # noqa: E402
 
-SECTIONS = ("mpc", "lssvr", "relay", "sim", "graph", "recorder")
+SECTIONS = ("mpc", "lssvr", "relay", "sim", "graph", "recorder", "bridge")
 
 # key -> (comparison, threshold, description); checked against the median.
 TARGETS: dict[str, tuple[str, float, str]] = {
@@ -76,6 +82,7 @@ TARGETS: dict[str, tuple[str, float, str]] = {
     "relay.max_passthrough_msgs_per_s": (">=", 5000.0, ">= 5000"),
     "sim.realtime_factor.n2": (">=", 50.0, ">= 50"),
     "graph.realtime_ok.n10": (">=", 1.0, "1 (holds)"),
+    "graph.realtime_ok.n10_bridge": (">=", 1.0, "1 (holds)"),
     "recorder.max_msgs_per_s": (">=", 20000.0, ">= 20000"),
 }
 
@@ -91,7 +98,9 @@ EXPECTED_KEYS = (
        "relay.max_passthrough_msgs_per_s"]
     + [f"sim.realtime_factor.n{n}" for n in (1, 2, 4, 8, 16, 32)]
     + [f"graph.{k}.n{n}" for k in ("realtime_ok", "deadline_miss_fraction") for n in (2, 5, 10)]
+    + ["graph.realtime_ok.n10_bridge", "graph.deadline_miss_fraction.n10_bridge"]
     + ["recorder.max_msgs_per_s"]
+    + ["bridge.added_latency_ms.p50", "bridge.added_latency_ms.p99", "bridge.max_msgs_per_s"]
 )
 
 
@@ -114,6 +123,9 @@ def run_section(name: str, quick: bool, work: Path) -> dict[str, Any]:
     if name == "recorder":
         from bench import recorder_bench
         return recorder_bench.run(quick, work / "recorder")
+    if name == "bridge":
+        from bench import bridge_bench
+        return bridge_bench.run(quick, work / "bridge")
     raise ValueError(name)
 
 

@@ -296,7 +296,8 @@ def test_a_stalled_client_loses_messages_counted_in_diagnostics_and_holds_up_not
     port = _free_port()
     env = ros_env(ros_domain)
     bridge = processes.start(ros2_run_command("netuav_bag", "foxglove_bridge", [
-        "--ros-args", "-p", f"port:={port}", "-p", "topic_prefixes:=['/bench']", "-p", "diagnostics_period:=0.5"]), env, tmp_path / "bridge.log")
+        "--ros-args", "-p", f"port:={port}", "-p", "topic_prefixes:=['/bench']", "-p", "diagnostics_period:=0.5"]),
+        env, tmp_path / "bridge.log")
     log = tmp_path / "bridge.log"
     assert wait_until(lambda: log.exists() and "listening on" in log.read_text(), 60.0)
     url = f"ws://127.0.0.1:{port}"
