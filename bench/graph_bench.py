@@ -9,8 +9,9 @@ all streams pooled.  Backlog: the relay's release lateness (DelayRecord
 (medians); growing if > 5 ms.  ``graph.realtime_ok.n<N>`` is 1 when the miss
 fraction is < 1 % and there is no growing backlog, else 0.  The ``n10_bridge``
 variant runs the same 10-UAV graph with ``--foxglove`` and a WebSocket client
-subscribed to every channel (as the Foxglove app with the shipped layout
-would be, and more), to show what the bridge costs the graph.
+subscribed to the topics of the shipped layout (netuav_bag/config/
+foxglove_layout.json), as the Foxglove app would be, to show what the bridge
+costs the graph.
 """
 
 from __future__ import annotations
@@ -76,9 +77,14 @@ def evaluate(bag: Path, n: int) -> dict[str, Any]:
             "lateness_p99_ms": float(np.percentile(lat[:, 1], 99)) if len(lat) else float("nan")}
 
 
+LAYOUT = REPO / "netuav_bag" / "config" / "foxglove_layout.json"
+
+
 def _watch(port: int, stop: threading.Event, seen: dict[str, int]) -> None:
-    """A Foxglove-app-like client: subscribe to every channel as it appears, read until ``stop``."""
-    from support.foxglove_client import FoxgloveClient
+    """The Foxglove app with the shipped layout: subscribe to its topics as they appear, read until ``stop``."""
+    from support.foxglove_client import FoxgloveClient, layout_topics
+
+    wanted = layout_topics(LAYOUT)
 
     deadline = time.monotonic() + 60
     while True:
@@ -89,16 +95,21 @@ def _watch(port: int, stop: threading.Event, seen: dict[str, int]) -> None:
             if time.monotonic() > deadline or stop.is_set():
                 return
             time.sleep(0.5)
+    from websockets.exceptions import ConnectionClosed
+
     subscribed: set[str] = set()
-    while not stop.is_set():
-        client.pump(0.5)
-        new = sorted(set(client.channels) - subscribed)
-        if new:
-            client.subscribe(new)
-            subscribed.update(new)
+    try:
+        while not stop.is_set():
+            client.pump(0.5)
+            new = sorted((set(client.channels) & wanted) - subscribed)
+            if new:
+                client.subscribe(new)
+                subscribed.update(new)
+        client.close()
+    except ConnectionClosed:  # the graph (and its bridge) stopped first
+        pass
     seen["frames"] = len(client.frames)
     seen["topics"] = len(subscribed)
-    client.close()
 
 
 def _graph_run(n: int, run_dir: Path, duration: float, bridge: bool) -> tuple[subprocess.CompletedProcess, dict]:

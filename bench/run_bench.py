@@ -46,7 +46,7 @@ Keys
 ``bridge.max_msgs_per_s``
     highest offered rate with every message at one WebSocket client.
 ``graph.realtime_ok.n10_bridge``, ``graph.deadline_miss_fraction.n10_bridge``
-    as ``.n10``, with ``--foxglove`` and a WebSocket client subscribed to every topic.
+    as ``.n10``, with ``--foxglove`` and a WebSocket client on the shipped layout's topics.
 """
 
 from __future__ import annotations

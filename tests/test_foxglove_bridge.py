@@ -27,7 +27,7 @@ from typing import Any
 
 import pytest
 from support.domains import claim_domain
-from support.foxglove_client import FoxgloveClient
+from support.foxglove_client import FoxgloveClient, layout_references
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
@@ -251,26 +251,9 @@ def test_vanished_and_slow_clients_do_not_slow_the_graph(live_run):
     assert int(values[-1]["clients_seen"]) >= 13
 
 
-def _layout_references(node: Any) -> list[str]:
-    """Message paths and topics the layout names (strings starting with '/')."""
-    out: list[str] = []
-    if isinstance(node, dict):
-        for key, value in node.items():
-            if key in ("value", "topicToRender", "topicPath") and isinstance(value, str) and value.startswith("/"):
-                out.append(value)
-            elif key == "topics" and isinstance(value, dict):
-                out.extend(value)
-            else:
-                out.extend(_layout_references(value))
-    elif isinstance(node, list):
-        for item in node:
-            out.extend(_layout_references(item))
-    return out
-
-
 def test_layout_names_only_advertised_topics_and_fields(live_run):
     channels = live_run.main.channels
-    refs = _layout_references(json.loads(LAYOUT.read_text())["configById"])
+    refs = layout_references(LAYOUT)
     assert len(refs) >= 20
     for ref in refs:
         topic, _, path = ref.partition(".")

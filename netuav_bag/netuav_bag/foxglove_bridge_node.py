@@ -8,7 +8,9 @@ then open ``ws://127.0.0.1:8765`` in the Foxglove app ("Open connection",
 "Foxglove WebSocket").  Topics are found as the recorder finds them (same
 prefixes, same QoS choice) and advertised with the ``ros2msg`` schema the
 recorder writes into bags and ``cdr`` encoding; the serialized messages are
-forwarded as received, never deserialized.  The server is the Foxglove SDK's
+forwarded as received, never deserialized.  The bridge subscribes on DDS only
+to the topics some client is subscribed to, so an idle bridge costs the graph
+nothing but discovery.  The server is the Foxglove SDK's
 (subprotocol ``foxglove.sdk.v1``, the SDK's name of the Foxglove WebSocket
 protocol v1); its per-client outbox drops the oldest message when a client
 is slow.  Diagnostics (diagnostic_msgs/DiagnosticArray) on
@@ -44,6 +46,7 @@ from netuav_common.rclpy_node import DATA_QOS, run_node
 from netuav_common.ros_params import flat_parameters
 
 STOP_TIMEOUT_S = 2.0
+SUBSCRIBE_PERIOD_S = 0.05  # how soon a client's subscribe reaches DDS
 
 
 class _Listener:
@@ -73,33 +76,47 @@ class FoxgloveBridge:
                                             server_listener=_Listener(self.stats),
                                             message_backlog_size=config.client_backlog)
         self.channels: dict[str, Channel] = {}
-        self.subscriptions: list[Any] = []
+        self.topics: dict[str, DiscoveredTopic] = {}
+        self.subscriptions: dict[str, Any] = {}  # DDS subscriptions, only while a client wants the topic
         self._diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         self._discovery = TopicDiscovery(node, config.topics, config.topic_prefixes, config.qos_depth, False,
-                                         self._forward)
+                                         self._advertise)
         node.create_timer(config.discovery_period, self._discovery.poll)
+        node.create_timer(SUBSCRIBE_PERIOD_S, self._follow_clients)
         node.create_timer(config.diagnostics_period, self._publish_diagnostics)
         node.get_logger().info(f"Foxglove WebSocket server on ws://{config.host}:{self.server.port}")
         print(f"[{NODE_NAME}] listening on ws://{config.host}:{self.server.port}", file=sys.stderr, flush=True)
 
-    def _forward(self, topic: DiscoveredTopic) -> None:
+    def _advertise(self, topic: DiscoveredTopic) -> None:
         schema = Schema(name=topic.type_name, encoding="ros2msg", data=topic.definition.encode())
-        channel = Channel(topic.name, schema=schema, message_encoding="cdr",
-                          metadata={"topic_type_hash": topic.type_hash})
-        self.channels[topic.name] = channel
+        self.channels[topic.name] = Channel(topic.name, schema=schema, message_encoding="cdr",
+                                            metadata={"topic_type_hash": topic.type_hash})
+        self.topics[topic.name] = topic
         self.stats.add_topic(topic.name)
+        self.node.get_logger().info(f"advertising {topic.name} [{topic.type_name}] ({topic.reliability}, "
+                                    f"{topic.durability})")
+
+    def _follow_clients(self) -> None:
+        """Subscribe on DDS to the topics some client subscribed to, and only those (executor thread)."""
+        if not self.stats.take_changed():
+            return
+        wanted = self.stats.wanted() & set(self.topics)
+        for name in sorted(set(self.subscriptions) - wanted):
+            self.node.destroy_subscription(self.subscriptions.pop(name))
+        for name in sorted(wanted - set(self.subscriptions)):
+            topic = self.topics[name]
+            self.subscriptions[name] = self.node.create_subscription(
+                topic.msg_class, name, self._forwarder(name), topic.qos, raw=True)
+
+    def _forwarder(self, name: str) -> Any:
+        log = self.channels[name].log
         forwarded = self.stats.forwarded
-        log = channel.log
-        name = topic.name
 
         def on_message(data: bytes) -> None:
             log(data, log_time=time.time_ns())
             forwarded[name] += 1
 
-        self.subscriptions.append(self.node.create_subscription(topic.msg_class, name, on_message, topic.qos,
-                                                                raw=True))
-        self.node.get_logger().info(f"forwarding {name} [{topic.type_name}] ({topic.reliability}, "
-                                    f"{topic.durability})")
+        return on_message
 
     def _publish_diagnostics(self) -> None:
         warn, message, values = self.stats.status(self.drops, self._reported_full)

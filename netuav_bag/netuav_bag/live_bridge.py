@@ -126,6 +126,7 @@ class BridgeStats:
         self.forwarded: dict[str, int] = {}
         self.subscriptions: dict[int, set[str]] = {}  # client id -> topics
         self.clients_seen: set[int] = set()
+        self._changed = False
 
     def add_topic(self, topic: str) -> None:
         self.forwarded.setdefault(topic, 0)
@@ -134,6 +135,7 @@ class BridgeStats:
         with self._lock:
             self.clients_seen.add(client)
             self.subscriptions.setdefault(client, set()).add(topic)
+            self._changed = True
 
     def unsubscribed(self, client: int, topic: str) -> None:
         with self._lock:
@@ -142,6 +144,18 @@ class BridgeStats:
                 topics.discard(topic)
                 if not topics:
                     del self.subscriptions[client]
+            self._changed = True
+
+    def take_changed(self) -> bool:
+        """True once after any (un)subscription since the last call."""
+        with self._lock:
+            changed, self._changed = self._changed, False
+            return changed
+
+    def wanted(self) -> set[str]:
+        """The topics at least one client is subscribed to."""
+        with self._lock:
+            return set().union(*self.subscriptions.values())
 
     def status(self, drops: SdkDropReports, previous_outbox_full: int) -> tuple[bool, str, list[tuple[str, str]]]:
         """(warn, message, key/values) for the bridge's DiagnosticStatus.

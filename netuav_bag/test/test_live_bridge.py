@@ -74,3 +74,17 @@ def test_status_warns_only_after_a_new_full_outbox_report_and_tracks_subscriptio
     warn, message, values = stats.status(drops, 0)
     assert warn and "dropped" in message and dict(values)["outbox_full_reports"] == "1"
     assert not stats.status(drops, 1)[0]
+
+
+def test_wanted_topics_follow_subscriptions_and_changes_are_reported_once():
+    stats = BridgeStats()
+    assert not stats.take_changed() and stats.wanted() == set()
+    stats.subscribed(1, "/a")
+    stats.subscribed(2, "/a")
+    stats.subscribed(2, "/b")
+    assert stats.take_changed() and not stats.take_changed()
+    assert stats.wanted() == {"/a", "/b"}
+    stats.unsubscribed(2, "/a")
+    stats.unsubscribed(2, "/b")
+    assert stats.take_changed()
+    assert stats.wanted() == {"/a"}

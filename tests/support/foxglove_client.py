@@ -18,6 +18,7 @@ import socket
 import struct
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from websockets.sync.client import ClientConnection, connect
@@ -140,3 +141,29 @@ class FoxgloveClient:
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
             sock.shutdown(socket.SHUT_RDWR)  # also wakes the connection's reader thread
             sock.close()
+
+
+def layout_references(layout: Path) -> list[str]:
+    """The message paths and topics a Foxglove layout file's panels name (strings starting with '/')."""
+
+    def walk(node: Any) -> list[str]:
+        out: list[str] = []
+        if isinstance(node, dict):
+            for key, value in node.items():
+                if key in ("value", "topicToRender", "topicPath") and isinstance(value, str) and value.startswith("/"):
+                    out.append(value)
+                elif key == "topics" and isinstance(value, dict):
+                    out.extend(value)
+                else:
+                    out.extend(walk(value))
+        elif isinstance(node, list):
+            for item in node:
+                out.extend(walk(item))
+        return out
+
+    return walk(json.loads(layout.read_text())["configById"])
+
+
+def layout_topics(layout: Path) -> set[str]:
+    """The topics behind :func:`layout_references` (``/a/b{x==1}.c[0]`` -> ``/a/b``)."""
+    return {ref.split(".", 1)[0].split("{", 1)[0] for ref in layout_references(layout)}
