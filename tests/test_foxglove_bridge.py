@@ -268,14 +268,19 @@ def test_layout_names_only_advertised_topics_and_fields(live_run):
             assert field_name in fields, (ref, sorted(fields))
 
 
-def test_a_stalled_client_loses_messages_counted_in_diagnostics_and_holds_up_nothing(tmp_path, ros_domain, processes):
+def test_a_stalled_client_loses_messages_counted_in_diagnostics_and_holds_up_nothing(tmp_path, ros_domain, processes,
+                                                                                     rclpy_context):
     """2,000 msg/s through the bridge (default 1,024-message client outboxes) and a client that stops reading.
 
     The reading client gets every message the publisher sent (the bridge never
     waited for the stalled one); the bridge's diagnostics report the stalled
     client's full outbox at WARN level; SIGINT stops the bridge promptly with
-    the stalled client still connected.
+    the stalled client still connected.  Before a client subscribes, the bridge
+    has no DDS subscription on the topic.
     """
+    import rclpy
+
+    observer = rclpy.create_node("bridge_test_observer", context=rclpy_context)
     port = _free_port()
     env = ros_env(ros_domain)
     bridge = processes.start(ros2_run_command("netuav_bag", "foxglove_bridge", [
@@ -291,9 +296,13 @@ def test_a_stalled_client_loses_messages_counted_in_diagnostics_and_holds_up_not
                            "--phases", "20:3,2000:10", "--pause", "2", "--depth", "1000", "--out", str(pub_out)],
                           env, tmp_path / "pub.log")
     topics = [f"/bench/t{k}" for k in range(4)]
+    assert reader.wait_for_channels([*topics, BRIDGE_DIAG], 30.0), sorted(reader.channels)
+    assert wait_until(lambda: observer.count_publishers("/bench/t0") == 1, 10.0)  # the observer's graph is current
+    assert observer.count_subscribers("/bench/t0") == 0  # advertised, not subscribed on DDS
     for client in (reader, stalled):
         assert client.wait_for_channels([*topics, BRIDGE_DIAG], 30.0), sorted(client.channels)
         client.subscribe([*topics, BRIDGE_DIAG])
+    assert wait_until(lambda: observer.count_subscribers("/bench/t0") == 1, 10.0)
     while pub.poll() is None:
         reader.pump(0.5)
     reader.pump(2.0)
@@ -312,3 +321,4 @@ def test_a_stalled_client_loses_messages_counted_in_diagnostics_and_holds_up_not
     assert time.monotonic() - t0 < 10.0
     assert "server stop abandoned" in log.read_text() or "SDK outbox-full reports" in log.read_text()
     stalled.vanish()
+    observer.destroy_node()
