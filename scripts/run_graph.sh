@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Run the ROS 2 node graph of one scenario and record it:
 #   scripts/run_graph.sh [--config FILE] [--n-uav N] [--duration S] [--out DIR]
-#                        [--mode none|linear|batch|online] [--foxglove [PORT]]
+#                        [--mode none|linear|batch|online]
 # Starts the recorder, the delay relay, one vehicle per UAV and the ground
 # station, each with `ros2 run` (or the project's stand-in), waits for the
 # duration, stops them in order (recorder last) and prints where the bag is.
 # Ctrl-C at any time stops everything the same way and leaves a valid bag.
-# --foxglove also starts the Foxglove bridge (netuav_bag foxglove_bridge) on
-# ws://127.0.0.1:PORT (default 8765) to watch the run live in the Foxglove app.
+# --foxglove [PORT] also starts the Foxglove bridge (netuav_bag foxglove_bridge)
+# on ws://127.0.0.1:PORT (default 8765) to watch the run live in the Foxglove app.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 
@@ -31,14 +31,14 @@ while [ $# -gt 0 ]; do
     *) netuav_error "unknown option $1"; usage >&2; exit 2 ;;
   esac
 done
+if [ -n "$foxglove" ] && { [ "$foxglove" -lt 1 ] || [ "$foxglove" -gt 65535 ]; }; then
+  netuav_error "--foxglove PORT must be in 1..65535, got '$foxglove'"; exit 2
+fi
 [ -f "$config" ] || { netuav_error "--config: no such scenario file: $config"; exit 2; }
 config="$(cd "$(dirname "$config")" && pwd)/$(basename "$config")"
 [[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]] || { netuav_error "--duration must be a number of seconds, got '$duration'"; exit 2; }
 if [ -n "$n_uav" ] && ! [[ "$n_uav" =~ ^[1-9][0-9]*$ ]]; then
   netuav_error "--n-uav must be an integer >= 1, got '$n_uav'"; exit 2
-fi
-if [ -n "$foxglove" ] && { [ "$foxglove" -lt 1 ] || [ "$foxglove" -gt 65535 ]; }; then
-  netuav_error "--foxglove PORT must be in 1..65535, got '$foxglove'"; exit 2
 fi
 case "$mode" in ""|none|linear|batch|online) ;; *)
   netuav_error "--mode must be one of none, linear, batch, online; got '$mode'"; exit 2 ;; esac
