@@ -39,6 +39,10 @@ from scipy.linalg import blas
 __all__ = ["rbf_kernel", "LSSVR", "OnlineLSSVR"]
 
 
+#: Rows per block of the rank-1 update when one sample is appended.
+_OUTER_BLOCK = 256
+
+
 def _check_positive(name: str, value: float) -> None:
     if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
@@ -459,17 +463,31 @@ class OnlineLSSVR:
         w = mv @ cross  # A_l^{-1} a_l
         schur = cnew - cross.T @ w  # d_l^{-1} in eq. 9 (m x m)
         resid = ya - cross.T @ self._alpha[:n1]  # y_new - f(x_new)
-        s_inv_wt = np.linalg.solve(schur, w.T)  # S^{-1} W'
-        s_inv_e = np.linalg.solve(schur, resid)
-        mv += w @ s_inv_wt
-        self._minv[:n1, n1 : n1 + m] = -s_inv_wt.T
-        self._minv[n1 : n1 + m, :n1] = -s_inv_wt
-        self._minv[n1 : n1 + m, n1 : n1 + m] = np.linalg.inv(schur)
-        # Rounding leaves the update slightly asymmetric, and the next grow
-        # amplifies that by orders of magnitude per batch: restore symmetry.
-        full = self._minv[: n1 + m, : n1 + m]
-        full += full.T
-        full *= 0.5
+        if m == 1 and schur[0, 0] > 0:
+            # One sample (online learning pair by pair): A^-1 += v v' with
+            # v = w / sqrt(d^-1) is symmetric to the last bit (v_i v_j = v_j v_i),
+            # so the full-matrix symmetrisation below, which costs several
+            # times the update itself, is not needed.
+            s_inv_e = resid / schur[0, 0]
+            v = w[:, 0] / math.sqrt(schur[0, 0])
+            for start in range(0, n1, _OUTER_BLOCK):  # in row blocks: no n x n temporary
+                mv[start:start + _OUTER_BLOCK] += np.outer(v[start:start + _OUTER_BLOCK], v)
+            border = -w[:, 0] / schur[0, 0]
+            self._minv[:n1, n1] = border
+            self._minv[n1, :n1] = border
+            self._minv[n1, n1] = 1.0 / schur[0, 0]
+        else:
+            s_inv_wt = np.linalg.solve(schur, w.T)  # S^{-1} W'
+            s_inv_e = np.linalg.solve(schur, resid)
+            mv += w @ s_inv_wt
+            self._minv[:n1, n1 : n1 + m] = -s_inv_wt.T
+            self._minv[n1 : n1 + m, :n1] = -s_inv_wt
+            self._minv[n1 : n1 + m, n1 : n1 + m] = np.linalg.inv(schur)
+            # Rounding leaves the update slightly asymmetric, and the next grow
+            # amplifies that by orders of magnitude per batch: restore symmetry.
+            full = self._minv[: n1 + m, : n1 + m]
+            full += full.T
+            full *= 0.5
         self._alpha[:n1] -= w @ s_inv_e
         self._alpha[n1 : n1 + m] = s_inv_e
         self._set_samples_at(n, xa, ya)

@@ -208,3 +208,18 @@ def test_growing_in_large_batches_keeps_the_inverse_exact():
     a[1:, 1:] = np.exp(-cdist(xs, xs, "sqeuclidean") / 2.0) + np.eye(n) / 10.0
     exact = np.linalg.inv(a)
     assert np.max(np.abs(model.inverse() - exact)) < 1e-6 * np.max(np.abs(exact))
+
+
+def test_growing_one_sample_at_a_time_stays_exactly_symmetric_and_equals_the_batch_fit():
+    """Online learning pair by pair appends single rows: the inverse stays symmetric to the bit, no drift."""
+    rng = np.random.default_rng(21)
+    x = rng.uniform(-2, 2, (400, 4))
+    y = np.column_stack([np.sin(x[:, 0]) + 0.1 * x[:, 2], np.cos(x[:, 1])])
+    online = OnlineLSSVR(c=10.0, length_scale=1.0, budget=500)
+    for i in range(x.shape[0]):
+        online.partial_fit(x[i:i + 1], y[i:i + 1])
+    inv = online.inverse()
+    assert np.array_equal(inv, inv.T)
+    batch = LSSVR(c=10.0, length_scale=1.0).fit(x, y)
+    probe = rng.uniform(-2, 2, (50, 4))
+    np.testing.assert_allclose(online.predict(probe), batch.predict(probe), atol=1e-8)
