@@ -447,9 +447,54 @@ class OnlineLSSVR:
         if self._since_refresh >= self.refresh_interval:
             self._refresh()
 
+    def _grow_one_in_place(self, x_new: np.ndarray, y_new: np.ndarray) -> bool:
+        """Append one sample with BLAS on the whole buffer (eq. 9); False if the pivot is unsafe.
+
+        Like :meth:`_replace` this updates only the buffer's C-lower triangle
+        (``dsymv``/``dsyr`` on its Fortran view) at a cost of O(budget^2)
+        whatever the sample count, which beats numpy on the active block once
+        that block is a sizeable part of the buffer. The buffer outside the
+        active block holds zeros, so zero-padded vectors leave it alone.
+        """
+        n = self._n
+        n1 = n + 1
+        m = self._minv
+        mf = m.T
+        a = np.zeros(m.shape[0])
+        a[0] = 1.0
+        a[1:n1] = self._kernel_rows(x_new[None, :])[0]
+        w = m @ a if self._full_sym else blas.dsymv(1.0, mf, a, lower=0)
+        schur = 1.0 + 1.0 / self.c - a @ w  # k(x, x) = 1 for the RBF kernel
+        if not schur > 0:
+            return False
+        alpha = self._alpha
+        e = y_new - a[:n1] @ alpha[:n1]
+        v = w / math.sqrt(schur)
+        v[n1:] = 0.0
+        blas.dsyr(1.0, v, lower=0, a=mf, overwrite_a=1)
+        self._full_sym = False
+        border = -w[:n1] / schur
+        m[n1, :n1] = border
+        m[:n1, n1] = border
+        m[n1, n1] = 1.0 / schur
+        alpha[:n1] -= np.outer(w[:n1], e / schur)
+        alpha[n1] = e / schur
+        self._set_samples_at(n, x_new[None, :], y_new[None, :])
+        self._n = n1
+        self.last_removed = None
+        self._since_refresh += 1
+        a[n1] = 1.0  # the inserted row's equation, a'alpha + alpha_new / c = y
+        res = a[: n1 + 1] @ alpha[: n1 + 1] + alpha[n1] * (1.0 / self.c) - y_new
+        if np.max(np.abs(res)) > self.residual_tol * (1.0 + np.max(np.abs(y_new))) \
+                or self._since_refresh >= self.refresh_interval:
+            self._refresh()
+        return True
+
     def _grow(self, xa: np.ndarray, ya: np.ndarray) -> None:
         """Append samples below the budget: block form of eq. 9 (m new rows)."""
         n, m = self._n, xa.shape[0]
+        if m == 1 and 3 * (n + 1) > self.budget and self._grow_one_in_place(xa[0], ya[0]):
+            return
         n1 = n + 1
         if not self._full_sym:
             self._minv[:n1, :n1] = self.inverse()
