@@ -6,6 +6,8 @@
 # station, each with `ros2 run` (or the project's stand-in), waits for the
 # duration, stops them in order (recorder last) and prints where the bag is.
 # Ctrl-C at any time stops everything the same way and leaves a valid bag.
+# Each node's output goes to OUT/logs/NAME.log and its exit code to
+# OUT/logs/NAME.exit; the script fails if a node did not exit 0.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 
@@ -14,7 +16,7 @@ n_uav=""
 duration=30
 out=""
 mode=""
-usage() { sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,10p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config="$2"; shift 2 ;;
@@ -59,16 +61,18 @@ start() {  # start NAME PKG EXE ARGS...: own process group, log to $out/logs/NAM
   setsid "$NETUAV_ROOT/scripts/bin/netuav_ros2_run" "$@" >"$out/logs/$name.log" 2>&1 &
   pids+=("$!"); names+=("$name")
 }
-stop_one() {  # stop_one INDEX: SIGINT its group, SIGKILL after 10 s
-  local pid="${pids[$1]}" i
-  kill -0 "$pid" 2>/dev/null || return 0
-  kill -INT -- "-$pid" 2>/dev/null || true
-  for i in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+stop_one() {  # stop_one INDEX: SIGINT its group, SIGKILL after 10 s; exit code to $out/logs/NAME.exit
+  local pid="${pids[$1]}" i rc=0
   if kill -0 "$pid" 2>/dev/null; then
-    netuav_log "${names[$1]} did not stop on SIGINT; killing it"
-    kill -KILL -- "-$pid" 2>/dev/null || true
+    kill -INT -- "-$pid" 2>/dev/null || true
+    for i in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    if kill -0 "$pid" 2>/dev/null; then
+      netuav_log "${names[$1]} did not stop on SIGINT; killing it"
+      kill -KILL -- "-$pid" 2>/dev/null || true
+    fi
   fi
-  wait "$pid" 2>/dev/null || true
+  wait "$pid" 2>/dev/null || rc=$?
+  echo "$rc" >"$out/logs/${names[$1]}.exit"
 }
 stopped=0
 stop_all() {  # ground station first, recorder (index 0) last
@@ -104,3 +108,10 @@ while [ "$(date +%s)" -lt "$end" ]; do
 done
 stop_all
 echo "bag: $out/bag"
+failed=()
+for name in "${names[@]}"; do
+  [ "$(cat "$out/logs/$name.exit")" = 0 ] || failed+=("$name (exit $(cat "$out/logs/$name.exit"))")
+done
+if [ ${#failed[@]} -gt 0 ]; then
+  netuav_error "not every node stopped cleanly: ${failed[*]}; logs in $out/logs"; exit 1
+fi

@@ -37,7 +37,6 @@ or an unreadable bag.
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 import threading
 import time
@@ -45,12 +44,12 @@ from typing import Any
 
 import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from netuav_bag.playback import Pacer, parse_remaps, playback_qos, remap_topic, select_topics, split_ros_args
 from netuav_bag.recording import load_message_class
 from netuav_bag.rosbag2_mcap import Rosbag2McapReader, parse_offered_qos
+from netuav_common.rclpy_node import init_node_process, stop_node
 
 NODE_NAME = "player"
 
@@ -110,6 +109,12 @@ class ClockPublisher:
         self._thread.join(timeout=1.0)
 
 
+def _close(clock: ClockPublisher | None, total: int, rounds: int) -> str:
+    if clock is not None:
+        clock.close()
+    return f"played {total} messages ({rounds} pass{'es' if rounds != 1 else ''})"
+
+
 def _qos(profile_text: str) -> QoSProfile:
     q = playback_qos(parse_offered_qos(profile_text))
     return QoSProfile(
@@ -138,17 +143,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     selected, missing = select_topics(infos, opts.topics)
 
-    rclpy.init(args=[argv[0], *ros_args], signal_handler_options=SignalHandlerOptions.NO)
-    stop = {"requested": False}
+    request = init_node_process([argv[0], *ros_args])
 
-    def on_signal(_signum: int, _frame: Any) -> None:
-        stop["requested"] = True
+    def stop_requested() -> bool:
+        return request.requested
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
     node = rclpy.create_node(NODE_NAME)
     log = node.get_logger()
     clock = ClockPublisher(node, opts.clock) if opts.clock > 0 else None
+    total = rounds = 0
     try:
         for topic in missing:
             log.warning(f"topic {topic} is not in the bag {opts.bag}")
@@ -169,23 +172,21 @@ def main(argv: list[str] | None = None) -> int:
 
         if opts.wait_subscribers > 0:
             deadline = time.monotonic() + opts.wait_subscribers
-            while not stop["requested"] and time.monotonic() < deadline:
+            while not stop_requested() and time.monotonic() < deadline:
                 if all(p.get_subscription_count() > 0 for p in publishers.values()):
                     time.sleep(0.1)  # let the subscribers' side of the match settle
                     break
                 time.sleep(0.02)
         end_delay = time.monotonic() + opts.delay
-        while not stop["requested"] and time.monotonic() < end_delay:
+        while not stop_requested() and time.monotonic() < end_delay:
             time.sleep(min(0.05, max(0.0, end_delay - time.monotonic())))
 
         start_ns = None
         if reader.metadata:
             start_ns = (reader.metadata.get("starting_time") or {}).get("nanoseconds_since_epoch") or None
         wanted = list(publishers)
-        total = 0
-        rounds = 0
         log.info(f"playing {opts.bag}: {len(wanted)} topics at rate {opts.rate:g}")
-        while not stop["requested"]:
+        while not stop_requested():
             pacer = Pacer(opts.rate)
             base: int | None = None
             offset_ns = int(opts.start_offset * 1e9)
@@ -199,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
                         clock.follow(pacer)
                 if log_ns < base:
                     continue
-                if not pacer.wait_until_due(log_ns, lambda: stop["requested"]):
+                if not pacer.wait_until_due(log_ns, stop_requested):
                     break
                 publishers[topic].publish(data if isinstance(data, bytes) else bytes(data))
                 played += 1
@@ -207,15 +208,10 @@ def main(argv: list[str] | None = None) -> int:
             rounds += 1
             if not opts.loop or played == 0:
                 break
-        log.info(f"played {total} messages ({rounds} pass{'es' if rounds != 1 else ''})")
-        # Give reliable subscribers a moment to receive the last samples.
-        time.sleep(0.2)
         return 0
     finally:
-        if clock is not None:
-            clock.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
+        # Ends the /clock thread, waits until the subscribers have the last samples, then goes.
+        stop_node(node, NODE_NAME, lambda: _close(clock, total, rounds))
 
 
 if __name__ == "__main__":

@@ -32,13 +32,14 @@ every publisher is, else volatile.  The channel metadata stores the
 publishers' offered QoS in the rosbag2 format.  ``log_time`` is the receive
 time on the node clock; ``publish_time`` the DDS source timestamp.
 
-SIGINT / SIGTERM: stop subscribing, finish the bag (summary, metadata.yaml),
-exit 0.  After a SIGKILL run ``scripts/recover_bag.sh BAG_DIR``.
+SIGINT / SIGTERM: take what is still queued on every subscription, stop
+subscribing, finish the bag (summary, metadata.yaml), exit 0 (the stop
+order of :func:`netuav_common.rclpy_node.stop_node`).  After a SIGKILL run
+``scripts/recover_bag.sh BAG_DIR``.
 """
 
 from __future__ import annotations
 
-import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -47,10 +48,8 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from netuav_bag.msg_definitions import message_definition, type_hash
 from netuav_bag.recording import (
@@ -63,6 +62,7 @@ from netuav_bag.recording import (
     topic_selected,
 )
 from netuav_bag.rosbag2_mcap import DEFAULT_CHUNK_SIZE, Rosbag2McapWriter
+from netuav_common.rclpy_node import init_node_process, spin_and_stop
 
 NODE_NAME = "recorder"
 DRAIN_MAX = 5000  # messages taken per callback before yielding to the executor
@@ -338,46 +338,28 @@ class Recorder:
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = {"requested": False}
-
-    def on_signal(signum: int, _frame: Any) -> None:
-        stop["requested"] = True
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    request = init_node_process(args)
     node = rclpy.create_node(NODE_NAME)
+    overrides = {name: p.value for name, p in node._parameter_overrides.items()}
     try:
-        overrides = {name: p.value for name, p in node._parameter_overrides.items()}
-        try:
-            config = read_config(overrides)
-        except ConfigError as exc:
-            print(f"recorder: error: {exc}", file=sys.stderr)
-            return 2
+        config = read_config(overrides)
         dynamic = ParameterDescriptor(dynamic_typing=True)
         for name, default in PARAMETERS.items():
             node.declare_parameter(name, overrides.get(name, default), dynamic)
-        try:
-            recorder = Recorder(node, config)
-        except (FileExistsError, ValueError, OSError) as exc:
-            print(f"recorder: error: {exc}", file=sys.stderr)
-            return 2
-        what = ", ".join(
-            [*(f"topic {t}" for t in config.topics), *(f"prefix {p}" for p in config.topic_prefixes)]
-        )
-        node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what})")
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        try:
-            while not stop["requested"] and rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-        finally:
-            recorder.stop()
-            executor.shutdown(timeout_sec=1.0)
-        return 0
-    finally:
+        recorder = Recorder(node, config)
+    except (ConfigError, FileExistsError, ValueError, OSError) as exc:
+        print(f"recorder: error: {exc}", file=sys.stderr)
         node.destroy_node()
         rclpy.try_shutdown()
+        return 2
+    what = ", ".join([*(f"topic {t}" for t in config.topics), *(f"prefix {p}" for p in config.topic_prefixes)])
+    node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what})")
+
+    def stop() -> str:
+        recorder.stop()
+        return f"{sum(recorder.counts.values())} messages on {len(recorder.counts)} topics"
+
+    return spin_and_stop(node, request, stop)
 
 
 def entry() -> None:

@@ -36,11 +36,10 @@ import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos
+from netuav_common.rclpy_node import DATA_QOS, init_node_process, reliable_qos, spin_and_stop
 from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 
@@ -294,30 +293,24 @@ class GroundStationNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``ground_station``."""
-    rclpy.init(args=args)
+    request = init_node_process(args)
     try:
         node = GroundStationNode()
     except (ValueError, TypeError, KeyError, OSError) as exc:
         print(f"ground_station: invalid configuration: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
+
+    def stop() -> str:
         node.finish_training()
         try:
             node.save_checkpoint()
         except OSError as exc:
             print(f"[ground_station] could not save learner.checkpoint: {exc}", file=sys.stderr, flush=True)
-        # The context is already shut down after a signal: no /rosout, plain stderr.
-        print(f"[ground_station] stopping: {node.core.step_count} steps, {node.rejected_total()} state messages "
-              f"rejected {node.reject_counts() or ''}, learner samples {node.core.learner_samples}",
-              file=sys.stderr, flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        return (f"{node.core.step_count} steps, {node.rejected_total()} state messages "
+                f"rejected {node.reject_counts() or ''}, learner samples {node.core.learner_samples}")
+
+    return spin_and_stop(node, request, stop)
 
 
 if __name__ == "__main__":

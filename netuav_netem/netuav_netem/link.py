@@ -55,6 +55,8 @@ _LINK_DOMAIN = 0x6E6574  # "net"
 REASON_NONE = ""
 REASON_LOSS = "loss"
 REASON_LINK_CUT = "link_cut"
+#: Not a link's doing: the relay stopped while it held the packet (never released).
+REASON_SHUTDOWN = "shutdown"
 
 
 @dataclass(frozen=True)

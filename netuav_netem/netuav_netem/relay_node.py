@@ -6,6 +6,8 @@ asks that (UAV, direction)'s seeded :class:`~netuav_netem.link.LinkModel` for
 the packet's fate and, unless it is dropped, republishes the same bytes on the
 output topic at ``arrival + sampled delay``.  One :class:`DelayRecord` per
 packet goes to ``/netem/records`` (at release, or at arrival when dropped).
+A packet still held when the relay stops is not released: its record has
+``dropped`` set and reason ``shutdown``.
 
 Release timing: a single release thread waits on a condition variable until
 the earliest pending release time (woken early when a packet with an earlier
@@ -22,6 +24,7 @@ configuration: ...`` and exits with code 2 before any topic is created.
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -37,7 +40,7 @@ from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
 from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
-from .link import LinkModel
+from .link import REASON_SHUTDOWN, LinkModel
 from .relay_config import RelayConfig, relay_config_from_parameters
 from .scheduler import ReleaseScheduler
 
@@ -136,6 +139,7 @@ class DelayRelay:
         self._count_lock = threading.Lock()
         self.released = 0
         self.dropped = 0
+        self.discarded = 0  # held when the relay stopped
         self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, RECORDS_QOS,
                                               event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         self.channels: list[_Channel] = []
@@ -247,8 +251,7 @@ class DelayRelay:
             try:
                 packet.channel.publisher.publish(packet.data)
             except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
-                if self._running:
-                    self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
+                self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
                 continue
             released.append((packet, self._now_ns()))
         with self._count_lock:
@@ -274,17 +277,27 @@ class DelayRelay:
             rec.size = size
             try:
                 self._records.publish(rec)
-            except Exception as exc:  # noqa: BLE001 - shutting down
-                if self._running:
-                    self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
+            except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
+                self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
 
     # ------------------------------------------------------------ shutdown
     def stop(self) -> None:
-        """Stop the release thread (pending packets are discarded)."""
+        """Stop the release thread, then record every packet still held as discarded.
+
+        Runs while the node and its context are still up (the executor no
+        longer takes packets in): a batch the thread is releasing goes out,
+        the rest get a record with reason ``shutdown`` and are not released.
+        """
         with self._cond:
             self._running = False
             self._cond.notify_all()
         self._thread.join(timeout=5.0)
+        with self._cond:
+            held = self._queue.pop_due(math.inf)
+        for packet in held:
+            self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s, packet.scheduled_ns, 0,
+                                 len(packet.data), REASON_SHUTDOWN)
+        self.discarded += len(held)
 
     @property
     def pending(self) -> int:
@@ -301,7 +314,8 @@ def main(args: Sequence[str] | None = None) -> int:
 
     def stop(relay: DelayRelay) -> str:
         relay.stop()
-        return f"{relay.released} released, {relay.dropped} dropped, {relay.pending} pending discarded"
+        return (f"{relay.released} released, {relay.dropped} dropped, "
+                f"{relay.discarded} held at shutdown, recorded as discarded")
 
     return run_node(NODE_NAME, argv,
                     lambda node: relay_config_from_parameters(flat_parameters(node), params_file_dir(argv)),
