@@ -3,17 +3,22 @@
 # Four UAVs for ten minutes by default; checks memory (RSS slope after
 # warm-up), ground-station deadline misses and the bag (tests/soak/test_soak.py,
 # which is skipped in the default suite). Prints the report (JSON).
+#   scripts/soak.sh --shutdown-cycles N [--load-every K]
+# instead starts and stops the 2-UAV graph N times (tests/test_shutdown.py; 10
+# in the default suite), every K-th run (default 2) with a busy process per core.
 set -euo pipefail
 # shellcheck source=lib/common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
-minutes=10; uavs=4; mode=linear; report=""
-usage() { sed -n '2,5p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+minutes=10; uavs=4; mode=linear; report=""; cycles=""; load_every=2
+usage() { sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --minutes) minutes="$2"; shift 2 ;;
     --uavs) uavs="$2"; shift 2 ;;
     --mode) mode="$2"; shift 2 ;;
     --report) report="$2"; shift 2 ;;
+    --shutdown-cycles) cycles="$2"; shift 2 ;;
+    --load-every) load_every="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) netuav_error "unknown option $1"; usage >&2; exit 2 ;;
   esac
@@ -21,6 +26,16 @@ done
 [[ "$minutes" =~ ^[0-9]+([.][0-9]+)?$ ]] || { netuav_error "--minutes must be a number, got '$minutes'"; exit 2; }
 [[ "$uavs" =~ ^[1-9][0-9]*$ ]] || { netuav_error "--uavs must be an integer >= 1, got '$uavs'"; exit 2; }
 case "$mode" in none|linear|batch|online) ;; *) netuav_error "--mode: none, linear, batch or online"; exit 2 ;; esac
+if [ -n "$cycles" ]; then
+  [[ "$cycles" =~ ^[1-9][0-9]*$ ]] || { netuav_error "--shutdown-cycles must be an integer >= 1, got '$cycles'"; exit 2; }
+  [[ "$load_every" =~ ^[0-9]+$ ]] || { netuav_error "--load-every must be an integer >= 0, got '$load_every'"; exit 2; }
+  netuav_prepare
+  export NETUAV_SHUTDOWN_CYCLES="$cycles" NETUAV_SHUTDOWN_LOAD_EVERY="$load_every"
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+  netuav_log "soak: the 2-UAV graph started and stopped $cycles times; a busy process per core in every ${load_every}-th run (0: none)"
+  cd "$NETUAV_ROOT"
+  exec python3 -m pytest tests/test_shutdown.py -q -s -p no:cacheprovider
+fi
 netuav_prepare
 export NETUAV_SOAK=1 NETUAV_SOAK_MINUTES="$minutes" NETUAV_SOAK_UAVS="$uavs" NETUAV_SOAK_MODE="$mode"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST

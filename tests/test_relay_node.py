@@ -256,6 +256,43 @@ def test_relay_loss_is_recorded(tmp_path, ros_domain, processes, rclpy_context):
     assert received == delivered
 
 
+def test_relay_stopped_while_holding_packets_records_them_as_discarded(tmp_path, ros_domain, processes,
+                                                                      rclpy_context):
+    """SIGTERM while every uplink packet is still held: none released, each one recorded with reason shutdown.
+
+    The relay stops its release thread and publishes the records before its
+    node and context go, so it exits 0 with no error in its log.
+    """
+    from netuav_msgs.msg import DelayRecord
+
+    params = _scenario(tmp_path, (
+        "    uplink:\n      delay: {type: constant, value: 30.0}\n"
+        "    downlink:\n      delay: {type: constant, value: 0.0}\n"))
+    proc, log = _start_relay(processes, ros_domain, tmp_path, params)
+    harness = _Harness(rclpy_context)
+    n = 20
+    try:
+        assert harness.wait_connected(proc), f"relay not connected (exit {proc.poll()}):\n{log.read_text()}"
+        _send(harness, n, rate_hz=40.0)
+        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= n, 30.0), \
+            f"{len(harness.records)} records"
+        assert processes.stop(proc, signal.SIGTERM) == 0, log.read_text()
+        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= 2 * n, 10.0), \
+            f"{len(harness.records)} records after the stop:\n{log.read_text()}"
+        harness.spin_for(0.2)
+    finally:
+        harness.close()
+    text = log.read_text()
+    assert f"stopping: {n} released, 0 dropped, {n} held at shutdown, recorded as discarded" in text, text
+    assert not [line for line in text.splitlines() if "Traceback" in line or "ERROR" in line or "invalid" in line]
+    assert harness.control_out == []
+    up = [r for r in harness.records if r.direction == DelayRecord.DIRECTION_UPLINK]
+    assert sorted(r.seq for r in up) == list(range(n))
+    assert all(r.dropped and r.reason == "shutdown" and r.sampled_delay == 30.0 for r in up)
+    assert all(r.actual_release.sec == 0 and r.actual_release.nanosec == 0 for r in up)
+    assert len(harness.records) == 2 * n and len(harness.state_out) == n
+
+
 def test_relay_rejects_bad_configuration(tmp_path, ros_domain, processes):
     params = _scenario(tmp_path, (
         "    uplink:\n      delay: {type: constant, value: 0.3}\n"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -20,7 +21,7 @@ from pathlib import Path
 import yaml
 from support.bags import bag_counts, decoded_messages
 from support.domains import claim_domain
-from support.processes import REPO, ros_env, run_script
+from support.processes import REPO, ros2_run_command, ros_env, run_script, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
@@ -126,3 +127,23 @@ def test_graph_stops_cleanly_every_time(tmp_path):
     assert not failures, "\n".join(f"run {c}: {p}" for c, ps in failures.items() for p in ps)
     # The discard check above was exercised: the relay held packets at some stop.
     assert held_total > 0
+
+
+def test_idle_node_stops_at_once_on_sigint(tmp_path, ros_domain, processes):
+    """A relay with no traffic (no timers either: its executor waits in rcl) stops within 2 s of SIGINT.
+
+    The signal handler cannot run while the main thread waits in rcl; the
+    wake-up pipe ends that wait.
+    """
+    log = tmp_path / "relay.log"
+    proc = processes.start(ros2_run_command("netuav_netem", "delay_relay", ["--ros-args", "--params-file", str(STEP)]),
+                           env=ros_env(ros_domain), log=log)
+    assert wait_until(lambda: "relaying 2 UAV(s)" in log.read_text() or proc.poll() is not None, 60.0), \
+        log.read_text()
+    time.sleep(1.0)  # into its idle wait
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    assert wait_until(lambda: proc.poll() is not None, 2.0), f"still running 2 s after SIGINT:\n{log.read_text()}"
+    print(f"stopped {time.monotonic() - sent:.3f} s after SIGINT")
+    assert proc.returncode == 0, log.read_text()
+    assert "[delay_relay] stopping: 0 released, 0 dropped, 0 held at shutdown" in log.read_text()

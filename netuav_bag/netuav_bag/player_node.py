@@ -208,9 +208,11 @@ def main(argv: list[str] | None = None) -> int:
             rounds += 1
             if not opts.loop or played == 0:
                 break
+        # Give reliable subscribers a moment to receive the last samples.
+        time.sleep(0.2)
         return 0
     finally:
-        # Ends the /clock thread, waits until the subscribers have the last samples, then goes.
+        # The /clock thread ends, then the node and the context.
         stop_node(node, NODE_NAME, lambda: _close(clock, total, rounds))
 
 

@@ -23,12 +23,10 @@ import os
 import signal
 import sys
 import threading
-import time
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
 import rclpy
-from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -40,8 +38,6 @@ AdapterT = TypeVar("AdapterT")
 
 #: Signals that stop a node.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-#: Longest wait at shutdown for readers to acknowledge what the node published, s (all publishers together).
-ACK_TIMEOUT_S = 2.0
 
 
 def reliable_qos(depth: int) -> QoSProfile:
@@ -140,12 +136,14 @@ def stop_node(node: Node, name: str, stop: Callable[[], str]) -> int:
        ran them on this thread);
     2. ``stop()``: the node's own part: end its worker threads and flush
        what must be kept (it may still publish and log);
-    3. wait (at most :data:`ACK_TIMEOUT_S` in all) until the readers
-       acknowledged what the node's reliable publishers sent, so its last
-       messages reach e.g. the recorder;
-    4. print the ``[name] stopping: <summary>`` line on stderr;
-    5. destroy the node, then shut the context down. Nothing of the node
+    3. print the ``[name] stopping: <summary>`` line on stderr;
+    4. destroy the node, then shut the context down. Nothing of the node
        publishes after that.
+
+    What was published in 2. is on its way to the readers when ``publish``
+    returns (rmw_fastrtps publishes synchronously). There is no wait for
+    the readers' acknowledgements: Fast DDS asks for them with its periodic
+    heartbeat (3 s), so ``wait_for_all_acked`` took 0.9-2 s per node here.
 
     Parameters
     ----------
@@ -167,15 +165,6 @@ def stop_node(node: Node, name: str, stop: Callable[[], str]) -> int:
         summary = stop()
     except Exception as exc:  # noqa: BLE001 - still say so, and still release DDS
         summary, code = f"stop failed: {exc!r}", 1
-    deadline = time.monotonic() + ACK_TIMEOUT_S
-    for publisher in list(node.publishers):
-        left = deadline - time.monotonic()
-        if left <= 0:
-            break
-        try:
-            publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
-        except Exception:  # noqa: BLE001 - an rmw without the call: nothing to wait for
-            pass
     print(f"[{name}] stopping: {summary}", file=sys.stderr, flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
@@ -205,6 +194,7 @@ def spin_and_stop(node: Node, request: StopRequest, stop: Callable[[], str], nam
     try:
         executor.spin_until_future_complete(request.future)
     finally:
+        request.request()  # also after a callback raised: its wake-up then finds the executor still there
         executor.remove_node(node)
         executor.shutdown(timeout_sec=0.0)
         code = stop_node(node, name or node.get_name(), stop)
