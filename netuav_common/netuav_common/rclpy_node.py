@@ -140,10 +140,10 @@ def stop_node(node: Node, name: str, stop: Callable[[], str]) -> int:
     4. destroy the node, then shut the context down. Nothing of the node
        publishes after that.
 
-    What was published in 2. is on its way to the readers when ``publish``
-    returns (rmw_fastrtps publishes synchronously). There is no wait for
-    the readers' acknowledgements: Fast DDS asks for them with its periodic
-    heartbeat (3 s), so ``wait_for_all_acked`` took 0.9-2 s per node here.
+    There is no general wait for the readers' acknowledgements: Fast DDS
+    asks for them with its periodic heartbeat (3 s), so it costs up to 3 s
+    per node. A node whose last messages must arrive waits in its ``stop``
+    (the relay, for its records).
 
     Parameters
     ----------

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
@@ -70,6 +71,9 @@ _MAX_WAIT_S = 0.5
 _GIL_SWITCH_INTERVAL_S = 0.0002
 # Messages taken per subscription callback before yielding to the executor.
 _DRAIN_MAX = 1000
+# Longest wait at shutdown until the readers acknowledged every record, s.
+# Fast DDS asks for acknowledgements with its periodic heartbeat (3 s).
+_RECORDS_FLUSH_S = 5.0
 
 
 def params_file_dir(argv: Sequence[str]) -> Path | None:
@@ -287,6 +291,8 @@ class DelayRelay:
         Runs while the node and its context are still up (the executor no
         longer takes packets in): a batch the thread is releasing goes out,
         the rest get a record with reason ``shutdown`` and are not released.
+        Then waits (at most ``_RECORDS_FLUSH_S``) until the readers of
+        ``/netem/records`` acknowledged every record.
         """
         with self._cond:
             self._running = False
@@ -298,6 +304,12 @@ class DelayRelay:
             self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s, packet.scheduled_ns, 0,
                                  len(packet.data), REASON_SHUTDOWN)
         self.discarded += len(held)
+        # Before the node goes: without this wait the bag lacked some or all
+        # of these records in 3 of 10 runs on a loaded machine (the writer
+        # was gone before the recorder had them).
+        if not self._records.wait_for_all_acked(Duration(seconds=_RECORDS_FLUSH_S)):
+            self.node.get_logger().warning(f"{RECORDS_TOPIC}: not every reader acknowledged the last records "
+                                           f"within {_RECORDS_FLUSH_S:g} s")
 
     @property
     def pending(self) -> int:
