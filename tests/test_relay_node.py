@@ -30,6 +30,16 @@ def _start_relay(processes, ros_domain, tmp_path: Path, params: Path):
 
 
 
+def _relay_with_harness(tmp_path: Path, processes, ros_domain, rclpy_context, relay_body: str):
+    """The relay on a scenario with ``relay_body`` and a harness connected to it: (process, log, harness)."""
+    proc, log = _start_relay(processes, ros_domain, tmp_path, _scenario(tmp_path, relay_body))
+    harness = _Harness(rclpy_context)
+    if not harness.wait_connected(proc):
+        harness.close()
+        pytest.fail(f"relay not connected (exit {proc.poll()}):\n{log.read_text()}")
+    return proc, log, harness
+
+
 def _ns(t) -> int:
     return t.sec * 1_000_000_000 + t.nanosec
 
@@ -140,6 +150,11 @@ def _send(harness: _Harness, count: int, rate_hz: float, control: bool = True, s
     return sent_control, sent_state
 
 
+def _spin_until_records(harness: _Harness, n: int, timeout: float) -> bool:
+    """Spin the harness until it holds ``n`` relay records (False after ``timeout`` s)."""
+    return wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= n, timeout)
+
+
 def _realized(received: list[tuple[float, bytes]], msg_type) -> dict[int, tuple[float, bytes]]:
     """seq -> (receive time - header stamp, bytes)."""
     from rclpy.serialization import deserialize_message
@@ -156,13 +171,10 @@ def test_relay_delays_and_records(tmp_path, ros_domain, processes, rclpy_context
 
     from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
-    params = _scenario(tmp_path, (
+    proc, log, harness = _relay_with_harness(tmp_path, processes, ros_domain, rclpy_context, (
         "    uplink:\n      delay: {type: constant, value: 0.3}\n"
         "    downlink:\n      delay: {type: gaussian, mean: 0.5, variance: 0.01}\n"))
-    proc, log = _start_relay(processes, ros_domain, tmp_path, params)
-    harness = _Harness(rclpy_context)
     try:
-        assert harness.wait_connected(proc), f"relay not connected (exit {proc.poll()}):\n{log.read_text()}"
         n = 60
         sent_control, sent_state = _send(harness, n, rate_hz=20.0)
         assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.control_out) >= n
@@ -230,17 +242,13 @@ def test_relay_delays_and_records(tmp_path, ros_domain, processes, rclpy_context
 def test_relay_loss_is_recorded(tmp_path, ros_domain, processes, rclpy_context):
     from netuav_msgs.msg import ControlSequence, DelayRecord
 
-    params = _scenario(tmp_path, (
+    proc, log, harness = _relay_with_harness(tmp_path, processes, ros_domain, rclpy_context, (
         "    uplink:\n      delay: {type: constant, value: 0.05}\n      loss: {type: bernoulli, p: 0.5}\n"
         "    downlink:\n      delay: {type: constant, value: 0.0}\n"))
-    proc, log = _start_relay(processes, ros_domain, tmp_path, params)
-    harness = _Harness(rclpy_context)
     n = 80
     try:
-        assert harness.wait_connected(proc), f"relay not connected (exit {proc.poll()}):\n{log.read_text()}"
         _send(harness, n, rate_hz=20.0, state=False)
-        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= n, 30.0), \
-            f"{len(harness.records)} records"
+        assert _spin_until_records(harness, n, 30.0), f"{len(harness.records)} records"
         harness.spin_for(0.3)
     finally:
         harness.close()
@@ -265,19 +273,15 @@ def test_relay_stopped_while_holding_packets_records_them_as_discarded(tmp_path,
     """
     from netuav_msgs.msg import DelayRecord
 
-    params = _scenario(tmp_path, (
+    proc, log, harness = _relay_with_harness(tmp_path, processes, ros_domain, rclpy_context, (
         "    uplink:\n      delay: {type: constant, value: 30.0}\n"
         "    downlink:\n      delay: {type: constant, value: 0.0}\n"))
-    proc, log = _start_relay(processes, ros_domain, tmp_path, params)
-    harness = _Harness(rclpy_context)
     n = 20
     try:
-        assert harness.wait_connected(proc), f"relay not connected (exit {proc.poll()}):\n{log.read_text()}"
         _send(harness, n, rate_hz=40.0)
-        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= n, 30.0), \
-            f"{len(harness.records)} records"
+        assert _spin_until_records(harness, n, 30.0), f"{len(harness.records)} records"
         assert processes.stop(proc, signal.SIGTERM) == 0, log.read_text()
-        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= 2 * n, 10.0), \
+        assert _spin_until_records(harness, 2 * n, 10.0), \
             f"{len(harness.records)} records after the stop:\n{log.read_text()}"
         harness.spin_for(0.2)
     finally:
