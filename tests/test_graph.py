@@ -88,8 +88,6 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
         assert abs(d["realized_mean_s"] - dist.mean()) < 5 * dist.std() / np.sqrt(d["packets"]) + 0.01, d
         assert abs(d["realized_std_s"] - dist.std()) < 0.08, d
         assert d["release_error_ms_p50"] < 5.0, d
-        # No loss configured: nothing dropped; what the relay held when it stopped is counted apart.
-        assert d["dropped"] == 0, d
 
 
 def test_sigint_mid_run_leaves_valid_bag_and_no_processes(tmp_path, ros_domain):

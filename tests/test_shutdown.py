@@ -89,6 +89,12 @@ def _problems(out: Path, proc: subprocess.CompletedProcess[str]) -> list[str]:
     if not held or int(held.group(1)) != discarded:
         problems.append(f"the relay held {held and held.group(1)} packets at shutdown, the bag has {discarded} "
                         "records with reason 'shutdown'")
+    # The evaluation counts them apart from what the links dropped (none: no loss configured).
+    from netuav_sim.bag_evaluation import load_bag_run, summarize
+
+    delays = summarize(load_bag_run(bag))["delays"]
+    if any(d["dropped"] for d in delays.values()) or sum(d["held_at_shutdown"] for d in delays.values()) != discarded:
+        problems.append(f"evaluate_bag: {delays}; {discarded} records with reason 'shutdown'")
     return problems
 
 
@@ -102,7 +108,8 @@ def test_graph_stops_cleanly_every_time(tmp_path):
     has its ``stopping:`` line and no traceback, ``context is invalid`` or
     ERROR line, the bag's counts agree (mcap's reader, its summary,
     metadata.yaml, the recorder's own count), and the relay's packets held at
-    shutdown are in the bag as records with reason ``shutdown``.
+    shutdown are in the bag as records with reason ``shutdown``, which the
+    evaluation counts apart from link drops.
     """
     short = _short_episode_scenario(tmp_path)
     failures: dict[int, list[str]] = {}

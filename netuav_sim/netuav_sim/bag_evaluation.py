@@ -6,9 +6,7 @@ Reads, with :class:`netuav_bag.rosbag2_mcap.Rosbag2McapReader`:
   failsafe flags;
 * ``/ground/uav<i>/control`` (ControlSequence): the reference r(k+1) each
   plan was computed for (held until the next plan);
-* ``/netem/records`` (DelayRecord): the realized delays per direction, the
-  packets the links dropped, and apart from them those the relay still held
-  when it stopped (reason ``shutdown``: the run's end, not the link's doing);
+* ``/netem/records`` (DelayRecord): the realized delays per direction;
 * ``/ground/diagnostics`` (GroundDiagnostics): MPC solve time and learner size.
 
 The configured delay distributions come from the scenario file that
@@ -47,7 +45,6 @@ class BagRun:
     delays: dict[str, list[tuple[int, float, float, float]]] = field(default_factory=dict)
     # direction -> (uav, sampled, realized = actual - sent, release error = actual - scheduled)
     dropped: dict[str, int] = field(default_factory=dict)  # "direction" and "direction.reason" -> count
-    held_at_shutdown: dict[str, int] = field(default_factory=dict)  # direction -> count
     diagnostics: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # t, solve ms, samples
     topic_counts: dict[str, int] = field(default_factory=dict)
 
@@ -64,7 +61,6 @@ def load_bag_run(bag: str | Path) -> BagRun:
     reference: dict[int, list] = defaultdict(list)
     delays: dict[str, list] = defaultdict(list)
     dropped: dict[str, int] = defaultdict(int)
-    held: dict[str, int] = defaultdict(int)
     diagnostics = []
     wanted = [t for t in run.topic_counts if t.endswith("/ground_truth") or t == "/netem/records"
               or t == "/ground/diagnostics" or (t.startswith("/ground/uav") and t.endswith("/control"))]
@@ -74,10 +70,9 @@ def load_bag_run(bag: str | Path) -> BagRun:
                                       float(msg.failsafe), float(msg.buffer_index)))
         elif topic == "/netem/records":
             direction = DIRECTION_NAMES.get(msg.direction, str(msg.direction))
-            if msg.dropped and msg.reason == REASON_SHUTDOWN:
-                held[direction] += 1
-            elif msg.dropped:
-                dropped[direction] += 1
+            if msg.dropped:
+                if msg.reason != REASON_SHUTDOWN:  # held by the relay when it stopped: not the link's doing
+                    dropped[direction] += 1
                 dropped[f"{direction}.{msg.reason or 'unknown'}"] += 1
             else:
                 delays[direction].append((msg.uav_id, msg.sampled_delay, _t(msg.actual_release) - _t(msg.sent),
@@ -90,7 +85,6 @@ def load_bag_run(bag: str | Path) -> BagRun:
     run.reference = {u: np.array(v) for u, v in reference.items()}
     run.delays = dict(delays)
     run.dropped = dict(dropped)
-    run.held_at_shutdown = dict(held)
     run.diagnostics = np.array(diagnostics) if diagnostics else np.zeros((0, 3))
     return run
 
@@ -135,8 +129,8 @@ def summarize(run: BagRun, scenario: Scenario | None = None) -> dict[str, Any]:
         rows = np.array(run.delays.get(direction, []), dtype=float).reshape(-1, 4)
         entry = {"packets": int(len(rows)), "dropped": int(run.dropped.get(direction, 0)),
                  "dropped_by_reason": {k.split(".", 1)[1]: v for k, v in run.dropped.items()
-                                       if k.startswith(direction + ".")},
-                 "held_at_shutdown": int(run.held_at_shutdown.get(direction, 0))}
+                                       if k.startswith(direction + ".") and not k.endswith("." + REASON_SHUTDOWN)},
+                 "held_at_shutdown": int(run.dropped.get(f"{direction}.{REASON_SHUTDOWN}", 0))}
         if len(rows):
             entry.update(realized_mean_s=float(rows[:, 2].mean()), realized_std_s=float(rows[:, 2].std()),
                          release_error_ms_p50=float(np.median(rows[:, 3]) * 1e3),
