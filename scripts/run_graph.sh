@@ -6,8 +6,6 @@
 # station, each with `ros2 run` (or the project's stand-in), waits for the
 # duration, stops them in order (recorder last) and prints where the bag is.
 # Ctrl-C at any time stops everything the same way and leaves a valid bag.
-# Each node's output goes to OUT/logs/NAME.log and its exit code to
-# OUT/logs/NAME.exit; the script fails if a node did not exit 0.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 
@@ -16,7 +14,7 @@ n_uav=""
 duration=30
 out=""
 mode=""
-usage() { sed -n '2,10p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config="$2"; shift 2 ;;
@@ -61,6 +59,8 @@ start() {  # start NAME PKG EXE ARGS...: own process group, log to $out/logs/NAM
   setsid "$NETUAV_ROOT/scripts/bin/netuav_ros2_run" "$@" >"$out/logs/$name.log" 2>&1 &
   pids+=("$!"); names+=("$name")
 }
+# Each node's output goes to $out/logs/NAME.log and its exit code to $out/logs/NAME.exit;
+# at the end the script fails (exit 1) if a node did not exit 0.
 stop_one() {  # stop_one INDEX: SIGINT its group, SIGKILL after 10 s; exit code to $out/logs/NAME.exit
   local pid="${pids[$1]}" i rc=0
   if kill -0 "$pid" 2>/dev/null; then
