@@ -6,6 +6,8 @@ asks that (UAV, direction)'s seeded :class:`~netuav_netem.link.LinkModel` for
 the packet's fate and, unless it is dropped, republishes the same bytes on the
 output topic at ``arrival + sampled delay``.  One :class:`DelayRecord` per
 packet goes to ``/netem/records`` (at release, or at arrival when dropped).
+A packet still held when the relay stops is not released: its record has
+``dropped`` set and reason ``shutdown``.
 
 Release timing: a single release thread waits on a condition variable until
 the earliest pending release time (woken early when a packet with an earlier
@@ -22,6 +24,7 @@ configuration: ...`` and exits with code 2 before any topic is created.
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -30,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
@@ -37,7 +41,7 @@ from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
 from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
-from .link import LinkModel
+from .link import REASON_SHUTDOWN, LinkModel
 from .relay_config import RelayConfig, relay_config_from_parameters
 from .scheduler import ReleaseScheduler
 
@@ -67,6 +71,9 @@ _MAX_WAIT_S = 0.5
 _GIL_SWITCH_INTERVAL_S = 0.0002
 # Messages taken per subscription callback before yielding to the executor.
 _DRAIN_MAX = 1000
+# Longest wait at shutdown until the readers acknowledged every record, s.
+# Fast DDS asks for acknowledgements with its periodic heartbeat (3 s).
+_RECORDS_FLUSH_S = 5.0
 
 
 def params_file_dir(argv: Sequence[str]) -> Path | None:
@@ -136,6 +143,7 @@ class DelayRelay:
         self._count_lock = threading.Lock()
         self.released = 0
         self.dropped = 0
+        self.discarded = 0  # held when the relay stopped
         self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, RECORDS_QOS,
                                               event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         self.channels: list[_Channel] = []
@@ -247,8 +255,7 @@ class DelayRelay:
             try:
                 packet.channel.publisher.publish(packet.data)
             except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
-                if self._running:
-                    self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
+                self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
                 continue
             released.append((packet, self._now_ns()))
         with self._count_lock:
@@ -274,17 +281,35 @@ class DelayRelay:
             rec.size = size
             try:
                 self._records.publish(rec)
-            except Exception as exc:  # noqa: BLE001 - shutting down
-                if self._running:
-                    self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
+            except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
+                self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
 
     # ------------------------------------------------------------ shutdown
     def stop(self) -> None:
-        """Stop the release thread (pending packets are discarded)."""
+        """Stop the release thread, then record every packet still held as discarded.
+
+        Runs while the node and its context are still up (the executor no
+        longer takes packets in): a batch the thread is releasing goes out,
+        the rest get a record with reason ``shutdown`` and are not released.
+        Then waits (at most ``_RECORDS_FLUSH_S``) until the readers of
+        ``/netem/records`` acknowledged every record.
+        """
         with self._cond:
             self._running = False
             self._cond.notify_all()
         self._thread.join(timeout=5.0)
+        with self._cond:
+            held = self._queue.pop_due(math.inf)
+        for packet in held:
+            self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s, packet.scheduled_ns, 0,
+                                 len(packet.data), REASON_SHUTDOWN)
+        self.discarded += len(held)
+        # Before the node goes: without this wait the bag lacked some or all
+        # of these records in 3 of 10 runs on a loaded machine (the writer
+        # was gone before the recorder had them).
+        if not self._records.wait_for_all_acked(Duration(seconds=_RECORDS_FLUSH_S)):
+            self.node.get_logger().warning(f"{RECORDS_TOPIC}: not every reader acknowledged the last records "
+                                           f"within {_RECORDS_FLUSH_S:g} s")
 
     @property
     def pending(self) -> int:
@@ -301,7 +326,8 @@ def main(args: Sequence[str] | None = None) -> int:
 
     def stop(relay: DelayRelay) -> str:
         relay.stop()
-        return f"{relay.released} released, {relay.dropped} dropped, {relay.pending} pending discarded"
+        return (f"{relay.released} released, {relay.dropped} dropped, "
+                f"{relay.discarded} held at shutdown, recorded as discarded")
 
     return run_node(NODE_NAME, argv,
                     lambda node: relay_config_from_parameters(flat_parameters(node), params_file_dir(argv)),

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+from netuav_netem.link import REASON_SHUTDOWN
 
 from .scenario import Scenario
 
@@ -74,7 +75,8 @@ def load_bag_run(bag: str | Path) -> BagRun:
         elif topic == "/netem/records":
             direction = DIRECTION_NAMES.get(msg.direction, str(msg.direction))
             if msg.dropped:
-                dropped[direction] += 1
+                if msg.reason != REASON_SHUTDOWN:  # held by the relay when it stopped: not the link's doing
+                    dropped[direction] += 1
                 dropped[f"{direction}.{msg.reason or 'unknown'}"] += 1
             else:
                 delays[direction].append((msg.uav_id, msg.sampled_delay, _t(msg.actual_release) - _t(msg.sent),
@@ -133,7 +135,8 @@ def summarize(run: BagRun, scenario: Scenario | None = None) -> dict[str, Any]:
         rows = np.array(run.delays.get(direction, []), dtype=float).reshape(-1, 4)
         entry = {"packets": int(len(rows)), "dropped": int(run.dropped.get(direction, 0)),
                  "dropped_by_reason": {k.split(".", 1)[1]: v for k, v in run.dropped.items()
-                                       if k.startswith(direction + ".")}}
+                                       if k.startswith(direction + ".") and not k.endswith("." + REASON_SHUTDOWN)},
+                 "held_at_shutdown": int(run.dropped.get(f"{direction}.{REASON_SHUTDOWN}", 0))}
         if len(rows):
             entry.update(realized_mean_s=float(rows[:, 2].mean()), realized_std_s=float(rows[:, 2].std()),
                          release_error_ms_p50=float(np.median(rows[:, 3]) * 1e3),
