@@ -306,8 +306,8 @@ def _fleet() -> Any:
     global _fleet_class
     with _load_lock:
         if _fleet_class is None:
-            from ns import ns  # noqa: F401  (loads the ns-3 libraries and headers into cppyy)
             import cppyy
+            from ns import ns  # noqa: F401  (loads the ns-3 libraries and headers into cppyy)
 
             cppyy.cppdef(_CPP)
             _fleet_class = cppyy.gbl.netuav_ns3.Fleet

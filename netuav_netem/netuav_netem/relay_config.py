@@ -14,9 +14,13 @@ models with flat keys that this module turns into the nested specs of
     downlink.delay.mean: [1.5, 2.5]
     downlink.delay.variance: [0.2, 0.2]
     uav2.downlink.delay.mean: 3.0        # per-UAV override of any key above
+    uplink.delay.type: ns3               # this link goes through the ns-3 802.11 channel,
+    ns3.ground_position: [-30.0, 0, 2]   #   configured by ns3.* (netuav_netem.ns3_channel)
 
 Per-UAV keys override the fleet-wide key of the same name; an override of
-``delay.type`` replaces that UAV's whole delay spec.
+``delay.type`` replaces that UAV's whole delay spec. An ``ns3`` link takes no
+other delay, loss or cut-window keys: ns-3 decides delays and losses, and all
+``ns3`` links share one channel.
 """
 
 from __future__ import annotations
@@ -28,12 +32,15 @@ from pathlib import Path
 from typing import Any
 
 from .link import DIRECTIONS, LinkModel, link_from_spec
+from .ns3_channel import Ns3ChannelConfig, ns3_config_from_parameters
 
 __all__ = ["RelayConfig", "relay_config_from_parameters", "link_spec_from_parameters", "nest_parameters"]
 
 _UAV_KEY = re.compile(r"^uav(\d+)\.(uplink|downlink)\.(.+)$")
 _LINK_KEY = re.compile(r"^(uplink|downlink)\.(.+)$")
 _TOP_LEVEL = {"n_uav", "seed", "control_period", "planning_gain", "use_sim_time"}
+_NS3_PREFIX = "ns3."
+NS3_DELAY = {"type": "ns3"}
 
 
 def nest_parameters(flat: Mapping[str, Any]) -> dict[str, Any]:
@@ -88,9 +95,14 @@ def link_spec_from_parameters(fleet: Mapping[str, Any], own: Mapping[str, Any], 
     merged.update(own)
     spec = nest_parameters(merged)
     if "delay" not in spec:
-        raise ValueError(f"{where}.delay.type is required (constant, gaussian, schedule or trace)")
+        raise ValueError(f"{where}.delay.type is required (constant, gaussian, schedule, trace or ns3)")
     if spec["delay"].get("type") == "schedule":
         spec["delay"] = _schedule_segments(dict(spec["delay"]), where)
+    if spec["delay"].get("type") == "ns3":
+        extra = sorted(f"delay.{k}" for k in spec["delay"] if k != "type") + sorted(k for k in spec if k != "delay")
+        if extra:
+            raise ValueError(f"{where}: an ns3 link takes no other keys (ns-3 decides delays and losses), got {extra}")
+        return {"delay": dict(NS3_DELAY)}
     windows = list(spec.pop("cut_windows", []) or [])
     if len(windows) % 2:
         raise ValueError(f"{where}.cut_windows must be a flat list of [start, end] pairs, got {windows}")
@@ -107,15 +119,23 @@ class RelayConfig:
     seed: int
     specs: dict[tuple[int, str], dict[str, Any]]
     base_dir: Path | None = None
+    ns3: Ns3ChannelConfig | None = None  # the shared channel, when a link is an ns3 link
+
+    def uses_ns3(self, uav_id: int, direction: str) -> bool:
+        """True if this (UAV, direction) goes through the ns-3 channel."""
+        return self.specs[(uav_id, direction)]["delay"] == NS3_DELAY
 
     def link(self, uav_id: int, direction: str) -> LinkModel:
-        """A fresh :class:`LinkModel` with its own seeded stream."""
+        """A fresh :class:`LinkModel` with its own seeded stream (not for an ns3 link)."""
+        if self.uses_ns3(uav_id, direction):
+            raise ValueError(f"uav{uav_id}.{direction} is an ns3 link: it has no LinkModel")
         return link_from_spec(self.specs[(uav_id, direction)], self.seed, uav_id, direction,
                               where=f"uav{uav_id}.{direction}", base_dir=self.base_dir)
 
     def describe(self) -> dict[str, Any]:
         """JSON-able description of every link, for reports."""
-        return {f"uav{u}.{d}": self.link(u, d).describe() for (u, d) in sorted(self.specs)}
+        return {f"uav{u}.{d}": {"delay": self.ns3.describe()} if self.ns3 and self.uses_ns3(u, d)
+                else self.link(u, d).describe() for (u, d) in sorted(self.specs)}
 
 
 def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path | None = None) -> RelayConfig:
@@ -132,8 +152,12 @@ def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path
         raise ValueError(f"n_uav must be >= 1, got {n_uav}")
     fleet: dict[str, dict[str, Any]] = {d: {} for d in DIRECTIONS}
     own: dict[tuple[int, str], dict[str, Any]] = {}
+    ns3: dict[str, Any] = {}
     for key, value in params.items():
         if key in _TOP_LEVEL:
+            continue
+        if key.startswith(_NS3_PREFIX):
+            ns3[key[len(_NS3_PREFIX):]] = value
             continue
         if m := _UAV_KEY.match(key):
             uav = int(m.group(1))
@@ -144,9 +168,13 @@ def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path
             fleet[m.group(1)][m.group(2)] = value
         else:
             raise ValueError(f"unknown parameter {key!r}; allowed: {', '.join(sorted(_TOP_LEVEL))}, "
-                             "uplink.*, downlink.*, uav<N>.uplink.*, uav<N>.downlink.*")
+                             "uplink.*, downlink.*, uav<N>.uplink.*, uav<N>.downlink.*, ns3.*")
     specs = {(u, d): link_spec_from_parameters(fleet[d], own.get((u, d), {}), f"uav{u}.{d}")
              for u in range(1, n_uav + 1) for d in DIRECTIONS}
-    config = RelayConfig(n_uav, seed, specs, Path(base_dir) if base_dir else None)
+    channel = ns3_config_from_parameters(ns3)  # validates the ns3.* keys
+    used = any(spec["delay"] == NS3_DELAY for spec in specs.values())
+    if ns3 and not used:
+        raise ValueError(f"parameter(s) {sorted(_NS3_PREFIX + k for k in ns3)} given, but no link has delay.type ns3")
+    config = RelayConfig(n_uav, seed, specs, Path(base_dir) if base_dir else None, channel if used else None)
     config.describe()  # builds every model: invalid values fail here, before anything runs
     return config

@@ -132,7 +132,7 @@ def summarize(run: BagRun, scenario: Scenario | None = None) -> dict[str, Any]:
             entry.update(realized_mean_s=float(rows[:, 2].mean()), realized_std_s=float(rows[:, 2].std()),
                          release_error_ms_p50=float(np.median(rows[:, 3]) * 1e3),
                          release_error_ms_p99=float(np.percentile(rows[:, 3], 99) * 1e3))
-        if relay is not None:
+        if relay is not None and not relay.uses_ns3(1, direction):  # ns-3 links have no configured mean
             model = relay.link(1, direction).delay
             entry.update(configured_mean_s=float(model.mean_at(0.0)), configured_std_s=float(model.std_at(0.0)))
         out["delays"][direction] = entry

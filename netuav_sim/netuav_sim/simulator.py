@@ -25,14 +25,17 @@ buffer measures the uplink delay from the sequence's stamp, not its arrival.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.parameters import ground_config_from_parameters
+from netuav_netem.ns3_links import Deliver, open_ns3_links, send_packet
 from netuav_netem.relay_config import relay_config_from_parameters
 from netuav_netem.scheduler import ReleaseScheduler
 from netuav_vehicle.parameters import vehicle_config_from_parameters
@@ -40,12 +43,22 @@ from netuav_vehicle.quadrotor import QuadrotorWorld
 from netuav_vehicle.vehicle_core import VehicleCore
 
 from .scenario import Scenario
+from .wire_size import control_sequence_size, uav_state_size
 
 __all__ = ["Simulator", "EpisodeResult"]
 
 # Tick times are k * T in floating point: a packet due exactly at a tick
 # (zero delay, or a delay of whole periods) must not slip to the next one.
 _CLOCK_EPS = 1e-9
+T = TypeVar("T")
+
+
+def _deliver(queue: ReleaseScheduler[T], delays: list[float], item: T) -> Deliver:
+    """What a delivered packet does: record its delay, queue ``item`` for its release time."""
+    def on(release_s: float, delay_s: float) -> None:
+        delays.append(delay_s)
+        queue.push(release_s, item)
+    return on
 
 
 @dataclass
@@ -135,8 +148,9 @@ class Simulator:
         substeps = int(round(physics_hz * period))
         ticks = int(round(duration / period))
         relay = dataclasses.replace(self.relay_config, seed=self._episode_seed())
-        uplinks = [relay.link(q + 1, "uplink") for q in range(n)]
-        downlinks = [relay.link(q + 1, "downlink") for q in range(n)]
+        # An ns3 link has no LinkModel (None): its packets go through the episode's one ns-3 channel.
+        uplinks = [None if relay.uses_ns3(q + 1, "uplink") else relay.link(q + 1, "uplink") for q in range(n)]
+        downlinks = [None if relay.uses_ns3(q + 1, "downlink") else relay.link(q + 1, "downlink") for q in range(n)]
         to_ground: ReleaseScheduler[tuple[int, float, np.ndarray]] = ReleaseScheduler()
         to_vehicles: ReleaseScheduler[tuple[int, float, np.ndarray, int]] = ReleaseScheduler()
         self.ground.reset_observations()
@@ -154,20 +168,26 @@ class Simulator:
         up_delays: list[list[float]] = [[] for _ in range(n)]
         down_delays: list[list[float]] = [[] for _ in range(n)]
 
+        net = open_ns3_links(relay, relay.seed)  # None, and no ns-3 import, without an ns3 link
+        # What the nodes would send: the ns-3 channel carries packets of these sizes.
+        state_bytes = uav_state_size() if net else 0
+        control_bytes = control_sequence_size(cfg.mpc.control_horizon, cfg.mpc.horizon) if net else 0
         start = time.perf_counter()
-        with QuadrotorWorld(physics_hz=physics_hz) as world:
+        with net or contextlib.nullcontext(), QuadrotorWorld(physics_hz=physics_hz) as world:
             vehicles = [
                 VehicleCore(vc.uav_id, world.add_vehicle(vc.params, vc.initial_position), vc.control_period,
                             vc.planning_gain, vc.altitude, vc.expected_length)
                 for vc in self.vehicle_configs]
             for k, t in enumerate(times):
+                if net is not None:  # lockstep: ns-3 catches up to t and delivers what arrived by then
+                    net.advance(t)
                 for q, vehicle in enumerate(vehicles):
                     m = vehicle.measure(t)
                     positions[k, q] = m.position
-                    transit = downlinks[q].transmit(t)
-                    if transit.delivered:
-                        down_delays[q].append(transit.delay_s)
-                        to_ground.push(transit.release_time_s, (q, m.stamp, np.asarray(m.position[:2])))
+                    if net is not None:
+                        net.move(q + 1, m.position)
+                    send_packet(downlinks[q], net, t, q + 1, "downlink", state_bytes,
+                                _deliver(to_ground, down_delays[q], (q, m.stamp, np.asarray(m.position[:2]))))
                 for q, stamp, xy in to_ground.pop_due(t + _CLOCK_EPS):
                     self.ground.on_observation(q, stamp, xy)
                 step = self.ground.step(t)
@@ -176,10 +196,8 @@ class Simulator:
                     solve[k] = step.solve_time_s
                     status.append(step.status)
                     for q in range(n):
-                        transit = uplinks[q].transmit(t)
-                        if transit.delivered:
-                            up_delays[q].append(transit.delay_s)
-                            to_vehicles.push(transit.release_time_s, (q, t, step.plans[:, q, :].copy(), step.step))
+                        send_packet(uplinks[q], net, t, q + 1, "uplink", control_bytes,
+                                    _deliver(to_vehicles, up_delays[q], (q, t, step.plans[:, q, :].copy(), step.step)))
                 else:
                     status.append("waiting")
                 for q, stamp, inputs, seq in to_vehicles.pop_due(t + _CLOCK_EPS):
