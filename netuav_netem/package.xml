@@ -10,6 +10,7 @@
   <exec_depend>netuav_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>netuav_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -266,3 +266,63 @@ def test_relay_rejects_bad_configuration(tmp_path, ros_domain, processes):
     assert proc.returncode == 2, text
     lines = [line for line in text.splitlines() if "invalid configuration" in line]
     assert len(lines) == 1 and "std" in lines[0] and "downlink" in lines[0], text
+
+
+def test_relay_ns3_link_delays_by_position_and_reports_lateness(tmp_path, ros_domain, processes, rclpy_context):
+    """ns3 links: the channel delays packets by milliseconds near the ground station and loses them far away.
+
+    The UAV's position comes from its ground-truth topic; the relay's diagnostics count deliveries and late ones.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
+
+    params = _scenario(tmp_path, (
+        "    uplink:\n      delay: {type: ns3}\n    downlink:\n      delay: {type: ns3}\n"
+        "    ns3:\n      propagation: range\n      max_range: 50.0\n      fading: none\n      lost_after: 0.3\n"))
+    proc, log = _start_relay(processes, ros_domain, tmp_path, params)
+    harness = _Harness(rclpy_context)
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    truth = harness.node.create_publisher(UavState, "/uav1/ground_truth", qos)
+    diagnostics: list = []
+    harness.node.create_subscription(DiagnosticArray, "/netem/diagnostics", diagnostics.append, qos)
+
+    def fly_to(x: float) -> None:
+        msg = UavState()
+        msg.uav_id, msg.position.x, msg.position.z = 1, x, 1.0
+        truth.publish(msg)
+        harness.spin_for(0.3)
+
+    try:
+        assert harness.wait_connected(proc, timeout=120.0), \
+            f"relay not connected (exit {proc.poll()}):\n{log.read_text()}"
+        fly_to(10.0)
+        n = 40
+        _send(harness, n, rate_hz=20.0)
+        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.control_out) >= n
+                          and len(harness.state_out) >= n, 20.0), \
+            f"got {len(harness.control_out)} control, {len(harness.state_out)} state:\n{log.read_text()}"
+        near_records = len(harness.records)
+        fly_to(80.0)  # out of range: every packet is lost
+        _send(harness, 10, rate_hz=20.0)
+        assert wait_until(lambda: (harness.spin_for(0.05) or True) and len(harness.records) >= near_records + 20
+                          and diagnostics, 20.0), f"{len(harness.records)} records:\n{log.read_text()}"
+        harness.spin_for(1.2)
+    finally:
+        harness.close()
+    assert processes.stop(proc, signal.SIGTERM) == 0, log.read_text()
+    assert len(harness.control_out) == n and len(harness.state_out) == n
+    delays = [_realized(harness.control_out, ControlSequence)[k][0] for k in range(n)] + \
+        [_realized(harness.state_out, UavState)[k][0] for k in range(n)]
+    assert statistics.median(delays) < 0.02, delays  # 802.11g at 10 m: a millisecond of air time, plus DDS
+    records = harness.records
+    delivered = [r for r in records if not r.dropped]
+    lost = [r for r in records if r.dropped]
+    assert len(delivered) == 2 * n and all(0.0 < r.sampled_delay < 0.01 for r in delivered)
+    assert len(lost) == 20 and {r.reason for r in lost} == {"ns3_loss"}
+    assert {r.direction for r in lost} == {DelayRecord.DIRECTION_UPLINK, DelayRecord.DIRECTION_DOWNLINK}
+    values = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
+    assert int(values["sent"]) == 2 * n + 20 and int(values["lost"]) == 20
+    assert int(values["delivered"]) == 2 * n and 0 <= int(values["late"]) <= 2 * n
+    assert "ns-3: 100 sent, 80 delivered" in log.read_text()

@@ -46,6 +46,7 @@ class Ns3Links:
     lost: dict[tuple[int, str], int] = field(init=False, default_factory=dict)
     _handlers: dict[int, Deliver] = field(init=False, default_factory=dict, repr=False)
     _route: dict[int, tuple[int, str]] = field(init=False, default_factory=dict, repr=False)
+    _on_lost: dict[int, Callable[[], None]] = field(init=False, default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         if self.config.ns3 is None:
@@ -60,22 +61,32 @@ class Ns3Links:
         """UAV ``uav_id``'s antenna is at ``xyz`` (world frame, m) from now on."""
         self.channel.set_position(uav_id, xyz)
 
-    def send(self, send_time_s: float, uav_id: int, direction: str, size_bytes: int, deliver: Deliver) -> None:
-        """Inject a packet of ``size_bytes`` on (UAV, direction); ``deliver`` is called when ns-3 delivers it."""
+    def send(self, send_time_s: float, uav_id: int, direction: str, size_bytes: int, deliver: Deliver,
+             on_lost: Callable[[], None] | None = None) -> None:
+        """Inject a packet of ``size_bytes`` on (UAV, direction).
+
+        ``deliver`` is called when ns-3 delivers it, ``on_lost`` (if given)
+        when it is counted lost (ns3.lost_after after its send time).
+        """
         if direction not in DIRECTIONS:
             raise ValueError(f"direction must be one of {list(DIRECTIONS)}, got {direction!r}")
         src, dst = (0, uav_id) if direction == "uplink" else (uav_id, 0)
         pid = self.channel.send(send_time_s, src, dst, size_bytes)
         self._handlers[pid] = deliver
         self._route[pid] = (uav_id, direction)
+        if on_lost is not None:
+            self._on_lost[pid] = on_lost
 
     def advance(self, t: float) -> None:
         """Run ns-3 to ``t`` s and call the callbacks of the packets delivered by then."""
         for outcome in self.channel.advance(t):
             deliver = self._handlers.pop(outcome.packet_id)
             route = self._route.pop(outcome.packet_id)
+            on_lost = self._on_lost.pop(outcome.packet_id, None)
             if outcome.lost:
                 self.lost[route] = self.lost.get(route, 0) + 1
+                if on_lost is not None:
+                    on_lost()
             else:
                 self.delivered += 1
                 deliver(outcome.send_time_s + outcome.delay_s, outcome.delay_s)

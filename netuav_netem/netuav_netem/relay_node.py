@@ -16,12 +16,17 @@ Usage::
 
     ros2 run netuav_netem delay_relay --ros-args --params-file scenario.yaml
 
+Links of ``delay.type: ns3`` go through one ns-3 802.11 channel instead
+(:mod:`netuav_netem.ns3_pump`): positions from ``/uav<i>/ground_truth``,
+counts (late deliveries included) on ``/netem/diagnostics`` once a second.
+
 An invalid configuration prints one line ``delay_relay: invalid
 configuration: ...`` and exits with code 2 before any topic is created.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -30,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
@@ -38,6 +44,8 @@ from netuav_common.ros_params import flat_parameters
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
 from .link import LinkModel
+from .ns3_links import Ns3Links
+from .ns3_pump import Ns3Pump
 from .relay_config import RelayConfig, relay_config_from_parameters
 from .scheduler import ReleaseScheduler
 
@@ -45,6 +53,10 @@ __all__ = ["ROUTES", "RECORDS_TOPIC", "DelayRelay", "flat_parameters", "params_f
 
 NODE_NAME = "delay_relay"
 RECORDS_TOPIC = "/netem/records"
+DIAGNOSTICS_TOPIC = "/netem/diagnostics"
+GROUND_TRUTH_TOPIC = "/uav{i}/ground_truth"
+#: An ns-3 run with more late deliveries than this fraction is reported as not keeping real time.
+LATE_WARN_FRACTION = 0.01
 
 #: (direction, input topic pattern, output topic pattern, message type). The
 #: type is only needed for type support of the raw subscription/publisher.
@@ -91,7 +103,7 @@ class _Channel:
     direction: str
     topic: str
     output_topic: str
-    link: LinkModel
+    link: LinkModel | None  # None: an ns3 link
     publisher: Any = None
     next_seq: int = 0
     record: Any = None  # DelayRecord template with this channel's constant fields
@@ -140,9 +152,14 @@ class DelayRelay:
                                               event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         self.channels: list[_Channel] = []
         self._takers: list[tuple[_Channel, Any, type]] = []
+        self._pump = Ns3Pump(lambda: Ns3Links(config, config.seed), self._now_ns, self._t0_ns) \
+            if config.ns3 is not None else None
+        if self._pump is not None:
+            self._pump.start()  # imports ns-3 (seconds), before any packet can arrive
         for uav in range(1, config.n_uav + 1):
             for direction, src, dst, msg_type in ROUTES:
-                ch = _Channel(uav, direction, src.format(i=uav), dst.format(i=uav), config.link(uav, direction))
+                link = None if config.uses_ns3(uav, direction) else config.link(uav, direction)
+                ch = _Channel(uav, direction, src.format(i=uav), dst.format(i=uav), link)
                 # No QoS event handlers: each adds wait-set entries that the
                 # executor rebuilds on every wake-up (a measurable per-message cost).
                 ch.publisher = node.create_publisher(msg_type, ch.output_topic, DATA_QOS,
@@ -155,6 +172,14 @@ class DelayRelay:
                 self.channels.append(ch)
         self._thread = threading.Thread(target=self._release_loop, name="delay_relay_release", daemon=True)
         self._thread.start()
+        if self._pump is not None:
+            pump = self._pump
+            for uav in range(1, config.n_uav + 1):
+                node.create_subscription(UavState, GROUND_TRUTH_TOPIC.format(i=uav),
+                                         lambda m, u=uav: pump.move(u, (m.position.x, m.position.y, m.position.z)),
+                                         DATA_QOS)
+            self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
+            node.create_timer(1.0, self._publish_diagnostics)
         node.get_logger().info(
             f"relaying {config.n_uav} UAV(s), seed {config.seed}, link time 0 at {self._t0_ns * 1e-9:.6f} s: "
             + "; ".join(f"{k}: {v['delay']}" for k, v in config.describe().items()))
@@ -197,6 +222,9 @@ class DelayRelay:
         sent_ns = self._now_ns()
         seq = ch.next_seq
         ch.next_seq += 1
+        if ch.link is None:
+            self._ns3_submit(ch, data, seq, sent_ns)
+            return
         transit = ch.link.transmit((sent_ns - self._t0_ns) * 1e-9)
         if transit.dropped:
             self.dropped += 1
@@ -217,6 +245,42 @@ class DelayRelay:
                     self._cond.notify()
         if direct:
             self._release([packet])
+
+    # ------------------------------------------------------------ ns-3
+    def _ns3_submit(self, ch: _Channel, data: bytes, seq: int, sent_ns: int) -> None:
+        assert self._pump is not None
+
+        def delivered(release_ns: int, delay_s: float, late: bool) -> None:
+            packet = _Packet(ch, data, seq, sent_ns, delay_s, scheduled_ns=release_ns)
+            with self._cond:
+                head = self._queue.next_release_time()
+                self._queue.push(release_ns * 1e-9, packet)
+                if head is None or release_ns * 1e-9 < head:
+                    self._cond.notify()
+
+        def lost() -> None:
+            self.dropped += 1
+            self._publish_record(ch, seq, sent_ns, math.nan, sent_ns, 0, len(data), "ns3_loss")
+
+        self._pump.submit(ch.uav_id, ch.direction, sent_ns, len(data), delivered, lost)
+
+    def _publish_diagnostics(self) -> None:
+        assert self._pump is not None
+        s = self._pump.stats
+        status = DiagnosticStatus(name="delay_relay: ns-3 channel", hardware_id="ns3")
+        keeping_up = s.late_fraction <= LATE_WARN_FRACTION
+        status.level = DiagnosticStatus.OK if keeping_up else DiagnosticStatus.WARN
+        status.message = "keeping real time" if keeping_up else \
+            f"not keeping real time: {s.late} of {s.delivered} deliveries late"
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
+            ("sent", s.sent), ("delivered", s.delivered), ("lost", s.lost), ("late", s.late),
+            ("late_fraction", f"{s.late_fraction:.4f}"), ("max_lag_ms", f"{s.max_lag_s * 1e3:.3f}"),
+            ("ns3_time_s", f"{self._pump.links.channel.now_s:.3f}"))]
+        if not keeping_up:
+            self.node.get_logger().warning(status.message, throttle_duration_sec=10.0)
+        msg = DiagnosticArray(status=[status])
+        _time_msg(self._now_ns(), msg.header.stamp)
+        self._diagnostics.publish(msg)
 
     # ------------------------------------------------------------ release
     def _release_loop(self) -> None:
@@ -281,10 +345,20 @@ class DelayRelay:
     # ------------------------------------------------------------ shutdown
     def stop(self) -> None:
         """Stop the release thread (pending packets are discarded)."""
+        if self._pump is not None:
+            self._pump.stop()
         with self._cond:
             self._running = False
             self._cond.notify_all()
         self._thread.join(timeout=5.0)
+
+    def ns3_summary(self) -> str:
+        """Counts of the ns-3 channel, or "" without one."""
+        if self._pump is None:
+            return ""
+        s = self._pump.stats
+        return (f"{s.sent} sent, {s.delivered} delivered ({s.late} late, max lag {s.max_lag_s * 1e3:.1f} ms), "
+                f"{s.lost} lost")
 
     @property
     def pending(self) -> int:
@@ -301,7 +375,8 @@ def main(args: Sequence[str] | None = None) -> int:
 
     def stop(relay: DelayRelay) -> str:
         relay.stop()
-        return f"{relay.released} released, {relay.dropped} dropped, {relay.pending} pending discarded"
+        late = f", ns-3: {relay.ns3_summary()}" if relay.ns3_summary() else ""
+        return f"{relay.released} released, {relay.dropped} dropped, {relay.pending} pending discarded{late}"
 
     return run_node(NODE_NAME, argv,
                     lambda node: relay_config_from_parameters(flat_parameters(node), params_file_dir(argv)),
