@@ -41,6 +41,8 @@ Keys
     the ROS graph (run_graph.sh) for 30 s: control deadline misses and backlog.
 ``recorder.max_msgs_per_s``
     small messages into MCAP with none lost (target >= 20000).
+``ns3.sim_realtime_factor.n<N>`` (N = 2, 10), ``ns3.relay_late_fraction.n10``
+    the in-process simulator and the graph with ns-3 802.11 links (ns3_step.yaml); null in --quick.
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ if __package__ in (None, ""):
 
 from bench import common  # noqa: E402
 
-SECTIONS = ("mpc", "lssvr", "relay", "sim", "graph", "recorder")
+SECTIONS = ("mpc", "lssvr", "relay", "sim", "graph", "recorder", "ns3")
 
 # key -> (comparison, threshold, description); checked against the median.
 TARGETS: dict[str, tuple[str, float, str]] = {
@@ -92,6 +94,7 @@ EXPECTED_KEYS = (
     + [f"sim.realtime_factor.n{n}" for n in (1, 2, 4, 8, 16, 32)]
     + [f"graph.{k}.n{n}" for k in ("realtime_ok", "deadline_miss_fraction") for n in (2, 5, 10)]
     + ["recorder.max_msgs_per_s"]
+    + ["ns3.sim_realtime_factor.n2", "ns3.sim_realtime_factor.n10", "ns3.relay_late_fraction.n10"]
 )
 
 
@@ -114,6 +117,9 @@ def run_section(name: str, quick: bool, work: Path) -> dict[str, Any]:
     if name == "recorder":
         from bench import recorder_bench
         return recorder_bench.run(quick, work / "recorder")
+    if name == "ns3":
+        from bench import ns3_bench
+        return ns3_bench.run(quick, work / "ns3")
     raise ValueError(name)
 
 

@@ -3,21 +3,23 @@
 # scenario (two UAVs with the two profiles, step to (2, -2), uplink
 # N(0.7, 0.2) and downlink N(2.5, 0.2) in the paper's mean/variance notation,
 # online LS-SVR compensation), record it, and print the results from the bag.
-#   scripts/demo.sh [--duration S] [--out DIR]
+#   scripts/demo.sh [--duration S] [--out DIR] [--config F]   (e.g. netuav_sim/config/ns3_step.yaml)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 duration=60
+config="$NETUAV_ROOT/netuav_sim/config/step.yaml"
 out="$NETUAV_ROOT/results/demo-$(date +%Y%m%d-%H%M%S)"
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) duration="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
+    --config) config="$2"; shift 2 ;;
     -h|--help) sed -n '2,7p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) netuav_error "unknown option $1"; exit 2 ;;
   esac
 done
 netuav_prepare
-"$NETUAV_ROOT/scripts/run_graph.sh" --config "$NETUAV_ROOT/netuav_sim/config/step.yaml" \
+"$NETUAV_ROOT/scripts/run_graph.sh" --config "$config" \
   --duration "$duration" --out "$out"
 echo
 netuav_ros2_run netuav_sim evaluate_bag "$out/bag" --out "$out"

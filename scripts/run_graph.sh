@@ -83,6 +83,12 @@ netuav_log "scenario $(basename "$config"): $n_uav UAVs for ${duration}s${mode:+
 start recorder netuav_bag recorder --ros-args -p "output:=$out/bag"
 sleep 1
 start delay_relay netuav_netem delay_relay "${common[@]}"
+# The relay is ready once it logs its links (an ns3 link first imports ns-3: 10-30 s).
+for _ in $(seq 1200); do
+  grep -q "relaying" "$out/logs/delay_relay.log" 2>/dev/null && break
+  kill -0 "${pids[-1]}" 2>/dev/null || break
+  sleep 0.1
+done
 for ((i = 1; i <= n_uav; i++)); do
   start "vehicle_uav$i" netuav_vehicle vehicle "${common[@]}" -r "__ns:=/uav$i" -p "uav_id:=$i"
 done
