@@ -18,9 +18,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from netuav_sim.simulator import Simulator
-
 from .common import REPO, claim_domain, figure, null_figure, ros_env
+from .sim_bench import realtime_factor
 from .sim_bench import scenario as step_scenario
 
 CONFIG = REPO / "netuav_sim" / "config" / "ns3_step.yaml"
@@ -67,13 +66,7 @@ def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
             out[f"ns3.sim_realtime_factor.n{n}"] = null_figure("skipped in --quick (the ns-3 import takes 11-30 s)",
                                                               unit="x real time")
     else:
-        duration, repeats = 20.0, 3
         for n in NS:
-            rtf = []
-            for _ in range(repeats):
-                sim = Simulator(scenario(n))
-                rtf.append(sim.run_episode(duration).realtime_factor)
-            out[f"ns3.sim_realtime_factor.n{n}"] = figure(rtf, "x real time", simulated_s=duration, repeats=repeats,
-                                                          compensation="linear")
+            out[f"ns3.sim_realtime_factor.n{n}"] = realtime_factor(scenario, n, 20.0, 3)
     out.update(_relay_late(quick, work))
     return out

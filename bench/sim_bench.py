@@ -8,6 +8,7 @@ figure is ``EpisodeResult.realtime_factor`` of one episode, per repeat.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from netuav_sim.scenario import Scenario
@@ -27,15 +28,16 @@ def scenario(n: int) -> Scenario:
                                vehicle={"initial_positions": positions})
 
 
+def realtime_factor(scenario_of: Callable[[int], Scenario], n: int, duration_s: float, repeats: int) -> dict[str, Any]:
+    """The figure of ``repeats`` fresh single episodes of ``scenario_of(n)``."""
+    rtf = [Simulator(scenario_of(n)).run_episode(duration_s).realtime_factor for _ in range(repeats)]
+    return figure(rtf, "x real time", simulated_s=duration_s, repeats=repeats, compensation="linear")
+
+
 def run(quick: bool) -> dict[str, Any]:
     out: dict[str, Any] = {}
     duration, repeats = (2.0, 1) if quick else (20.0, 3)
     for n in NS:
         dur = duration if n <= 8 or not quick else 1.0
-        rtf = []
-        for _ in range(repeats):
-            sim = Simulator(scenario(n))
-            rtf.append(sim.run_episode(dur).realtime_factor)
-        out[f"sim.realtime_factor.n{n}"] = figure(rtf, "x real time", simulated_s=dur, repeats=repeats,
-                                                  compensation="linear")
+        out[f"sim.realtime_factor.n{n}"] = realtime_factor(scenario, n, dur, repeats)
     return out
