@@ -178,7 +178,7 @@ def test_access_point_mode_delivers_after_association(ns3) -> None:
         ids = [ch.send(2.0, q, 0, 141) for q in (1, 2)] + [ch.send(2.0, 0, q, 716) for q in (1, 2)]
         out = ch.advance(3.0)
     assert sorted(o.packet_id for o in out if not o.lost) == ids
-    assert all(0.0 < o.delay_s < 0.01 for o in out)
+    assert all(0.0 < o.delay_s < 0.05 for o in out)  # four packets at once, through the AP's queue
 
 
 def test_one_channel_at_a_time(ns3) -> None:
