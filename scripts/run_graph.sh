@@ -98,9 +98,7 @@ ground_args=("${common[@]}")
 start ground_station netuav_ground ground_station "${ground_args[@]}"
 
 end=$(( $(date +%s) + ${duration%.*} ))
-# The clock is read by a builtin: a Ctrl-C that lands in a $(date) subshell would end the loop
-# as if the duration were over (exit 0) instead of running the INT trap.
-while printf -v now '%(%s)T' -1 && [ "$now" -lt "$end" ]; do
+while [ "$(date +%s)" -lt "$end" ]; do
   for i in "${!pids[@]}"; do
     if ! kill -0 "${pids[$i]}" 2>/dev/null; then
       netuav_error "${names[$i]} exited early; its log: $out/logs/${names[$i]}.log"
