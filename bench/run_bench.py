@@ -47,6 +47,8 @@ Keys
     highest offered rate with every message at one WebSocket client.
 ``graph.realtime_ok.n10_bridge``, ``graph.deadline_miss_fraction.n10_bridge``
     as ``.n10``, with ``--foxglove`` and a WebSocket client on the shipped layout's topics.
+``ns3.sim_realtime_factor.n<N>`` (N = 2, 10), ``ns3.relay_late_fraction.n10``
+    the in-process simulator and the graph with ns-3 802.11 links (ns3_step.yaml); null in --quick.
 """
 
 from __future__ import annotations
@@ -67,7 +69,7 @@ if __package__ in (None, ""):
 
 from bench import common  # noqa: E402
 
-SECTIONS = ("mpc", "lssvr", "relay", "sim", "graph", "recorder", "bridge")
+SECTIONS = ("mpc", "lssvr", "relay", "sim", "graph", "recorder", "bridge", "ns3")
 
 # key -> (comparison, threshold, description); checked against the median.
 TARGETS: dict[str, tuple[str, float, str]] = {
@@ -101,6 +103,7 @@ EXPECTED_KEYS = (
     + ["graph.realtime_ok.n10_bridge", "graph.deadline_miss_fraction.n10_bridge"]
     + ["recorder.max_msgs_per_s"]
     + ["bridge.added_latency_ms.p50", "bridge.added_latency_ms.p99", "bridge.max_msgs_per_s"]
+    + ["ns3.sim_realtime_factor.n2", "ns3.sim_realtime_factor.n10", "ns3.relay_late_fraction.n10"]
 )
 
 
@@ -126,6 +129,9 @@ def run_section(name: str, quick: bool, work: Path) -> dict[str, Any]:
     if name == "bridge":
         from bench import bridge_bench
         return bridge_bench.run(quick, work / "bridge")
+    if name == "ns3":
+        from bench import ns3_bench
+        return ns3_bench.run(quick, work / "ns3")
     raise ValueError(name)
 
 
