@@ -166,7 +166,7 @@ class ExperimentConfig:
     fig4_iterations_after: int = 8
     map_delays: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0)
     map_duration_s: float = 60.0
-    map_train_episodes: int = 4
+    map_train_episodes: int = 3
     budget: int = 3000
     learner_c: float = 10.0
     learner_length_scale: float = 1.0
@@ -449,9 +449,14 @@ def _learned_then_tested(scenario: Scenario, mode: str, episodes: int, duration_
     return _test(sim, duration_s, config), training
 
 
-def run_fig1(seed: int, mean_delay: float, config: ExperimentConfig) -> dict[str, Any]:
-    """Fig. 1: step with uplink N(mean, variance), no downlink delay, no downlink compensation."""
-    cfg = replace(config, uplink_mean_s=mean_delay, downlink_mean_s=0.0)
+def run_fig1(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any]:
+    """Fig. 1: step with uplink N(mean, variance), no downlink delay, no downlink compensation.
+
+    ``variant`` is the delay mean, prefixed ``ff`` for vehicles with velocity feed-forward.
+    """
+    feedforward = variant.startswith("ff")
+    cfg = replace(config, uplink_mean_s=float(variant.removeprefix("ff")), downlink_mean_s=0.0,
+                  velocity_feedforward=feedforward or config.velocity_feedforward)
     sim = Simulator(base_scenario(seed, "step", "none", cfg))
     result = _test(sim, cfg.fig1_duration_s, cfg)
     distance = result.tracking_error_per_step()
@@ -568,7 +573,7 @@ def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENT
     """Every (experiment, seed, variant) of ``config``, longest first."""
     variants: dict[str, list[str]] = {
         "profiles": list(PROFILES),
-        "fig1": [f"{d:g}" for d in config.fig1_delays],
+        "fig1": [f"{ff}{d:g}" for ff in ("", "ff") for d in config.fig1_delays],
         "fig2": [*FIG2_MODES, *FIG2_FEATURE_VARIANTS],
         "fig3": list(FIG3_MODES),
         "fig4": ["online", "linear", "online_2.5"],
@@ -581,7 +586,7 @@ def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENT
 
 
 _RUNNERS: dict[str, Callable[[int, str, ExperimentConfig], dict[str, Any]]] = {
-    "fig1": lambda seed, variant, config: run_fig1(seed, float(variant), config),
+    "fig1": run_fig1,
     "profiles": run_profile, "fig2": run_fig2, "fig3": run_fig3, "fig4": run_fig4, "map": run_map_cell,
     "ages": run_ages}
 
@@ -653,6 +658,8 @@ def _summarize_fig3(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> N
         if mode == "online":
             for key in ("pruned_fraction", "iterations_at_budget", "fill_iteration"):
                 out[f"fig3.{key}.online"] = mean_std([r[key] for r in rows])
+    if linear and oracle:
+        out["fig3.linear_minus_oracle_m"] = mean_ci(_paired(linear, oracle, "test_tracking_error_m"))
     online, batch = _by(results, "fig3", "online"), _by(results, "fig3", "batch")
     if online and batch:
         out["fig3.test_paired_online_minus_batch_m"] = mean_ci(_paired(online, batch, "test_tracking_error_m"))
@@ -721,14 +728,15 @@ def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> di
         for r in _by(results, "profiles", profile):
             for key in ("rise_time_s", "overshoot_m", "settling_time_s", "ramp_lag_m", "ramp_lag_ff_m"):
                 out[f"profiles.{profile}.{key}"] = mean_std([r[key]])
-    for d in config.fig1_delays:
-        rows = _by(results, "fig1", f"{d:g}")
-        if rows:
-            key = str(float(d))  # "0.0", "0.5", "1.0", "1.5"
-            out[f"fig1.settling_time_s.{key}"] = mean_std([r["settling_time_s"] for r in rows])
-            out[f"fig1.overshoot_m.{key}"] = mean_std([r["overshoot_m"] for r in rows])
-            out[f"fig1.unsettled.{key}"] = mean_std([0.0 if r["settled"] else 1.0 for r in rows])
-            out[f"fig1.tracking_error_m.{key}"] = mean_std([r["tracking_error_m"] for r in rows])
+    for ff, prefix in (("", "fig1"), ("ff", "fig1_ff")):
+        for d in config.fig1_delays:
+            rows = _by(results, "fig1", f"{ff}{d:g}")
+            if rows:
+                key = str(float(d))  # "0.0", "0.5", "1.0", "1.5"
+                out[f"{prefix}.settling_time_s.{key}"] = mean_std([r["settling_time_s"] for r in rows])
+                out[f"{prefix}.overshoot_m.{key}"] = mean_std([r["overshoot_m"] for r in rows])
+                out[f"{prefix}.unsettled.{key}"] = mean_std([0.0 if r["settled"] else 1.0 for r in rows])
+                out[f"{prefix}.tracking_error_m.{key}"] = mean_std([r["tracking_error_m"] for r in rows])
     _summarize_fig2(results, out)
     _summarize_fig3(results, out)
     _summarize_fig4(results, config, out)

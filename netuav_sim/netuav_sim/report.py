@@ -65,7 +65,8 @@ def _save(fig: Any, out: Path, name: str, plt: Any) -> str:
 
 
 def _plot_fig1(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str | None:
-    rows = _rows(results, "fig1")
+    every = _rows(results, "fig1")
+    rows = [r for r in every if not r["variant"].startswith("ff")]  # the paper's vehicles
     if not rows:
         return None
     seed = rows[0]["seed"]
@@ -81,13 +82,20 @@ def _plot_fig1(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     axes[1].plot([2], [-2], "k*", ms=12)
     axes[1].set(xlabel="x (m)", ylabel="y (m)", title="(b) x-y paths")
     delays = sorted({float(r["variant"]) for r in rows})
-    for key, marker, label in (("settling_time_s", "o", "settling time (s)"), ("overshoot_m", "s", "overshoot (m)")):
-        vals = np.array([[r[key] for r in rows if float(r["variant"]) == d] for d in delays])
-        ax = axes[2] if key == "settling_time_s" else axes[2].twinx()
-        ax.errorbar(delays, vals.mean(axis=1), yerr=vals.std(axis=1, ddof=1) if vals.shape[1] > 1 else None,
-                    marker=marker, capsize=3, color="C0" if marker == "o" else "C3", label=label)
-        ax.set_ylabel(label)
-    axes[2].set(xlabel="uplink delay mean (s)", title="(c) settling time (o) and overshoot (s)")
+    overshoot_axis = axes[2].twinx()
+    for ff, style in (("", "-"), ("ff", "--")):
+        for key, marker, label in (("settling_time_s", "o", "settling time (s)"),
+                                   ("overshoot_m", "s", "overshoot (m)")):
+            vals = np.array([[r[key] for r in every if r["variant"] == f"{ff}{d:g}"] for d in delays])
+            if vals.size == 0:
+                continue
+            ax = axes[2] if key == "settling_time_s" else overshoot_axis
+            ax.errorbar(delays, vals.mean(axis=1), yerr=vals.std(axis=1, ddof=1) if vals.shape[1] > 1 else None,
+                        marker=marker, ls=style, capsize=3, color="C0" if marker == "o" else "C3",
+                        label=f"{label}{', feed-forward' if ff else ''}")
+            ax.set_ylabel(label)
+    overshoot_axis.legend(fontsize=6)
+    axes[2].set(xlabel="uplink delay mean (s)", title="(c) settling (o), overshoot (s); dashed: feed-forward")
     for ax in axes[:2]:
         ax.legend(fontsize=6)
     return _save(fig, out, "fig1_uplink.png", plt)
@@ -204,20 +212,23 @@ def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     s = summary
     lines: list[str] = []
     delays = [str(float(x)) for x in config.get("fig1_delays", [])]
-    st = [_mean(s, f"fig1.settling_time_s.{d}") for d in delays]
-    ov = [_mean(s, f"fig1.overshoot_m.{d}") for d in delays]
-    un = [_mean(s, f"fig1.unsettled.{d}") for d in delays]
-    if st and None not in st + ov + un:
+    for prefix, vehicles in (("fig1", "the paper's vehicles (position reference only)"),
+                             ("fig1_ff", "beyond the paper, vehicles with velocity feed-forward")):
+        st = [_mean(s, f"{prefix}.settling_time_s.{d}") for d in delays]
+        ov = [_mean(s, f"{prefix}.overshoot_m.{d}") for d in delays]
+        un = [_mean(s, f"{prefix}.unsettled.{d}") for d in delays]
+        if not st or None in st + ov + un:
+            continue
         mono_s = all(b >= a for a, b in zip(st, st[1:]))  # type: ignore[operator]
         mono_o = all(b >= a for a, b in zip(ov, ov[1:]))  # type: ignore[operator]
         censored = any(u and u > 0 for u in un)
         settle = ("censored at the episode length in some seeds (never within 5 %)" if censored
                   else "grows" if mono_s else "does not grow monotonically")
         lines.append(
-            f"- **Fig. 1: settling time and overshoot grow with the uplink delay.** Criterion: the seed means "
-            f"grow with the delay mean, and every episode settles. Settling {' / '.join(f'{v:.2f}' for v in st)} s "
-            f"(unsettled fraction {' / '.join(f'{v:.1f}' for v in un)}), overshoot "
-            f"{' / '.join(f'{v:.3f}' for v in ov)} m for uplink means {' / '.join(delays)} s. Overshoot "
+            f"- **Fig. 1: settling time and overshoot grow with the uplink delay**, {vehicles}. Criterion: the "
+            f"seed means grow with the delay mean, and every episode settles. Settling "
+            f"{' / '.join(f'{v:.2f}' for v in st)} s (unsettled fraction {' / '.join(f'{v:.1f}' for v in un)}), "
+            f"overshoot {' / '.join(f'{v:.3f}' for v in ov)} m for uplink means {' / '.join(delays)} s. Overshoot "
             f"{'grows' if mono_o else 'does not grow monotonically'} -> {_verdict(mono_o)}; settling time {settle} "
             f"-> {_verdict(mono_s and not censored)}.")
     lin = s.get("fig2.tracking_error_m.linear")
@@ -251,8 +262,12 @@ def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             f"{fmt_ci(pair, 4)} m; the online learner pruned {fmt(s.get('fig3.pruned_fraction.online'), 3)} of the "
             f"pairs it saw and was at its budget for {fmt(s.get('fig3.iterations_at_budget.online'), 1)} iterations "
             f"after filling it in {fmt(s.get('fig3.fill_iteration.online'), 1)} -> {_verdict(ok)}. Gap closed: "
-            f"online {fmt_ci(s.get('fig3.gap_closed.online'), 2)}, batch {fmt_ci(s.get('fig3.gap_closed.batch'), 2)}.")
+            f"online {fmt_ci(s.get('fig3.gap_closed.online'), 2)}, batch {fmt_ci(s.get('fig3.gap_closed.batch'), 2)} "
+            f"(linear - oracle on this test episode {fmt_ci(s.get('fig3.linear_minus_oracle_m'), 4)} m; n/a where "
+            "the oracle does not track better than linear, so there is no gap to close).")
     back, frac = s.get("fig4.back_under_0p4_m.iteration"), s.get("fig4.back_under_0p4_m.fraction")
+    paired_keys = sorted(k for k in s if k.startswith("fig4.paired_online_minus_linear_m.iter_"))
+    last_paired = paired_keys[-1] if paired_keys else None
     if back and frac:
         after = int(config.get("fig4_iterations_after", 0))
         ok = frac["mean"] == 1.0 and back["mean"] <= 3
@@ -260,7 +275,11 @@ def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             "- **Fig. 4: after the switch from N(1.5, 0.2) to N(2.5, 0.2), the training error is back under 0.4 m "
             "within 3 iterations and stays there** (the paper's criterion). First post-switch iteration from which "
             f"it stays under 0.4 m: {fmt(back, 2)} (censored at {after} when never), reached in "
-            f"{100 * frac['mean']:.0f} % of seeds -> {_verdict(ok)}.")
+            f"{100 * frac['mean']:.0f} % of seeds -> {_verdict(ok)}. For scale: the pre-switch level (max of the "
+            f"last {config.get('recovery_window')} iterations at 1.5 s) is "
+            f"{fmt(s.get('fig4.pre_switch_level_m'), 3)} m, "
+            f"and on the last iteration the paired difference online - linear on the same episodes is "
+            f"{fmt_ci(s.get(last_paired), 4) if last_paired else 'n/a'} m.")
     return lines
 
 
@@ -458,10 +477,11 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
            "2.828 m; an episode that never settles is censored at its length (`fig1.unsettled.*` = fraction). "
            "Overshoot: max over time and UAVs of the projection past the target along the step.", ""]
     keys = []
-    for d in delays:
-        keys += [(f"fig1.settling_time_s.{d}", f"settling time (s), mean {d} s"),
-                 (f"fig1.overshoot_m.{d}", f"overshoot (m), mean {d} s"),
-                 (f"fig1.unsettled.{d}", f"unsettled fraction, mean {d} s")]
+    for prefix, label in (("fig1", ""), ("fig1_ff", ", feed-forward")):
+        for d in delays:
+            keys += [(f"{prefix}.settling_time_s.{d}", f"settling time (s), mean {d} s{label}"),
+                     (f"{prefix}.overshoot_m.{d}", f"overshoot (m), mean {d} s{label}"),
+                     (f"{prefix}.unsettled.{d}", f"unsettled fraction, mean {d} s{label}")]
     md += _table(summary, keys) + [""]
     md += ["## Fig. 2: compensation modes on the waypoint task", "",
            f"Waypoints (2,-2), (4,0), (2,2), (0,0) at t = 0, 15, 30, 45 s; downlink N({config.get('downlink_mean_s')}, "

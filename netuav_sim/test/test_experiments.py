@@ -81,11 +81,12 @@ def test_scenarios_follow_the_paper():
 def test_tasks_cover_every_experiment_seed_and_variant():
     config = ExperimentConfig.quick(3)
     tasks = make_tasks(config)
-    # per seed: fig1 2 delays, fig2 5 modes + 3 feature variants, fig3 4 modes, fig4 3 variants, map 2 profiles x
-    # 2 feed-forward x 1 delay, ages 2 link orders; the deterministic profiles once.
-    assert len(tasks) == 3 * (2 + 8 + 4 + 3 + 4 + 2) + 2
+    # per seed: fig1 2 delays x 2 (with and without feed-forward), fig2 5 modes + 3 feature variants, fig3 4
+    # modes, fig4 3 variants, map 2 profiles x 2 feed-forward x 1 delay, ages 2 link orders; profiles once.
+    assert len(tasks) == 3 * (4 + 8 + 4 + 3 + 4 + 2) + 2
     assert {(t.experiment, t.variant) for t in tasks} >= {
-        ("fig1", "0"), ("fig1", "1"), ("fig2", "online"), ("fig2", "oracle"), ("fig2", "online_extended"),
+        ("fig1", "0"), ("fig1", "1"), ("fig1", "ff1"), ("fig2", "online"), ("fig2", "oracle"),
+        ("fig2", "online_extended"),
         ("fig3", "batch"), ("fig3", "oracle"), ("fig4", "online"), ("fig4", "linear"),
         ("map", "crazyflie_sluggish/1/1"), ("ages", "fifo"), ("profiles", "crazyflie_agile")}
     assert tasks[0].cost() >= tasks[-1].cost()
