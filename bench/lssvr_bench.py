@@ -47,6 +47,18 @@ def _matvec_floor(reps: int) -> list[float]:
     return out
 
 
+def _fill_times(rng: np.random.Generator, budget: int) -> list[float]:
+    """Per-sample cost of filling an empty budget-``budget`` learner one sample at a time (eq. 9)."""
+    online = OnlineLSSVR(c=10.0, length_scale=1.0, budget=budget)
+    xs, ys = _data(rng, budget)
+    out = []
+    for i in range(budget):
+        t = time.perf_counter()
+        online.partial_fit(xs[i], ys[i])
+        out.append((time.perf_counter() - t) * 1e3)
+    return out
+
+
 def run(quick: bool) -> dict[str, Any]:
     out: dict[str, Any] = {}
     rng = np.random.default_rng(42)
@@ -92,6 +104,9 @@ def run(quick: bool) -> dict[str, Any]:
         out[f"lssvr.predict_ms.b{b}"] = figure(pred, "ms", note="one query point, OnlineLSSVR.predict")
         out[f"lssvr.batch_refit_ms.b{b}"] = figure(refit, "ms", note="LSSVR.fit on B samples, 2 outputs")
         if b == 3000:
+            fill = _fill_times(rng, b)
+            out["lssvr.grow_ms.b3000"] = figure(fill, "ms", total_s=float(np.sum(fill)) / 1e3,
+                                                note="one partial_fit per sample from 0 to 3000 samples")
             fm = float(np.median(floor))
             out["lssvr.matvec_floor_ms.3001"] = figure(floor, "ms")
             out["lssvr.floor_ratio.b3000"] = {"median": float(np.median(upd)) / fm,

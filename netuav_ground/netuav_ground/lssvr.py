@@ -36,11 +36,9 @@ import numpy as np
 import scipy.linalg
 from scipy.linalg import blas
 
+from .blas_block import symv_upper, syr_upper
+
 __all__ = ["rbf_kernel", "LSSVR", "OnlineLSSVR"]
-
-
-#: Rows per block of the rank-1 update when one sample is appended.
-_OUTER_BLOCK = 256
 
 
 def _check_positive(name: str, value: float) -> None:
@@ -448,13 +446,12 @@ class OnlineLSSVR:
             self._refresh()
 
     def _grow_one_in_place(self, x_new: np.ndarray, y_new: np.ndarray) -> bool:
-        """Append one sample with BLAS on the whole buffer (eq. 9); False if the pivot is unsafe.
+        """Append one sample with BLAS on the active block (eq. 9); False if the pivot is unsafe.
 
         Like :meth:`_replace` this updates only the buffer's C-lower triangle
-        (``dsymv``/``dsyr`` on its Fortran view) at a cost of O(budget^2)
-        whatever the sample count, which beats numpy on the active block once
-        that block is a sizeable part of the buffer. The buffer outside the
-        active block holds zeros, so zero-padded vectors leave it alone.
+        (``dsymv``/``dsyr`` on the leading (n+1)^2 block of its Fortran view,
+        :mod:`netuav_ground.blas_block`), at a cost of O(n^2), with no
+        temporary of the block's size.
         """
         n = self._n
         n1 = n + 1
@@ -463,15 +460,13 @@ class OnlineLSSVR:
         a = np.zeros(m.shape[0])
         a[0] = 1.0
         a[1:n1] = self._kernel_rows(x_new[None, :])[0]
-        w = m @ a if self._full_sym else blas.dsymv(1.0, mf, a, lower=0)
+        w = symv_upper(mf, n1, a, np.zeros(m.shape[0]))  # zero beyond the block
         schur = 1.0 + 1.0 / self.c - a @ w  # k(x, x) = 1 for the RBF kernel
         if not schur > 0:
             return False
         alpha = self._alpha
         e = y_new - a[:n1] @ alpha[:n1]
-        v = w / math.sqrt(schur)
-        v[n1:] = 0.0
-        blas.dsyr(1.0, v, lower=0, a=mf, overwrite_a=1)
+        syr_upper(mf, n1, 1.0, w / math.sqrt(schur))
         self._full_sym = False
         border = -w[:n1] / schur
         m[n1, :n1] = border
@@ -493,7 +488,7 @@ class OnlineLSSVR:
     def _grow(self, xa: np.ndarray, ya: np.ndarray) -> None:
         """Append samples below the budget: block form of eq. 9 (m new rows)."""
         n, m = self._n, xa.shape[0]
-        if m == 1 and 3 * (n + 1) > self.budget and self._grow_one_in_place(xa[0], ya[0]):
+        if m == 1 and self._grow_one_in_place(xa[0], ya[0]):
             return
         n1 = n + 1
         if not self._full_sym:
@@ -508,31 +503,17 @@ class OnlineLSSVR:
         w = mv @ cross  # A_l^{-1} a_l
         schur = cnew - cross.T @ w  # d_l^{-1} in eq. 9 (m x m)
         resid = ya - cross.T @ self._alpha[:n1]  # y_new - f(x_new)
-        if m == 1 and schur[0, 0] > 0:
-            # One sample (online learning pair by pair): A^-1 += v v' with
-            # v = w / sqrt(d^-1) is symmetric to the last bit (v_i v_j = v_j v_i),
-            # so the full-matrix symmetrisation below, which costs several
-            # times the update itself, is not needed.
-            s_inv_e = resid / schur[0, 0]
-            v = w[:, 0] / math.sqrt(schur[0, 0])
-            for start in range(0, n1, _OUTER_BLOCK):  # in row blocks: no n x n temporary
-                mv[start:start + _OUTER_BLOCK] += np.outer(v[start:start + _OUTER_BLOCK], v)
-            border = -w[:, 0] / schur[0, 0]
-            self._minv[:n1, n1] = border
-            self._minv[n1, :n1] = border
-            self._minv[n1, n1] = 1.0 / schur[0, 0]
-        else:
-            s_inv_wt = np.linalg.solve(schur, w.T)  # S^{-1} W'
-            s_inv_e = np.linalg.solve(schur, resid)
-            mv += w @ s_inv_wt
-            self._minv[:n1, n1 : n1 + m] = -s_inv_wt.T
-            self._minv[n1 : n1 + m, :n1] = -s_inv_wt
-            self._minv[n1 : n1 + m, n1 : n1 + m] = np.linalg.inv(schur)
-            # Rounding leaves the update slightly asymmetric, and the next grow
-            # amplifies that by orders of magnitude per batch: restore symmetry.
-            full = self._minv[: n1 + m, : n1 + m]
-            full += full.T
-            full *= 0.5
+        s_inv_wt = np.linalg.solve(schur, w.T)  # S^{-1} W'
+        s_inv_e = np.linalg.solve(schur, resid)
+        mv += w @ s_inv_wt
+        self._minv[:n1, n1 : n1 + m] = -s_inv_wt.T
+        self._minv[n1 : n1 + m, :n1] = -s_inv_wt
+        self._minv[n1 : n1 + m, n1 : n1 + m] = np.linalg.inv(schur)
+        # Rounding leaves the update slightly asymmetric, and the next grow
+        # amplifies that by orders of magnitude per batch: restore symmetry.
+        full = self._minv[: n1 + m, : n1 + m]
+        full += full.T
+        full *= 0.5
         self._alpha[:n1] -= w @ s_inv_e
         self._alpha[n1 : n1 + m] = s_inv_e
         self._set_samples_at(n, xa, ya)

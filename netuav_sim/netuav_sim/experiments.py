@@ -70,6 +70,7 @@ __all__ = [
     "FIG2_MODES",
     "FIG2_FEATURE_VARIANTS",
     "FIG3_MODES",
+    "FIG4_REFERENCE",
     "PROFILES",
     "base_scenario",
     "gaussian_delay",
@@ -83,13 +84,14 @@ __all__ = [
     "run_task",
 ]
 
-EXPERIMENTS = ("profiles", "fig1", "fig2", "fig3", "fig4", "map", "ages")
+EXPERIMENTS = ("profiles", "fig1", "fig2", "fig3", "fig4", "map", "ages", "ns3")
 FIG2_MODES = ("none", "linear", "batch", "online", "oracle")
 #: Beyond the paper: the online learner with other features (learner.features, learner.standardize).
 FIG2_FEATURE_VARIANTS = {"online_standardized": ("paper", True), "online_extended": ("extended", False),
                          "online_extended_standardized": ("extended", True)}
 FIG3_MODES = ("batch", "online", "linear", "oracle")
 MAP_MODES = ("linear", "oracle", "batch", "online")
+FIG4_REFERENCE = "online_2.5"  # Fig. 4's learner trained at the post-switch delay only: Fig. 3's online run
 LEARNING_MODES = ("batch", "online")
 PROFILES = ("crazyflie_agile", "crazyflie_sluggish")
 LINK_ORDERS = ("independent", "fifo")
@@ -119,12 +121,22 @@ class ExperimentConfig:
     fig3_duration_s, fig3_iterations : float, int
         Step episode length and training iterations of Fig. 3 (35 s at
         10 Hz gives about 300 training pairs per UAV and iteration, so a
-        budget of 3000 fills in about 10 iterations and 22 keep it at the
-        budget for at least as long).
+        budget of 3000 fills in about 10 iterations, as in the paper, and 18
+        keep it at the budget for 8). With as many iterations as Fig. 4 and
+        the same episode length, Fig. 3's online run is also Fig. 4's
+        reference learner, trained at the post-switch delay only (the same
+        episodes: see :func:`fig4_reference_is_fig3`).
     fig4_duration_s, fig4_iterations_before, fig4_iterations_after : float, int, int
         Fig. 4: iterations with downlink N(1.5, 0.2), then with N(2.5, 0.2).
     map_delays : tuple of float
         Downlink means of the learning map, s.
+    ns3_cells : tuple of str
+        Cells of the map under the ns-3 802.11 channel, ``<distance m>/<UAVs>``
+        (the ground station that far from the fleet's start), or
+        ``gaussian/<UAVs>`` for the paper's delays with the same protocol.
+    ns3_seeds : int
+        Seeds of the ns-3 cells (1..ns3_seeds; each cell costs about twice a
+        Gaussian one, and ns-3 is imported once per worker process).
     map_duration_s, map_train_episodes : float, int
         Waypoint episode length and training iterations of each map cell.
     budget : int
@@ -160,13 +172,15 @@ class ExperimentConfig:
     fig2_duration_s: float = 60.0
     fig2_train_episodes: int = 6
     fig3_duration_s: float = 35.0
-    fig3_iterations: int = 22
+    fig3_iterations: int = 18
     fig4_duration_s: float = 35.0
     fig4_iterations_before: int = 10
     fig4_iterations_after: int = 8
-    map_delays: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0)
+    map_delays: tuple[float, ...] = (0.5, 1.5, 3.0)
     map_duration_s: float = 60.0
     map_train_episodes: int = 3
+    ns3_cells: tuple[str, ...] = ("gaussian/2", "10/2", "55/2", "10/4")
+    ns3_seeds: int = 3
     budget: int = 3000
     learner_c: float = 10.0
     learner_length_scale: float = 1.0
@@ -193,7 +207,8 @@ class ExperimentConfig:
         return cls(seeds=tuple(range(1, seeds + 1)), fig1_duration_s=15.0, fig1_delays=(0.0, 1.0),
                    fig2_duration_s=20.0, fig2_train_episodes=2, fig3_duration_s=12.0, fig3_iterations=6,
                    fig4_duration_s=12.0, fig4_iterations_before=3, fig4_iterations_after=3, map_delays=(1.0,),
-                   map_duration_s=15.0, map_train_episodes=1, budget=60, recovery_window=2)
+                   map_duration_s=15.0, map_train_episodes=1, budget=60, recovery_window=2,
+                   ns3_cells=())  # ns-3's import (11-17 s per process) would dominate a quick run
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""
@@ -222,10 +237,12 @@ class Task:
         if self.experiment == "fig2":
             return c.fig2_duration_s * (1 + (c.fig2_train_episodes if learning else 0))
         if self.experiment == "fig3":
-            return c.fig3_duration_s * (c.fig3_iterations + 1) * (3.0 if self.variant == "batch" else
+            return c.fig3_duration_s * (c.fig3_iterations + 2) * (3.0 if self.variant == "batch" else
                                                                   2.0 if learning else 1.0)
         if self.experiment == "map":
             return c.map_duration_s * (2 * c.map_train_episodes + 4) * 1.5
+        if self.experiment == "ns3":
+            return c.map_duration_s * (2 * c.map_train_episodes + 4) * 2.5 * int(self.variant.split("/")[1]) / 2
         if self.experiment in ("ages", "profiles"):
             return c.fig2_duration_s
         return c.fig4_duration_s * 2 * (c.fig4_iterations_before + c.fig4_iterations_after + 2) * 1.5
@@ -489,6 +506,13 @@ def run_fig3(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
     out = {"test_tracking_error_m": result.tracking_error(), **training, **_delays_seen(result),
            "final_train_samples": max(samples[-1]) if samples else 0, "train_wall_s": train_wall,
            "series": _series(result, 2)}
+    if mode == "online" and fig4_reference_is_fig3(config):
+        # Fig. 4's reference learner is tested at both of Fig. 4's delays.
+        before = config.fig4_means_s[0]
+        sim.relay_config = relay_config_from_parameters(
+            base_scenario(seed, "step", mode, replace(config, downlink_mean_s=before)).node_parameters("relay"))
+        out[f"test_tracking_error_m.delay_{before:g}"] = _test(sim, config.fig3_duration_s, config).tracking_error()
+        out[f"test_tracking_error_m.delay_{config.downlink_mean_s:g}"] = out["test_tracking_error_m"]
     if mode == "online":
         at_budget = [min(s) >= config.budget for s in samples]
         fill = at_budget.index(True) + 1 if any(at_budget) else len(samples)  # 1-based iteration it filled
@@ -501,16 +525,16 @@ def run_fig3(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
 def run_fig4(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
     """Fig. 4: downlink N(1.5, .2), then N(2.5, .2) after the switch; tests at both.
 
-    ``mode`` is ``online`` (the paper's learner), ``linear`` (the paired
-    reference on the same episodes) or ``online_2.5`` (a learner trained
-    only at the post-switch delay, for as many iterations).
+    ``mode`` is ``online`` (the paper's learner) or ``linear`` (the paired
+    reference on the same episodes). The learner trained only at the
+    post-switch delay, for as many iterations, is Fig. 3's online run.
     """
     before, after = config.fig4_means_s
     compensation = "linear" if mode == "linear" else "online"
     scen = {m: base_scenario(seed, "step", compensation, replace(config, downlink_mean_s=m)) for m in (before, after)}
     relays = {m: relay_config_from_parameters(s.node_parameters("relay"), s.base_dir) for m, s in scen.items()}
-    switch = 0 if mode == "online_2.5" else config.fig4_iterations_before
-    sim = Simulator(scen[after if switch == 0 else before])
+    switch = config.fig4_iterations_before
+    sim = Simulator(scen[before])
 
     def set_delay(s: Simulator, i: int) -> None:
         # The ground station (and its learner) persists; only the links change.
@@ -533,6 +557,18 @@ def run_fig4(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
     return out
 
 
+def fig4_reference_is_fig3(config: ExperimentConfig) -> bool:
+    """Fig. 3's online run flies exactly Fig. 4's episodes at the post-switch delay.
+
+    Same step scenario and seed, same episode length, as many iterations
+    and the post-switch delay as Fig. 3's: so the learner "trained only at
+    the post-switch delay" needs no run of its own.
+    """
+    return (config.fig3_iterations == config.fig4_iterations_before + config.fig4_iterations_after
+            and config.fig3_duration_s == config.fig4_duration_s
+            and config.downlink_mean_s == config.fig4_means_s[1])
+
+
 def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, Any]:
     """One cell of the learning map: ``<profile>/<feedforward 0|1>/<downlink mean>``, every MAP_MODES mode.
 
@@ -547,6 +583,46 @@ def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
         result, _ = _learned_then_tested(scenario, mode, cfg.map_train_episodes, cfg.map_duration_s, cfg)
         errors[mode] = result.tracking_error()
     return {"tracking_error_m": errors, "profile": profile, "feedforward": ff == "1", "delay_s": float(delay),
+            "gap_closed": {m: gap_closed(errors["linear"], errors[m], errors["oracle"]) for m in LEARNING_MODES}}
+
+
+def ns3_scenario(seed: int, mode: str, cell: str, config: ExperimentConfig) -> Scenario:
+    """The map's waypoint scenario for an ns-3 cell ``<distance m>/<UAVs>`` (or ``gaussian/<UAVs>``).
+
+    The vehicles alternate the two profiles, as in Fig. 2; the UAVs start on
+    a 0.5 m grid at the origin and the ground station's antenna is at
+    (-distance, 0, 1.5), so the waypoints take them up to 4 m further away.
+    """
+    where, fleet = cell.split("/")
+    n = int(fleet)
+    positions = [float(v) for i in range(n) for v in (i % 5 * 0.5, i // 5 * 0.5)]
+    scenario = base_scenario(seed, "waypoints", mode, config).with_overrides(
+        shared={"n_uav": n}, vehicle={"initial_positions": positions})
+    if where != "gaussian":  # ns-3 decides delays, losses and order: the link takes no other keys
+        scenario.relay.clear()
+        scenario.relay.update({"uplink.delay.type": "ns3", "downlink.delay.type": "ns3",
+                               "ns3.ground_position": [-float(where), 0.0, 1.5]})
+    return scenario
+
+
+def run_ns3_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, Any]:
+    """One cell of the map under the ns-3 channel: every MAP_MODES mode, as :func:`run_map_cell`.
+
+    Also the links as the linear run's test episode saw them: the downlink's
+    mean and 99th-percentile delay, its delivered fraction, and the
+    observation age at use.
+    """
+    errors, links = {}, {}
+    for mode in MAP_MODES:
+        scenario = ns3_scenario(seed, mode, cell, config)
+        result, _ = _learned_then_tested(scenario, mode, config.map_train_episodes, config.map_duration_s, config)
+        errors[mode] = result.tracking_error()
+        if mode == "linear":
+            delays = np.concatenate([np.asarray(d, dtype=float) for d in result.downlink_delays])
+            links = {"downlink_delay_p99_s": float(np.percentile(delays, 99)) if delays.size else math.nan,
+                     "downlink_delivered": delays.size / (len(result.times) * result.positions.shape[1]),
+                     **(_delays_seen(result) if delays.size else {})}
+    return {"tracking_error_m": errors, **links,
             "gap_closed": {m: gap_closed(errors["linear"], errors[m], errors["oracle"]) for m in LEARNING_MODES}}
 
 
@@ -576,19 +652,23 @@ def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENT
         "fig1": [f"{ff}{d:g}" for ff in ("", "ff") for d in config.fig1_delays],
         "fig2": [*FIG2_MODES, *FIG2_FEATURE_VARIANTS],
         "fig3": list(FIG3_MODES),
-        "fig4": ["online", "linear", "online_2.5"],
+        "fig4": ["online", "linear"],
         "map": map_cells(config),
         "ages": list(LINK_ORDERS),
+        "ns3": list(config.ns3_cells),
     }
-    tasks = [Task(e, seed, v, config) for seed in config.seeds for e in EXPERIMENTS if e in experiments
-             for v in variants[e] if e != "profiles" or seed == config.seeds[0]]  # profiles: deterministic
+    seeds = {e: config.seeds for e in EXPERIMENTS}
+    seeds["profiles"] = config.seeds[:1]  # deterministic
+    seeds["ns3"] = tuple(s for s in config.seeds if s <= config.ns3_seeds)
+    tasks = [Task(e, seed, v, config) for e in EXPERIMENTS if e in experiments for seed in seeds[e]
+             for v in variants[e]]
     return sorted(tasks, key=lambda t: -t.cost())
 
 
 _RUNNERS: dict[str, Callable[[int, str, ExperimentConfig], dict[str, Any]]] = {
     "fig1": run_fig1,
     "profiles": run_profile, "fig2": run_fig2, "fig3": run_fig3, "fig4": run_fig4, "map": run_map_cell,
-    "ages": run_ages}
+    "ages": run_ages, "ns3": run_ns3_cell}
 
 
 def run_task(task: Task) -> dict[str, Any]:
@@ -674,15 +754,15 @@ def _summarize_fig4(results: Sequence[dict[str, Any]], config: ExperimentConfig,
     out["fig4.recovery_iterations"] = mean_std([r["recovery_iterations"] for r in rows])
     out["fig4.recovered"] = mean_std([1.0 if r["recovered"] else 0.0 for r in rows])
     out["fig4.pre_switch_level_m"] = mean_std([r["pre_switch_level_m"] for r in rows])
-    for variant in ("online", "linear", "online_2.5"):
-        vrows = _by(results, "fig4", variant)
+    reference = _by(results, "fig3", "online") if fig4_reference_is_fig3(config) else []
+    for variant, vrows in (("online", rows), ("linear", _by(results, "fig4", "linear")), (FIG4_REFERENCE, reference)):
         for m in config.fig4_means_s:
             if vrows:
                 out[f"fig4.test_tracking_error_m.{variant}.delay_{m:g}"] = mean_std(
                     [r[f"test_tracking_error_m.delay_{m:g}"] for r in vrows])
         for i in range(len(vrows[0]["train_error_m"]) if vrows else 0):
             out[f"fig4.train_error_m.{variant}.iter_{i + 1:02d}"] = mean_std([r["train_error_m"][i] for r in vrows])
-    linear, reference = _by(results, "fig4", "linear"), _by(results, "fig4", "online_2.5")
+    linear = _by(results, "fig4", "linear")
     by_seed = {r["seed"]: r["train_error_m"] for r in linear}
     ref_seed = {r["seed"]: r["train_error_m"] for r in reference}
     for i in range(len(rows[0]["train_error_m"])):
@@ -708,6 +788,25 @@ def _summarize_map(results: Sequence[dict[str, Any]], config: ExperimentConfig, 
                 [r["tracking_error_m"][mode] for r in rows])
 
 
+def _summarize_ns3(results: Sequence[dict[str, Any]], config: ExperimentConfig, out: dict[str, Any]) -> None:
+    for cell in config.ns3_cells:
+        rows = _by(results, "ns3", cell)
+        if not rows:
+            continue
+        key = cell.replace("/", ".n")  # "10/2" -> "10.n2", "gaussian/2" -> "gaussian.n2"
+        for mode in LEARNING_MODES:
+            out[f"ns3.gap_closed.{mode}.{key}"] = mean_ci([r["gap_closed"][mode] for r in rows])
+        for mode in MAP_MODES:
+            out[f"ns3.tracking_error_m.{mode}.{key}"] = mean_std([r["tracking_error_m"][mode] for r in rows])
+        out[f"ns3.linear_minus_oracle_m.{key}"] = mean_ci(
+            [r["tracking_error_m"]["linear"] - r["tracking_error_m"]["oracle"] for r in rows])
+        for mode in LEARNING_MODES:
+            out[f"ns3.paired_minus_linear_m.{mode}.{key}"] = mean_ci(
+                [r["tracking_error_m"][mode] - r["tracking_error_m"]["linear"] for r in rows])
+        for name in ("downlink_delay_mean_s", "downlink_delay_p99_s", "downlink_delivered", "observation_age_mean_s"):
+            out[f"ns3.{name}.{key}"] = mean_std([r.get(name, math.nan) for r in rows])
+
+
 def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> dict[str, Any]:
     """Flat dotted keys -> ``{"mean", "std", "n"}`` over seeds (plus ``ci95`` where an interval is given).
 
@@ -720,7 +819,8 @@ def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> di
     ``fig4.paired_online_minus_linear_m.iter_NN``, ``fig4.train_error_m.<variant>.iter_NN``;
     ``map.gap_closed.<mode>.<profile>.<delay>`` (``map_ff`` with velocity
     feed-forward); ``observation_age_s.downlink.mean`` (Fig. 2 linear test),
-    ``ages.<order>.{observation_age_mean_s,downlink_delay_mean_s,tracking_error_m}``.
+    ``ages.<order>.{observation_age_mean_s,downlink_delay_mean_s,tracking_error_m}``;
+    ``ns3.gap_closed.<mode>.<distance>.n<UAVs>`` and ``ns3.<link figure>.<distance>.n<UAVs>``.
     Iterations are numbered from 1. Experiments without results are left out.
     """
     out: dict[str, Any] = {}
@@ -741,6 +841,7 @@ def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> di
     _summarize_fig3(results, out)
     _summarize_fig4(results, config, out)
     _summarize_map(results, config, out)
+    _summarize_ns3(results, config, out)
     for order in LINK_ORDERS:
         rows = _by(results, "ages", order)
         for key in ("observation_age_mean_s", "observation_age_std_s", "downlink_delay_mean_s", "tracking_error_m"):

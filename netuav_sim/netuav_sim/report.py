@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .experiments import FIG2_FEATURE_VARIANTS, FIG2_MODES, FIG3_MODES, PROFILES
+from .experiments import FIG2_FEATURE_VARIANTS, FIG2_MODES, FIG3_MODES, FIG4_REFERENCE, PROFILES
 
 __all__ = ["write_report", "fmt", "fmt_ci", "comparison", "analysis"]
 
@@ -166,12 +166,14 @@ def _plot_fig4(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     if not rows:
         return None
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
-    for variant, label in (("online", "online (switch)"), ("linear", "linear, same episodes"),
-                           ("online_2.5", "online, trained at 2.5 s only")):
-        vrows = _rows(results, "fig4", variant)
-        if vrows:
+    n_iter = len(rows[0]["train_error_m"])
+    for variant, label, vrows in (("online", "online (switch)", rows),
+                                  ("linear", "linear, same episodes", _rows(results, "fig4", "linear")),
+                                  (FIG4_REFERENCE, "online, trained at 2.5 s only (Fig. 3)",
+                                   _rows(results, "fig3", "online"))):
+        if vrows and len(vrows[0]["train_error_m"]) == n_iter:
             err = np.array([r["train_error_m"] for r in vrows])
-            _band(axes[0], np.arange(1, err.shape[1] + 1), err, _COLORS[variant], label)
+            _band(axes[0], np.arange(1, n_iter + 1), err, _COLORS[variant], label)
     switch = rows[0]["switch_index"]
     axes[0].axvline(switch + 0.5, color="k", ls=":", label="downlink switch 1.5 -> 2.5 s")
     axes[0].axhline(0.4, color="tab:orange", ls="--", label="paper's 0.4 m")
@@ -373,6 +375,60 @@ def _map_table(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _ns3_label(cell: str) -> tuple[str, str]:
+    """(key part, reader's label) of an ns-3 cell ``<distance>/<UAVs>``."""
+    where, fleet = cell.split("/")
+    link = "Gaussian (the paper's)" if where == "gaussian" else f"ns-3 802.11, ground station {where} m away"
+    return cell.replace("/", ".n"), f"{link}, {fleet} UAVs"
+
+
+def _ns3_table(summary: Summary, config: Mapping[str, Any]) -> list[str]:
+    cells = list(config.get("ns3_cells", []))
+    if not any(f"ns3.gap_closed.online.{_ns3_label(c)[0]}" in summary for c in cells):
+        return []
+    lines = ["| link | downlink delay mean / p99 (ms) | delivered | age at use (s) | linear (m) | linear - oracle (m) "
+             "| online - linear (m) | gap closed, online | batch - linear (m) | gap closed, batch |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for cell in cells:
+        key, label = _ns3_label(cell)
+        got = {name: _mean(summary, f"ns3.{name}.{key}") for name in
+               ("downlink_delay_mean_s", "downlink_delay_p99_s", "downlink_delivered", "observation_age_mean_s")}
+        if None in got.values():
+            continue
+        ms = {name: 1e3 * float(got[name] or 0.0) for name in ("downlink_delay_mean_s", "downlink_delay_p99_s")}
+        lines.append(
+            f"| {label} | {ms['downlink_delay_mean_s']:.1f} / {ms['downlink_delay_p99_s']:.1f} | "
+            f"{got['downlink_delivered']:.3f} | {got['observation_age_mean_s']:.3f} | "
+            f"{fmt(summary.get(f'ns3.tracking_error_m.linear.{key}'), 3)} | "
+            f"{fmt_ci(summary.get(f'ns3.linear_minus_oracle_m.{key}'), 4)} | "
+            f"{fmt_ci(summary.get(f'ns3.paired_minus_linear_m.online.{key}'), 4)} | "
+            f"{fmt_ci(summary.get(f'ns3.gap_closed.online.{key}'), 2)} | "
+            f"{fmt_ci(summary.get(f'ns3.paired_minus_linear_m.batch.{key}'), 4)} | "
+            f"{fmt_ci(summary.get(f'ns3.gap_closed.batch.{key}'), 2)} |")
+    return lines
+
+
+def ns3_findings(summary: Summary, config: Mapping[str, Any]) -> list[str]:
+    """Whether learning helps more or less under the ns-3 channel than under the paper's delays."""
+    lines = []
+    for cell in config.get("ns3_cells", []):
+        key, label = _ns3_label(cell)
+        gap = summary.get(f"ns3.linear_minus_oracle_m.{key}")
+        diff = summary.get(f"ns3.paired_minus_linear_m.online.{key}")
+        if not gap or not diff:
+            continue
+        if gap["ci95"][0] > 0:
+            room = f"the oracle beats linear by {fmt_ci(gap, 4)} m"
+        elif gap["ci95"][1] < 0:
+            room = f"the oracle tracks *worse* than linear ({fmt_ci(gap, 4)} m), so there is no gap to close"
+        else:
+            room = f"linear - oracle {fmt_ci(gap, 4)} m is not distinguishable from 0"
+        verdict = ("online beats linear" if _below_zero(diff) else
+                   "online is worse than linear" if diff["ci95"][0] > 0 else "online does not differ from linear")
+        lines.append(f"- **{label}:** {room}; online - linear {fmt_ci(diff, 4)} m: {verdict} (95 % interval).")
+    return lines
+
+
 def _plot_map(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) -> str | None:
     delays = list(config.get("map_delays", []))
     if not delays or not any(k.startswith("map.gap_closed.") for k in summary):
@@ -523,19 +579,19 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
            f"Online learner, step reference, {config.get('fig4_iterations_before')} iterations with downlink "
            f"N({means[0]}, 0.2), then {config.get('fig4_iterations_after')} with N({means[1]}, 0.2), "
            f"{config.get('fig4_duration_s')} s each. The linear compensation flies the same episodes (paired "
-           f"difference per iteration), and a reference learner is trained only at {means[1]} s for as many "
-           "iterations. Then a test episode at each delay.", ""]
+           f"difference per iteration). The reference learner, trained only at {means[1]} s for as many iterations, "
+           "is Fig. 3's online run (the same episodes). Then a test episode at each delay.", ""]
     keys = [("fig4.back_under_0p4_m.iteration", "first post-switch iteration staying under 0.4 m"),
             ("fig4.back_under_0p4_m.fraction", "fraction of seeds that got there"),
             ("fig4.recovery_iterations", "iterations to the pre-switch level"),
             ("fig4.pre_switch_level_m", "pre-switch level (m)")]
-    for v in ("online", "linear", "online_2.5"):
+    for v in ("online", "linear", FIG4_REFERENCE):
         keys += [(f"fig4.test_tracking_error_m.{v}.delay_{m:g}", f"test error (m), {v}, delay {m:g} s") for m in means]
     md += _table(summary, keys) + [""]
     md += _iteration_table(summary, "fig4.train_error_m.online.", [
         ("fig4.train_error_m.online", "train error online (m)"), ("fig4.train_error_m.linear", "linear (m)"),
         ("fig4.paired_online_minus_linear_m", "online - linear (m), 95 % CI"),
-        ("fig4.train_error_m.online_2.5", f"learner trained at {means[1]} s only (m)")])
+        (f"fig4.train_error_m.{FIG4_REFERENCE}", f"learner trained at {means[1]} s only (m)")])
     md += ["## When learning helps: a map", "",
            f"Gap closed (mean [95 % CI] over {len(run.get('seeds', []))} seeds) on the waypoint task, both UAVs of "
            f"one profile, downlink means {list(config.get('map_delays', []))} s (variance 0.2), uplink N(0.7, 0.2), "
@@ -543,6 +599,20 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
            "episode for every mode. The linear - oracle rows give the gap in metres: where it is a few millimetres, "
            "the ratio is noise.", ""]
     md += _map_table(summary, config) + [""]
+    ns3 = _ns3_table(summary, config)
+    if ns3:
+        n_seeds = int(config.get("ns3_seeds", 0))
+        md += ["## The map under an ns-3 802.11 channel", "",
+               f"The map's protocol ({config.get('map_train_episodes')} training iterations of "
+               f"{config.get('map_duration_s')} s, then one test episode for every mode; {n_seeds} seeds, mean "
+               "[95 % CI] of per-seed quantities on the same test episode) on Fig. 2's waypoints with the two "
+               "profiles alternating, with both links through one ns-3 802.11g channel (docs/ns3.md: ideal rate "
+               "control, log-distance loss exponent 3, Rayleigh fading, 16 dBm, ad hoc) instead of Gaussian delays. "
+               "The ground station's antenna is the given distance from the UAVs' start, and the waypoints take "
+               "them up to 4 m further. ns-3 decides each packet's delay or loss from the positions and the "
+               "contention; there is no uplink delay beyond it either. The first row is the paper's Gaussian "
+               "delays with the same protocol. Link figures are the downlink of the linear run's test episode.", ""]
+        md += ns3 + [""] + ns3_findings(summary, config) + [""]
     if images:
         md += ["## Plots", ""] + [f"![{name}]({name})" for name in images] + [""]
     md += ["## Configuration", "", "```json"]

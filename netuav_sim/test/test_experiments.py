@@ -82,8 +82,9 @@ def test_tasks_cover_every_experiment_seed_and_variant():
     config = ExperimentConfig.quick(3)
     tasks = make_tasks(config)
     # per seed: fig1 2 delays x 2 (with and without feed-forward), fig2 5 modes + 3 feature variants, fig3 4
-    # modes, fig4 3 variants, map 2 profiles x 2 feed-forward x 1 delay, ages 2 link orders; profiles once.
-    assert len(tasks) == 3 * (4 + 8 + 4 + 3 + 4 + 2) + 2
+    # modes, fig4 2 variants, map 2 profiles x 2 feed-forward x 1 delay, ages 2 link orders; profiles once;
+    # no ns-3 cells in a quick run.
+    assert len(tasks) == 3 * (4 + 8 + 4 + 2 + 4 + 2) + 2
     assert {(t.experiment, t.variant) for t in tasks} >= {
         ("fig1", "0"), ("fig1", "1"), ("fig1", "ff1"), ("fig2", "online"), ("fig2", "oracle"),
         ("fig2", "online_extended"),
@@ -162,3 +163,38 @@ def test_online_pair_by_pair_and_the_map_are_deterministic():
         for timing in ("wall_s", "learner_update_s"):  # wall-clock times, not results
             a.pop(timing, None), b.pop(timing, None)
         assert json.dumps(a, sort_keys=True, default=str) == json.dumps(b, sort_keys=True, default=str)
+
+
+def test_fig3_online_is_fig4s_reference_learner():
+    """Fig. 4's learner trained at the post-switch delay only, run on its own, is Fig. 3's online run."""
+    from dataclasses import replace
+
+    from netuav_netem.relay_config import relay_config_from_parameters
+    from netuav_sim.experiments import _test, _train, fig4_reference_is_fig3, run_fig3
+    from netuav_sim.simulator import Simulator
+
+    config = replace(ExperimentConfig.quick(1), fig3_duration_s=6.0, fig4_duration_s=6.0, fig3_iterations=3,
+                     fig4_iterations_before=2, fig4_iterations_after=1, budget=20)
+    assert fig4_reference_is_fig3(config)
+    assert not fig4_reference_is_fig3(replace(config, fig3_iterations=4))
+    fig3 = run_fig3(1, "online", config)
+    # The reference as its own run: Fig. 4's episodes, the delay set to the post-switch one before each.
+    after = base_scenario(1, "step", "online", replace(config, downlink_mean_s=config.fig4_means_s[1]))
+    before = base_scenario(1, "step", "online", replace(config, downlink_mean_s=config.fig4_means_s[0]))
+    sim = Simulator(after)
+    relay_after = relay_config_from_parameters(after.node_parameters("relay"))
+
+    def set_delay(s: Simulator, i: int) -> None:
+        s.relay_config = relay_after
+
+    training = _train(sim, 3, config.fig4_duration_s, set_delay)
+    assert training["train_error_m"] == fig3["train_error_m"]
+    sim.relay_config = relay_config_from_parameters(before.node_parameters("relay"))
+    assert _test(sim, config.fig4_duration_s, config).tracking_error() == fig3["test_tracking_error_m.delay_1.5"]
+    sim.relay_config = relay_after
+    assert _test(sim, config.fig4_duration_s, config).tracking_error() == fig3["test_tracking_error_m.delay_2.5"]
+    summary = summarize([{**fig3, "experiment": "fig3", "seed": 1, "variant": "online"},
+                         {**run_task(next(t for t in make_tasks(config, ("fig4",)) if t.variant == "online"))}],
+                        config)
+    assert summary["fig4.train_error_m.online_2.5.iter_03"]["mean"] == fig3["train_error_m"][2]
+    assert "fig4.paired_online_minus_reference_m.iter_03" in summary

@@ -67,3 +67,27 @@ def test_mixed_links_only_ns3_ones_use_the_channel() -> None:
     r = Simulator(scenario).run_episode(3.0)
     assert all(d == pytest.approx(0.3) for d in r.downlink_delays[0])
     assert r.uplink_delays[0] and max(r.uplink_delays[0]) < 0.1
+
+
+def test_map_cell_under_ns3_runs_every_mode_and_reports():
+    """The report's ns-3 experiment on a tiny cell: same seed, same numbers; the summary and table follow."""
+    from dataclasses import replace
+
+    from netuav_sim.experiments import ExperimentConfig, run_ns3_cell, summarize
+    from netuav_sim.report import _ns3_table, ns3_findings
+
+    config = replace(ExperimentConfig.quick(1), map_duration_s=6.0, map_train_episodes=1, budget=20,
+                     ns3_cells=("20/2",), ns3_seeds=1)
+    a, b = run_ns3_cell(1, "20/2", config), run_ns3_cell(1, "20/2", config)
+    assert a == b
+    assert set(a["tracking_error_m"]) == {"linear", "oracle", "batch", "online"}
+    assert 0.9 < a["downlink_delivered"] <= 1.0 and 0.0 < a["downlink_delay_mean_s"] < 0.05
+    # The observation of a tick arrives after that tick's step: it is used one control period old, or older.
+    assert a["observation_age_mean_s"] >= 0.1 - 1e-9
+    summary = summarize([{**a, "experiment": "ns3", "seed": 1, "variant": "20/2"}], config)
+    assert summary["ns3.downlink_delivered.20.n2"]["mean"] == a["downlink_delivered"]
+    assert summary["ns3.paired_minus_linear_m.online.20.n2"]["mean"] == pytest.approx(
+        a["tracking_error_m"]["online"] - a["tracking_error_m"]["linear"])
+    table = _ns3_table(summary, config.to_dict())
+    assert len(table) == 3 and "20 m away, 2 UAVs" in table[2]
+    assert len(ns3_findings(summary, config.to_dict())) == 1
