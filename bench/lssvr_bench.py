@@ -104,9 +104,13 @@ def run(quick: bool) -> dict[str, Any]:
         out[f"lssvr.predict_ms.b{b}"] = figure(pred, "ms", note="one query point, OnlineLSSVR.predict")
         out[f"lssvr.batch_refit_ms.b{b}"] = figure(refit, "ms", note="LSSVR.fit on B samples, 2 outputs")
         if b == 3000:
-            fill = _fill_times(rng, b)
-            out["lssvr.grow_ms.b3000"] = figure(fill, "ms", total_s=float(np.sum(fill)) / 1e3,
-                                                note="one partial_fit per sample from 0 to 3000 samples")
+            if quick:
+                out["lssvr.grow_ms.b3000"] = {"median": None, "p99": None, "n": 0, "unit": "ms",
+                                              "reason": "skipped in --quick (filling 3000 samples takes seconds)"}
+            else:
+                fill = _fill_times(rng, b)
+                out["lssvr.grow_ms.b3000"] = figure(fill, "ms", total_s=float(np.sum(fill)) / 1e3,
+                                                    note="one partial_fit per sample from 0 to 3000 samples")
             fm = float(np.median(floor))
             out["lssvr.matvec_floor_ms.3001"] = figure(floor, "ms")
             out["lssvr.floor_ratio.b3000"] = {"median": float(np.median(upd)) / fm,

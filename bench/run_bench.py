@@ -26,6 +26,8 @@ Keys
     ``lssvr.update_pruned_ms.b<B>``: only the updates that replaced a sample.
 ``lssvr.predict_ms.b<B>``, ``lssvr.batch_refit_ms.b<B>``
     one-point predict; ``LSSVR.fit`` on B samples, ms.
+``lssvr.grow_ms.b3000``
+    ``OnlineLSSVR.partial_fit`` of one sample while filling a learner from 0 to 3000 samples, ms (null in --quick).
 ``lssvr.matvec_floor_ms.3001``, ``lssvr.floor_ratio.b3000``, ``lssvr.refit_over_update.b3000``
     one 3001 x 3001 float64 mat-vec; update / mat-vec (target <= 4);
     refit / update (target >= 20).
@@ -94,7 +96,7 @@ EXPECTED_KEYS = (
     + [f"mpc.iterations.n{n}" for n in (1, 2, 4, 8, 16, 32, 50)]
     + ["mpc.cvxpy_ratio"]
     + [f"lssvr.{k}.b{b}" for k in ("update_ms", "predict_ms", "batch_refit_ms") for b in (500, 1000, 3000, 5000)]
-    + ["lssvr.floor_ratio.b3000",
+    + ["lssvr.floor_ratio.b3000", "lssvr.grow_ms.b3000",
        "relay.added_latency_ms.p50", "relay.added_latency_ms.p99",
        "relay.subscriber_latency_ms.p50", "relay.subscriber_latency_ms.p99",
        "relay.max_passthrough_msgs_per_s"]

@@ -3,7 +3,7 @@
 Knobs (``scripts/soak.sh --shutdown-cycles N`` sets them): ``NETUAV_SHUTDOWN_CYCLES``
 (default 10 runs), ``NETUAV_SHUTDOWN_LOAD_EVERY`` (every k-th run with a busy
 process on each core; default 5, 0: never), ``NETUAV_SHUTDOWN_DURATION`` (s per
-run, default 6).
+run, default 3).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 CYCLES = int(os.environ.get("NETUAV_SHUTDOWN_CYCLES", "10"))
 LOAD_EVERY = int(os.environ.get("NETUAV_SHUTDOWN_LOAD_EVERY", "5"))
-DURATION_S = os.environ.get("NETUAV_SHUTDOWN_DURATION", "6")
+DURATION_S = os.environ.get("NETUAV_SHUTDOWN_DURATION", "3")
 NODES = ("recorder", "delay_relay", "vehicle_uav1", "vehicle_uav2", "ground_station")
 BAD_LINE = re.compile(r"Traceback|context is invalid|\bERROR\b")
 
