@@ -425,7 +425,12 @@ def ns3_findings(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             room = f"linear - oracle {fmt_ci(gap, 4)} m is not distinguishable from 0"
         verdict = ("online beats linear" if _below_zero(diff) else
                    "online is worse than linear" if diff["ci95"][0] > 0 else "online does not differ from linear")
-        lines.append(f"- **{label}:** {room}; online - linear {fmt_ci(diff, 4)} m: {verdict} (95 % interval).")
+        line = f"- **{label}:** {room}; online - linear {fmt_ci(diff, 4)} m: {verdict} (95 % interval)."
+        linear = summary.get(f"ns3.tracking_error_m.linear.{key}")
+        if linear and linear.get("n", 0) > 1 and linear.get("std") == 0.0:
+            line += (" Every seed gave the same errors: no packet's delay crossed a control tick, so nothing "
+                     "random reached the loop. This is one realisation, and its interval has no width.")
+        lines.append(line)
     return lines
 
 
