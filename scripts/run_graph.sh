@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Run the ROS 2 node graph of one scenario and record it:
 #   scripts/run_graph.sh [--config FILE] [--n-uav N] [--duration S] [--out DIR]
-#                        [--mode none|linear|batch|online|oracle]  (checked by check_scenario)
+#                        [--mode METHOD]  (installed methods: check_scenario --list-estimators)
 # Starts the recorder, the delay relay, one vehicle per UAV and the ground
 # station, each with `ros2 run` (or the project's stand-in), waits for the
 # duration, stops them in order (recorder last) and prints where the bag is.

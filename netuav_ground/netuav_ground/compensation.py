@@ -3,7 +3,11 @@
 * :func:`delay_steps` -- the "nearest integer" ``floor(f_l * tau + 0.5)``.
 * :func:`linear_compensation` -- ``gamma`` of eq. 4.
 * :class:`InputHistory` -- ring of the ground station's applied inputs.
-* :class:`StateEstimator` -- ``x_hat = y + gamma + f(y, gamma)`` (eq. 11).
+* The shipped methods of the :class:`~netuav_ground.estimators.Estimator`
+  interface: ``none``, ``linear``, ``oracle`` and the LS-SVR's ``batch`` and
+  ``online`` (``x_hat = y + gamma + f(y, gamma)``, eq. 11).
+* :class:`StateEstimator` -- one UAV's method, found by name, behind the
+  fallback to linear compensation.
 * :class:`TrainingPairCollector` -- forms training pairs from late
   observations without a side channel (Sec. V).
 """
@@ -11,17 +15,27 @@
 from __future__ import annotations
 
 import copy
+import logging
 import math
 import time
 from collections import deque
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
 from netuav_common.arrays import finite_array
 from netuav_common.timing import delay_steps
 
+from .estimators import (
+    Estimator,
+    EstimatorContext,
+    Observation,
+    TrainingPair,
+    estimator_factory,
+    validate_estimator_parameters,
+)
 from .lssvr import LSSVR, OnlineLSSVR
 from .planning_model import PlanningModel
 
@@ -31,16 +45,17 @@ __all__ = [
     "InputHistory",
     "StateEstimator",
     "TrainingPairCollector",
-    "ESTIMATOR_MODES",
+    "NoCompensation",
+    "LinearCompensation",
+    "OracleCompensation",
+    "LSSVRCompensation",
+    "BatchLSSVRCompensation",
+    "OnlineLSSVRCompensation",
     "FEATURE_SETS",
     "EXTRA_DIM",
     "StandardizedLearner",
     "feature_vector",
 ]
-
-#: Every compensation mode, the one list the ground station, the simulator and
-#: the experiments use. ``oracle`` is the bound: the true current state.
-ESTIMATOR_MODES = ("none", "linear", "batch", "online", "oracle")
 
 
 def linear_compensation(
@@ -241,166 +256,101 @@ def _default_factory(mode: str, c: float, length_scale: float, budget: int, stan
     return lambda: OnlineLSSVR(c, length_scale, budget)
 
 
-class StateEstimator:
-    """Delay-compensated state estimate of one UAV (eq. 11).
+# -- the shipped methods ---------------------------------------------------------------
+class NoCompensation(Estimator):
+    """``none``: ``x_hat = y``."""
 
-    Modes
-    -----
-    ``"none"``
-        ``x_hat = y``.
-    ``"linear"``
-        ``x_hat = y + gamma`` (eq. 4).
-    ``"batch"``
-        ``x_hat = y + gamma + f(features)``; :meth:`end_episode` refits a batch
-        :class:`~netuav_ground.lssvr.LSSVR` on all pairs collected so far.
-    ``"online"``
-        Same estimate with an :class:`~netuav_ground.lssvr.OnlineLSSVR` of fixed
-        budget. With ``train_every_step`` (the paper's online learning) every
-        pair is queued by :meth:`add_training_pair` and learned at the next
-        :meth:`train_pending` (incremental add, decremental prune at the
-        budget); otherwise the episode's pairs are learned at :meth:`end_episode`.
-    ``"oracle"``
-        Not an estimator: the owner uses the true state. Here it behaves as
-        ``linear`` (the owner's fallback when no true state is at hand).
+    def estimate(self, obs: Observation) -> np.ndarray:
+        return np.array(obs.y, dtype=float)
 
-    The learner's features are :func:`feature_vector` of ``feature_set``,
-    standardised if ``standardize``; its target the residual
-    ``x_true - (y + gamma)``. Before any training the learned term is 0.
 
-    Parameters
-    ----------
-    mode : str
-        One of ``ESTIMATOR_MODES``.
-    model : PlanningModel
-        Planning model (kept for the owner's ``gamma`` computation).
-    c, length_scale : float
-        LS-SVR hyper-parameters (ignored if ``learner_factory`` is given).
-    budget : int
-        Online sample budget.
-    train_every_step : bool
-        Online mode only (ignored otherwise): learn every pair as it comes.
-    feature_set : str
-        One of ``FEATURE_SETS``.
-    standardize : bool
-        Standardise the features (see :class:`StandardizedLearner`).
-    learner_factory : callable, optional
-        Zero-argument factory of the learner: must provide ``fit(X, Y)`` and
-        ``predict`` (batch) or ``partial_fit(X, Y)`` and ``predict`` (online),
-        plus ``n_samples``; ``get_state`` / ``from_state`` for checkpointing.
+class LinearCompensation(Estimator):
+    """``linear``: ``x_hat = y + gamma`` (eq. 4)."""
+
+    def estimate(self, obs: Observation) -> np.ndarray:
+        return obs.y + obs.gamma
+
+
+class OracleCompensation(Estimator):
+    """``oracle``: the true current state, the bound of what any compensation can do."""
+
+    needs_truth = True
+
+    def estimate(self, obs: Observation) -> np.ndarray:
+        if obs.truth is None:
+            raise ValueError("oracle compensation needs the UAVs' true positions at every step")
+        return np.array(obs.truth, dtype=float)
+
+
+class LSSVRCompensation(Estimator):
+    """``batch`` / ``online``: ``x_hat = y + gamma + f(features)`` (eq. 11), f an LS-SVR.
+
+    ``batch``: :meth:`episode_job` refits a batch
+    :class:`~netuav_ground.lssvr.LSSVR` on all pairs collected so far.
+    ``online``: an :class:`~netuav_ground.lssvr.OnlineLSSVR` of fixed budget;
+    with ``train_every_step`` (the paper's online learning) every pair is
+    queued and learned at the next :meth:`train_pending` (incremental add,
+    decremental prune at the budget); otherwise the episode's pairs are
+    learned by :meth:`episode_job`.
+
+    Features are :func:`feature_vector` of the context's ``learner_features``,
+    standardised if ``learner_standardize``; the target is the residual
+    ``x_true - (y + gamma)``. Before any training the learned term is 0. The
+    learner comes from the context's ``learner_factory`` if given: it must
+    provide ``fit(X, Y)`` and ``predict`` (batch) or ``partial_fit(X, Y)``
+    and ``predict`` (online), plus ``n_samples``; ``get_state`` /
+    ``from_state`` for checkpointing.
     """
 
-    def __init__(
-        self,
-        mode: str,
-        model: PlanningModel,
-        learner_factory: LearnerFactory | None = None,
-        *,
-        c: float = 10.0,
-        length_scale: float = 1.0,
-        budget: int = 3000,
-        train_every_step: bool = True,
-        feature_set: str = "paper",
-        standardize: bool = False,
-    ) -> None:
-        if mode not in ESTIMATOR_MODES:
-            raise ValueError(f"mode must be one of {ESTIMATOR_MODES}, got {mode!r}")
-        if not isinstance(model, PlanningModel):
-            raise ValueError(f"model must be a PlanningModel, got {type(model).__name__}")
-        if feature_set not in FEATURE_SETS:
-            raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}, got {feature_set!r}")
-        self.mode = mode
-        self.model = model
-        self.train_every_step = bool(train_every_step) and mode == "online"
-        self.feature_set = feature_set
-        self.feature_dim = feature_dim(feature_set)
-        self.standardize = bool(standardize)
-        if learner_factory is None:
-            learner_factory = _default_factory(mode, c, length_scale, budget, self.standardize)
-        self._factory = learner_factory
-        self._learner: Any = learner_factory() if mode == "online" else None
+    learns = True
+    mode: ClassVar[str] = "batch"
+
+    def __init__(self, config: Any, context: EstimatorContext) -> None:
+        super().__init__(config, context)
+        if context.learner_features not in FEATURE_SETS:
+            raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}, "
+                             f"got {context.learner_features!r}")
+        mode = self.mode
+        self.train_every_step = bool(context.train_every_step) and mode == "online"
+        self.feature_set = context.learner_features
+        self.feature_dim = feature_dim(self.feature_set)
+        self.standardize = bool(context.learner_standardize)
+        factory = context.learner_factory or _default_factory(
+            mode, context.learner_c, context.learner_length_scale, context.learner_budget, self.standardize)
+        self._factory = factory
+        self._learner: Any = factory() if mode == "online" else None
         self._features: list[np.ndarray] = []  # batch: all pairs; online: pending pairs
         self._targets: list[np.ndarray] = []
-        self._last_update_time_s = 0.0
-        self.pairs_seen = 0  # training pairs given to this estimator
-
-    @property
-    def uses_learner(self) -> bool:
-        """Whether the mode has a learned term."""
-        return self.mode in ("batch", "online")
+        self.last_update_time_s = 0.0
+        self._pairs_seen = 0
 
     @property
     def sample_count(self) -> int:
-        """Number of samples the learner currently holds (0 without learner)."""
-        if self._learner is None:
-            return 0
-        return int(self._learner.n_samples)
+        return 0 if self._learner is None else int(self._learner.n_samples)
+
+    @property
+    def pairs_seen(self) -> int:
+        return self._pairs_seen
 
     @property
     def pending_count(self) -> int:
         """Pairs stored but not yet given to the learner (batch: all pairs)."""
         return len(self._features)
 
-    @property
-    def last_update_time_s(self) -> float:
-        """Wall time (duration, s) of the most recent learner update; 0 if none."""
-        return self._last_update_time_s
-
-    def _extra(self, extra: np.ndarray | None) -> np.ndarray:
-        return np.zeros(EXTRA_DIM) if extra is None else finite_array("extra", extra, (EXTRA_DIM,))
-
-    def estimate(self, y: np.ndarray, gamma: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
-        """State estimate ``x_hat(k)`` from the delayed observation.
-
-        Parameters
-        ----------
-        y : array_like, shape (2,)
-            Delayed observation ``y(k | k - tau_d)``.
-        gamma : array_like, shape (2,)
-            Linear compensation of eq. 4.
-        extra : array_like, shape (4,), optional
-            Observed velocity and applied input (``extended`` features; zeros if None).
-
-        Returns
-        -------
-        np.ndarray, shape (2,)
-        """
-        ya = finite_array("y", y, (2,))
-        if self.mode == "none":
-            return ya.copy()
-        ga = finite_array("gamma", gamma, (2,))
-        x_hat = ya + ga
+    def estimate(self, obs: Observation) -> np.ndarray:
+        x_hat = obs.y + obs.gamma
         if self._learner is not None and self._learner.n_samples > 0:
-            feature = feature_vector(ya, ga, self._extra(extra), self.feature_set)
+            feature = feature_vector(obs.y, obs.gamma, obs.extra, self.feature_set)
             x_hat += np.asarray(self._learner.predict(feature[None, :]))[0]
         return x_hat
 
-    def add_training_pair(self, y: np.ndarray, gamma: np.ndarray, x_true: np.ndarray,
-                          extra: np.ndarray | None = None) -> None:
-        """Store one training pair (ignored in modes without a learner).
-
-        Parameters
-        ----------
-        y, gamma, x_true : array_like, shape (2,)
-            Delayed observation, linear compensation and the true state at
-            the same control step.
-        extra : array_like, shape (4,), optional
-            Observed velocity and applied input that went with ``y``.
-        """
-        ya = finite_array("y", y, (2,))
-        ga = finite_array("gamma", gamma, (2,))
-        xa = finite_array("x_true", x_true, (2,))
-        ea = self._extra(extra)
-        if not self.uses_learner:
-            return
-        self._features.append(feature_vector(ya, ga, ea, self.feature_set))
-        self._targets.append(xa - (ya + ga))
-        self.pairs_seen += 1
+    def add_training_pair(self, pair: TrainingPair) -> None:
+        self._features.append(feature_vector(pair.y, pair.gamma, pair.extra, self.feature_set))
+        self._targets.append(pair.x_true - (pair.y + pair.gamma))
+        self._pairs_seen += 1
 
     def train_pending(self) -> int:
-        """Online, pair by pair: learn every queued pair now (eqs. 9-10); returns how many.
-
-        A no-op (0) in the other modes and in the per-episode online variant.
-        """
+        """Online, pair by pair: learn every queued pair now (eqs. 9-10); a no-op (0) otherwise."""
         if not self.train_every_step or not self._features:
             return 0
         x, z = np.array(self._features), np.array(self._targets)
@@ -409,31 +359,16 @@ class StateEstimator:
         t0 = time.perf_counter()
         for i in range(x.shape[0]):  # one incremental (and decremental) update per pair
             self._learner.partial_fit(x[i:i + 1], z[i:i + 1])
-        self._last_update_time_s = (time.perf_counter() - t0) / x.shape[0]
+        self.last_update_time_s = (time.perf_counter() - t0) / x.shape[0]
         return int(x.shape[0])
 
-    def end_episode(self) -> None:
-        """Train on the collected pairs (batch: refit on all; online: add new)."""
-        job = self.episode_job()
-        if job is not None:
-            self.install_learner(*job())
+    def episode_job(self) -> Callable[[], Any] | None:
+        """A *new* learner (batch: refitted on every pair so far; online: a copy given the new pairs).
 
-    def episode_job(self) -> Callable[[], tuple[Any, float]] | None:
-        """Take the episode's pairs now; return the training as a job, or None if nothing to learn.
-
-        The job builds a *new* learner (batch: refitted on every pair so far;
-        online: a copy of the current one given the new pairs) and touches
-        nothing of this estimator, so it may run in another thread while
-        :meth:`estimate` goes on with the current learner. Install its result
-        with :meth:`install_learner`. Pairs added meanwhile wait for the next
-        episode. Online learning pair by pair has no episode job.
-
-        Returns
-        -------
-        callable or None
-            ``job() -> (learner, seconds it took)``.
+        Pairs added meanwhile wait for the next episode. Online learning pair
+        by pair has no episode job.
         """
-        if not self.uses_learner or not self._features or self.train_every_step:
+        if not self._features or self.train_every_step:
             return None
         x = np.array(self._features)
         z = np.array(self._targets)
@@ -454,26 +389,14 @@ class StateEstimator:
                 learner.partial_fit(x, z)
                 return learner
 
-        def job() -> tuple[Any, float]:
-            t0 = time.perf_counter()
-            learner = train()
-            return learner, time.perf_counter() - t0
+        return train
 
-        return job
-
-    def install_learner(self, learner: Any, update_time_s: float) -> None:
-        """Make ``learner`` (from an :meth:`episode_job`) the one :meth:`estimate` uses."""
-        self._learner = learner
-        self._last_update_time_s = float(update_time_s)
+    def install(self, result: Any) -> None:
+        self._learner = result
 
     def get_state(self) -> dict[str, Any]:
-        """Plain-array state for ``np.savez``; learner keys are prefixed ``learner.``.
-
-        Batch mode stores all collected pairs (the learner is refitted on
-        restore); online mode stores the learner state and pending pairs.
-        """
+        """Batch: all collected pairs (refitted on restore); online: the learner state and pending pairs."""
         state: dict[str, Any] = {
-            "mode": self.mode,
             "features": np.array(self._features, dtype=float).reshape(-1, self.feature_dim),
             "targets": np.array(self._targets, dtype=float).reshape(-1, 2),
             "trained_count": self.sample_count,
@@ -483,11 +406,7 @@ class StateEstimator:
                 state[f"learner.{key}"] = value
         return state
 
-    def set_state(self, state: dict[str, Any]) -> None:
-        """Restore from :meth:`get_state` output (also an ``np.load`` archive)."""
-        mode = str(state["mode"])
-        if mode != self.mode:
-            raise ValueError(f"state mode {mode!r} does not match estimator mode {self.mode!r}")
+    def set_state(self, state: Mapping[str, Any]) -> None:
         feats = np.asarray(state["features"], dtype=float)
         if feats.size and (feats.ndim != 2 or feats.shape[1] != self.feature_dim):
             raise ValueError(f"state features have shape {feats.shape}, not (n, {self.feature_dim}) of "
@@ -508,7 +427,7 @@ class StateEstimator:
                 self._learner.set_state(learner_state, type(self._learner.inner))
             else:
                 self._learner = type(self._learner).from_state(learner_state)
-        elif self.mode == "batch":
+        else:
             trained = int(state["trained_count"])
             if trained:
                 learner = self._factory()
@@ -516,6 +435,256 @@ class StateEstimator:
                 self._learner = learner
             else:
                 self._learner = None
+
+
+class BatchLSSVRCompensation(LSSVRCompensation):
+    """``batch``: the LS-SVR refitted on every pair at each episode's end."""
+
+    mode = "batch"
+
+
+class OnlineLSSVRCompensation(LSSVRCompensation):
+    """``online``: the budgeted online LS-SVR (pair by pair, or per episode)."""
+
+    mode = "online"
+
+
+# -- what the ground station holds per UAV -------------------------------------------------
+#: At most one warning per UAV about a failing method per this many seconds.
+FAILURE_LOG_PERIOD_S = 10.0
+_log = logging.getLogger(__name__)
+
+
+class StateEstimator:
+    """One UAV's compensation method, found by name, behind the documented fallback.
+
+    The method comes from :func:`~netuav_ground.estimators.estimator_factory`
+    (``mode``), its own parameters (``params``, the ``estimator.*`` keys
+    without the prefix) validated by it first. Whatever it does, the station
+    goes on: an estimate that raises, is not finite or is not of shape (2,)
+    is replaced by the linear compensation ``y + gamma`` (eq. 4) and counted
+    in :attr:`fallbacks`; a training call that raises is counted in
+    :attr:`training_errors`. Both are logged, at most once per
+    :data:`FAILURE_LOG_PERIOD_S` per UAV. Other attributes (``pending_count``,
+    ``train_every_step``, ...) are the method's.
+
+    Parameters
+    ----------
+    mode : str
+        An installed method (:func:`~netuav_ground.estimators.installed_estimators`).
+    model : PlanningModel
+        Planning model (kept for the owner's ``gamma`` computation).
+    learner_factory : callable, optional
+        Overrides the LS-SVR learner of ``batch`` / ``online``.
+    c, length_scale, budget, train_every_step, feature_set, standardize
+        The ``learner.*`` parameters (see :class:`LSSVRCompensation`).
+    params : mapping, optional
+        The method's own parameters.
+    uav_index : int
+        0-based UAV index (for the method and the log).
+    """
+
+    def __init__(
+        self,
+        mode: str,
+        model: PlanningModel,
+        learner_factory: LearnerFactory | None = None,
+        *,
+        c: float = 10.0,
+        length_scale: float = 1.0,
+        budget: int = 3000,
+        train_every_step: bool = True,
+        feature_set: str = "paper",
+        standardize: bool = False,
+        params: Mapping[str, Any] | None = None,
+        uav_index: int = 0,
+    ) -> None:
+        if not isinstance(model, PlanningModel):
+            raise ValueError(f"model must be a PlanningModel, got {type(model).__name__}")
+        if feature_set not in FEATURE_SETS:
+            raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}, got {feature_set!r}")
+        factory = estimator_factory(mode)
+        config = validate_estimator_parameters(mode, params or {})
+        context = EstimatorContext(model=model, uav_index=uav_index, learner_c=c, learner_length_scale=length_scale,
+                                   learner_budget=budget, train_every_step=train_every_step,
+                                   learner_features=feature_set, learner_standardize=standardize,
+                                   learner_factory=learner_factory)
+        self.mode = mode
+        self.model = model
+        self.uav_index = uav_index
+        self.method: Estimator = factory(config, context)
+        self.fallbacks = 0  # estimates replaced by y + gamma
+        self.training_errors = 0  # training calls that raised
+        self.last_failure = ""
+        self._last_update_time_s = 0.0
+        self._logged_at = -math.inf
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "method":  # not yet set (during construction)
+            raise AttributeError(name)
+        return getattr(self.method, name)
+
+    @property
+    def needs_truth(self) -> bool:
+        """Whether the owner must hand the true current state (the oracle)."""
+        return bool(self.method.needs_truth)
+
+    @property
+    def uses_learner(self) -> bool:
+        """Whether the method learns from training pairs."""
+        return bool(self.method.learns)
+
+    @property
+    def sample_count(self) -> int:
+        """Samples the method holds now (0 without learning)."""
+        return int(self.method.sample_count)
+
+    @property
+    def pairs_seen(self) -> int:
+        """Training pairs given to the method."""
+        return int(self.method.pairs_seen)
+
+    @property
+    def last_update_time_s(self) -> float:
+        """Wall time (duration, s) of the most recent learner update; 0 if none."""
+        return float(getattr(self.method, "last_update_time_s", self._last_update_time_s))
+
+    def _failed(self, what: str, exc_text: str) -> None:
+        self.last_failure = f"{what}: {exc_text}"
+        now = time.monotonic()
+        if now - self._logged_at >= FAILURE_LOG_PERIOD_S:
+            self._logged_at = now
+            _log.warning("compensation %r, UAV %d: %s (fallbacks so far %d, training errors %d); "
+                         "using linear compensation for failed estimates", self.mode, self.uav_index + 1,
+                         self.last_failure, self.fallbacks, self.training_errors)
+
+    def estimate_observation(self, obs: Observation) -> np.ndarray:
+        """The method's estimate of ``obs``, or ``obs.y + obs.gamma`` if it failed."""
+        try:
+            x_hat = np.asarray(self.method.estimate(obs), dtype=float)
+            if x_hat.shape == (2,) and np.isfinite(x_hat).all():
+                return x_hat
+            problem = f"returned shape {x_hat.shape}" if x_hat.shape != (2,) else "returned a non-finite value"
+        except Exception as exc:  # noqa: BLE001 - a plugin may raise anything; the station goes on
+            problem = f"raised {type(exc).__name__}: {exc}"
+        self.fallbacks += 1
+        self._failed("estimate", problem)
+        return obs.y + obs.gamma
+
+    def estimate(self, y: np.ndarray, gamma: np.ndarray, extra: np.ndarray | None = None, *,
+                 age_s: float = 0.0) -> np.ndarray:
+        """Estimate from ``y`` and ``gamma`` alone (no input history, stamp = now); see :meth:`estimate_observation`."""
+        ya = finite_array("y", y, (2,))
+        ga = finite_array("gamma", gamma, (2,))
+        ea = np.zeros(EXTRA_DIM) if extra is None else finite_array("extra", extra, (EXTRA_DIM,))
+        empty = np.zeros((0, 2))
+        return self.estimate_observation(Observation(
+            y=ya, stamp_s=-age_s, age_s=age_s, now_s=0.0, gamma=ga, extra=ea, inputs=empty,
+            input_times_s=np.zeros(0), control_period=self.model.control_period))
+
+    def add_training_pair(self, y: np.ndarray, gamma: np.ndarray, x_true: np.ndarray,
+                          extra: np.ndarray | None = None) -> None:
+        """Hand one training pair to a learning method (ignored by the others).
+
+        Parameters
+        ----------
+        y, gamma, x_true : array_like, shape (2,)
+            Delayed observation, linear compensation and the true state at
+            the same control step.
+        extra : array_like, shape (4,), optional
+            Observed velocity and applied input that went with ``y``.
+        """
+        pair = TrainingPair(y=finite_array("y", y, (2,)), gamma=finite_array("gamma", gamma, (2,)),
+                            extra=np.zeros(EXTRA_DIM) if extra is None else finite_array("extra", extra, (EXTRA_DIM,)),
+                            x_true=finite_array("x_true", x_true, (2,)))
+        if not self.method.learns:
+            return
+        try:
+            self.method.add_training_pair(pair)
+        except Exception as exc:  # noqa: BLE001 - see estimate_observation
+            self.training_errors += 1
+            self._failed("add_training_pair", f"raised {type(exc).__name__}: {exc}")
+
+    def train_pending(self) -> int:
+        """Let the method learn the pairs given since the last call; returns how many."""
+        try:
+            return int(self.method.train_pending())
+        except Exception as exc:  # noqa: BLE001 - see estimate_observation
+            self.training_errors += 1
+            self._failed("train_pending", f"raised {type(exc).__name__}: {exc}")
+            return 0
+
+    def end_episode(self) -> None:
+        """Run the method's episode training now (batch: refit on all; online: add new)."""
+        job = self.episode_job()
+        if job is not None:
+            self.install_learner(*job())
+
+    def episode_job(self) -> Callable[[], tuple[Any, float]] | None:
+        """Take the episode's pairs now; return the training as a job, or None if nothing to learn.
+
+        The job touches nothing of this estimator, so it may run in another
+        thread while estimates go on; install its result with
+        :meth:`install_learner`. A job that raises yields ``None`` (counted
+        in :attr:`training_errors` when installed).
+
+        Returns
+        -------
+        callable or None
+            ``job() -> (result, seconds it took)``.
+        """
+        try:
+            train = self.method.episode_job() if self.method.learns else None
+        except Exception as exc:  # noqa: BLE001 - see estimate_observation
+            self.training_errors += 1
+            self._failed("episode_job", f"raised {type(exc).__name__}: {exc}")
+            return None
+        if train is None:
+            return None
+
+        def job() -> tuple[Any, float]:
+            t0 = time.perf_counter()
+            try:
+                result = train()
+            except Exception as exc:  # noqa: BLE001 - reported when installed, on the owner's thread
+                result = _FailedJob(f"raised {type(exc).__name__}: {exc}")
+            return result, time.perf_counter() - t0
+
+        return job
+
+    def install_learner(self, result: Any, update_time_s: float) -> None:
+        """Make the result of an :meth:`episode_job` the one estimates use."""
+        if isinstance(result, _FailedJob):
+            self.training_errors += 1
+            self._failed("episode training", result.message)
+            return
+        try:
+            self.method.install(result)
+        except Exception as exc:  # noqa: BLE001 - see estimate_observation
+            self.training_errors += 1
+            self._failed("install", f"raised {type(exc).__name__}: {exc}")
+            return
+        if hasattr(self.method, "last_update_time_s"):
+            self.method.last_update_time_s = float(update_time_s)
+        else:
+            self._last_update_time_s = float(update_time_s)
+
+    def get_state(self) -> dict[str, Any]:
+        """Plain-array state for ``np.savez``: ``mode`` and the method's own keys."""
+        return {"mode": self.mode, **self.method.get_state()}
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Restore from :meth:`get_state` output (also an ``np.load`` archive)."""
+        mode = str(state["mode"])
+        if mode != self.mode:
+            raise ValueError(f"state mode {mode!r} does not match estimator mode {self.mode!r}")
+        self.method.set_state({k: state[k] for k in state if k != "mode"})
+
+
+@dataclass(frozen=True)
+class _FailedJob:
+    message: str
+
 
 
 class TrainingPairCollector:

@@ -39,14 +39,15 @@ estimate or plan is replaced before it can reach OSQP or a vehicle.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import time
+from collections import deque
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from .compensation import (
-    ESTIMATOR_MODES,
     EXTRA_DIM,
     FEATURE_SETS,
     InputHistory,
@@ -54,13 +55,16 @@ from .compensation import (
     TrainingPairCollector,
     linear_compensation,
 )
+from .estimators import BUILTIN_ESTIMATORS, Observation, validate_estimator_parameters
 from .mpc import JointMPC, MPCConfig
 from .reference import Reference, StepReference
 
 __all__ = ["GroundConfig", "GroundStationCore", "GroundStep", "COMPENSATION_MODES", "OBSERVATION_REJECT_REASONS",
            "check_observation"]
 
-COMPENSATION_MODES = ESTIMATOR_MODES
+#: The shipped compensation methods; plugins add to them
+#: (:func:`~netuav_ground.estimators.installed_estimators`).
+COMPENSATION_MODES = BUILTIN_ESTIMATORS
 
 #: Why a received state message is dropped (the ground node counts by these).
 #: ``reordered`` observations are not counted as rejected: they still train
@@ -118,9 +122,13 @@ class GroundConfig:
     mpc : MPCConfig
         Joint MPC configuration (its ``n_uav`` is the fleet size).
     compensation : str
-        One of ``COMPENSATION_MODES``; ``oracle`` uses the true current
-        state (the bound of what any compensation can do), which the caller
-        hands to :meth:`GroundStationCore.step`.
+        An installed compensation method
+        (:func:`~netuav_ground.estimators.installed_estimators`); ``oracle``
+        uses the true current state (the bound of what any compensation can
+        do), which the caller hands to :meth:`GroundStationCore.step`.
+    estimator_params : mapping
+        The method's own parameters (``estimator.<key>`` without the
+        prefix), validated by the method here.
     learner_c, learner_length_scale : float
         LS-SVR regularisation weight and RBF length scale.
     learner_budget : int
@@ -150,11 +158,10 @@ class GroundConfig:
     learner_standardize: bool = False
     stale_timeout_s: float = 5.0
     reference: Reference = field(default_factory=StepReference)
+    estimator_params: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.compensation not in COMPENSATION_MODES:
-            raise ValueError(
-                f"compensation must be one of {', '.join(COMPENSATION_MODES)}; got {self.compensation!r}")
+        validate_estimator_parameters(self.compensation, self.estimator_params)
         if self.learner_features not in FEATURE_SETS:
             raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}; "
                              f"got {self.learner_features!r}")
@@ -189,6 +196,7 @@ class GroundStep:
     status: str
     solve_time_s: float
     iterations: int
+    estimator_time_s: float = 0.0  # wall time of every UAV's estimate this step
 
 
 class GroundStationCore:
@@ -205,13 +213,16 @@ class GroundStationCore:
         n = config.n_uav
         self.mpc = JointMPC(config.mpc)
         self.history = InputHistory(n, config.mpc.horizon + 64)
+        self._input_times: deque[float] = deque(maxlen=self.history.length)  # newest first, as the history
         self.estimators = [
             StateEstimator(config.compensation, config.mpc.model, c=config.learner_c,
                            length_scale=config.learner_length_scale, budget=config.learner_budget,
                            train_every_step=config.train_every_step, feature_set=config.learner_features,
-                           standardize=config.learner_standardize)
-            for _ in range(n)
+                           standardize=config.learner_standardize, params=config.estimator_params, uav_index=q)
+            for q in range(n)
         ]
+        #: The method needs the true current state at every step (the oracle).
+        self.needs_truth = self.estimators[0].needs_truth if self.estimators else False
         self.collectors = self._new_collectors()
         self._obs_stamp = np.full(n, -np.inf)
         self._obs_pos = np.zeros((n, 2))
@@ -223,7 +234,8 @@ class GroundStationCore:
         self.rejected = 0  # malformed observations
         self.duplicates = 0  # observations with the stamp of the newest held one
         self.reordered = 0  # observations older than the newest held one (learner only)
-        self.nonfinite_replaced = 0  # non-finite estimates/plans replaced before use
+        self.nonfinite_replaced = 0  # non-finite plans replaced before use
+        self.last_train_time_s = 0.0  # wall time of the last train_pending call
         self.last_learner_update_s = 0.0
         self.learner_updates = 0  # pairs learned one by one (online, train_every_step)
         self.learning = True  # False: matched pairs are dropped (a test episode learns nothing)
@@ -301,6 +313,7 @@ class GroundStationCore:
         self._stall_discount_s[:] = 0.0
         self._u_prev[:] = 0.0
         self.history = InputHistory(self.config.n_uav, self.config.mpc.horizon + 64)
+        self._input_times.clear()
         self.mpc.reset()
         self.collectors = self._new_collectors()
 
@@ -315,14 +328,14 @@ class GroundStationCore:
     def step(self, now_s: float, true_positions: np.ndarray | None = None) -> GroundStep | None:
         """Run control step k at ``now_s``; None until every UAV was observed.
 
-        ``true_positions`` (N, 2), the UAVs' true x-y now, is needed by the
-        ``oracle`` mode only (elsewhere ignored).
+        ``true_positions`` (N, 2), the UAVs' true x-y now, is needed by a
+        method with ``needs_truth`` only, the ``oracle`` (elsewhere ignored).
         """
         if not self.ready():
             return None
         cfg = self.config
-        oracle = cfg.compensation == "oracle"
-        if oracle:
+        truth = None
+        if self.needs_truth:
             if true_positions is None:
                 raise ValueError("oracle compensation needs the UAVs' true positions at every step")
             truth = np.asarray(true_positions, dtype=float)
@@ -333,17 +346,27 @@ class GroundStationCore:
         self._stall_discount_s += self._own_lateness(now_s)
         active = ages - self._stall_discount_s <= cfg.stale_timeout_s
         history = self.history.as_array()
+        history.flags.writeable = False  # the methods see it, none may change it
+        input_times = np.fromiter(self._input_times, dtype=float, count=len(self._input_times))
+        input_times.flags.writeable = False
         estimates = self._obs_pos.copy()
+        t0 = time.perf_counter()
         for q in range(n):
-            gamma = linear_compensation(history[:, q, :], max(ages[q], 0.0), cfg.mpc.model)
-            y = self._obs_pos[q]
-            estimate = truth[q].copy() if oracle else self.estimators[q].estimate(y, gamma, self._obs_extra[q])
-            if not np.all(np.isfinite(estimate)):  # a diverged learner must not reach OSQP
-                self.nonfinite_replaced += 1
-                estimate = y + gamma
-            estimates[q] = estimate
+            age = max(ages[q], 0.0)
+            gamma = linear_compensation(history[:, q, :], age, cfg.mpc.model)
+            gamma.flags.writeable = False
+            y = self._obs_pos[q].copy()
+            y.flags.writeable = False
+            extra = self._obs_extra[q].copy()
+            extra.flags.writeable = False
+            # The method's estimate, or y + gamma if it fails: nothing non-finite reaches OSQP.
+            estimates[q] = self.estimators[q].estimate_observation(Observation(
+                y=y, stamp_s=float(self._obs_stamp[q]), age_s=age, now_s=now_s, gamma=gamma, extra=extra,
+                inputs=history[:, q, :], input_times_s=input_times, control_period=cfg.control_period,
+                truth=None if truth is None else truth[q]))
             if active[q]:
                 self.collectors[q].record(now_s, y, gamma, self._obs_extra[q])
+        estimator_time = time.perf_counter() - t0
         reference = cfg.reference.horizon(now_s, cfg.mpc.horizon, cfg.control_period, n)
         # A stale UAV is frozen in the joint problem: it tracks its own estimate.
         ref = np.where(active[None, :, None], reference, estimates[None, :, :])
@@ -356,11 +379,12 @@ class GroundStationCore:
         plans[:, ~active, :] = 0.0
         self._u_prev = plans[0].copy()
         self.history.push(plans[0])
+        self._input_times.appendleft(now_s)
         result = GroundStep(
             time_s=now_s, step=self.step_count, plans=plans, estimates=estimates,
             observations=self._obs_pos.copy(), observation_age_s=ages, reference=reference, active=active,
             status="fallback" if fallback else self.mpc.status,
-            solve_time_s=self.mpc.solve_time_s, iterations=self.mpc.iterations)
+            solve_time_s=self.mpc.solve_time_s, iterations=self.mpc.iterations, estimator_time_s=estimator_time)
         self.step_count += 1
         return result
 
@@ -371,11 +395,13 @@ class GroundStationCore:
         publishing them), so learning never delays a plan.
         """
         learned = 0
+        t0 = time.perf_counter()
         for estimator in self.estimators:
             n = estimator.train_pending()
             if n:
                 learned += n
                 self.last_learner_update_s = estimator.last_update_time_s
+        self.last_train_time_s = time.perf_counter() - t0
         self.learner_updates += learned
         return learned
 
@@ -411,3 +437,13 @@ class GroundStationCore:
     def learner_samples(self) -> int:
         """Training samples the learners hold, summed over UAVs."""
         return sum(e.sample_count for e in self.estimators)
+
+    @property
+    def estimator_fallbacks(self) -> int:
+        """Estimates replaced by linear compensation because the method failed, summed over UAVs."""
+        return sum(e.fallbacks for e in self.estimators)
+
+    @property
+    def estimator_training_errors(self) -> int:
+        """Training calls of the method that raised, summed over UAVs."""
+        return sum(e.training_errors for e in self.estimators)

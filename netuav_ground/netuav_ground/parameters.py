@@ -7,9 +7,14 @@ the same way. Keys (dotted, as ROS flattens nested YAML):
 =============================  =========================================
 ``n_uav``                      fleet size N (>= 1)
 ``control_period``             1/f_l, s (default 0.1)
-``compensation``               none | linear | batch | online | oracle
-                               (oracle: the true state, the bound; the
+``compensation``               an installed method: none | linear |
+                               batch | online | oracle | model_predictor
+                               | gp_residual | a plugin's name
+                               (``check_scenario --list-estimators``;
+                               oracle: the true state, the bound; the
                                node reads /uav<i>/ground_truth for it)
+``estimator.<key>``            the method's own parameters, validated
+                               by the method (``<key>`` as it names them)
 ``mpc.horizon``                Np (>= 1, default 20)
 ``mpc.control_horizon``        Nu (1..Np, default 20)
 ``mpc.q_weight``, ``mpc.r_weight``   Q = q I, R = r I (2, 10)
@@ -47,6 +52,7 @@ from typing import Any
 
 from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
 
+from .estimators import PARAMETER_PREFIX as ESTIMATOR_PREFIX
 from .ground_core import GroundConfig
 from .mpc import MPCConfig
 from .planning_model import PlanningModel
@@ -101,7 +107,9 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
     ValueError
         For an unknown parameter name or a value out of range, naming it.
     """
-    p = with_defaults(params, GROUND_DEFAULTS)
+    own = {k: v for k, v in params.items() if not k.startswith(ESTIMATOR_PREFIX)}
+    estimator_params = {k[len(ESTIMATOR_PREFIX):]: v for k, v in params.items() if k.startswith(ESTIMATOR_PREFIX)}
+    p = with_defaults(own, GROUND_DEFAULTS)
     if as_int(p, "n_uav") < 1:
         raise ValueError(f"n_uav must be >= 1, got {p['n_uav']}")
     horizon, control_horizon = as_int(p, "mpc.horizon"), as_int(p, "mpc.control_horizon")
@@ -128,7 +136,7 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
         learner_length_scale=as_float(p, "learner.length_scale"), learner_budget=as_int(p, "learner.budget"),
         train_every_step=as_bool(p, "learner.train_every_step"), learner_features=as_str(p, "learner.features"),
         learner_standardize=as_bool(p, "learner.standardize"), stale_timeout_s=as_float(p, "stale_timeout"),
-        reference=reference)
+        reference=reference, estimator_params=estimator_params)
     settings = GroundNodeSettings(as_float(p, "learner.episode_length"), as_str(p, "learner.checkpoint"),
                                   as_int(p, "seed"))
     return config, settings

@@ -71,12 +71,12 @@ class _NanLearner:
 def test_nan_from_the_learner_never_reaches_the_mpc():
     core = _core("online")
     for est in core.estimators:
-        est._learner = _NanLearner()
+        est.method._learner = _NanLearner()
     core.on_observation(0, 0.0, np.array([0.0, 0.0]))
     core.on_observation(1, 0.0, np.array([1.0, 1.0]))
     step = core.step(0.1)
     assert np.isfinite(step.estimates).all() and np.isfinite(step.plans).all()
-    assert core.nonfinite_replaced == 2
+    assert core.estimator_fallbacks == 2 and core.nonfinite_replaced == 0
 
 
 def test_nonfinite_plan_is_replaced_by_zero_and_reported_as_fallback(monkeypatch):

@@ -30,7 +30,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TypeVar
 
 import numpy as np
@@ -83,6 +83,9 @@ class EpisodeResult:
     downlink_delays: list[list[float]]
     wall_time_s: float = 0.0
     episode: int = 0
+    # (K,) wall time of the compensation per tick, s: every UAV's estimate plus the
+    # learning after the step (train_pending); NaN when the station did not step
+    estimator_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def duration_s(self) -> float:
@@ -180,6 +183,7 @@ class Simulator:
         status: list[str] = []
         samples = np.zeros(ticks, dtype=int)
         ages = np.full((ticks, n), np.nan)
+        est_time = np.full(ticks, np.nan)
         up_delays: list[list[float]] = [[] for _ in range(n)]
         down_delays: list[list[float]] = [[] for _ in range(n)]
 
@@ -220,6 +224,8 @@ class Simulator:
                 else:
                     status.append("waiting")
                 self.ground.train_pending()
+                if step is not None:
+                    est_time[k] = step.estimator_time_s + self.ground.last_train_time_s
                 for q, stamp, inputs, seq in to_vehicles.pop_due(t + _CLOCK_EPS):
                     vehicles[q].receive_sequence(stamp, inputs, seq)
                 for q, vehicle in enumerate(vehicles):
@@ -231,7 +237,8 @@ class Simulator:
                 world.step(substeps)
         wall = time.perf_counter() - start
         result = EpisodeResult(times, reference, positions, estimates, applied, index, failsafe, solve, status,
-                               samples, ages, up_delays, down_delays, wall_time_s=wall, episode=self.episode)
+                               samples, ages, up_delays, down_delays, wall_time_s=wall, episode=self.episode,
+                               estimator_time_s=est_time)
         self.episode += 1
         return result
 
