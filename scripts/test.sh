@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Set up on first use, build every package, lint (ruff) and type-check (mypy,
-# ROS-free core modules), run `colcon test` for every package and the
-# cross-package tests in tests/, print `colcon test-result --verbose`, and
-# exit non-zero if anything failed or no test ran.
+# ROS-free core modules), run `colcon test` for every package, the example
+# plugin's tests (examples/) and the cross-package tests in tests/, print
+# `colcon test-result --verbose`, and exit non-zero if anything failed or no
+# test ran.
 #   scripts/test.sh [PYTEST_ARGS...]   extra arguments go to the tests/ run
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
@@ -20,12 +21,17 @@ mypy "${core_modules[@]}" || { netuav_error "mypy found problems"; status=1; }
 
 results="$NETUAV_WS/build"
 (cd "$NETUAV_WS" && colcon test-result --test-result-base build --delete-yes >/dev/null 2>&1 || true)
-rm -rf "$results/netuav_integration"
+rm -rf "$results/netuav_integration" "$results/netuav_examples"
 mkdir -p "$results/netuav_integration"
 
 netuav_log "colcon test"
 (cd "$NETUAV_WS" && colcon --log-base log test --event-handlers console_cohesion+ summary+) \
   || { netuav_error "colcon test reported failures"; status=1; }
+
+netuav_log "examples/ (the example estimator plugin's own tests, as installed by pip)"
+mkdir -p "$results/netuav_examples"
+pytest examples/netuav_estimator_example/tests -p no:cacheprovider \
+    --junit-xml="$results/netuav_examples/pytest.xml" || { netuav_error "examples/ reported failures"; status=1; }
 
 netuav_log "tests/ (cross-package, real processes over DDS)"
 pytest tests -p no:cacheprovider --junit-xml="$results/netuav_integration/pytest.xml" "$@" \

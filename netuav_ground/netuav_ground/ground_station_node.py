@@ -105,7 +105,7 @@ class GroundStationNode(Node):
             self.create_subscription(UavState, f"/ground/uav{q + 1}/state",
                                      lambda msg, q=q: self._on_state(q, msg), INPUT_QOS)
         self._seq = [0] * n
-        self._oracle = self.config.compensation == "oracle"
+        self._oracle = self.core.needs_truth  # the method needs the true state (the oracle)
         self._truth = np.full((n, 2), np.nan)  # oracle: newest ground truth per UAV
         if self._oracle:
             for q in range(n):
@@ -297,6 +297,7 @@ class GroundStationNode(Node):
         msg.observation_age = step.observation_age_s.tolist()
         msg.active = [bool(a) for a in step.active]
         msg.rejected_messages = self.rejected_total()
+        msg.estimator_fallbacks = int(self.core.estimator_fallbacks)
         self._diag_pub.publish(msg)
 
     def _publish_paths(self, stamp: Time, step) -> None:
@@ -342,7 +343,8 @@ def main(args: list[str] | None = None) -> int:
         except OSError as exc:
             print(f"[ground_station] could not save learner.checkpoint: {exc}", file=sys.stderr, flush=True)
         return (f"{node.core.step_count} steps, {node.rejected_total()} state messages "
-                f"rejected {node.reject_counts() or ''}, learner samples {node.core.learner_samples}")
+                f"rejected {node.reject_counts() or ''}, learner samples {node.core.learner_samples}, "
+                f"estimator fallbacks {node.core.estimator_fallbacks}")
 
     return spin_and_stop(node, request, stop)
 

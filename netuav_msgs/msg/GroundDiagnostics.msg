@@ -18,7 +18,8 @@ float64 solve_time_ms
 # OSQP iterations of this step's solve.
 uint32 mpc_iterations
 
-# Compensation mode: "none", "linear", "batch" or "online".
+# Compensation method: "none", "linear", "batch", "online", "oracle", a
+# baseline ("model_predictor", "gp_residual") or an installed plugin's name.
 string compensation_mode
 
 # Training samples the learners hold now, summed over UAVs.
@@ -42,3 +43,8 @@ bool[] active
 
 # Messages dropped by input validation since start (all reasons).
 uint64 rejected_messages
+
+# Control steps (summed over UAVs) whose estimate the compensation method
+# failed to give (it raised, or returned a non-finite value or a wrong shape)
+# and linear compensation replaced, since start.
+uint64 estimator_fallbacks

@@ -156,11 +156,38 @@ netuav_source_workspace() {
   netuav_source_nounset_safe "$NETUAV_WS/install/setup.bash"
 }
 
+# The example estimator plugin (examples/netuav_estimator_example), installed
+# the way a user installs theirs: pip, non-editable, into the venv (with
+# system ROS: into ros2_ws/.plugins, put on PYTHONPATH). Skipped when unchanged.
+NETUAV_EXAMPLE_PLUGIN="$NETUAV_ROOT/examples/netuav_estimator_example"
+netuav_install_example_plugin() {
+  local want have log target=()
+  if [ "$(netuav_environment_kind)" = system ]; then
+    target=(--target "$NETUAV_WS/.plugins")
+    case ":${PYTHONPATH:-}:" in *":$NETUAV_WS/.plugins:"*) ;; *)
+      export PYTHONPATH="$NETUAV_WS/.plugins${PYTHONPATH:+:$PYTHONPATH}";; esac
+  fi
+  want="$( (cd "$NETUAV_EXAMPLE_PLUGIN" && find . -type f -not -path '*/__pycache__/*' -not -path '*.egg-info*' \
+      -not -path './build/*' -print0 | sort -z | xargs -0 sha256sum; echo "${target[*]}") | sha256sum | cut -c1-16)"
+  have="$(cat "$NETUAV_STAMPS/example_plugin" 2>/dev/null || true)"
+  [ "$want" = "$have" ] && return 0
+  log="$NETUAV_WS/log/example-plugin.log"
+  mkdir -p "$(dirname "$log")" "$NETUAV_STAMPS"
+  netuav_log "installing the example estimator plugin (pip install ./examples/netuav_estimator_example)"
+  if ! python3 -m pip install --disable-pip-version-check --no-deps --upgrade "${target[@]}" \
+      "$NETUAV_EXAMPLE_PLUGIN" >"$log" 2>&1; then
+    netuav_error "installing examples/netuav_estimator_example failed; see $log"; return 1
+  fi
+  rm -rf "$NETUAV_EXAMPLE_PLUGIN/build" "$NETUAV_EXAMPLE_PLUGIN"/*.egg-info
+  echo "$want" >"$NETUAV_STAMPS/example_plugin"
+}
+
 # Everything a script needs before it can start a node.
 netuav_prepare() {
   netuav_activate_ros || return 1
   netuav_build "$@" || return 1
   netuav_source_workspace || return 1
+  netuav_install_example_plugin || return 1
   export PATH="$NETUAV_ROOT/scripts/bin:$PATH"
 }
 
