@@ -5,7 +5,6 @@ from __future__ import annotations
 import subprocess
 
 import numpy as np
-import pytest
 from support.domains import claim_domain
 from support.processes import REPO, ros2_run_command, ros_env, run_script
 

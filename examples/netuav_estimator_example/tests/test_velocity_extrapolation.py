@@ -6,6 +6,7 @@ import importlib.metadata
 
 import numpy as np
 import pytest
+from netuav_estimator_example import VelocityExtrapolation
 
 from netuav_ground.estimators import (
     ENTRY_POINT_GROUP,
@@ -15,7 +16,6 @@ from netuav_ground.estimators import (
     installed_estimators,
 )
 from netuav_ground.planning_model import PlanningModel
-from netuav_estimator_example import VelocityExtrapolation
 
 NAME = "velocity_extrapolation"
 
