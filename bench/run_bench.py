@@ -49,6 +49,9 @@ Keys
     as ``.n10``, with ``--foxglove`` and a WebSocket client on the shipped layout's topics.
 ``ns3.sim_realtime_factor.n<N>`` (N = 2, 10), ``ns3.relay_late_fraction.n10``
     the in-process simulator and the graph with ns-3 802.11 links (ns3_step.yaml); null in --quick.
+``estimator.step_ms.<name>`` (every installed compensation method, plugins included)
+    wall time of the method per control step of step.yaml (2 UAVs): both estimates plus the
+    learning after the step, median over one episode's steps (after one training episode), ms.
 """
 
 from __future__ import annotations
@@ -68,8 +71,9 @@ if __package__ in (None, ""):
     __package__ = "bench"
 
 from bench import common  # noqa: E402
+from netuav_ground.estimators import BUILTIN_ESTIMATORS  # noqa: E402
 
-SECTIONS = ("mpc", "lssvr", "relay", "sim", "graph", "recorder", "bridge", "ns3")
+SECTIONS = ("mpc", "lssvr", "estimator", "relay", "sim", "graph", "recorder", "bridge", "ns3")
 
 # key -> (comparison, threshold, description); checked against the median.
 TARGETS: dict[str, tuple[str, float, str]] = {
@@ -104,6 +108,7 @@ EXPECTED_KEYS = (
     + ["recorder.max_msgs_per_s"]
     + ["bridge.added_latency_ms.p50", "bridge.added_latency_ms.p99", "bridge.max_msgs_per_s"]
     + ["ns3.sim_realtime_factor.n2", "ns3.sim_realtime_factor.n10", "ns3.relay_late_fraction.n10"]
+    + [f"estimator.step_ms.{name}" for name in BUILTIN_ESTIMATORS]
 )
 
 
@@ -114,6 +119,9 @@ def run_section(name: str, quick: bool, work: Path) -> dict[str, Any]:
     if name == "lssvr":
         from bench import lssvr_bench
         return lssvr_bench.run(quick)
+    if name == "estimator":
+        from bench import estimator_bench
+        return estimator_bench.run(quick)
     if name == "relay":
         from bench import relay_bench
         return relay_bench.run(quick, work / "relay")
