@@ -3,6 +3,9 @@
 #   scripts/evaluate.sh BAG [--out DIR] [--config SCENARIO]
 # Prints a results table (tracking error per UAV, realized vs configured
 # delays, MPC solve time) and writes summary.json and trajectories.png.
+#   scripts/evaluate.sh BAG --table DIR
+# Instead writes the bag as tables: one CSV per message type in DIR, one row
+# per message, flattened fields, times in seconds.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 netuav_prepare

@@ -207,16 +207,24 @@ def plot(run: BagRun, path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console script ``evaluate_bag BAG [--out DIR] [--config SCENARIO]``."""
+    """Console script ``evaluate_bag BAG [--out DIR] [--config SCENARIO] [--table DIR]``."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("bag", type=Path)
     parser.add_argument("--out", type=Path, default=None, help="directory for summary.json and plots "
                         "(default: the bag's parent)")
     parser.add_argument("--config", type=Path, default=None, help="scenario file (default: ../scenario.yaml)")
+    parser.add_argument("--table", type=Path, default=None, metavar="DIR",
+                        help="only write the bag as tables: one CSV per message type in DIR (netuav_sim.bag_tables)")
     args = parser.parse_args(argv)
     if not (args.bag / "metadata.yaml").is_file():
         print(f"evaluate_bag: {args.bag} is not a bag directory (no metadata.yaml)", file=sys.stderr)
         return 2
+    if args.table is not None:
+        from .bag_tables import write_tables
+
+        for type_name, (path, rows) in write_tables(args.bag, args.table).items():
+            print(f"{type_name}: {rows} rows -> {path}")
+        return 0
     out = args.out or args.bag.parent
     out.mkdir(parents=True, exist_ok=True)
     config = args.config or args.bag.parent / "scenario.yaml"
