@@ -2,8 +2,9 @@
 
 * :class:`ModelPredictor` (``model_predictor``): rolls the planning model
   ``x(k+1) = A x + B u`` (eq. 3, the MPC's integrator model) forward from the
-  delayed observation over its exact age, with the inputs the station sent
-  and, where none covers the time, the input the vehicle reported applying.
+  delayed observation over its age, with the elements of the plans the
+  station sent that the vehicle applied (uplink delay estimated from the
+  input the vehicle reports applying) and, before any, that input.
 * :class:`GPResidual` (``gp_residual``): a Gaussian-process regressor (exact,
   numpy, RBF kernel) of the residual ``x_true - (y + gamma)`` on the LS-SVR's
   features, on at most ``estimator.budget`` of the newest pairs, refitted at
@@ -14,12 +15,15 @@
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
+
+from netuav_common.timing import delay_steps
 
 from .compensation import FEATURE_SETS, feature_dim, feature_vector
 from .estimators import Estimator, EstimatorContext, Observation, TrainingPair, check_parameters
@@ -38,59 +42,102 @@ def _positive(params: Mapping[str, Any], key: str, allow_zero: bool = False) -> 
 
 @dataclass(frozen=True)
 class ModelPredictorConfig:
-    """``uplink_delay_s``: how long a sent input takes to act (>= 0); ``use_applied_input``: fill gaps with it."""
+    """See :class:`ModelPredictor`."""
 
     uplink_delay_s: float = 0.0
+    estimate_uplink_delay: bool = True
     use_applied_input: bool = True
 
 
-class ModelPredictor(Estimator):
-    """``model_predictor``: the planning model rolled over the observation's age.
+#: Plan ages (s) the predictor's uplink estimate is the median of.
+UPLINK_WINDOW = 50
 
-    Input ``u_j`` sent at ``t_j`` acts on the vehicle over
-    ``[t_j + d, t_{j-1} + d)`` (``d`` = ``estimator.uplink_delay``, the
-    newest until now); the part of ``[stamp, now]`` no sent input covers
-    (history too short, or before the first input took effect) uses the
-    input the vehicle reported applying at the stamp
-    (``estimator.use_applied_input``, else zero). Each piece is one planning
-    step scaled by its fraction of the period: exact for ``A = I`` (eq. 3).
-    Differs from ``linear`` (eq. 4) in using the exact age and send times,
-    not ``round(age / T)`` whole steps.
+
+class ModelPredictor(Estimator):
+    """``model_predictor``: the planning model rolled over the observation's age with what the vehicle applied.
+
+    A vehicle applies, at each tick ``tau``, element ``round((tau - t_j) / T)``
+    of the newest plan it holds (sent at ``t_j``, arrived after the uplink
+    delay ``d``) and moves its setpoint by ``B u`` (eq. 3). The predictor
+    replays that over the ticks ``stamp, stamp + T, ... < now`` with the plans
+    the station sent (``Observation.plans``): the plan in effect at ``tau`` is
+    the newest with ``t_j + d <= tau``; the last tick is scaled by its fraction
+    of the period. Before any sent plan is in effect it uses the input the
+    vehicle reported applying at the stamp (``estimator.use_applied_input``,
+    else zero).
+
+    ``d``: the median age, over the last :data:`UPLINK_WINDOW` observations,
+    of the plan whose element equals the input the vehicle reported applying
+    at its stamp (``estimator.estimate_uplink_delay``); until one matched, or
+    without estimation, ``estimator.uplink_delay`` (s). With ``d = 0`` and
+    stamps on the station's ticks this is eq. 4 (each plan's first element).
     """
 
-    DEFAULTS: Mapping[str, Any] = {"uplink_delay": 0.0, "use_applied_input": True}
+    DEFAULTS: Mapping[str, Any] = {"uplink_delay": 0.0, "estimate_uplink_delay": True, "use_applied_input": True}
 
     def __init__(self, config: ModelPredictorConfig, context: EstimatorContext) -> None:
         super().__init__(config, context)
         self.model = context.model
+        self._plan_ages: deque[float] = deque(maxlen=UPLINK_WINDOW)
+        self._learned_stamp = -math.inf  # an observation is used once, however many steps it serves
 
     @classmethod
     def validate_parameters(cls, params: Mapping[str, Any]) -> ModelPredictorConfig:
         p = check_parameters(params, cls.DEFAULTS)
-        if not isinstance(p["use_applied_input"], bool):
-            raise ValueError(f"estimator.use_applied_input must be true or false, got {p['use_applied_input']!r}")
-        return ModelPredictorConfig(_positive(p, "uplink_delay", allow_zero=True), p["use_applied_input"])
+        for key in ("estimate_uplink_delay", "use_applied_input"):
+            if not isinstance(p[key], bool):
+                raise ValueError(f"estimator.{key} must be true or false, got {p[key]!r}")
+        return ModelPredictorConfig(_positive(p, "uplink_delay", allow_zero=True), p["estimate_uplink_delay"],
+                                    p["use_applied_input"])
 
-    def pieces(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
-        """The inputs acting over ``[stamp, now]`` and their durations (s), oldest first."""
-        d = self.config.uplink_delay_s
-        start, end = obs.stamp_s, obs.stamp_s + obs.age_s
-        times = np.asarray(obs.input_times_s, dtype=float) + d
-        starts = times
-        ends = np.concatenate([[math.inf], times[:-1]]) if times.size else times
-        cover = np.clip(np.minimum(ends, end) - np.maximum(starts, start), 0.0, None)
-        gap = max(0.0, obs.age_s - float(cover.sum()))
+    @property
+    def uplink_delay_s(self) -> float:
+        """The uplink delay the predictor assumes now, s."""
+        if self.config.estimate_uplink_delay and self._plan_ages:
+            return float(np.median(self._plan_ages))
+        return float(self.config.uplink_delay_s)
+
+    @staticmethod
+    def _plans(obs: Observation) -> np.ndarray:
+        return np.asarray(obs.inputs)[:, None, :] if obs.plans is None else np.asarray(obs.plans)
+
+    def _learn_delay(self, obs: Observation, plans: np.ndarray, times: np.ndarray) -> None:
+        """The age at the stamp of the newest sent plan whose element then equals the applied input."""
+        applied = obs.extra[2:4]
+        if not np.any(applied) or obs.stamp_s == self._learned_stamp:  # hold / failsafe: zero matches any idle plan
+            return
+        self._learned_stamp = obs.stamp_s
+        for j in np.flatnonzero(times <= obs.stamp_s + 1e-9):  # newest first
+            m = delay_steps(max(0.0, obs.stamp_s - times[j]), obs.control_period)
+            if m < plans.shape[1] and np.array_equal(plans[j, m], applied):
+                self._plan_ages.append(float(obs.stamp_s - times[j]))
+                return
+
+    def applied_inputs(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+        """The inputs replayed over ``[stamp, now]`` and each one's duration, s (oldest first)."""
+        plans, times = self._plans(obs), np.asarray(obs.input_times_s, dtype=float)
+        if self.config.estimate_uplink_delay:
+            self._learn_delay(obs, plans, times)
+        d, period = self.uplink_delay_s, obs.control_period
         fill = obs.extra[2:4] if self.config.use_applied_input else np.zeros(2)
-        inputs = np.concatenate([[fill], np.asarray(obs.inputs)[::-1]])
-        durations = np.concatenate([[gap], cover[::-1]])
+        n = math.ceil(obs.age_s / period - 1e-9)
+        inputs, durations = np.zeros((n, 2)), np.zeros(n)
+        for i in range(n):
+            tau = obs.stamp_s + i * period
+            durations[i] = min(period, obs.age_s - i * period)
+            in_effect = np.flatnonzero(times + d <= tau + 1e-9)
+            if in_effect.size == 0:
+                inputs[i] = fill
+                continue
+            j = int(in_effect[0])  # newest first: the newest plan that had arrived
+            m = delay_steps(max(0.0, tau - times[j]), period)
+            inputs[i] = plans[j, m] if m < plans.shape[1] else 0.0  # past its end the vehicle holds
         return inputs, durations
 
     def estimate(self, obs: Observation) -> np.ndarray:
         x = np.array(obs.y, dtype=float)
-        inputs, durations = self.pieces(obs)
-        for u, dt in zip(inputs, durations, strict=True):
-            if dt > 0:
-                x = self.model.step(x, u * (dt / obs.control_period))
+        for u, dt in zip(*self.applied_inputs(obs), strict=True):
+            x = self.model.step(x, u * (dt / obs.control_period))
         return x
 
 

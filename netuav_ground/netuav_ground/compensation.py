@@ -96,7 +96,7 @@ def linear_compensation(
 
 
 class InputHistory:
-    """Ring buffer of the applied first inputs ``u(k)`` of N UAVs.
+    """Ring buffer of the applied first inputs ``u(k)`` of N UAVs (or, with ``steps``, whole plans).
 
     Each entry is written twice (at ``p`` and ``p + length``) so that the
     newest-first window is always one contiguous slice.
@@ -107,15 +107,18 @@ class InputHistory:
         Number of UAVs (>= 1).
     length : int
         Capacity in steps (>= 1).
+    steps : int, optional
+        Entries are plans of shape (steps, N, 2) instead of inputs (N, 2).
     """
 
-    def __init__(self, n_uav: int, length: int) -> None:
-        for name, value in (("n_uav", n_uav), ("length", length)):
+    def __init__(self, n_uav: int, length: int, steps: int | None = None) -> None:
+        for name, value in (("n_uav", n_uav), ("length", length), ("steps", 1 if steps is None else steps)):
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
         self.n_uav = n_uav
         self.length = length
-        self._buf = np.zeros((2 * length, n_uav, 2))
+        self._entry: tuple[int, ...] = (n_uav, 2) if steps is None else (steps, n_uav, 2)
+        self._buf = np.zeros((2 * length, *self._entry))
         self._pos = length  # index of the newest entry in the lower copy (after a push)
         self._count = 0
 
@@ -127,9 +130,9 @@ class InputHistory:
 
         Parameters
         ----------
-        u : array_like, shape (N, 2)
+        u : array_like, shape (N, 2) (or (steps, N, 2))
         """
-        arr = finite_array("u", u, (self.n_uav, 2))
+        arr = finite_array("u", u, self._entry)
         self._pos = (self._pos - 1) % self.length
         self._buf[self._pos] = arr
         self._buf[self._pos + self.length] = arr
@@ -138,6 +141,12 @@ class InputHistory:
     def as_array(self) -> np.ndarray:
         """Stored inputs, newest first, shape (count, N, 2) with count <= length."""
         return self._buf[self._pos : self._pos + self._count].copy()
+
+    def view(self) -> np.ndarray:
+        """As :meth:`as_array`, without a copy: a read-only view, valid until the next push."""
+        out = self._buf[self._pos : self._pos + self._count].view()
+        out.flags.writeable = False
+        return out
 
     def clear(self) -> None:
         """Drop all stored inputs."""

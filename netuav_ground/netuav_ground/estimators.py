@@ -81,6 +81,10 @@ class Observation:
         When each of ``inputs`` was sent (the step time), s.
     control_period : float
         Control period T, s.
+    plans : np.ndarray, shape (H, Nu, 2)
+        The whole planned sequences sent with ``inputs`` (``plans[:, 0] == inputs``),
+        newest first; a vehicle applies element ``round(age of the plan / T)`` of the
+        newest one it holds.
     truth : np.ndarray or None
         The true current position, only for a method with ``needs_truth``.
     """
@@ -94,6 +98,7 @@ class Observation:
     inputs: np.ndarray
     input_times_s: np.ndarray
     control_period: float
+    plans: np.ndarray | None = None
     truth: np.ndarray | None = None
 
     def inputs_since_stamp(self) -> tuple[np.ndarray, np.ndarray]:

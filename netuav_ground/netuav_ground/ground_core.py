@@ -214,6 +214,7 @@ class GroundStationCore:
         self.mpc = JointMPC(config.mpc)
         self.history = InputHistory(n, config.mpc.horizon + 64)
         self._input_times: deque[float] = deque(maxlen=self.history.length)  # newest first, as the history
+        self.plan_history = InputHistory(n, self.history.length, steps=config.mpc.control_horizon)
         self.estimators = [
             StateEstimator(config.compensation, config.mpc.model, c=config.learner_c,
                            length_scale=config.learner_length_scale, budget=config.learner_budget,
@@ -314,6 +315,7 @@ class GroundStationCore:
         self._u_prev[:] = 0.0
         self.history = InputHistory(self.config.n_uav, self.config.mpc.horizon + 64)
         self._input_times.clear()
+        self.plan_history = InputHistory(self.config.n_uav, self.history.length, steps=self.config.mpc.control_horizon)
         self.mpc.reset()
         self.collectors = self._new_collectors()
 
@@ -349,6 +351,7 @@ class GroundStationCore:
         history.flags.writeable = False  # the methods see it, none may change it
         input_times = np.fromiter(self._input_times, dtype=float, count=len(self._input_times))
         input_times.flags.writeable = False
+        plans_sent = self.plan_history.view()
         estimates = self._obs_pos.copy()
         t0 = time.perf_counter()
         for q in range(n):
@@ -363,7 +366,7 @@ class GroundStationCore:
             estimates[q] = self.estimators[q].estimate_observation(Observation(
                 y=y, stamp_s=float(self._obs_stamp[q]), age_s=age, now_s=now_s, gamma=gamma, extra=extra,
                 inputs=history[:, q, :], input_times_s=input_times, control_period=cfg.control_period,
-                truth=None if truth is None else truth[q]))
+                plans=plans_sent[:, :, q, :], truth=None if truth is None else truth[q]))
             if active[q]:
                 self.collectors[q].record(now_s, y, gamma, self._obs_extra[q])
         estimator_time = time.perf_counter() - t0
@@ -379,6 +382,7 @@ class GroundStationCore:
         plans[:, ~active, :] = 0.0
         self._u_prev = plans[0].copy()
         self.history.push(plans[0])
+        self.plan_history.push(plans)
         self._input_times.appendleft(now_s)
         result = GroundStep(
             time_s=now_s, step=self.step_count, plans=plans, estimates=estimates,

@@ -11,61 +11,80 @@ from netuav_ground.baselines import GPResidual, ModelPredictor
 from netuav_ground.compensation import StateEstimator, linear_compensation
 from netuav_ground.estimators import EstimatorContext, Observation, TrainingPair
 from netuav_ground.planning_model import PlanningModel
+from netuav_vehicle.input_buffer import InputBuffer
 
 MODEL = PlanningModel(v=0.05, control_period=0.1)
 NOW = 50.0
 
 
-def _obs(age, inputs, times, applied=(0.0, 0.0), y=(1.0, -1.0)):
+def _obs(age, inputs, times, applied=(0.0, 0.0), y=(1.0, -1.0), plans=None):
     inputs = np.asarray(inputs, dtype=float).reshape(-1, 2)
     return Observation(y=np.asarray(y, float), stamp_s=NOW - age, age_s=age, now_s=NOW,
                        gamma=linear_compensation(inputs, age, MODEL), extra=np.array([0.0, 0.0, *applied]),
-                       inputs=inputs, input_times_s=np.asarray(times, float), control_period=0.1)
+                       inputs=inputs, input_times_s=np.asarray(times, float), control_period=0.1, plans=plans)
 
 
 def _predictor(**params):
     return ModelPredictor(ModelPredictor.validate_parameters(params), EstimatorContext(model=MODEL))
 
 
-def _integrate(obs, delay, use_applied):
-    """Midpoint sum over 20000 slices of [stamp, now]: dx/dt = v u(t) / T, u the newest input in effect."""
-    t = obs.stamp_s + (np.arange(20000) + 0.5) * obs.age_s / 20000
-    total = np.zeros(2)
-    for ti in t:
-        acting = [j for j, tj in enumerate(obs.input_times_s) if tj + delay <= ti]
-        u = obs.inputs[min(acting)] if acting else (obs.extra[2:] if use_applied else np.zeros(2))
-        total += u
-    return obs.y + MODEL.v / 0.1 * total * obs.age_s / 20000
+def _vehicle_replay(plans, times, delay, stamp, ticks):
+    """What the vehicle's own InputBuffer applies at each tick, each plan arriving ``delay`` after it was sent."""
+    buffer = InputBuffer(control_period=0.1)
+    order = sorted(range(len(times)), key=lambda j: times[j])
+    applied = []
+    for i in range(ticks):
+        tau = stamp + 0.1 * i
+        for j in order:
+            if times[j] + delay <= tau + 1e-9:
+                buffer.offer(times[j], plans[j], seq=j)
+        applied.append(buffer.select(tau).input)
+    return np.array(applied)
 
 
-@pytest.mark.parametrize("delay,use_applied", [(0.0, True), (0.13, True), (0.13, False)])
-def test_model_predictor_integrates_the_sent_inputs_over_the_exact_age(delay, use_applied):
+def _plans(rng, h=12, nu=6):
+    plans = rng.uniform(-1, 1, (h, nu, 2))
+    return plans, NOW - 0.1 * np.arange(1, h + 1)  # newest first: the last step was one period ago
+
+
+def test_model_predictor_replays_what_the_vehicles_buffer_applies():
+    """Uplink 0.3 s: the element of the newest arrived plan at each of the 5 ticks, as the InputBuffer picks it."""
     rng = np.random.default_rng(4)
-    inputs = rng.uniform(-1, 1, (6, 2))
-    times = NOW - 0.1 * np.arange(1, 7)  # newest first: u(k-1) sent one period ago
-    obs = _obs(0.47, inputs, times, applied=(0.3, -0.6))
-    got = _predictor(uplink_delay=delay, use_applied_input=use_applied).estimate(obs)
-    # The sum errs by at most a slice (2.4e-5 s) per input change: under 1e-4 m here.
-    np.testing.assert_allclose(got, _integrate(obs, delay, use_applied), atol=1e-4)
+    plans, times = _plans(rng)
+    applied = _vehicle_replay(plans, times, 0.3, NOW - 0.5, 6)
+    # The vehicle reports the input it applied at the stamp.
+    obs = _obs(0.5, plans[:, 0], times, applied=applied[0], plans=plans)
+    want = obs.y + MODEL.v * applied[:5].sum(axis=0)
+    np.testing.assert_allclose(_predictor(uplink_delay=0.3, estimate_uplink_delay=False).estimate(obs), want,
+                               atol=1e-12)
+    estimating = _predictor()  # learns the 0.3 s from the reported input
+    np.testing.assert_allclose(estimating.estimate(obs), want, atol=1e-12)
+    assert estimating.uplink_delay_s == pytest.approx(0.3)
+    # Not eq. 4: that sums the first elements.
+    assert np.abs(want - (obs.y + obs.gamma)).max() > 1e-3
 
 
-def test_model_predictor_closed_form_and_equal_to_eq4_at_whole_periods():
-    # Constant input u over the whole age: y + v u age / T.
+def test_model_predictor_closed_form_and_equal_to_eq4_without_uplink_delay():
+    rng = np.random.default_rng(1)
+    plans, times = _plans(rng)
+    obs = _obs(0.5, plans[:, 0], times, plans=plans)
+    np.testing.assert_allclose(_predictor(estimate_uplink_delay=False).estimate(obs), obs.y + obs.gamma,
+                               atol=1e-12)
+    # A fractional age: the last tick counts for its fraction, 0.25 s = 2.5 ticks of a constant input.
     u = np.array([0.4, -0.8])
-    obs = _obs(0.25, np.tile(u, (5, 1)), NOW - 0.1 * np.arange(1, 6))
-    np.testing.assert_allclose(_predictor().estimate(obs), obs.y + 0.05 * u * 2.5)
-    # History shorter than the age: the uncovered part uses the vehicle's applied input.
-    obs = _obs(0.3, [[1.0, 0.0]], [NOW - 0.1], applied=(0.0, 1.0))
-    np.testing.assert_allclose(_predictor().estimate(obs), obs.y + 0.05 * np.array([1.0, 2.0]))
-    # Whole periods, no uplink delay: eq. 4.
-    inputs = np.random.default_rng(1).uniform(-1, 1, (8, 2))
-    obs = _obs(0.5, inputs, NOW - 0.1 * np.arange(1, 9))
-    np.testing.assert_allclose(_predictor().estimate(obs), obs.y + obs.gamma, atol=1e-12)
+    const = np.tile(u, (12, 6, 1))
+    obs = _obs(0.25, const[:, 0], times, plans=const)
+    np.testing.assert_allclose(_predictor(estimate_uplink_delay=False).estimate(obs), obs.y + 0.05 * u * 2.5)
+    # No plan in effect yet (0.4 s uplink, history of one plan): the applied input fills the first ticks.
+    obs = _obs(0.5, [[1.0, 0.0]], [NOW - 0.1], applied=(0.0, 1.0), plans=np.tile([1.0, 0.0], (1, 6, 1)))
+    got = _predictor(uplink_delay=0.4, estimate_uplink_delay=False).estimate(obs)
+    np.testing.assert_allclose(got, obs.y + 0.05 * np.array([0.0, 5.0]))  # ticks at -0.5 .. -0.1: none arrived
 
 
 @pytest.mark.parametrize("params,named", [({"uplink_delay": -0.1}, "estimator.uplink_delay"),
                                           ({"use_applied_input": 1}, "estimator.use_applied_input"),
-                                          ({"budget": 0}, "estimator.")])
+                                          ({"estimate_uplink_delay": "yes"}, "estimator.estimate_uplink_delay"),
+                                          ({"budget": 0}, "estimator.budget")])
 def test_model_predictor_parameters_are_checked(params, named):
     with pytest.raises(ValueError, match=named):
         ModelPredictor.validate_parameters(params)

@@ -23,12 +23,19 @@ A row per method (:func:`summarize_leaderboard`):
     mean wall time of one episode training (0 without), s.
 ``samples_kept``
     samples the method holds after training, summed over UAVs, mean over seeds.
+
+``python3 -m netuav_sim.leaderboard [--quick] [--seeds N] [--methods a,b] [--out FILE.json]``
+prints the table (markdown) of every installed method.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import sys
 import time
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -39,7 +46,8 @@ from .experiments import ExperimentConfig, base_scenario
 from .simulator import EpisodeResult, Simulator
 from .statistics import gap_closed, mean_ci
 
-__all__ = ["REFERENCE_METHODS", "leaderboard", "leaderboard_tasks", "run_method", "summarize_leaderboard"]
+__all__ = ["REFERENCE_METHODS", "leaderboard", "leaderboard_tasks", "run_method", "summarize_leaderboard",
+           "format_leaderboard", "main"]
 
 #: Every leaderboard also runs these: the gap closed is measured between them.
 REFERENCE_METHODS = ("linear", "oracle")
@@ -114,3 +122,40 @@ def leaderboard(methods: Sequence[str] | None = None, config: ExperimentConfig |
     cfg = config or ExperimentConfig()
     results = [run_method(seed, m, cfg, (params or {}).get(m)) for seed, m in leaderboard_tasks(methods, cfg)]
     return summarize_leaderboard(results)
+
+
+def _ci(stat: Mapping[str, Any], digits: int) -> str:
+    lo, hi = stat["ci95"]
+    return f"{stat['mean']:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def format_leaderboard(rows: Sequence[Mapping[str, Any]]) -> str:
+    """A markdown table of :func:`summarize_leaderboard` rows."""
+    lines = ["| method | tracking error [m] (95 % CI) | gap closed (95 % CI) | cost per step [ms] | "
+             "episode update [s] | samples kept | fallbacks |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['method']} | {_ci(r['tracking_error_m'], 3)} | {_ci(r['gap_closed'], 2)} | "
+                     f"{r['step_ms']:.2f} | {r['episode_update_s']:.3f} | {r['samples_kept']:.0f} | {r['fallbacks']} |")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the leaderboard in this process and print it."""
+    parser = argparse.ArgumentParser(description="every installed compensation method through Fig. 2's protocol")
+    parser.add_argument("--quick", action="store_true", help="ExperimentConfig.quick (short episodes)")
+    parser.add_argument("--seeds", type=int, default=None, help="seeds 1..N (default: 5, quick: 2)")
+    parser.add_argument("--methods", default="", help="comma-separated (default: every installed method)")
+    parser.add_argument("--out", type=Path, default=None, help="also write the rows as JSON here")
+    args = parser.parse_args(argv)
+    config = ExperimentConfig.quick(args.seeds or 2) if args.quick else ExperimentConfig.full(args.seeds or 5)
+    t0 = time.perf_counter()
+    rows = leaderboard([m for m in args.methods.split(",") if m] or None, config)
+    print(format_leaderboard(rows))
+    print(f"\n{len(config.seeds)} seeds, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    if args.out is not None:
+        args.out.write_text(json.dumps(rows, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
