@@ -521,6 +521,7 @@ class StateEstimator:
         self.mode = mode
         self.model = model
         self.uav_index = uav_index
+        self.context = context
         self.method: Estimator = factory(config, context)
         self.fallbacks = 0  # estimates replaced by y + gamma
         self.training_errors = 0  # training calls that raised

@@ -127,17 +127,18 @@ class EstimatorContext:
 
     ``learner_*`` are the ground station's ``learner.*`` parameters (the
     LS-SVR's; a method may use ``learner_features`` to share its features).
-    ``learner_factory`` overrides the LS-SVR learner (tests).
+    ``learner_factory`` overrides the LS-SVR learner (tests). Built by
+    :class:`~netuav_ground.compensation.StateEstimator` (its ``context``).
     """
 
     model: PlanningModel
-    uav_index: int = 0
-    learner_c: float = 10.0
-    learner_length_scale: float = 1.0
-    learner_budget: int = 3000
-    train_every_step: bool = True
-    learner_features: str = "paper"
-    learner_standardize: bool = False
+    uav_index: int
+    learner_c: float
+    learner_length_scale: float
+    learner_budget: int
+    train_every_step: bool
+    learner_features: str
+    learner_standardize: bool
     learner_factory: Callable[[], Any] | None = None
 
 

@@ -9,11 +9,12 @@ import pytest
 
 from netuav_ground.baselines import GPResidual, ModelPredictor
 from netuav_ground.compensation import StateEstimator, linear_compensation
-from netuav_ground.estimators import EstimatorContext, Observation, TrainingPair
+from netuav_ground.estimators import Observation, TrainingPair
 from netuav_ground.planning_model import PlanningModel
 from netuav_vehicle.input_buffer import InputBuffer
 
 MODEL = PlanningModel(v=0.05, control_period=0.1)
+CONTEXT = StateEstimator("linear", MODEL).context  # the ground station's defaults
 NOW = 50.0
 
 
@@ -25,7 +26,7 @@ def _obs(age, inputs, times, applied=(0.0, 0.0), y=(1.0, -1.0), plans=None):
 
 
 def _predictor(**params):
-    return ModelPredictor(ModelPredictor.validate_parameters(params), EstimatorContext(model=MODEL))
+    return ModelPredictor(ModelPredictor.validate_parameters(params), CONTEXT)
 
 
 def _vehicle_replay(plans, times, delay, stamp, ticks):
@@ -91,7 +92,7 @@ def test_model_predictor_parameters_are_checked(params, named):
 
 
 def _gp(**params):
-    return GPResidual(GPResidual.validate_parameters(params), EstimatorContext(model=MODEL))
+    return GPResidual(GPResidual.validate_parameters(params), CONTEXT)
 
 
 def _direct_gp_mean(xs, zs, x, ell, sf2, sn2):

@@ -10,12 +10,10 @@ from netuav_estimator_example import VelocityExtrapolation
 
 from netuav_ground.estimators import (
     ENTRY_POINT_GROUP,
-    EstimatorContext,
     Observation,
     estimator_factory,
     installed_estimators,
 )
-from netuav_ground.planning_model import PlanningModel
 
 NAME = "velocity_extrapolation"
 
@@ -27,7 +25,7 @@ def _obs(y, v, age):
 
 
 def test_moves_the_observation_along_its_velocity_for_its_age():
-    est = VelocityExtrapolation(0.5, EstimatorContext(model=PlanningModel()))
+    est = VelocityExtrapolation(0.5, None)  # it needs nothing of the station's context
     # 0.5 * (0.4, -0.2) m/s * 2.5 s = (0.5, -0.25) m
     np.testing.assert_allclose(est.estimate(_obs([1.0, 2.0], [0.4, -0.2], 2.5)), [1.5, 1.75])
 
