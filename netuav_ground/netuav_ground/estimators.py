@@ -249,11 +249,11 @@ def unregister_estimator(name: str) -> None:
 
 
 def _builtin(name: str) -> EstimatorFactory:
-    from . import baselines, compensation  # the shipped methods import this module
+    from . import baselines, compensation, lssvr_compensation  # the shipped methods import this module
 
     table: dict[str, EstimatorFactory] = {
         "none": compensation.NoCompensation, "linear": compensation.LinearCompensation,
-        "batch": compensation.BatchLSSVRCompensation, "online": compensation.OnlineLSSVRCompensation,
+        "batch": lssvr_compensation.BatchLSSVRCompensation, "online": lssvr_compensation.OnlineLSSVRCompensation,
         "oracle": compensation.OracleCompensation, "model_predictor": baselines.ModelPredictor,
         "gp_residual": baselines.GPResidual}
     return table[name]

@@ -28,6 +28,12 @@ logged every ``REJECT_LOG_PERIOD_S`` while they change, and at shutdown.
 Reordered observations are counted (``reordered`` in that log line) but not
 as rejected: they still train the learner.
 
+The compensation method is found by name (``compensation``: a shipped one
+or an installed plugin, :mod:`netuav_ground.estimators`), its own
+``estimator.*`` parameters declared from the parameter file like the others
+and validated by it; estimates it fails to give are replaced by linear
+compensation and counted in ``GroundDiagnostics.estimator_fallbacks``.
+
 An invalid configuration (or an unreadable ``learner.checkpoint``) prints one
 line ``ground_station: invalid configuration: ...`` and exits with code 2
 before any topic is created.
