@@ -55,6 +55,7 @@ from typing import Any
 
 import numpy as np
 
+from netuav_ground.estimators import installed_estimators
 from netuav_netem.relay_config import relay_config_from_parameters
 from netuav_vehicle.profiles import get_profile
 from netuav_vehicle.step_response import ramp_lag, step_response
@@ -87,12 +88,12 @@ __all__ = [
 EXPERIMENTS = ("profiles", "fig1", "fig2", "fig3", "fig4", "map", "ages", "ns3")
 FIG2_MODES = ("none", "linear", "batch", "online", "oracle")
 #: Beyond the paper: the online learner with other features (learner.features, learner.standardize).
-FIG2_FEATURE_VARIANTS = {"online_standardized": ("paper", True), "online_extended": ("extended", False),
-                         "online_extended_standardized": ("extended", True)}
+FIG2_FEATURE_VARIANTS = {"online_extended": ("extended", False), "online_extended_standardized": ("extended", True)}
 FIG3_MODES = ("batch", "online", "linear", "oracle")
 MAP_MODES = ("linear", "oracle", "batch", "online")
 FIG4_REFERENCE = "online_2.5"  # Fig. 4's learner trained at the post-switch delay only: Fig. 3's online run
 LEARNING_MODES = ("batch", "online")
+REFERENCE_MODES = ("linear", "oracle")  # gap closed is measured between them
 PROFILES = ("crazyflie_agile", "crazyflie_sluggish")
 LINK_ORDERS = ("independent", "fifo")
 STEP_START = (0.0, 0.0)
@@ -246,6 +247,14 @@ class Task:
         if self.experiment in ("ages", "profiles"):
             return c.fig2_duration_s
         return c.fig4_duration_s * 2 * (c.fig4_iterations_before + c.fig4_iterations_after + 2) * 1.5
+
+
+def extra_methods() -> tuple[str, ...]:
+    """Installed compensation methods beyond the paper's modes: the shipped baselines and any plugin.
+
+    They join the leaderboard: Fig. 2, Fig. 3 and every map cell.
+    """
+    return tuple(m for m in installed_estimators() if m not in FIG2_MODES)
 
 
 # -- scenarios ------------------------------------------------------------------
@@ -433,13 +442,20 @@ def _test_metrics(result: EpisodeResult) -> dict[str, Any]:
 
 
 def _train(sim: Simulator, iterations: int, duration_s: float,
-           on_iteration: Callable[[Simulator, int], None] | None = None) -> dict[str, list[Any]]:
-    """``iterations`` training episodes; per iteration the error, per-UAV samples and pairs seen."""
+           on_iteration: Callable[[Simulator, int], None] | None = None,
+           step_times: list[np.ndarray] | None = None) -> dict[str, list[Any]]:
+    """``iterations`` training episodes; per iteration the error, per-UAV samples and pairs seen.
+
+    ``step_times``, if given, collects each episode's compensation time per tick (s).
+    """
     out: dict[str, list[Any]] = {"train_error_m": [], "train_samples": [], "pairs_seen": [], "learner_update_s": []}
     for i in range(iterations):
         if on_iteration is not None:
             on_iteration(sim, i)
-        out["train_error_m"].append(sim.run_episode(duration_s).tracking_error())
+        episode = sim.run_episode(duration_s)
+        if step_times is not None:
+            step_times.append(episode.estimator_time_s)
+        out["train_error_m"].append(episode.tracking_error())
         t0 = time.perf_counter()
         sim.end_episode()
         out["learner_update_s"].append(time.perf_counter() - t0)
@@ -458,12 +474,28 @@ def _test(sim: Simulator, duration_s: float, config: ExperimentConfig) -> Episod
         sim.ground.learning = True
 
 
-def _learned_then_tested(scenario: Scenario, mode: str, episodes: int, duration_s: float,
-                         config: ExperimentConfig) -> tuple[EpisodeResult, dict[str, list[Any]]]:
-    """Train a learning mode for ``episodes`` iterations (none for the others), then test."""
+def _method_costs(sim: Simulator, step_times: Sequence[np.ndarray], training: dict[str, Any]) -> dict[str, Any]:
+    """What the method cost and kept: median time per control step over every tick, samples, fallbacks."""
+    ticks = np.concatenate([np.asarray(t, dtype=float) for t in step_times]) if step_times else np.zeros(0)
+    ticks = ticks[np.isfinite(ticks)]
+    updates = training.get("learner_update_s", [])
+    return {"step_ms": float(np.median(ticks) * 1e3) if ticks.size else math.nan,
+            "episode_update_s": float(np.mean(updates)) if updates else 0.0,
+            "samples_kept": int(sim.ground.learner_samples), "fallbacks": int(sim.ground.estimator_fallbacks)}
+
+
+def _learned_then_tested(scenario: Scenario, episodes: int, duration_s: float,
+                         config: ExperimentConfig) -> tuple[EpisodeResult, dict[str, Any]]:
+    """Train a method that learns for ``episodes`` iterations (the others not at all), then test.
+
+    The training record carries the method's costs (:func:`_method_costs`).
+    """
     sim = Simulator(scenario)
-    training = _train(sim, episodes, duration_s) if mode.startswith(LEARNING_MODES) else {}
-    return _test(sim, duration_s, config), training
+    step_times: list[np.ndarray] = []
+    learns = sim.ground.estimators[0].uses_learner
+    training: dict[str, Any] = _train(sim, episodes, duration_s, step_times=step_times) if learns else {}
+    test = _test(sim, duration_s, config)
+    return test, {**training, **_method_costs(sim, [*step_times, test.estimator_time_s], training)}
 
 
 def run_fig1(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any]:
@@ -490,16 +522,20 @@ def run_fig2(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any
     features, standardize = FIG2_FEATURE_VARIANTS.get(variant, ("paper", False))
     mode = "online" if variant in FIG2_FEATURE_VARIANTS else variant
     scenario = base_scenario(seed, "waypoints", mode, config, features=features, standardize=standardize)
-    result, training = _learned_then_tested(scenario, mode, config.fig2_train_episodes, config.fig2_duration_s,
-                                            config)
+    result, training = _learned_then_tested(scenario, config.fig2_train_episodes, config.fig2_duration_s, config)
     return {**_test_metrics(result), **training, "series": _series(result, 2)}
 
 
 def run_fig3(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
-    """Fig. 3: step, ``fig3_iterations`` training iterations (also for linear and oracle), then a test."""
+    """Fig. 3: step, ``fig3_iterations`` training iterations, then a test.
+
+    Linear and oracle fly the iterations too, for reference; another method
+    that does not learn is only tested (iterations would change nothing).
+    """
     sim = Simulator(base_scenario(seed, "step", mode, config))
+    iterations = config.fig3_iterations if mode in FIG3_MODES or sim.ground.estimators[0].uses_learner else 0
     t0 = time.perf_counter()
-    training = _train(sim, config.fig3_iterations, config.fig3_duration_s)
+    training = _train(sim, iterations, config.fig3_duration_s)
     train_wall = time.perf_counter() - t0
     result = _test(sim, config.fig3_duration_s, config)
     samples = training["train_samples"]
@@ -578,12 +614,13 @@ def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
     profile, ff, delay = cell.split("/")
     cfg = replace(config, velocity_feedforward=ff == "1", downlink_mean_s=float(delay))
     errors = {}
-    for mode in MAP_MODES:
+    for mode in (*MAP_MODES, *extra_methods()):
         scenario = base_scenario(seed, "waypoints", mode, cfg, profiles=(profile, profile))
-        result, _ = _learned_then_tested(scenario, mode, cfg.map_train_episodes, cfg.map_duration_s, cfg)
+        result, _ = _learned_then_tested(scenario, cfg.map_train_episodes, cfg.map_duration_s, cfg)
         errors[mode] = result.tracking_error()
     return {"tracking_error_m": errors, "profile": profile, "feedforward": ff == "1", "delay_s": float(delay),
-            "gap_closed": {m: gap_closed(errors["linear"], errors[m], errors["oracle"]) for m in LEARNING_MODES}}
+            "gap_closed": {m: gap_closed(errors["linear"], e, errors["oracle"]) for m, e in errors.items()
+                           if m not in REFERENCE_MODES}}
 
 
 def ns3_scenario(seed: int, mode: str, cell: str, config: ExperimentConfig) -> Scenario:
@@ -615,7 +652,7 @@ def run_ns3_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
     errors, links = {}, {}
     for mode in MAP_MODES:
         scenario = ns3_scenario(seed, mode, cell, config)
-        result, _ = _learned_then_tested(scenario, mode, config.map_train_episodes, config.map_duration_s, config)
+        result, _ = _learned_then_tested(scenario, config.map_train_episodes, config.map_duration_s, config)
         errors[mode] = result.tracking_error()
         if mode == "linear":
             delays = np.concatenate([np.asarray(d, dtype=float) for d in result.downlink_delays])
@@ -650,8 +687,8 @@ def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENT
     variants: dict[str, list[str]] = {
         "profiles": list(PROFILES),
         "fig1": [f"{ff}{d:g}" for ff in ("", "ff") for d in config.fig1_delays],
-        "fig2": [*FIG2_MODES, *FIG2_FEATURE_VARIANTS],
-        "fig3": list(FIG3_MODES),
+        "fig2": [*FIG2_MODES, *FIG2_FEATURE_VARIANTS, *extra_methods()],
+        "fig3": [*FIG3_MODES, *extra_methods()],
         "fig4": ["online", "linear"],
         "map": map_cells(config),
         "ages": list(LINK_ORDERS),
@@ -687,6 +724,11 @@ def _by(results: Sequence[dict[str, Any]], experiment: str, variant: str | None 
     return sorted(rows, key=lambda r: r["seed"])
 
 
+def _variants(results: Sequence[dict[str, Any]], experiment: str) -> list[str]:
+    """The variants of ``experiment`` in ``results``, in the order first seen."""
+    return list(dict.fromkeys(r["variant"] for r in results if r["experiment"] == experiment))
+
+
 def _paired(a: Sequence[dict[str, Any]], b: Sequence[dict[str, Any]], key: str) -> list[float]:
     """Per-seed ``a[key] - b[key]`` over the seeds both have."""
     other = {r["seed"]: r[key] for r in b}
@@ -702,13 +744,13 @@ def _gaps(rows: Sequence[dict[str, Any]], linear: Sequence[dict[str, Any]], orac
 
 def _summarize_fig2(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> None:
     linear, oracle = _by(results, "fig2", "linear"), _by(results, "fig2", "oracle")
-    for mode in (*FIG2_MODES, *FIG2_FEATURE_VARIANTS):
+    for mode in _variants(results, "fig2"):
         rows = _by(results, "fig2", mode)
-        if not rows:
-            continue
-        out[f"fig2.tracking_error_m.{mode}"] = mean_std([r["tracking_error_m"] for r in rows])
+        out[f"fig2.tracking_error_m.{mode}"] = mean_ci([r["tracking_error_m"] for r in rows])
         out[f"fig2.input_chattering.{mode}"] = mean_std([r["input_chattering"] for r in rows])
         out[f"fig2.estimation_error_m.{mode}"] = mean_std([r["estimation_error_m"] for r in rows])
+        for key in ("step_ms", "samples_kept", "fallbacks"):
+            out[f"fig2.{key}.{mode}"] = mean_std([r.get(key, math.nan) for r in rows])
         if mode not in ("none", "oracle") and linear and oracle:
             out[f"fig2.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "tracking_error_m"))
         if mode in ("batch", "online") and linear:
@@ -724,13 +766,11 @@ def _summarize_fig2(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> N
 
 def _summarize_fig3(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> None:
     linear, oracle = _by(results, "fig3", "linear"), _by(results, "fig3", "oracle")
-    for mode in FIG3_MODES:
+    for mode in _variants(results, "fig3"):
         rows = _by(results, "fig3", mode)
-        if not rows:
-            continue
         out[f"fig3.test_tracking_error_m.{mode}"] = mean_std([r["test_tracking_error_m"] for r in rows])
         out[f"fig3.final_train_samples.{mode}"] = mean_std([r["final_train_samples"] for r in rows])
-        if mode in LEARNING_MODES and linear and oracle:
+        if mode not in REFERENCE_MODES and linear and oracle:
             out[f"fig3.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "test_tracking_error_m"))
         for i in range(len(rows[0]["train_error_m"])):
             out[f"fig3.train_error_m.{mode}.iter_{i + 1:02d}"] = mean_std([r["train_error_m"][i] for r in rows])
@@ -775,17 +815,24 @@ def _summarize_fig4(results: Sequence[dict[str, Any]], config: ExperimentConfig,
 
 
 def _summarize_map(results: Sequence[dict[str, Any]], config: ExperimentConfig, out: dict[str, Any]) -> None:
+    helped: dict[str, list[float]] = {}
     for cell in map_cells(config):
         rows = _by(results, "map", cell)
         if not rows:
             continue
         profile, ff, delay = cell.split("/")
         prefix = "map_ff" if ff == "1" else "map"
-        for mode in LEARNING_MODES:
-            out[f"{prefix}.gap_closed.{mode}.{profile}.{delay}"] = mean_ci([r["gap_closed"][mode] for r in rows])
-        for mode in MAP_MODES:
+        for mode in rows[0]["gap_closed"]:
+            gap: dict[str, Any] = mean_ci([r["gap_closed"][mode] for r in rows])
+            out[f"{prefix}.gap_closed.{mode}.{profile}.{delay}"] = gap
+            if math.isfinite(gap["mean"]):
+                helped.setdefault(mode, []).append(1.0 if gap["ci95"][0] > 0 else 0.0)
+        for mode in rows[0]["tracking_error_m"]:
             out[f"{prefix}.tracking_error_m.{mode}.{profile}.{delay}"] = mean_std(
                 [r["tracking_error_m"][mode] for r in rows])
+    # The leaderboard's map column: in how many cells (of those with a gap) the interval is above 0.
+    for mode, cells in helped.items():
+        out[f"map.cells_helped.{mode}"] = {"mean": float(sum(cells)), "std": 0.0, "n": len(cells)}
 
 
 def _summarize_ns3(results: Sequence[dict[str, Any]], config: ExperimentConfig, out: dict[str, Any]) -> None:

@@ -338,12 +338,11 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             f"{agile[1]['mean']:.3f} m and {slug[1]['mean']:.3f} m without velocity feed-forward, and about 0 with it "  # type: ignore[index]
             "(`profiles.*`). This lag is what the learner can learn: it is the part of x - (y + gamma) that the "
             "integrator model misses.")
-    feats = [(m, s.get(f"fig2.gap_closed.{m}")) for m in
-             ("online", "online_standardized", "online_extended", "online_extended_standardized")]
+    feats = [(m, s.get(f"fig2.gap_closed.{m}")) for m in ("online", *FIG2_FEATURE_VARIANTS)]
     if all(g for _, g in feats):
         lines.append(
             "- **Features (beyond the paper).** Gap closed on Fig. 2 by the online learner with the paper's "
-            "{y, gamma}, standardised, with the observed velocity and applied input added, and both: "
+            "{y, gamma}, with the observed velocity and applied input added, and with those standardised: "
             + ", ".join(f"{m} {fmt_ci(g, 2)}" for m, g in feats) + ".")
     lines.append(
         f"- **Settings.** The learner was not tuned: c = {config.get('learner_c')}, RBF length scale "
@@ -434,6 +433,31 @@ def ns3_findings(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def leaderboard_table(summary: Summary) -> list[str]:
+    """Every method of Fig. 2 (the paper's modes, feature variants, baselines, plugins) by the same numbers."""
+    found = [k.removeprefix("fig2.tracking_error_m.") for k in summary if k.startswith("fig2.tracking_error_m.")]
+    if not found:
+        return []
+    first = [m for m in (*FIG2_MODES, *FIG2_FEATURE_VARIANTS) if m in found]  # the paper's, then the rest
+    methods = first + [m for m in found if m not in first]
+    lines = ["| method | Fig. 2 tracking error (m) | Fig. 2 gap closed | Fig. 3 test error (m) | Fig. 3 gap closed | "
+             "map: cells helped / with a gap | cost per step (ms) | samples kept | fallbacks |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for m in methods:
+        reference = m in ("linear", "oracle")
+        fig2_gap = "0 / 1 by definition" if reference else fmt_ci(summary.get(f"fig2.gap_closed.{m}"), 2)
+        fig3_error = summary.get(f"fig3.test_tracking_error_m.{m}")
+        fig3_gap = summary.get(f"fig3.gap_closed.{m}")
+        cells = summary.get(f"map.cells_helped.{m}")
+        map_cells = f"{cells['mean']:.0f} / {cells['n']}" if cells else "-"
+        lines.append(
+            f"| {m} | {fmt_ci(summary.get(f'fig2.tracking_error_m.{m}'), 3)} | {fig2_gap} | "
+            f"{fmt(fig3_error, 3) if fig3_error else '-'} | {fmt_ci(fig3_gap, 2) if fig3_gap else '-'} | {map_cells} | "
+            f"{fmt(summary.get(f'fig2.step_ms.{m}'), 3)} | {fmt(summary.get(f'fig2.samples_kept.{m}'), 0)} | "
+            f"{fmt(summary.get(f'fig2.fallbacks.{m}'), 0)} |")
+    return lines
+
+
 def _plot_map(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) -> str | None:
     delays = list(config.get("map_delays", []))
     if not delays or not any(k.startswith("map.gap_closed.") for k in summary):
@@ -521,6 +545,19 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
     ]
     if notes:
         md += [notes, ""]
+    board = leaderboard_table(summary)
+    if board:
+        md += ["## Leaderboard: every installed method on the same harness", "",
+               "Every compensation method installed (the paper's modes, the learner with other features, the "
+               "shipped baselines `model_predictor` and `gp_residual`, and any plugin of the `netuav.estimators` "
+               "entry point group) through Fig. 2's protocol (training, then the common test episode), Fig. 3's "
+               "(a method that does not learn is only tested) and every cell of the learning map, with the same "
+               "seeds, delays, vehicles and oracle. Tracking error and gap closed are mean [95 % CI] over seeds; "
+               "'cells helped' counts the map cells whose gap-closed interval lies above 0, of the cells where the "
+               "oracle beats linear; cost per step is the median wall time of the method's estimates and learning "
+               "per control step over every Fig. 2 tick (both UAVs, this machine); samples kept is the total over "
+               "UAVs after training; fallbacks counts steps where the method failed and linear compensation "
+               "stood in.", "", *board, ""]
     md += ["## The vehicles", "",
            "Each profile alone in pybullet: a 1 m position-setpoint step from hover, and the steady lag behind a "
            "setpoint moving at 0.5 m/s, with and without velocity feed-forward.", ""]

@@ -12,6 +12,7 @@ from netuav_sim.experiments import (
     ExperimentConfig,
     back_under_level,
     base_scenario,
+    extra_methods,
     gaussian_delay,
     make_tasks,
     overshoot,
@@ -81,13 +82,15 @@ def test_scenarios_follow_the_paper():
 def test_tasks_cover_every_experiment_seed_and_variant():
     config = ExperimentConfig.quick(3)
     tasks = make_tasks(config)
-    # per seed: fig1 2 delays x 2 (with and without feed-forward), fig2 5 modes + 3 feature variants, fig3 4
-    # modes, fig4 2 variants, map 2 profiles x 2 feed-forward x 1 delay, ages 2 link orders; profiles once;
-    # no ns-3 cells in a quick run.
-    assert len(tasks) == 3 * (4 + 8 + 4 + 2 + 4 + 2) + 2
+    # per seed: fig1 2 delays x 2 (with and without feed-forward), fig2 5 modes + 2 feature variants, fig3 4
+    # modes, both also every other installed method; fig4 2 variants, map 2 profiles x 2 feed-forward x 1
+    # delay, ages 2 link orders; profiles once; no ns-3 cells in a quick run.
+    extra = extra_methods()
+    assert {"model_predictor", "gp_residual"} <= set(extra) and not set(extra) & {"linear", "online", "oracle"}
+    assert len(tasks) == 3 * (4 + 7 + len(extra) + 4 + len(extra) + 2 + 4 + 2) + 2
     assert {(t.experiment, t.variant) for t in tasks} >= {
         ("fig1", "0"), ("fig1", "1"), ("fig1", "ff1"), ("fig2", "online"), ("fig2", "oracle"),
-        ("fig2", "online_extended"),
+        ("fig2", "online_extended"), ("fig2", "gp_residual"), ("fig3", "model_predictor"),
         ("fig3", "batch"), ("fig3", "oracle"), ("fig4", "online"), ("fig4", "linear"),
         ("map", "crazyflie_sluggish/1/1"), ("ages", "fifo"), ("profiles", "crazyflie_agile")}
     assert tasks[0].cost() >= tasks[-1].cost()
@@ -160,7 +163,7 @@ def test_online_pair_by_pair_and_the_map_are_deterministic():
     assert len(tasks) == 2
     first, second = [run_task(t) for t in tasks], [run_task(t) for t in tasks]
     for a, b in zip(first, second, strict=True):
-        for timing in ("wall_s", "learner_update_s"):  # wall-clock times, not results
+        for timing in ("wall_s", "learner_update_s", "episode_update_s", "step_ms"):  # wall-clock, not results
             a.pop(timing, None), b.pop(timing, None)
         assert json.dumps(a, sort_keys=True, default=str) == json.dumps(b, sort_keys=True, default=str)
 
@@ -198,3 +201,24 @@ def test_fig3_online_is_fig4s_reference_learner():
                         config)
     assert summary["fig4.train_error_m.online_2.5.iter_03"]["mean"] == fig3["train_error_m"][2]
     assert "fig4.paired_online_minus_reference_m.iter_03" in summary
+
+
+def test_every_installed_method_runs_the_harness_with_its_costs():
+    """A baseline that does not learn is only tested in Fig. 3; Fig. 2 records cost, samples and fallbacks."""
+    from dataclasses import replace
+
+    from netuav_sim.experiments import run_fig2, run_fig3
+
+    config = replace(ExperimentConfig.quick(1), fig2_duration_s=6.0, fig2_train_episodes=1, fig3_duration_s=5.0,
+                     fig3_iterations=2, budget=20)
+    predictor = run_fig3(1, "model_predictor", config)
+    assert predictor["train_error_m"] == [] and predictor["final_train_samples"] == 0
+    gp = run_fig3(1, "gp_residual", config)
+    assert len(gp["train_error_m"]) == 2 and gp["final_train_samples"] > 0
+    rows = {m: run_fig2(1, m, config) for m in ("linear", "gp_residual")}
+    assert rows["linear"]["samples_kept"] == 0 and rows["gp_residual"]["samples_kept"] > 0
+    for row in rows.values():
+        assert 0.0 < row["step_ms"] < 1e3 and row["fallbacks"] == 0
+    summary = summarize([{**r, "experiment": "fig2", "seed": 1, "variant": m} for m, r in rows.items()], config)
+    assert summary["fig2.samples_kept.gp_residual"]["mean"] == rows["gp_residual"]["samples_kept"]
+    assert summary["fig2.step_ms.linear"]["mean"] == rows["linear"]["step_ms"]
