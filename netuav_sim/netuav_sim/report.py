@@ -458,6 +458,30 @@ def leaderboard_table(summary: Summary) -> list[str]:
     return lines
 
 
+def _plot_ns3(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) -> str | None:
+    """Per ns-3 cell: online - linear and batch - linear (mean, 95 % CI) beside linear - oracle, mm."""
+    cells = [c for c in config.get("ns3_cells", []) if f"ns3.linear_minus_oracle_m.{_ns3_label(c)[0]}" in summary]
+    if not cells:
+        return None
+    fig, ax = plt.subplots(figsize=(9, 4))
+    x = np.arange(len(cells))
+    for offset, (name, key, color) in zip((-0.25, 0.0, 0.25), (
+            ("linear - oracle", "ns3.linear_minus_oracle_m", "k"),
+            ("online - linear", "ns3.paired_minus_linear_m.online", _COLORS["online"]),
+            ("batch - linear", "ns3.paired_minus_linear_m.batch", _COLORS["batch"]))):
+        stats = [summary[f"{key}.{_ns3_label(c)[0]}"] for c in cells]
+        mean = np.array([1e3 * st["mean"] for st in stats])
+        err = np.array([[1e3 * (st["mean"] - st["ci95"][0]), 1e3 * (st["ci95"][1] - st["mean"])] for st in stats]).T
+        ax.bar(x + offset, mean, 0.25, yerr=err, color=color, alpha=0.7, capsize=3, label=name)
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xticks(x, [_ns3_label(c)[1].replace(", ground station", "\n").replace(" away", "") for c in cells],
+                  fontsize=7)
+    ax.set(ylabel="tracking error difference (mm), 95 % CI",
+           title="learning under the ns-3 channel (negative: better than linear)")
+    ax.legend(fontsize=7)
+    return _save(fig, out, "ns3_cells.png", plt)
+
+
 def _plot_map(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) -> str | None:
     delays = list(config.get("map_delays", []))
     if not delays or not any(k.startswith("map.gap_closed.") for k in summary):
@@ -522,9 +546,10 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
                 images.append(name)
         if (out / "fig2_bars.png").exists() and "fig2_compensation.png" in images:
             images.insert(images.index("fig2_compensation.png") + 1, "fig2_bars.png")
-        name = _plot_map(out, summary, config, plt)
-        if name:
-            images.append(name)
+        for summary_plot in (_plot_map, _plot_ns3):
+            name = summary_plot(out, summary, config, plt)
+            if name:
+                images.append(name)
     means = config.get("fig4_means_s", [1.5, 2.5])
     md: list[str] = [
         "# netuav: reproduction of the paper's Figs. 1-4, and when learning helps", "",
