@@ -44,7 +44,7 @@ def _gaps(stamps: list[float]) -> tuple[int, int]:
 
 
 def evaluate(bag: Path, n: int) -> dict[str, Any]:
-    from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+    from netuav_bag.rosbag2 import Rosbag2McapReader
 
     reader = Rosbag2McapReader(bag)
     streams: dict[str, list[float]] = {}

@@ -28,7 +28,7 @@ PHASE_BASE = 1_000_000_000
 
 
 def session(work: Path, rates: list[int], seconds: float, tag: str) -> dict[str, Any]:
-    from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+    from netuav_bag.rosbag2 import Rosbag2McapReader
 
     work.mkdir(parents=True, exist_ok=True)
     bag = work / f"{tag}_bag"

@@ -145,7 +145,7 @@ def test_sigkill_mid_run_recover_and_count(tmp_path, ros_domain, processes):
     assert {t: n for t, n in stats.items() if n} == counts
     assert meta["message_count"] == total == sum(counts.values())
     assert total >= before
-    from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+    from netuav_bag.rosbag2 import Rosbag2McapReader
 
     ours = {t: i.count for t, i in Rosbag2McapReader(bag).topics().items() if i.count}
     assert ours == counts

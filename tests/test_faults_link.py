@@ -141,7 +141,7 @@ def test_graph_uplink_cut_failsafe_and_recovery(tmp_path, ros_domain):
                       env=ros_env(ros_domain), timeout=100)
     assert proc.returncode == 0, proc.stderr[-3000:]
 
-    from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+    from netuav_bag.rosbag2 import Rosbag2McapReader
     from netuav_sim.bag_evaluation import load_bag_run, summarize
 
     reader = Rosbag2McapReader(out / "bag")

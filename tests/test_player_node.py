@@ -17,7 +17,7 @@ def _make_bag(bag):
     from std_msgs.msg import String
 
     from netuav_bag.msg_definitions import message_definition, type_hash
-    from netuav_bag.rosbag2_mcap import Rosbag2McapWriter, offered_qos_yaml
+    from netuav_bag.rosbag2 import Rosbag2McapWriter, offered_qos_yaml
     from netuav_msgs.msg import UavState
 
     t0 = 1_700_000_000_000_000_000

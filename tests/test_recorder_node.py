@@ -125,7 +125,7 @@ def test_explicit_topic_list(tmp_path, ros_domain, processes):
     assert _wait_exit(pub, 60.0) == 0
     assert processes.stop(rec, signal.SIGINT, timeout=20.0) == 0
     processes.stop(state)
-    from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+    from netuav_bag.rosbag2 import Rosbag2McapReader
 
     topics = Rosbag2McapReader(bag).topics()
     assert set(topics) == {"/other/chatter"} and topics["/other/chatter"].count == 10

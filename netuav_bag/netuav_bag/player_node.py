@@ -48,7 +48,7 @@ from rosgraph_msgs.msg import Clock
 
 from netuav_bag.playback import Pacer, parse_remaps, playback_qos, remap_topic, select_topics, split_ros_args
 from netuav_bag.recording import load_message_class
-from netuav_bag.rosbag2_mcap import Rosbag2McapReader, parse_offered_qos
+from netuav_bag.rosbag2 import Rosbag2McapReader, parse_offered_qos
 from netuav_common.rclpy_node import init_node_process, stop_node
 
 NODE_NAME = "player"

@@ -52,7 +52,7 @@ from rclpy.node import Node
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
-from netuav_bag.rosbag2_mcap import DEFAULT_CHUNK_SIZE, Rosbag2McapWriter
+from netuav_bag.rosbag2 import DEFAULT_CHUNK_SIZE, Rosbag2McapWriter
 from netuav_common.rclpy_node import init_node_process, spin_and_stop
 
 NODE_NAME = "recorder"

@@ -12,7 +12,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from netuav_bag.rosbag2_mcap import INFINITE_DURATION, QosProfile, dump_offered_qos
+from netuav_bag.rosbag2 import INFINITE_DURATION, QosProfile, dump_offered_qos
 
 __all__ = [
     "DEFAULT_TOPIC_PREFIXES",

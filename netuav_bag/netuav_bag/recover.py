@@ -1,7 +1,7 @@
 """``recover_bag BAG [--chunk-size N] [--compression C]``: repair a killed recorder's bag.
 
 ROS-free.  Rewrites every .mcap of BAG as a complete indexed file from its
-complete records (see ``rosbag2_mcap.recover_bag``), rewrites metadata.yaml
+complete records (see ``netuav_bag.rosbag2.recover_bag``), rewrites metadata.yaml
 and prints the recovered message count per topic.  Exit code 0 on success,
 1 when the bag cannot be recovered, 2 for bad arguments.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from netuav_bag.rosbag2_mcap import DEFAULT_CHUNK_SIZE, recover_bag
+from netuav_bag.rosbag2 import DEFAULT_CHUNK_SIZE, recover_bag
 
 
 def main(argv: list[str] | None = None) -> int:

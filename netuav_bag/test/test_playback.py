@@ -21,7 +21,7 @@ from netuav_bag.recording import (
     policy_name,
     topic_selected,
 )
-from netuav_bag.rosbag2_mcap import INFINITE_DURATION, parse_offered_qos
+from netuav_bag.rosbag2 import INFINITE_DURATION, parse_offered_qos
 
 
 def test_parse_remap():

@@ -1,6 +1,6 @@
 """Metrics and plots of a recorded graph run (a rosbag2 MCAP bag).
 
-Reads, with :class:`netuav_bag.rosbag2_mcap.Rosbag2McapReader`:
+Reads, with :class:`netuav_bag.rosbag2.Rosbag2McapReader`:
 
 * ``/uav<i>/ground_truth`` (UavState): true positions, applied inputs,
   failsafe flags;
@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+from netuav_bag.rosbag2 import Rosbag2McapReader
 from netuav_netem.link import REASON_SHUTDOWN
 
 from .scenario import Scenario

@@ -25,7 +25,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-from netuav_bag.rosbag2_mcap import Rosbag2McapReader
+from netuav_bag.rosbag2 import Rosbag2McapReader
 
 __all__ = ["flatten_message", "table_name", "write_tables"]
 

@@ -1,4 +1,4 @@
-"""Tests of netuav_bag.rosbag2_mcap, checked with mcap's own reader + mcap_ros2."""
+"""Tests of netuav_bag.rosbag2, checked with mcap's own reader + mcap_ros2."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
 from netuav_bag import msg_definitions as md
-from netuav_bag.rosbag2_mcap import (
+from netuav_bag.rosbag2 import (
     QosProfile,
     Rosbag2McapReader,
     Rosbag2McapWriter,
@@ -429,7 +429,7 @@ def test_crash_before_first_chunk(tmp_path: Path) -> None:
 _CHILD = """
 import os, signal, sys
 from netuav_bag import msg_definitions as md
-from netuav_bag.rosbag2_mcap import Rosbag2McapWriter, offered_qos_yaml
+from netuav_bag.rosbag2 import Rosbag2McapWriter, offered_qos_yaml
 from mcap_ros2._dynamic import serialize_dynamic
 T = "std_msgs/msg/String"
 enc = serialize_dynamic(T, md.message_definition(T))[T]

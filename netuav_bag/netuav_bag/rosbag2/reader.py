@@ -1,0 +1,169 @@
+"""The bag reader: topics, QoS and messages in log-time order, from the summary or by scanning."""
+
+from __future__ import annotations
+
+import heapq
+import os
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from mcap.reader import make_reader
+from mcap.records import Channel, Message, Schema
+
+from .layout import MESSAGE_ENCODING, METADATA_FILE
+from .qos import dump_offered_qos
+from .scan import Scan, has_summary, scan_records
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    type: str
+    count: int
+    qos: str
+    type_hash: str
+    serialization_format: str = MESSAGE_ENCODING
+
+
+_Item = tuple[Schema | None, Channel, Message]
+
+
+class Rosbag2McapReader:
+    """Read a bag written by ``Rosbag2McapWriter`` or ``ros2 bag record -s mcap``.
+
+    Works on complete bags (indexed read via the summary) and on bags of a
+    killed recorder (no metadata.yaml, truncated MCAP without summary: read
+    sequentially up to the last complete record).
+    """
+
+    def __init__(self, bag_dir: str | os.PathLike[str]) -> None:
+        self.bag_dir = Path(bag_dir)
+        if not self.bag_dir.is_dir():
+            raise FileNotFoundError(f"bag directory {self.bag_dir} does not exist")
+        meta_path = self.bag_dir / METADATA_FILE
+        self.metadata: dict[str, Any] | None = None
+        if meta_path.is_file():
+            with open(meta_path, encoding="utf-8") as fh:
+                loaded = yaml.safe_load(fh) or {}
+            self.metadata = loaded.get("rosbag2_bagfile_information")
+        paths: list[Path] = []
+        if self.metadata and self.metadata.get("relative_file_paths"):
+            paths = [self.bag_dir / p for p in self.metadata["relative_file_paths"]]
+        if not paths or not all(p.is_file() for p in paths):
+            paths = mcap_files(self.bag_dir)
+        if not paths:
+            raise FileNotFoundError(f"no .mcap file in {self.bag_dir}")
+        self.mcap_paths = paths
+        self.complete = {p: has_summary(p) for p in paths}
+
+    # -- topics --------------------------------------------------------------
+
+    def topics(self) -> dict[str, TopicInfo]:
+        if self.metadata and self.metadata.get("topics_with_message_count") is not None:
+            out: dict[str, TopicInfo] = {}
+            for entry in self.metadata["topics_with_message_count"]:
+                tm = entry["topic_metadata"]
+                qos = tm.get("offered_qos_profiles", "")
+                out[tm["name"]] = TopicInfo(
+                    type=tm["type"],
+                    count=int(entry.get("message_count", 0)),
+                    qos=qos if isinstance(qos, str) else dump_offered_qos(qos),
+                    type_hash=tm.get("type_description_hash", "") or "",
+                    serialization_format=tm.get("serialization_format", MESSAGE_ENCODING),
+                )
+            return out
+        return self._topics_from_mcap()
+
+    def _topics_from_mcap(self) -> dict[str, TopicInfo]:
+        counts: dict[str, int] = {}
+        infos: dict[str, tuple[Schema | None, Channel]] = {}
+        for path in self.mcap_paths:
+            if self.complete[path]:
+                with open(path, "rb") as fh:
+                    summary = make_reader(fh).get_summary()
+                assert summary is not None and summary.statistics is not None
+                stats = summary.statistics.channel_message_counts
+                for cid, ch in summary.channels.items():
+                    infos.setdefault(ch.topic, (summary.schemas.get(ch.schema_id), ch))
+                    counts[ch.topic] = counts.get(ch.topic, 0) + int(stats.get(cid, 0))
+            else:
+                scan = Scan()
+                per_channel: dict[int, int] = {}
+                for msg in scan_records(path, scan):
+                    per_channel[msg.channel_id] = per_channel.get(msg.channel_id, 0) + 1
+                for cid, ch in scan.channels.items():
+                    infos.setdefault(ch.topic, (scan.schemas.get(ch.schema_id), ch))
+                    counts[ch.topic] = counts.get(ch.topic, 0) + per_channel.get(cid, 0)
+        return {
+            topic: TopicInfo(
+                type=schema.name if schema is not None else "",
+                count=counts.get(topic, 0),
+                qos=ch.metadata.get("offered_qos_profiles", ""),
+                type_hash=ch.metadata.get("topic_type_hash", ""),
+                serialization_format=ch.message_encoding,
+            )
+            for topic, (schema, ch) in infos.items()
+        }
+
+    # -- messages ------------------------------------------------------------
+
+    def _iter_file(self, path: Path, topics: list[str] | None) -> Iterator[_Item]:
+        wanted = set(topics) if topics is not None else None
+        if self.complete[path]:
+            with open(path, "rb") as fh:
+                reader = make_reader(fh)
+                yield from reader.iter_messages(topics=topics, log_time_order=True)
+            return
+        scan = Scan()
+        items: list[_Item] = []
+        for msg in scan_records(path, scan):
+            ch = scan.channels.get(msg.channel_id)
+            if ch is None or (wanted is not None and ch.topic not in wanted):
+                continue
+            items.append((scan.schemas.get(ch.schema_id), ch, msg))
+        items.sort(key=lambda it: it[2].log_time)  # stable: file order for ties
+        yield from items
+
+    def _iter_all(self, topics: list[str] | None) -> Iterator[_Item]:
+        if len(self.mcap_paths) == 1:
+            yield from self._iter_file(self.mcap_paths[0], topics)
+            return
+        yield from heapq.merge(
+            *(self._iter_file(p, topics) for p in self.mcap_paths),
+            key=lambda it: it[2].log_time,
+        )
+
+    def messages(self, topics: list[str] | None = None) -> Iterator[tuple[str, bytes, int, int]]:
+        """``(topic, data, log_time_ns, publish_time_ns)`` in log-time order."""
+        for _schema, ch, msg in self._iter_all(topics):
+            yield ch.topic, msg.data, msg.log_time, msg.publish_time
+
+    def decoded(self, topics: list[str] | None = None) -> Iterator[tuple[str, Any, int]]:
+        """``(topic, decoded message, log_time_ns)``; objects from mcap_ros2's dynamic decoder."""
+        from mcap_ros2.decoder import DecoderFactory
+
+        factory = DecoderFactory()
+        decoders: dict[tuple[str, int], Any] = {}
+        for schema, ch, msg in self._iter_all(topics):
+            key = (schema.name if schema else "", schema.id if schema else 0)
+            dec = decoders.get(key)
+            if dec is None:
+                dec = factory.decoder_for(ch.message_encoding, schema)
+                if dec is None:
+                    raise ValueError(
+                        f"cannot decode topic {ch.topic!r}: encoding {ch.message_encoding!r}, "
+                        f"schema encoding {schema.encoding if schema else None!r}"
+                    )
+                decoders[key] = dec
+            yield ch.topic, dec(msg.data), msg.log_time
+
+
+def mcap_files(bag_dir: Path) -> list[Path]:
+    def index(p: Path) -> tuple[int, str]:
+        m = re.search(r"_(\d+)\.mcap$", p.name)
+        return (int(m.group(1)) if m else 0, p.name)
+
+    return sorted((p for p in bag_dir.glob("*.mcap") if not p.name.startswith(".")), key=index)

@@ -1,0 +1,167 @@
+"""The bag writer: topics, messages, metadata.yaml, close."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from .layout import DEFAULT_CHUNK_SIZE, MESSAGE_ENCODING, ROS_DISTRO, SCHEMA_ENCODING
+from .mcap_file import McapFile
+from .metadata import FileSummary, TopicState, bag_metadata, write_metadata_yaml
+from .yaml_text import yaml_dump
+
+
+class Rosbag2McapWriter:
+    """Write a rosbag2 (Jazzy) MCAP bag directory.
+
+    ``write`` is not thread-safe; call it from one thread (or lock around it).
+    Each chunk is handed to the OS as soon as it is complete (``chunk_size``
+    bytes of uncompressed records), so a killed process leaves a file that
+    ``Rosbag2McapReader`` / ``recover_bag`` read up to its last chunk; call
+    ``flush()`` to bound the loss in time as well.
+    """
+
+    def __init__(
+        self,
+        bag_dir: str | os.PathLike[str],
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        compression: str = "zstd",
+        *,
+        custom_data: dict[str, str] | None = None,
+        ros_distro: str = ROS_DISTRO,
+        fsync: bool = False,
+    ) -> None:
+        self.bag_dir = Path(bag_dir)
+        if self.bag_dir.exists():
+            if not self.bag_dir.is_dir():
+                raise FileExistsError(f"{self.bag_dir} exists and is not a directory")
+            if any(self.bag_dir.iterdir()):
+                raise FileExistsError(f"bag directory {self.bag_dir} exists and is not empty")
+        self.bag_dir.mkdir(parents=True, exist_ok=True)
+        name = self.bag_dir.resolve().name
+        self.relative_file_path = f"{name}_0.mcap"
+        self.custom_data = dict(custom_data) if custom_data else {}
+        self.ros_distro = ros_distro
+        self._file = McapFile(self.bag_dir / self.relative_file_path, chunk_size, compression, fsync)
+        self._topics: dict[str, TopicState] = {}
+        self._closed = False
+
+    @property
+    def mcap_path(self) -> Path:
+        return self._file.path
+
+    @property
+    def message_count(self) -> int:
+        return self._file.count
+
+    @property
+    def flushed_message_count(self) -> int:
+        """Messages already handed to the OS (survive a kill of this process)."""
+        return self._file.flushed_count
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def topic_counts(self) -> dict[str, int]:
+        return {name: t.count for name, t in self._topics.items()}
+
+    def add_topic(
+        self,
+        name: str,
+        type_name: str,
+        definition: str,
+        type_hash: str,
+        offered_qos: str,
+        *,
+        schema_encoding: str = SCHEMA_ENCODING,
+        serialization_format: str = MESSAGE_ENCODING,
+    ) -> int:
+        """Register a topic (schema + channel); returns its channel id.
+
+        Idempotent for the same name and type; a different type for a known
+        name raises ``ValueError``.
+        """
+        self._check_open()
+        existing = self._topics.get(name)
+        if existing is not None:
+            if existing.type_name != type_name:
+                raise ValueError(
+                    f"topic {name!r} already registered with type {existing.type_name!r}, not {type_name!r}"
+                )
+            return existing.channel_id
+        channel_id = self._file.add_channel(
+            name,
+            type_name,
+            schema_encoding,
+            definition.encode("utf-8"),
+            serialization_format,
+            {"offered_qos_profiles": offered_qos, "topic_type_hash": type_hash},
+        )
+        self._topics[name] = TopicState(name, type_name, channel_id, offered_qos, type_hash, serialization_format)
+        return channel_id
+
+    def write(
+        self,
+        topic: str,
+        data: bytes,
+        log_time_ns: int,
+        publish_time_ns: int | None = None,
+    ) -> None:
+        """Append one serialized (CDR) message; times in ns since the epoch."""
+        try:
+            t = self._topics[topic]
+        except KeyError:
+            self._check_open()
+            raise KeyError(f"topic {topic!r} was not added with add_topic()") from None
+        if self._closed:
+            self._check_open()
+        self._file.write(
+            t.channel_id,
+            data,
+            log_time_ns,
+            log_time_ns if publish_time_ns is None else publish_time_ns,
+            t.count,
+        )
+        t.count += 1
+
+    def flush(self) -> None:
+        """End the current chunk now and hand it to the OS."""
+        self._check_open()
+        self._file.flush()
+
+    def metadata(self) -> dict[str, Any]:
+        """The BagMetadata mapping (what goes under rosbag2_bagfile_information)."""
+        f = self._file
+        return bag_metadata(
+            [FileSummary(self.relative_file_path, f.start_ns, f.end_ns, f.count)],
+            list(self._topics.values()),
+            self.custom_data,
+            self.ros_distro,
+        )
+
+    def close(self) -> None:
+        """Finish the MCAP (summary, indexes) and write metadata.yaml. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            meta = self.metadata()
+            self._file.flush()
+            self._file.add_metadata("rosbag2", {"serialized_metadata": yaml_dump(meta)})
+            self._file.close()
+        except BaseException:
+            self._file.abort()
+            raise
+        write_metadata_yaml(self.bag_dir, meta)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise ValueError(f"bag {self.bag_dir} is closed")
+
+    def __enter__(self) -> Rosbag2McapWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
