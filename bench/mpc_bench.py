@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from netuav_ground.mpc import JointMPC, MPCConfig, _condensed_blocks
+from netuav_ground.mpc import JointMPC, MPCConfig, condensed_blocks
 
 from .common import figure, null_figure
 
@@ -78,7 +78,7 @@ def _cvxpy_solver(n: int, rebuild: bool):
 
     cfg = MPCConfig(n_uav=n)
     np_, nu, v = cfg.horizon, cfg.control_horizon, cfg.model.v
-    s, d = _condensed_blocks(np_, nu)
+    s, d = condensed_blocks(np_, nu)
     pairs = 2 * n
     e0 = np.zeros((nu, 1))
     e0[0] = 1.0

@@ -40,7 +40,7 @@ from netuav_common.arrays import finite_array
 
 from .planning_model import PlanningModel
 
-__all__ = ["MPCConfig", "MPCSolveError", "JointMPC"]
+__all__ = ["MPCConfig", "MPCSolveError", "JointMPC", "condensed_blocks"]
 
 _ACCEPTED_STATUS = ("solved", "solved inaccurate")
 
@@ -137,7 +137,7 @@ class MPCConfig:
             raise ValueError(f"model must be a PlanningModel, got {type(self.model).__name__}")
 
 
-def _condensed_blocks(horizon: int, control_horizon: int) -> tuple[np.ndarray, np.ndarray]:
+def condensed_blocks(horizon: int, control_horizon: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-(UAV, axis) prediction and difference matrices.
 
     Returns ``S`` (Np x Nu) with ``x(k+i+1) = x(k) + v * (S @ u)[i]`` (held
@@ -198,7 +198,7 @@ class JointMPC:
         n_pair = 2 * cfg.n_uav
         np_, nu = cfg.horizon, cfg.control_horizon
         v = cfg.model.v
-        s, d = _condensed_blocks(np_, nu)
+        s, d = condensed_blocks(np_, nu)
         self._n_pair, self._np, self._nu = n_pair, np_, nu
 
         # Decision variables are the input increments: u = u_prev 1 + T z with
