@@ -6,9 +6,10 @@ name; these helpers say which parameter and what is allowed.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
+
+from .validation import finite_float, strict_bool
 
 __all__ = ["as_bool", "as_float", "as_int", "as_list", "as_str", "with_defaults"]
 
@@ -34,18 +35,12 @@ def as_int(params: Mapping[str, Any], key: str) -> int:
 
 def as_float(params: Mapping[str, Any], key: str) -> float:
     """``params[key]`` as a finite float (bools and strings are refused)."""
-    value = params[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{key} must be a finite number, got {value!r}")
-    return float(value)
+    return finite_float(params[key], key)
 
 
 def as_bool(params: Mapping[str, Any], key: str) -> bool:
     """``params[key]`` as a bool (true/false only)."""
-    value = params[key]
-    if not isinstance(value, bool):
-        raise ValueError(f"{key} must be true or false, got {value!r}")
-    return value
+    return strict_bool(params[key], key)
 
 
 def as_str(params: Mapping[str, Any], key: str) -> str:

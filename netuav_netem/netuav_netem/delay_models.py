@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from netuav_common.validation import check_keys, finite_float, nonneg_float, require_mapping, strict_bool
+
 __all__ = [
     "PAPER_DOWNLINK",
     "PAPER_UPLINK",
@@ -34,57 +36,6 @@ __all__ = [
     "delay_model_from_spec",
     "paper_downlink_switch",
 ]
-
-
-# ---------------------------------------------------------------------------
-# Spec-validation helpers (shared with loss_models and link).
-# ---------------------------------------------------------------------------
-
-
-def _require_mapping(spec: Any, where: str) -> Mapping[str, Any]:
-    if not isinstance(spec, Mapping):
-        raise ValueError(f"{where} must be a mapping (dict), got {type(spec).__name__}")
-    return spec
-
-
-def _check_keys(
-    spec: Mapping[str, Any],
-    where: str,
-    required: Sequence[str],
-    optional: Sequence[str] = (),
-) -> None:
-    """Reject unknown keys and report missing ones, naming ``where``."""
-    allowed = list(required) + list(optional)
-    unknown = sorted(str(k) for k in spec if k not in allowed)
-    if unknown:
-        raise ValueError(f"{where}: unknown key(s) {unknown}; allowed keys are {sorted(allowed)}")
-    missing = [k for k in required if k not in spec]
-    if missing:
-        raise ValueError(f"{where}: missing required key(s) {missing}")
-
-
-def _as_float(value: Any, name: str) -> float:
-    """Coerce a finite real number; bools are rejected because YAML/JSON
-    ``true`` silently becoming ``1.0`` hides config mistakes."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return out
-
-
-def _as_nonneg(value: Any, name: str) -> float:
-    out = _as_float(value, name)
-    if out < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {out!r}")
-    return out
-
-
-def _as_bool(value: Any, name: str) -> bool:
-    if not isinstance(value, bool):
-        raise ValueError(f"{name} must be true or false, got {value!r}")
-    return value
 
 
 # ---------------------------------------------------------------------------
@@ -140,7 +91,7 @@ class ConstantDelay(DelayModel):
     """
 
     def __init__(self, delay_s: float) -> None:
-        self.delay_s = _as_nonneg(delay_s, "delay_s")
+        self.delay_s = nonneg_float(delay_s, "delay_s")
 
     def sample(self, send_time_s: float, rng: np.random.Generator) -> float:
         return self.delay_s
@@ -220,8 +171,8 @@ class GaussianDelay(DelayModel):
     """
 
     def __init__(self, mean_s: float, std_s: float) -> None:
-        self.mean_s = _as_float(mean_s, "mean_s")
-        self.std_s = _as_nonneg(std_s, "std_s")
+        self.mean_s = finite_float(mean_s, "mean_s")
+        self.std_s = nonneg_float(std_s, "std_s")
 
     @classmethod
     def from_variance(cls, mean_s: float, variance_s2: float) -> GaussianDelay:
@@ -234,7 +185,7 @@ class GaussianDelay(DelayModel):
         variance_s2 : float
             Variance of the untruncated normal, s^2, ``>= 0``.
         """
-        var = _as_nonneg(variance_s2, "variance_s2")
+        var = nonneg_float(variance_s2, "variance_s2")
         return cls(mean_s, math.sqrt(var))
 
     @property
@@ -321,7 +272,7 @@ class ScheduledDelay(DelayModel):
         for i, seg in enumerate(segments):
             if not isinstance(seg, (tuple, list)) or len(seg) != 2:
                 raise ValueError(f"segments[{i}] must be a (start_s, model) pair, got {seg!r}")
-            start = _as_float(seg[0], f"segments[{i}].start")
+            start = finite_float(seg[0], f"segments[{i}].start")
             model = seg[1]
             if not isinstance(model, DelayModel):
                 raise ValueError(f"segments[{i}].model must be a DelayModel, got {type(model).__name__}")
@@ -407,16 +358,16 @@ class TraceDelay(DelayModel):
         period_s: float | None = None,
         source: str | None = None,
     ) -> None:
-        delays = [_as_nonneg(v, f"delays_s[{i}]") for i, v in enumerate(delays_s)]
+        delays = [nonneg_float(v, f"delays_s[{i}]") for i, v in enumerate(delays_s)]
         if not delays:
             raise ValueError("delays_s must contain at least one value")
         self._delays = delays
-        self.loop = _as_bool(loop, "loop")
+        self.loop = strict_bool(loop, "loop")
         self.source = source
         self._times: list[float] | None = None
         self._period: float | None = None
         if times_s is not None:
-            times = [_as_float(v, f"times_s[{i}]") for i, v in enumerate(times_s)]
+            times = [finite_float(v, f"times_s[{i}]") for i, v in enumerate(times_s)]
             if len(times) != len(delays):
                 raise ValueError(f"times_s must have the same length as delays_s ({len(delays)}), got {len(times)}")
             for i in range(1, len(times)):
@@ -429,7 +380,7 @@ class TraceDelay(DelayModel):
             if period_s is None:
                 period = span + (span / (len(times) - 1) if len(times) > 1 else 1.0)
             else:
-                period = _as_float(period_s, "period_s")
+                period = finite_float(period_s, "period_s")
                 if period <= 0.0 or period < span:
                     raise ValueError(f"period_s must be > 0 and >= the trace span {span!r}, got {period!r}")
             self._times = times
@@ -588,7 +539,7 @@ def paper_downlink_switch(switch_time_s: float = 60.0) -> ScheduledDelay:
     switch_time_s : float, default 60.0
         Time at which the downlink distribution changes, seconds (> 0).
     """
-    t = _as_float(switch_time_s, "switch_time_s")
+    t = finite_float(switch_time_s, "switch_time_s")
     if t <= 0.0:
         raise ValueError(f"switch_time_s must be > 0, got {t!r}")
     return ScheduledDelay(
@@ -638,36 +589,36 @@ def delay_model_from_spec(
         On an unknown type or key, a missing key, or an invalid value; the
         message names ``where`` and the offending parameter.
     """
-    spec = _require_mapping(spec, where)
+    spec = require_mapping(spec, where)
     kind = spec.get("type")
     if kind not in DELAY_TYPES:
         raise ValueError(f"{where}.type must be one of {list(DELAY_TYPES)}, got {kind!r}")
 
     if kind == "constant":
-        _check_keys(spec, where, ["type", "value"])
-        return ConstantDelay(_as_nonneg(spec["value"], f"{where}.value"))
+        check_keys(spec, where, ["type", "value"])
+        return ConstantDelay(nonneg_float(spec["value"], f"{where}.value"))
 
     if kind == "gaussian":
-        _check_keys(spec, where, ["type", "mean"], ["variance", "std"])
-        mean = _as_float(spec["mean"], f"{where}.mean")
+        check_keys(spec, where, ["type", "mean"], ["variance", "std"])
+        mean = finite_float(spec["mean"], f"{where}.mean")
         has_var, has_std = "variance" in spec, "std" in spec
         if has_var == has_std:
             raise ValueError(f"{where}: give exactly one of 'variance' or 'std'")
         if has_var:
-            return GaussianDelay.from_variance(mean, _as_nonneg(spec["variance"], f"{where}.variance"))
-        return GaussianDelay(mean, _as_nonneg(spec["std"], f"{where}.std"))
+            return GaussianDelay.from_variance(mean, nonneg_float(spec["variance"], f"{where}.variance"))
+        return GaussianDelay(mean, nonneg_float(spec["std"], f"{where}.std"))
 
     if kind == "schedule":
-        _check_keys(spec, where, ["type", "segments"])
+        check_keys(spec, where, ["type", "segments"])
         raw = spec["segments"]
         if not isinstance(raw, (list, tuple)) or len(raw) == 0:
             raise ValueError(f"{where}.segments must be a non-empty list, got {raw!r}")
         segments: list[tuple[float, DelayModel]] = []
         for i, seg in enumerate(raw):
             w = f"{where}.segments[{i}]"
-            seg = _require_mapping(seg, w)
-            _check_keys(seg, w, ["start", "model"])
-            start = _as_float(seg["start"], f"{w}.start")
+            seg = require_mapping(seg, w)
+            check_keys(seg, w, ["start", "model"])
+            start = finite_float(seg["start"], f"{w}.start")
             segments.append((start, delay_model_from_spec(seg["model"], f"{w}.model", base_dir)))
         try:
             return ScheduledDelay(segments)
@@ -675,11 +626,11 @@ def delay_model_from_spec(
             raise ValueError(f"{where}: {exc}") from None
 
     # kind == "trace"
-    _check_keys(spec, where, ["type"], ["file", "delays", "times", "loop", "period"])
-    loop = _as_bool(spec.get("loop", True), f"{where}.loop")
+    check_keys(spec, where, ["type"], ["file", "delays", "times", "loop", "period"])
+    loop = strict_bool(spec.get("loop", True), f"{where}.loop")
     period = spec.get("period")
     if period is not None:
-        period = _as_float(period, f"{where}.period")
+        period = finite_float(period, f"{where}.period")
     if ("file" in spec) == ("delays" in spec):
         raise ValueError(f"{where}: give exactly one of 'file' or 'delays'")
     try:

@@ -37,7 +37,9 @@ from typing import Any
 
 import numpy as np
 
-from .delay_models import DelayModel, _as_float, _check_keys, _require_mapping, delay_model_from_spec
+from netuav_common.validation import check_keys, finite_float, require_mapping
+
+from .delay_models import DelayModel, delay_model_from_spec
 from .loss_models import LossModel, NoLoss, loss_model_from_spec
 
 __all__ = [
@@ -145,13 +147,13 @@ def _parse_cut_windows(windows: Any, where: str) -> list[tuple[float, float]]:
         name = f"{where}[{i}]"
         if not isinstance(w, (list, tuple)) or len(w) != 2:
             raise ValueError(f"{name} must be a [start, end] pair, got {w!r}")
-        start = _as_float(w[0], f"{name}.start")
+        start = finite_float(w[0], f"{name}.start")
         end_raw = w[1]
         # end = inf means "cut for the rest of the run".
         if isinstance(end_raw, (int, float)) and not isinstance(end_raw, bool) and end_raw == math.inf:
             end = math.inf
         else:
-            end = _as_float(end_raw, f"{name}.end")
+            end = finite_float(end_raw, f"{name}.end")
         if end <= start:
             raise ValueError(f"{name}.end must be > start ({start!r}), got {end!r}")
         out.append((start, end))
@@ -226,7 +228,7 @@ class LinkModel:
         -------
         Transit
         """
-        t = _as_float(send_time_s, "send_time_s")
+        t = finite_float(send_time_s, "send_time_s")
         # Always draw both, so cuts/loss do not shift other packets' delays.
         delay = float(self.delay.sample(t, self._delay_rng))
         lost = self.loss.drop(self._loss_rng)
@@ -297,8 +299,8 @@ def link_from_spec(
     """
     _direction_index(direction)
     w = where if where is not None else f"uav{uav_id}.{direction}"
-    spec = _require_mapping(spec, w)
-    _check_keys(spec, w, ["delay"], ["loss", "cut_windows", "order"])
+    spec = require_mapping(spec, w)
+    check_keys(spec, w, ["delay"], ["loss", "cut_windows", "order"])
     delay = delay_model_from_spec(spec["delay"], f"{w}.delay", base_dir)
     loss = loss_model_from_spec(spec.get("loss"), f"{w}.loss")
     windows = _parse_cut_windows(spec.get("cut_windows", []), f"{w}.cut_windows")

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .delay_models import _as_float, _check_keys, _require_mapping
+from netuav_common.validation import check_keys, finite_float, require_mapping
 
 __all__ = [
     "BernoulliLoss",
@@ -25,7 +25,7 @@ __all__ = [
 
 
 def _as_prob(value: Any, name: str) -> float:
-    p = _as_float(value, name)
+    p = finite_float(value, name)
     if not 0.0 <= p <= 1.0:
         raise ValueError(f"{name} must be in [0, 1], got {p!r}")
     return p
@@ -237,17 +237,17 @@ def loss_model_from_spec(spec: Mapping[str, Any] | None, where: str = "loss") ->
     """
     if spec is None:
         return NoLoss()
-    spec = _require_mapping(spec, where)
+    spec = require_mapping(spec, where)
     kind = spec.get("type")
     if kind not in LOSS_TYPES:
         raise ValueError(f"{where}.type must be one of {list(LOSS_TYPES)}, got {kind!r}")
     if kind == "none":
-        _check_keys(spec, where, ["type"])
+        check_keys(spec, where, ["type"])
         return NoLoss()
     if kind == "bernoulli":
-        _check_keys(spec, where, ["type", "p"])
+        check_keys(spec, where, ["type", "p"])
         return BernoulliLoss(_as_prob(spec["p"], f"{where}.p"))
-    _check_keys(
+    check_keys(
         spec,
         where,
         ["type", "p_good_to_bad", "p_bad_to_good"],

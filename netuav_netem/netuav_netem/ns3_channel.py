@@ -24,7 +24,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from .delay_models import _as_float, _as_nonneg
+from netuav_common.validation import finite_float, nonneg_float
 
 __all__ = [
     "FADING",
@@ -138,12 +138,12 @@ def ns3_config_from_parameters(params: Mapping[str, Any], where: str = "ns3") ->
     extra = p.get("extra_bytes", default.extra_bytes)
     if isinstance(extra, bool) or not isinstance(extra, int) or not 0 <= extra <= 60000:
         raise ValueError(f"{where}.extra_bytes must be an integer in 0..60000, got {extra!r}")
-    exponent = _as_float(p.get("path_loss_exponent", default.path_loss_exponent), f"{where}.path_loss_exponent")
+    exponent = finite_float(p.get("path_loss_exponent", default.path_loss_exponent), f"{where}.path_loss_exponent")
     if exponent <= 0.0:
         raise ValueError(f"{where}.path_loss_exponent must be > 0, got {exponent}")
-    max_range = _as_float(p.get("max_range", default.max_range), f"{where}.max_range")
-    nakagami_m = _as_float(p.get("nakagami_m", default.nakagami_m), f"{where}.nakagami_m")
-    lost_after = _as_float(p.get("lost_after", default.lost_after), f"{where}.lost_after")
+    max_range = finite_float(p.get("max_range", default.max_range), f"{where}.max_range")
+    nakagami_m = finite_float(p.get("nakagami_m", default.nakagami_m), f"{where}.nakagami_m")
+    lost_after = finite_float(p.get("lost_after", default.lost_after), f"{where}.lost_after")
     for name, value in (("max_range", max_range), ("nakagami_m", nakagami_m), ("lost_after", lost_after)):
         if value <= 0.0:
             raise ValueError(f"{where}.{name} must be > 0, got {value}")
@@ -157,9 +157,9 @@ def ns3_config_from_parameters(params: Mapping[str, Any], where: str = "ns3") ->
         max_range=max_range,
         fading=_choice(p.get("fading", default.fading), FADING, f"{where}.fading"),
         nakagami_m=nakagami_m,
-        tx_power_dbm=_as_float(p.get("tx_power_dbm", default.tx_power_dbm), f"{where}.tx_power_dbm"),
+        tx_power_dbm=finite_float(p.get("tx_power_dbm", default.tx_power_dbm), f"{where}.tx_power_dbm"),
         ground_role=_choice(p.get("ground_role", default.ground_role), GROUND_ROLES, f"{where}.ground_role"),
-        ground_position=tuple(_as_float(v, f"{where}.ground_position[{i}]")  # type: ignore[arg-type]
+        ground_position=tuple(finite_float(v, f"{where}.ground_position[{i}]")  # type: ignore[arg-type]
                               for i, v in enumerate(position)),
         lost_after=lost_after,
         extra_bytes=int(extra),
@@ -393,7 +393,7 @@ class Ns3Channel:
         ``send_time_s`` earlier than :attr:`now_s` (ns-3 already past it) is
         sent at :attr:`now_s`; the delay is still counted from ``send_time_s``.
         """
-        t = _as_nonneg(send_time_s, "send_time_s")
+        t = nonneg_float(send_time_s, "send_time_s")
         if src == dst or not (0 <= src <= self.n_uav and 0 <= dst <= self.n_uav):
             raise ValueError(f"src and dst must be different nodes in 0..{self.n_uav}, got {src}, {dst}")
         size = max(int(size_bytes), 0) + self.config.extra_bytes
@@ -408,7 +408,7 @@ class Ns3Channel:
 
         Deliveries come in delivery order, then the losses in id order.
         """
-        t = _as_float(t, "t")
+        t = finite_float(t, "t")
         if t > self._now:
             self._fleet.RunUntil(t)
             self._now = t
