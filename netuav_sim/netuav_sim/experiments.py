@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -517,11 +517,18 @@ def run_fig1(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any
             "tracking_error_m": result.tracking_error(), "series": _series(result, 2)}
 
 
-def run_fig2(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any]:
-    """Fig. 2: waypoints, downlink N(2.5, .2), uplink N(0.7, .2); train (learning modes) then test."""
+def run_fig2(seed: int, variant: str, config: ExperimentConfig,
+             estimator_params: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Fig. 2: waypoints, downlink N(2.5, .2), uplink N(0.7, .2); train (methods that learn) then test.
+
+    ``estimator_params`` are the method's own parameters (``estimator.<key>``
+    without the prefix; default: the method's defaults).
+    """
     features, standardize = FIG2_FEATURE_VARIANTS.get(variant, ("paper", False))
     mode = "online" if variant in FIG2_FEATURE_VARIANTS else variant
     scenario = base_scenario(seed, "waypoints", mode, config, features=features, standardize=standardize)
+    if estimator_params:
+        scenario = scenario.with_overrides(ground={f"estimator.{k}": v for k, v in estimator_params.items()})
     result, training = _learned_then_tested(scenario, config.fig2_train_episodes, config.fig2_duration_s, config)
     return {**_test_metrics(result), **training, "series": _series(result, 2)}
 

@@ -9,6 +9,8 @@ import numpy as np
 
 from netuav_sim.experiments import ExperimentConfig, run_fig2
 from netuav_sim.leaderboard import leaderboard, leaderboard_tasks
+from netuav_sim.report import leaderboard_table
+from netuav_sim.statistics import gap_closed
 
 CONFIG = replace(ExperimentConfig.quick(seeds=2), fig2_duration_s=12.0, fig2_train_episodes=1, budget=40)
 
@@ -20,18 +22,19 @@ def test_tasks_cover_the_reference_methods():
 
 
 def test_rows_follow_fig2_and_measure_cost_and_samples():
-    """Linear and online rows equal run_fig2's numbers for the same seeds; the gap is 0 at linear, 1 at oracle."""
-    rows = {r["method"]: r for r in leaderboard(["online", "gp_residual", "model_predictor"], CONFIG,
-                                                params={"gp_residual": {"budget": 30}})}
-    assert list(rows) == ["online", "gp_residual", "model_predictor", "linear", "oracle"]
+    """The numbers are run_fig2's for the same seeds; gap closed is formed per seed from them."""
+    s = leaderboard(["online", "gp_residual", "model_predictor"], CONFIG, params={"gp_residual": {"budget": 30}})
+    runs = {m: [run_fig2(seed, m, CONFIG)["tracking_error_m"] for seed in CONFIG.seeds]
+            for m in ("linear", "online", "oracle")}
     for method in ("linear", "online"):
-        fig2 = [run_fig2(seed, method, CONFIG)["tracking_error_m"] for seed in CONFIG.seeds]
-        assert math.isclose(rows[method]["tracking_error_m"]["mean"], float(np.mean(fig2)), rel_tol=1e-12)
-    assert rows["linear"]["gap_closed"]["mean"] == 0.0 and rows["oracle"]["gap_closed"]["mean"] == 1.0
-    assert rows["gp_residual"]["samples_kept"] == 2 * 30  # its budget per UAV, filled by one 12 s episode
-    assert rows["model_predictor"]["samples_kept"] == 0 and rows["model_predictor"]["episode_update_s"] == 0.0
-    assert rows["gp_residual"]["episode_update_s"] > 0.0
-    for row in rows.values():
-        assert row["n_seeds"] == 2 and row["fallbacks"] == 0
-        assert 0.0 < row["step_ms"] < 1e3
-        assert len(row["gap_closed"]["ci95"]) == 2
+        assert math.isclose(s[f"fig2.tracking_error_m.{method}"]["mean"], float(np.mean(runs[method])),
+                            rel_tol=1e-12)
+    gaps = [gap_closed(lin, onl, orc) for lin, onl, orc in zip(runs["linear"], runs["online"], runs["oracle"])]
+    assert math.isclose(s["fig2.gap_closed.online"]["mean"], float(np.nanmean(gaps)), rel_tol=1e-9)
+    assert s["fig2.samples_kept.gp_residual"]["mean"] == 2 * 30  # its budget per UAV, filled by one 12 s episode
+    assert s["fig2.samples_kept.model_predictor"]["mean"] == 0
+    for method in ("online", "gp_residual", "model_predictor", "linear", "oracle"):
+        assert s[f"fig2.tracking_error_m.{method}"]["n"] == 2 and s[f"fig2.fallbacks.{method}"]["mean"] == 0
+        assert 0.0 < s[f"fig2.step_ms.{method}"]["mean"] < 1e3
+    table = leaderboard_table(s)
+    assert len(table) == 2 + 5 and any(row.startswith("| gp_residual |") for row in table)
