@@ -90,8 +90,8 @@ def test_vehicle_drops_and_counts_bad_sequences(tmp_path, ros_domain, processes,
     proc = processes.start(ros2_run_command("netuav_vehicle", "vehicle", [
         "--ros-args", "-r", "__ns:=/uav1", "-p", "uav_id:=1", "--params-file", str(_vehicle_params(tmp_path))]),
         env=ros_env(ros_domain), log=log)
-    probe = _Probe(rclpy_context, {"/uav1/state": UavState, "/uav1/diagnostics": DiagnosticArray})
-    states, diags = probe.msgs["/uav1/state"], probe.msgs["/uav1/diagnostics"]
+    probe = _Probe(rclpy_context, {"/uav1/state": UavState, "/diagnostics": DiagnosticArray})
+    states, diags = probe.msgs["/uav1/state"], probe.msgs["/diagnostics"]
     try:
         assert probe.spin_until(lambda: len(states) >= 10 and diags, 30.0), log.read_text()
         start = states[-1].position

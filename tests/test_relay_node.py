@@ -327,7 +327,7 @@ def test_relay_ns3_link_delays_by_position_and_reports_lateness(tmp_path, ros_do
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     truth = harness.node.create_publisher(UavState, "/uav1/ground_truth", qos)
     diagnostics: list = []
-    harness.node.create_subscription(DiagnosticArray, "/netem/diagnostics", diagnostics.append, qos)
+    harness.node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, qos)
 
     def fly_to(x: float) -> None:
         msg = UavState()
@@ -364,6 +364,10 @@ def test_relay_ns3_link_delays_by_position_and_reports_lateness(tmp_path, ros_do
     assert len(lost) == 20 and {r.reason for r in lost} == {"ns3_loss"}
     assert {r.direction for r in lost} == {DelayRecord.DIRECTION_UPLINK, DelayRecord.DIRECTION_DOWNLINK}
     values = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
-    assert int(values["sent"]) == 2 * n + 20 and int(values["lost"]) == 20
-    assert int(values["delivered"]) == 2 * n and 0 <= int(values["late"]) <= 2 * n
+    assert int(values["ns3.sent"]) == 2 * n + 20 and int(values["ns3.lost"]) == 20
+    assert int(values["ns3.delivered"]) == 2 * n and 0 <= int(values["ns3.late"]) <= 2 * n
+    assert int(values["dropped"]) == 20 and int(values["released"]) == 2 * n
+    links = {s.name.rsplit(": ", 1)[-1]: {kv.key: kv.value for kv in s.values} for s in diagnostics[-1].status[1:]}
+    assert set(links) == {"uav1 uplink", "uav1 downlink"}
+    assert sum(int(v["released"]) for v in links.values()) == 2 * n
     assert "ns-3: 100 sent, 80 delivered" in log.read_text()

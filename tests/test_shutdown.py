@@ -48,7 +48,7 @@ def busy_cores(on: bool) -> Iterator[None]:
 def _short_episode_scenario(tmp_path: Path) -> Path:
     """step.yaml with a learner update every second, so a training thread is busy when the graph stops."""
     data = yaml.safe_load(STEP.read_text())
-    data["/ground_station"]["ros__parameters"]["learner"]["episode_length"] = 1.0
+    data["/**/ground_station"]["ros__parameters"]["learner"]["episode_length"] = 1.0
     path = tmp_path / "step_short_episodes.yaml"
     path.write_text(yaml.safe_dump(data))
     return path

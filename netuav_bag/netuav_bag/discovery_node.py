@@ -78,8 +78,9 @@ class TopicDiscovery:
     def __init__(self, node: Node, topics: Sequence[str], prefixes: Sequence[str], qos_depth: int,
                  keep_all: bool, on_topic: Callable[[DiscoveredTopic], None]) -> None:
         self.node = node
-        self.topics = list(topics)
-        self.prefixes = list(prefixes)
+        # Relative names (e.g. the default prefixes ``uav``, ``ground``) are the node's namespace's.
+        self.topics = [node.resolve_topic_name(t) for t in topics]
+        self.prefixes = [p if p.startswith("/") else node.resolve_topic_name(p) for p in prefixes]
         self.qos_depth = qos_depth
         self.keep_all = keep_all
         self.on_topic = on_topic

@@ -35,6 +35,7 @@ from rclpy.node import Node
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
 from netuav_bag.live_bridge import (
+    BRIDGE_PARAMETERS,
     DIAGNOSTICS_TOPIC,
     NODE_NAME,
     BridgeConfig,
@@ -43,7 +44,6 @@ from netuav_bag.live_bridge import (
     bridge_config_from_parameters,
 )
 from netuav_common.rclpy_node import DATA_QOS, run_node
-from netuav_common.ros_params import flat_parameters
 
 STOP_TIMEOUT_S = 2.0
 SUBSCRIBE_PERIOD_S = 0.05  # how soon a client's subscribe reaches DDS
@@ -152,7 +152,7 @@ def main(args: Sequence[str] | None = None) -> int:
         return bridges[0]
 
     code = run_node(NODE_NAME, list(sys.argv if args is None else args),
-                    lambda node: bridge_config_from_parameters(flat_parameters(node)), start, FoxgloveBridge.stop)
+                    bridge_config_from_parameters, start, FoxgloveBridge.stop, BRIDGE_PARAMETERS)
     if bridges and bridges[0].stalled:
         # The SDK's exit hook would wait for the stalled client again; DDS is already released.
         sys.stderr.flush()

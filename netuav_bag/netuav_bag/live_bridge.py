@@ -22,12 +22,14 @@ from dataclasses import dataclass
 from typing import Any
 
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES
+from netuav_common.param_specs import ParamDoc, specs_from
 from netuav_common.typed_params import as_float, as_int, as_list, as_str, with_defaults
 
 __all__ = [
     "DIAGNOSTICS_TOPIC",
     "NODE_NAME",
     "PARAMETERS",
+    "BRIDGE_PARAMETERS",
     "BridgeConfig",
     "BridgeStats",
     "SdkDropReports",
@@ -46,6 +48,16 @@ PARAMETERS: dict[str, Any] = {
     "client_backlog": 1024,
     "diagnostics_period": 1.0,
 }
+BRIDGE_PARAMETERS = specs_from(PARAMETERS, {
+    "host": ParamDoc("address the WebSocket server binds"),
+    "port": ParamDoc("WebSocket port (0: any free port, logged)", 0, 65535),
+    "topics": ParamDoc("exact topic names to forward"),
+    "topic_prefixes": ParamDoc("forward every topic whose name starts with one of these"),
+    "discovery_period": ParamDoc("topic polling period, s", 0.0),
+    "qos_depth": ParamDoc("subscription history depth", 1),
+    "client_backlog": ParamDoc("messages queued per client before the SDK drops", 1),
+    "diagnostics_period": ParamDoc("period of the bridge's diagnostics, s", 0.0),
+})
 
 
 @dataclass(frozen=True)
@@ -63,8 +75,8 @@ class BridgeConfig:
 def _topic_names(params: Mapping[str, Any], key: str) -> tuple[str, ...]:
     names = as_list(params, key)
     for name in names:
-        if not isinstance(name, str) or not name.startswith("/"):
-            raise ValueError(f"{key}: {name!r} is not an absolute topic name (start it with '/')")
+        if not isinstance(name, str) or not name or name.startswith("~"):
+            raise ValueError(f"{key}: {name!r} is not a topic name (absolute, or relative to the namespace)")
     return tuple(names)
 
 

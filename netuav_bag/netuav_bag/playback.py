@@ -16,6 +16,7 @@ __all__ = [
     "parse_remap",
     "parse_remaps",
     "playback_qos",
+    "recorded_policy",
     "remap_topic",
     "select_topics",
     "split_ros_args",
@@ -89,6 +90,24 @@ class PlaybackQos:
     depth: int
 
 
+#: rmw's enum values, as rosbag2 before metadata version 9 (Humble, Iron) wrote them: ``(int)p.reliability``.
+_RMW_ENUMS: dict[str, dict[int, str]] = {
+    "reliability": {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown", 4: "best_available"},
+    "durability": {0: "system_default", 1: "transient_local", 2: "volatile", 3: "unknown", 4: "best_available"},
+    "history": {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"},
+}
+
+
+def recorded_policy(profile: Mapping[str, Any], policy: str) -> str:
+    """A recorded profile's ``policy`` as a name, whether written as a name (v9+) or an rmw integer (pre-v9)."""
+    value = profile.get(policy, "")
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, int) or (isinstance(value, str) and value.isdigit()):
+        return _RMW_ENUMS[policy].get(int(value), "unknown")
+    return str(value)
+
+
 def playback_qos(profiles: Sequence[Mapping[str, Any]], default_depth: int = 10) -> PlaybackQos:
     """Publisher QoS matching the recorded offered profiles.
 
@@ -99,9 +118,9 @@ def playback_qos(profiles: Sequence[Mapping[str, Any]], default_depth: int = 10)
     """
     if not profiles:
         return PlaybackQos("reliable", "volatile", "keep_last", default_depth)
-    reliable = all(str(p.get("reliability", "")) == "reliable" for p in profiles)
-    transient = all(str(p.get("durability", "")) == "transient_local" for p in profiles)
-    keep_all = any(str(p.get("history", "")) == "keep_all" for p in profiles)
+    reliable = all(recorded_policy(p, "reliability") == "reliable" for p in profiles)
+    transient = all(recorded_policy(p, "durability") == "transient_local" for p in profiles)
+    keep_all = any(recorded_policy(p, "history") == "keep_all" for p in profiles)
     depths = [int(p.get("depth", 0) or 0) for p in profiles]
     depth = max(depths) if depths and max(depths) > 0 else default_depth
     return PlaybackQos(

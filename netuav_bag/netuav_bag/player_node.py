@@ -20,7 +20,7 @@ Usage::
   until every output topic has a subscriber (0: don't wait).
 * ``--delay D`` (default 0): a further fixed delay before the first message.
 * ``--clock [HZ]``: also publish the bag's time on ``/clock``
-  (rosgraph_msgs/Clock, default 100 Hz while playing), as ``ros2 bag play
+  (rosgraph_msgs/Clock, default 40 Hz while playing, as ``ros2 bag play``), as ``ros2 bag play
   --clock`` does, so nodes started with ``use_sim_time:=true`` (e.g. a ground
   station fed a recorded run's observations) live on the recorded clock and
   the recorded stamps are fresh to them.
@@ -52,6 +52,7 @@ from netuav_bag.rosbag2_mcap import Rosbag2McapReader, parse_offered_qos
 from netuav_common.rclpy_node import init_node_process, stop_node
 
 NODE_NAME = "player"
+CLOCK_HZ = 40.0  # what `ros2 bag play --clock` publishes at by default
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -61,13 +62,13 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="ROS arguments follow --ros-args, e.g. --ros-args -r __node:=player2.",
     )
     parser.add_argument("bag", help="bag directory")
-    parser.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1.0)")
+    parser.add_argument("-r", "--rate", type=float, default=1.0, help="speed factor (default 1.0)")
     parser.add_argument("--topics", nargs="+", default=None, metavar="TOPIC", help="play only these topics")
     parser.add_argument(
         "--remap", nargs="+", action="extend", default=[], metavar="OLD:=NEW", help="publish topic OLD on NEW"
     )
     parser.add_argument("--start-offset", type=float, default=0.0, metavar="S", help="skip the first S s of the bag")
-    parser.add_argument("--loop", action="store_true", help="play again from the start until interrupted")
+    parser.add_argument("-l", "--loop", action="store_true", help="play again from the start until interrupted")
     parser.add_argument(
         "--wait-subscribers",
         type=float,
@@ -76,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="wait up to T s for a subscriber on every output topic (default 2.0; 0: no wait)",
     )
     parser.add_argument("--delay", type=float, default=0.0, metavar="D", help="fixed delay before playing (s)")
-    parser.add_argument("--clock", type=float, nargs="?", const=100.0, default=0.0, metavar="HZ",
-                        help="publish the bag time on /clock at HZ (default 100 Hz when given)")
+    parser.add_argument("--clock", type=float, nargs="?", const=CLOCK_HZ, default=0.0, metavar="HZ",
+                        help=f"publish the bag time on /clock at HZ (default {CLOCK_HZ:g} Hz when given)")
     return parser
 
 

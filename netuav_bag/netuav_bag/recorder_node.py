@@ -3,16 +3,18 @@
 Usage::
 
     ros2_run netuav_bag recorder --ros-args -p output:=BAG_DIR \\
-        [-p topics:="['/a','/b']"] [-p topic_prefixes:="['/uav','/ground','/netem']"]
+        [-p topics:="['/a','/b']"] [-p topic_prefixes:="['uav','ground','netem','/diagnostics','/tf']"]
 
-Parameters (anything else is an error, exit code 2):
+Parameters (declared read-only; anything else is an error, exit code 2):
 
 * ``output`` (string, required): bag directory; must not exist or be empty.
-* ``topics`` (string array, default ``[]``): exact topic names to record.
+* ``topics`` (string array, default ``[]``): exact topic names to record
+  (relative ones are the node's namespace's).
 * ``topic_prefixes`` (string array): record every topic whose name starts
-  with one of these.  Default ``['/uav', '/ground', '/netem']`` (every
-  netuav topic, relay records and ground diagnostics included) when
-  ``topics`` is not given, ``[]`` when it is.
+  with one of these.  Default ``['uav', 'ground', 'netem', '/diagnostics',
+  '/tf']`` (every netuav topic of the recorder's namespace, relay records
+  and ground diagnostics included, and the standard ``/diagnostics`` and
+  ``/tf``) when ``topics`` is not given, ``[]`` when it is.
 * ``chunk_size`` (int, default 786432): uncompressed bytes per MCAP chunk;
   each completed chunk is handed to the OS at once.
 * ``compression`` (string, default ``zstd``): ``zstd``, ``lz4`` or ``none``.
@@ -47,13 +49,14 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
 from netuav_bag.rosbag2_mcap import DEFAULT_CHUNK_SIZE, Rosbag2McapWriter
-from netuav_common.rclpy_node import init_node_process, spin_and_stop
+from netuav_common.param_specs import ParamSpec
+from netuav_common.rclpy_node import declare_specs, init_node_process, make_node, spin_and_stop
+from netuav_common.ros_params import flat_parameters
 
 NODE_NAME = "recorder"
 DRAIN_MAX = 5000  # messages taken per callback before yielding to the executor
@@ -69,6 +72,18 @@ PARAMETERS: dict[str, Any] = {
     "keep_all": False,
 }
 _ALWAYS_ALLOWED = {"use_sim_time", "start_type_description_service"}
+_DOCS = {
+    "output": "bag directory (required; must not exist or be empty)",
+    "topics": "exact topic names to record",
+    "topic_prefixes": "record every topic whose name starts with one of these",
+    "chunk_size": "uncompressed bytes per MCAP chunk",
+    "compression": "zstd | lz4 | none",
+    "discovery_period": "topic polling period, s",
+    "flush_period": "also end the open chunk this often, s (0: never)",
+    "qos_depth": "subscription history depth (keep last)",
+    "keep_all": "keep-all subscription history instead of keep-last qos_depth",
+}
+RECORDER_PARAMETERS = tuple(ParamSpec(name, default, _DOCS[name]) for name, default in PARAMETERS.items())
 
 
 class ConfigError(Exception):
@@ -100,8 +115,8 @@ def _string_list(name: str, value: Any) -> list[str]:
     if not all(isinstance(v, str) for v in items):
         raise ConfigError(f"parameter {name} must be a list of strings, not {value!r}")
     for v in items:
-        if not v.startswith("/"):
-            raise ConfigError(f"parameter {name}: {v!r} is not an absolute topic name (start it with '/')")
+        if not v or v.startswith("~"):
+            raise ConfigError(f"parameter {name}: {v!r} is not a topic name (absolute, or relative to the namespace)")
     return items
 
 
@@ -278,13 +293,11 @@ class Recorder:
 
 def main(args: list[str] | None = None) -> int:
     request = init_node_process(args)
-    node = rclpy.create_node(NODE_NAME)
-    overrides = {name: p.value for name, p in node._parameter_overrides.items()}
+    node = make_node(NODE_NAME)
     try:
-        config = read_config(overrides)
-        dynamic = ParameterDescriptor(dynamic_typing=True)
-        for name, default in PARAMETERS.items():
-            node.declare_parameter(name, overrides.get(name, default), dynamic)
+        given = flat_parameters(node)  # what the command line and params files set, by the public API
+        declare_specs(node, RECORDER_PARAMETERS)
+        config = read_config(given)
         recorder = Recorder(node, config)
     except (ConfigError, FileExistsError, ValueError, OSError) as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)

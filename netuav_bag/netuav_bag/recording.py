@@ -26,7 +26,9 @@ __all__ = [
     "topic_selected",
 ]
 
-DEFAULT_TOPIC_PREFIXES: tuple[str, ...] = ("/uav", "/ground", "/netem")
+#: What the recorder and the bridge take by default: the fleet's topics (relative: under the node's
+#: namespace) and the standard ones every node publishes on (absolute).
+DEFAULT_TOPIC_PREFIXES: tuple[str, ...] = ("uav", "ground", "netem", "/diagnostics", "/tf")
 _INFINITE_NS = INFINITE_DURATION[0] * 1_000_000_000 + INFINITE_DURATION[1]
 
 

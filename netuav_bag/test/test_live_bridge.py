@@ -18,7 +18,7 @@ def test_defaults_bind_loopback_and_forward_the_recorders_topics_and_own_diagnos
     config = bridge_config_from_parameters({})
     assert config.host == "127.0.0.1"
     assert config.port == 8765
-    assert config.topic_prefixes == ("/uav", "/ground", "/netem")
+    assert config.topic_prefixes == ("uav", "ground", "netem", "/diagnostics", "/tf")
     assert config.topics == (DIAGNOSTICS_TOPIC,)
 
 
@@ -32,7 +32,7 @@ def test_address_and_port_are_parameters():
     ({"port": -1}, "port"),
     ({"port": 1.5}, "port"),
     ({"host": ""}, "host"),
-    ({"topics": ["uav1/state"]}, "topics"),
+    ({"topics": ["~/state"]}, "topics"),
     ({"topics": [], "topic_prefixes": []}, "topic_prefixes"),
     ({"client_backlog": 0}, "client_backlog"),
     ({"qos_depth": 0}, "qos_depth"),

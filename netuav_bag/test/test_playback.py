@@ -139,3 +139,15 @@ def test_split_ros_args():
     argv = ["bag", "--remap", "/a:=/b", "--ros-args", "-r", "__node:=p2", "--", "--loop"]
     assert split_ros_args(argv) == (["bag", "--remap", "/a:=/b", "--loop"], ["--ros-args", "-r", "__node:=p2"])
     assert split_ros_args(["bag"]) == (["bag"], [])
+
+
+def test_pre_v9_integer_qos_enums_read_as_rmw_wrote_them():
+    """Humble/Iron metadata writes rmw's integers: reliability 1 reliable, 2 best effort; durability 1 transient local."""
+    from netuav_bag.playback import playback_qos, recorded_policy
+
+    humble = {"history": 1, "depth": 5, "reliability": 1, "durability": 1}
+    assert playback_qos([humble]) == playback_qos([{"history": "keep_last", "depth": 5, "reliability": "reliable",
+                                                   "durability": "transient_local"}])
+    q = playback_qos([{"history": 2, "depth": 0, "reliability": 2, "durability": 2}])
+    assert (q.reliability, q.durability, q.history) == ("best_effort", "volatile", "keep_all")
+    assert recorded_policy({"reliability": 4}, "reliability") == "best_available"

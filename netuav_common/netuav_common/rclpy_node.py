@@ -12,6 +12,10 @@ The one module of netuav_common that imports rclpy (the others are ROS-free).
   :class:`StopRequest` and wake the executor.
 * :func:`spin_and_stop` / :func:`stop_node`: the one stop order of every
   node (see :func:`stop_node`).
+* :func:`make_node` / :func:`declare_specs` / :func:`watch_parameters`:
+  declared parameters with descriptors (description, range, read-only
+  unless live), no undeclared ones, and an on-set callback that validates a
+  live change with the node's own configuration builder and applies it.
 * :func:`run_node`: the whole ``main`` of a node whose parameters come from
   the command line and params files (exit code 2 with one line naming the
   problem, before anything runs).
@@ -27,13 +31,19 @@ from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
 import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from netuav_common.param_specs import ParamSpec
+from netuav_common.ros_params import ROS_BUILTIN_PARAMETERS, flat_parameters
+
 ConfigT = TypeVar("ConfigT")
+ExtraSpec = Callable[[str, Any], "ParamSpec | None"]
 AdapterT = TypeVar("AdapterT")
 
 #: Signals that stop a node.
@@ -201,8 +211,129 @@ def spin_and_stop(node: Node, request: StopRequest, stop: Callable[[], str], nam
     return code
 
 
-def run_node(node_name: str, argv: Sequence[str], configure: Callable[[Node], ConfigT],
-             start: Callable[[Node, ConfigT], AdapterT], stop: Callable[[AdapterT], str]) -> int:
+_INT64 = (-(2**63), 2**63 - 1)
+_PY_TYPES: dict[str, tuple[type, ...]] = {"bool": (bool,), "integer": (int,), "double": (float,), "string": (str,)}
+
+
+def make_node(node_name: str, **kwargs: Any) -> Node:
+    """A node that takes no undeclared parameter; what params files and ``-p`` give is declared as given.
+
+    The given values are declared (untyped) so that :func:`declare_specs` can
+    check their names through the public API, then re-declared with their
+    descriptors.
+    """
+    return Node(node_name, automatically_declare_parameters_from_overrides=True, **kwargs)
+
+
+def descriptor_of(spec: ParamSpec) -> ParameterDescriptor:
+    """The ROS descriptor of ``spec``: description, range, read-only unless live; arrays dynamically typed."""
+    d = ParameterDescriptor(name=spec.name, description=spec.description, read_only=not spec.live,
+                            dynamic_typing=spec.kind == "array")
+    if spec.kind == "double" and (spec.lo is not None or spec.hi is not None):
+        lo, hi = spec.bounds()
+        d.floating_point_range = [FloatingPointRange(from_value=max(lo, -sys.float_info.max),
+                                                     to_value=min(hi, sys.float_info.max), step=0.0)]
+    elif spec.kind == "integer" and (spec.lo is not None or spec.hi is not None):
+        d.integer_range = [IntegerRange(from_value=_INT64[0] if spec.lo is None else int(spec.lo),
+                                        to_value=_INT64[1] if spec.hi is None else int(spec.hi), step=1)]
+    return d
+
+
+def _checked(spec: ParamSpec, value: Any) -> Any:
+    value = spec.coerce(value)
+    kinds = _PY_TYPES.get(spec.kind)
+    if spec.kind == "bool" and not isinstance(value, bool):
+        raise ValueError(f"{spec.name} must be true or false, got {value!r}")
+    if kinds is not None and (not isinstance(value, kinds) or (spec.kind == "integer" and isinstance(value, bool))):
+        raise ValueError(f"{spec.name} must be a{'n' if spec.kind[0] in 'ai' else ''} {spec.kind}, got {value!r}")
+    if kinds is None and (isinstance(value, (str, bytes)) or not hasattr(value, "__iter__")):
+        raise ValueError(f"{spec.name} must be an array, got {value!r}")
+    return value
+
+
+def declare_specs(node: Node, specs: Sequence[ParamSpec], extra: ExtraSpec | None = None,
+                  validate: Callable[[dict[str, Any]], Any] | None = None) -> dict[str, Any]:
+    """Declare every spec with its descriptor (the given value, else the default); return the flat values.
+
+    Parameters
+    ----------
+    node : Node
+        From :func:`make_node`.
+    specs : sequence of ParamSpec
+    extra : callable, optional
+        ``extra(name, value) -> ParamSpec | None`` for a given name no spec
+        lists (the relay's per-link keys); None: the name is unknown.
+    validate : callable, optional
+        The node's configuration builder, run on the values before they are
+        declared, so its messages (which name the parameter and what is
+        allowed) come first; a value it accepts outside a declared range is
+        still refused.
+
+    Raises
+    ------
+    ValueError
+        Naming an unknown parameter or a value of the wrong type or range.
+    """
+    given = flat_parameters(node)
+    known = {s.name: s for s in specs}
+    unknown = []
+    for name in given:
+        if name not in known:
+            spec = extra(name, given[name]) if extra is not None else None
+            if spec is None:
+                unknown.append(name)
+            else:
+                known[name] = spec
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(known))}")
+    values = {name: _checked(spec, given[name]) if name in given else spec.default for name, spec in known.items()}
+    if validate is not None:
+        validate(values)
+    for name, spec in known.items():
+        if node.has_parameter(name):
+            node.undeclare_parameter(name)
+        try:
+            node.declare_parameter(name, values[name], descriptor_of(spec), ignore_override=True)
+        except Exception as exc:  # noqa: BLE001 - rclpy's InvalidParameterValueException and kin
+            raise ValueError(f"{name}: {exc}") from exc
+    return flat_parameters(node)
+
+
+def watch_parameters(node: Node, build: Callable[[dict[str, Any]], ConfigT],
+                     apply: Callable[[ConfigT, set[str]], None]) -> None:
+    """Validate every parameter change with ``build`` on the would-be values; ``apply`` what passed.
+
+    rclpy has already refused read-only parameters, wrong types and values
+    out of a declared range; ``build`` (the node's configuration builder,
+    raising ValueError/TypeError/KeyError) refuses the rest with its reason,
+    and nothing changes. ``apply(config, changed_names)`` makes it take
+    effect (it runs on the executor thread, like every callback).
+    """
+
+    def on_set(params: list[Parameter]) -> SetParametersResult:
+        names = {p.name for p in params} - ROS_BUILTIN_PARAMETERS
+        if not names:
+            return SetParametersResult(successful=True)
+        values = flat_parameters(node)
+        for p in params:
+            if p.name in names:
+                values[p.name] = list(p.value) if isinstance(p.value, (tuple, list)) or hasattr(p.value, "tolist") \
+                    else p.value
+        try:
+            config = build(values)
+            apply(config, names)
+        except (ValueError, TypeError, KeyError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        node.get_logger().info(f"parameters changed live: {', '.join(f'{n}={values[n]!r}' for n in sorted(names))}")
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(on_set)
+
+
+def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str, Any]], ConfigT],
+             start: Callable[[Node, ConfigT], AdapterT], stop: Callable[[AdapterT], str],
+             specs: Sequence[ParamSpec] = (), extra: ExtraSpec | None = None,
+             live: Callable[[AdapterT, ConfigT, set[str]], None] | None = None) -> int:
     """Run one node until SIGINT/SIGTERM; the body of a console script's ``main``.
 
     Parameters
@@ -212,13 +343,17 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[Node], Co
     argv : sequence of str
         The process arguments (``--ros-args`` included).
     configure : callable
-        ``configure(node) -> config``; raises ValueError, TypeError or
-        KeyError for a bad configuration.
+        ``configure(params) -> config`` from the flat declared values;
+        raises ValueError, TypeError or KeyError for a bad configuration.
     start : callable
         ``start(node, config) -> adapter``: creates the node's topics and timers.
     stop : callable
         ``stop(adapter) -> summary``: ends the adapter's threads, flushes
         what must be kept, returns the text of the ``stopping:`` line.
+    specs, extra : see :func:`declare_specs`.
+    live : callable, optional
+        ``live(adapter, config, changed)``: apply a validated live change
+        (see :func:`watch_parameters`); None: no parameter changes live.
 
     Returns
     -------
@@ -227,13 +362,15 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[Node], Co
         a bad configuration.
     """
     request = init_node_process(argv)
-    node = Node(node_name, allow_undeclared_parameters=True, automatically_declare_parameters_from_overrides=True)
+    node = make_node(node_name)
     try:
-        config = configure(node)
+        config = configure(declare_specs(node, specs, extra, configure))
     except (ValueError, TypeError, KeyError) as exc:
         print(f"{node_name}: invalid configuration: {exc}", file=sys.stderr, flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
         return 2
     adapter = start(node, config)
+    if live is not None:
+        watch_parameters(node, configure, lambda cfg, changed: live(adapter, cfg, changed))
     return spin_and_stop(node, request, lambda: stop(adapter), node_name)

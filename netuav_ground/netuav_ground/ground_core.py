@@ -228,6 +228,22 @@ class GroundStationCore:
         self.learner_updates = 0  # pairs learned one by one (online, train_every_step)
         self.learning = True  # False: matched pairs are dropped (a test episode learns nothing)
 
+    def retune(self, config: GroundConfig) -> None:
+        """Take ``config``'s MPC weights and bounds and stale timeout from the next step on.
+
+        Everything else (fleet size, horizons, compensation, learner,
+        reference) must be what the core was built with: the estimators and
+        the input history keep their state.
+        """
+        def shape(c: GroundConfig) -> tuple[Any, ...]:
+            return (c.mpc.n_uav, c.mpc.horizon, c.mpc.control_horizon, c.mpc.model, c.compensation)
+
+        if shape(config) != shape(self.config):
+            raise ValueError("only the MPC weights and bounds and stale_timeout can change while running")
+        if config.mpc != self.config.mpc:
+            self.mpc = JointMPC(config.mpc)
+        self.config = config
+
     def _new_collectors(self) -> list[TrainingPairCollector]:
         # Pairs match within half a control period; a pair waits at most for
         # the slowest downlink the learner can still use.

@@ -1,13 +1,16 @@
 """ROS 2 node ``ground_station``: a thin rclpy adapter around GroundStationCore.
 
-Subscribes to every UAV's delayed state (``/ground/uav<i>/state``; in the
-``oracle`` mode also to its undelayed ``/uav<i>/ground_truth``, the bound no
-compensation can beat), runs the joint MPC at f_l on the ROS clock once all
-UAVs were observed, and publishes
-one ControlSequence per UAV (``/ground/uav<i>/control``), GroundDiagnostics
-(``/ground/diagnostics``) and, in frame ``world``, each UAV's estimated path
-(``/ground/uav<i>/estimated_path``) and the reference (``/ground/reference_path``)
-as nav_msgs/Path. Parameters: see :mod:`netuav_ground.parameters`.
+Topic names are relative to the node's namespace (the fleet's: ``/`` or
+e.g. ``/fleet_a``). Subscribes to every UAV's delayed state
+(``ground/uav<i>/state``; in the ``oracle`` mode also to its undelayed
+``uav<i>/ground_truth``, the bound no compensation can beat), runs the joint
+MPC at f_l on the ROS clock once all UAVs were observed, and publishes one
+ControlSequence per UAV (``ground/uav<i>/control``), GroundDiagnostics
+(``ground/diagnostics``) and, in frame ``world``, each UAV's estimated path
+(``ground/uav<i>/estimated_path``) and the reference (``ground/reference_path``)
+as nav_msgs/Path. Parameters: :data:`netuav_ground.parameters.GROUND_PARAMETERS`,
+declared with descriptors; the MPC weights and bounds and ``stale_timeout``
+change live (validated; an invalid value is refused with its reason).
 
 Learning: in ``online`` mode (with ``learner.train_every_step``, the
 default) every training pair matched since the last step is learned right
@@ -45,17 +48,25 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from netuav_common.rclpy_node import DATA_QOS, init_node_process, reliable_qos, spin_and_stop
-from netuav_common.ros_params import flat_parameters
+from netuav_common.rclpy_node import (
+    DATA_QOS,
+    declare_specs,
+    init_node_process,
+    reliable_qos,
+    spin_and_stop,
+    watch_parameters,
+)
+from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 
 from .ground_core import MAX_AGE_S, MAX_FUTURE_S, GroundStationCore, check_observation
-from .parameters import ground_config_from_parameters
+from .parameters import GROUND_PARAMETERS, ground_config_from_parameters
 
 # Deeper reader queue for the downlink: a burst must not overwrite states
 # before validation has seen and counted them.
@@ -65,6 +76,7 @@ LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 PATH_LENGTH = 600  # poses kept per estimated path (60 s at 10 Hz)
 WARN_THROTTLE_S = 5.0  # at most one warning per reject reason per this many seconds
 REJECT_LOG_PERIOD_S = 10.0  # per-reason counts logged this often while they change
+DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
 
 __all__ = ["GroundStationNode", "MAX_AGE_S", "MAX_FUTURE_S", "main"]
 
@@ -82,9 +94,9 @@ class GroundStationNode(Node):
     """The ground station; configuration errors raise ValueError before any pub/sub exists."""
 
     def __init__(self) -> None:
-        super().__init__("ground_station", allow_undeclared_parameters=True,
-                         automatically_declare_parameters_from_overrides=True)
-        self.config, self.settings = ground_config_from_parameters(flat_parameters(self))
+        super().__init__("ground_station", automatically_declare_parameters_from_overrides=True)
+        self.config, self.settings = ground_config_from_parameters(
+            declare_specs(self, GROUND_PARAMETERS, validate=ground_config_from_parameters))
         self.core = GroundStationCore(self.config)
         n = self.config.n_uav
         self.rejected: Counter[str] = Counter()
@@ -94,32 +106,41 @@ class GroundStationNode(Node):
         self._trainer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="learner")
         self._training: Future | None = None
         self._restore_checkpoint()
-        self._control_pubs = [self.create_publisher(ControlSequence, f"/ground/uav{q + 1}/control", DATA_QOS)
+        self._control_pubs = [self.create_publisher(ControlSequence, f"ground/uav{q + 1}/control", DATA_QOS)
                               for q in range(n)]
-        self._path_pubs = [self.create_publisher(PathMsg, f"/ground/uav{q + 1}/estimated_path", DATA_QOS)
+        self._path_pubs = [self.create_publisher(PathMsg, f"ground/uav{q + 1}/estimated_path", DATA_QOS)
                            for q in range(n)]
         self._paths: list[deque[PoseStamped]] = [deque(maxlen=PATH_LENGTH) for _ in range(n)]
-        self._diag_pub = self.create_publisher(GroundDiagnostics, "/ground/diagnostics", DATA_QOS)
-        self._ref_pub = self.create_publisher(PathMsg, "/ground/reference_path", LATCHED_QOS)
+        self._diag_pub = self.create_publisher(GroundDiagnostics, "ground/diagnostics", DATA_QOS)
+        self._ref_pub = self.create_publisher(PathMsg, "ground/reference_path", LATCHED_QOS)
+        self._ros_diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
+        self._last_step = None
         for q in range(n):
-            self.create_subscription(UavState, f"/ground/uav{q + 1}/state",
+            self.create_subscription(UavState, f"ground/uav{q + 1}/state",
                                      lambda msg, q=q: self._on_state(q, msg), INPUT_QOS)
         self._seq = [0] * n
         self._oracle = self.config.compensation == "oracle"
         self._truth = np.full((n, 2), np.nan)  # oracle: newest ground truth per UAV
         if self._oracle:
             for q in range(n):
-                self.create_subscription(UavState, f"/uav{q + 1}/ground_truth",
+                self.create_subscription(UavState, f"uav{q + 1}/ground_truth",
                                          lambda msg, q=q: self._on_truth(q, msg), INPUT_QOS)
         self._learner_update_stamp = Time()
         self._logged_counts: dict[str, int] = {}
         self._warned_at: dict[str, float] = {}
         self.create_timer(self.config.control_period, self._on_tick)
         self.create_timer(REJECT_LOG_PERIOD_S, self._log_reject_counts)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_ros_diagnostics)
         self.get_logger().info(
             f"ground station: {n} UAVs, compensation {self.config.compensation}, "
             f"Np={self.config.mpc.horizon} Nu={self.config.mpc.control_horizon}, "
             f"f_l={1 / self.config.control_period:g} Hz")
+
+    def retune(self, config: tuple, _changed: set[str]) -> None:
+        """Apply a validated live parameter change (MPC weights and bounds, stale_timeout)."""
+        with self._lock:
+            self.core.retune(config[0])
+            self.config = config[0]
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -274,6 +295,7 @@ class GroundStationNode(Node):
             pub.publish(msg)
             self._seq[q] += 1
         self._publish_diagnostics(stamp, step)
+        self._last_step = step
         self._publish_paths(stamp, step)
         with self._lock:  # after the plans are out: learning never delays them
             if self.core.train_pending():
@@ -298,6 +320,39 @@ class GroundStationNode(Node):
         msg.active = [bool(a) for a in step.active]
         msg.rejected_messages = self.rejected_total()
         self._diag_pub.publish(msg)
+
+    def _publish_ros_diagnostics(self) -> None:
+        """/diagnostics: the MPC and learner (hardware_id ``ground``), and each UAV's observation (``uav<i>``)."""
+        name = self.get_fully_qualified_name().lstrip("/")
+        step = self._last_step
+        mpc = DiagnosticStatus(name=name, hardware_id="ground")
+        if step is None:
+            mpc.level, mpc.message = DiagnosticStatus.WARN, "waiting for every UAV's first observation"
+            values: list[tuple[str, object]] = []
+        else:
+            solved = step.status in ("solved", "solved inaccurate")
+            mpc.level = DiagnosticStatus.OK if solved else DiagnosticStatus.ERROR
+            mpc.message = f"MPC {step.status}"
+            values = [("mpc_status", step.status), ("solve_time_ms", f"{step.solve_time_s * 1e3:.3f}"),
+                      ("stale_uavs", int(np.sum(~np.asarray(step.active))))]
+        last = self._learner_update_stamp
+        values += [("steps", self.core.step_count), ("compensation", self.config.compensation),
+                   ("learner_samples", int(self.core.learner_samples)),
+                   ("learner_last_update", f"{last.sec + last.nanosec * 1e-9:.3f}"),
+                   ("rejected_messages", self.rejected_total())]
+        mpc.values = [KeyValue(key=k, value=str(v)) for k, v in values]
+        statuses = [mpc]
+        if step is not None:
+            for q in range(self.config.n_uav):
+                active = bool(step.active[q])
+                statuses.append(DiagnosticStatus(
+                    name=f"{name}: uav{q + 1}", hardware_id=f"uav{q + 1}",
+                    level=DiagnosticStatus.OK if active else DiagnosticStatus.WARN,
+                    message="observed" if active else "stale: held out of the MPC",
+                    values=[KeyValue(key="observation_age_s", value=f"{step.observation_age_s[q]:.3f}")]))
+        array = DiagnosticArray(status=statuses)
+        array.header.stamp = _to_time(self._now())
+        self._ros_diag_pub.publish(array)
 
     def _publish_paths(self, stamp: Time, step) -> None:
         for q, pub in enumerate(self._path_pubs):
@@ -334,6 +389,7 @@ def main(args: list[str] | None = None) -> int:
         print(f"ground_station: invalid configuration: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2
+    watch_parameters(node, ground_config_from_parameters, node.retune)
 
     def stop() -> str:
         node.finish_training()

@@ -45,6 +45,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from netuav_common.param_specs import ParamDoc, specs_from
 from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
 
 from .ground_core import GroundConfig
@@ -52,7 +53,7 @@ from .mpc import MPCConfig
 from .planning_model import PlanningModel
 from .reference import reference_from_spec
 
-__all__ = ["GROUND_DEFAULTS", "GroundNodeSettings", "ground_config_from_parameters"]
+__all__ = ["GROUND_DEFAULTS", "GROUND_PARAMETERS", "GroundNodeSettings", "ground_config_from_parameters"]
 
 GROUND_DEFAULTS: dict[str, Any] = {
     "n_uav": 2,
@@ -82,6 +83,38 @@ GROUND_DEFAULTS: dict[str, Any] = {
     "reference.points": [2.0, -2.0],
     "reference.file": "",
 }
+
+
+#: Descriptions, ranges and which ones change live (the rest are read-only), per default above.
+GROUND_DOCS: dict[str, ParamDoc] = {
+    "n_uav": ParamDoc("fleet size N", 1, 1000),
+    "control_period": ParamDoc("1/f_l: control period, s", 1e-3, 10.0),
+    "seed": ParamDoc("random seed", 0),
+    "compensation": ParamDoc("delay compensation: none | linear | batch | online | oracle"),
+    "mpc.horizon": ParamDoc("Np: prediction horizon, steps", 1, 1000),
+    "mpc.control_horizon": ParamDoc("Nu: control horizon, steps (1..Np)", 1, 1000),
+    "mpc.q_weight": ParamDoc("Q = q I: tracking weight", 0.0, None, live=True),
+    "mpc.r_weight": ParamDoc("R = r I: input weight", 0.0, None, live=True),
+    "mpc.state_bound": ParamDoc("|x|, |y| bound, m", 0.0, None, live=True),
+    "mpc.input_bound": ParamDoc("|u| bound", 0.0, None, live=True),
+    "mpc.increment_bound": ParamDoc("|delta u| bound per step; 0 disables it", 0.0, None, live=True),
+    "planning_gain": ParamDoc("v of the planning model B = v I, m", 1e-6, 10.0),
+    "learner.c": ParamDoc("LS-SVR regularisation weight c", 0.0),
+    "learner.length_scale": ParamDoc("LS-SVR RBF length scale", 0.0),
+    "learner.budget": ParamDoc("samples the online learner keeps", 1),
+    "learner.train_every_step": ParamDoc("online: learn every matched pair as it arrives (false: once per episode)"),
+    "learner.features": ParamDoc("paper ({y, gamma}) | extended (+ observed velocity and applied input)"),
+    "learner.standardize": ParamDoc("standardise the learner's features"),
+    "learner.episode_length": ParamDoc("s between learner updates in a live run (0: never)", 0.0),
+    "learner.checkpoint": ParamDoc(".npz the learner is restored from and saved to ('': none)"),
+    "stale_timeout": ParamDoc("s without observations before a UAV is held out of the MPC", 0.0, None, live=True),
+    "reference.type": ParamDoc("step | waypoints | file"),
+    "reference.target": ParamDoc("[x, y] of a step, m"),
+    "reference.times": ParamDoc("waypoint start times, s"),
+    "reference.points": ParamDoc("waypoints flattened [x0, y0, x1, y1, ...], m"),
+    "reference.file": ParamDoc("CSV with header time_s,x,y"),
+}
+GROUND_PARAMETERS = specs_from(GROUND_DEFAULTS, GROUND_DOCS)
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,14 @@ models with flat keys that this module turns into the nested specs of
     uplink.delay.type: ns3               # this link goes through the ns-3 802.11 channel,
     ns3.ground_position: [-30.0, 0, 2]   #   configured by ns3.* (netuav_netem.ns3_channel)
 
+The routes (which topic goes through which direction) are parameters too,
+``{i}`` standing for the UAV id, relative to the relay's namespace::
+
+    routes.uplink.input: ground/uav{i}/control      # the ground station's plans in
+    routes.uplink.output: uav{i}/control            # to the vehicle
+    routes.downlink.input: uav{i}/state             # the vehicle's state in
+    routes.downlink.output: ground/uav{i}/state     # to the ground station
+
 Per-UAV keys override the fleet-wide key of the same name; an override of
 ``delay.type`` replaces that UAV's whole delay spec. An ``ns3`` link takes no
 other delay, loss or cut-window keys: ns-3 decides delays and losses, and all
@@ -28,19 +36,70 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from netuav_common.param_specs import ParamSpec
 
 from .link import DIRECTIONS, LinkModel, link_from_spec
 from .ns3_channel import Ns3ChannelConfig, ns3_config_from_parameters
 
-__all__ = ["RelayConfig", "relay_config_from_parameters", "link_spec_from_parameters", "nest_parameters"]
+__all__ = ["ROUTE_DEFAULTS", "RelayConfig", "relay_config_from_parameters", "link_spec_from_parameters",
+           "nest_parameters", "RELAY_PARAMETERS", "relay_extra_parameter"]
 
 _UAV_KEY = re.compile(r"^uav(\d+)\.(uplink|downlink)\.(.+)$")
 _LINK_KEY = re.compile(r"^(uplink|downlink)\.(.+)$")
 _TOP_LEVEL = {"n_uav", "seed", "control_period", "planning_gain", "use_sim_time"}
 _NS3_PREFIX = "ns3."
+#: Default routes: direction -> (input topic pattern, output topic pattern), relative names.
+ROUTE_DEFAULTS: dict[str, tuple[str, str]] = {
+    "uplink": ("ground/uav{i}/control", "uav{i}/control"),
+    "downlink": ("uav{i}/state", "ground/uav{i}/state"),
+}
+_ROUTE_KEY = re.compile(r"^routes\.(uplink|downlink)\.(input|output)$")
+
+
+#: The relay's fixed parameters (the link keys are declared as given: :func:`relay_extra_parameter`).
+RELAY_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec("n_uav", 2, "fleet size: one uplink and one downlink per UAV", 1, 1000),
+    ParamSpec("seed", 0, "seed of every link's random stream (each drawn from [seed, uav, direction])", 0),
+    *(ParamSpec(f"routes.{d}.{end}", pattern, f"{d} {end} topic, {{i}}: the UAV id; relative to the namespace")
+      for d, pair in ROUTE_DEFAULTS.items() for end, pattern in zip(("input", "output"), pair)),
+)
+
+
+def relay_extra_parameter(name: str, value: Any) -> ParamSpec | None:
+    """The spec of a given link key (live, except ``ns3.*``), of a fleet-wide key the relay does not use, or None."""
+    if name in ("control_period", "planning_gain"):
+        return ParamSpec(name, value, "fleet-wide scenario key; not used by the relay")
+    if _LINK_KEY.match(name) or _UAV_KEY.match(name):
+        return ParamSpec(name, value, "link model key (netuav_netem.relay_config); changes take effect "
+                         "on the next packet", live=True)
+    if name.startswith(_NS3_PREFIX):
+        return ParamSpec(name, value, "ns-3 channel key (netuav_netem.ns3_channel)")
+    return None
+
+
+def _routes(params: Mapping[str, Any], n_uav: int) -> dict[str, tuple[str, str]]:
+    routes = {}
+    for direction, (src, dst) in ROUTE_DEFAULTS.items():
+        pair = (params.get(f"routes.{direction}.input", src), params.get(f"routes.{direction}.output", dst))
+        for end, pattern in zip(("input", "output"), pair):
+            key = f"routes.{direction}.{end}"
+            if not isinstance(pattern, str) or not pattern:
+                raise ValueError(f"{key} must be a topic name pattern, got {pattern!r}")
+            if n_uav > 1 and "{i}" not in pattern:
+                raise ValueError(f"{key} must contain {{i}} (the UAV id) for {n_uav} UAVs, got {pattern!r}")
+            try:
+                pattern.format(i=1)
+            except (KeyError, IndexError, ValueError) as exc:
+                raise ValueError(f"{key}: only {{i}} may be substituted, got {pattern!r}") from exc
+        routes[direction] = pair
+    names = [p for pair in routes.values() for p in pair]
+    if len(set(names)) != len(names):
+        raise ValueError(f"routes must name four different topics, got {routes}")
+    return routes
 NS3_DELAY = {"type": "ns3"}
 
 
@@ -121,6 +180,7 @@ class RelayConfig:
     specs: dict[tuple[int, str], dict[str, Any]]
     base_dir: Path | None = None
     ns3: Ns3ChannelConfig | None = None  # the shared channel, when a link is an ns3 link
+    routes: dict[str, tuple[str, str]] = field(default_factory=lambda: dict(ROUTE_DEFAULTS))
 
     def uses_ns3(self, uav_id: int, direction: str) -> bool:
         """True if this (UAV, direction) goes through the ns-3 channel."""
@@ -155,7 +215,7 @@ def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path
     own: dict[tuple[int, str], dict[str, Any]] = {}
     ns3: dict[str, Any] = {}
     for key, value in params.items():
-        if key in _TOP_LEVEL:
+        if key in _TOP_LEVEL or _ROUTE_KEY.match(key):
             continue
         if key.startswith(_NS3_PREFIX):
             ns3[key[len(_NS3_PREFIX):]] = value
@@ -169,13 +229,15 @@ def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path
             fleet[m.group(1)][m.group(2)] = value
         else:
             raise ValueError(f"unknown parameter {key!r}; allowed: {', '.join(sorted(_TOP_LEVEL))}, "
-                             "uplink.*, downlink.*, uav<N>.uplink.*, uav<N>.downlink.*, ns3.*")
+                             "routes.{uplink,downlink}.{input,output}, uplink.*, downlink.*, uav<N>.uplink.*, "
+                             "uav<N>.downlink.*, ns3.*")
     specs = {(u, d): link_spec_from_parameters(fleet[d], own.get((u, d), {}), f"uav{u}.{d}")
              for u in range(1, n_uav + 1) for d in DIRECTIONS}
     channel = ns3_config_from_parameters(ns3)  # validates the ns3.* keys
     used = any(spec["delay"] == NS3_DELAY for spec in specs.values())
     if ns3 and not used:
         raise ValueError(f"parameter(s) {sorted(_NS3_PREFIX + k for k in ns3)} given, but no link has delay.type ns3")
-    config = RelayConfig(n_uav, seed, specs, Path(base_dir) if base_dir else None, channel if used else None)
+    config = RelayConfig(n_uav, seed, specs, Path(base_dir) if base_dir else None, channel if used else None,
+                         _routes(params, n_uav))
     config.describe()  # builds every model: invalid values fail here, before anything runs
     return config

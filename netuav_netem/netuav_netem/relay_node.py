@@ -1,11 +1,14 @@
 """ROS 2 delay relay: forwards every UAV's topics after per-link delays and losses.
 
-For every UAV ``i`` in ``1..n_uav`` and every row of :data:`ROUTES` the relay
-subscribes to the input topic *raw* (serialized bytes; it never deserializes),
+For every UAV ``i`` in ``1..n_uav`` and both directions the relay
+subscribes to the route's input topic (parameters ``routes.<direction>.input``,
+default ``ground/uav{i}/control`` and ``uav{i}/state``, relative to the relay's
+namespace) *raw* (serialized bytes; it never deserializes),
 asks that (UAV, direction)'s seeded :class:`~netuav_netem.link.LinkModel` for
 the packet's fate and, unless it is dropped, republishes the same bytes on the
-output topic at ``arrival + sampled delay``.  One :class:`DelayRecord` per
-packet goes to ``/netem/records`` (at release, or at arrival when dropped).
+route's output topic at ``arrival + sampled delay``.  One :class:`DelayRecord` per
+packet goes to ``netem/records`` (at release, or at arrival when dropped), with
+the fully qualified topic names.
 A packet still held when the relay stops is not released: its record has
 ``dropped`` set and reason ``shutdown``.
 
@@ -19,8 +22,18 @@ Usage::
     ros2 run netuav_netem delay_relay --ros-args --params-file scenario.yaml
 
 Links of ``delay.type: ns3`` go through one ns-3 802.11 channel instead
-(:mod:`netuav_netem.ns3_pump`): positions from ``/uav<i>/ground_truth``,
-counts (late deliveries included) on ``/netem/diagnostics`` once a second.
+(:mod:`netuav_netem.ns3_pump`): positions from ``uav<i>/ground_truth``.
+
+Once a second a diagnostic_msgs/DiagnosticArray goes to ``/diagnostics``: one
+status for the relay (queue depth, released, dropped, held; the ns-3
+channel's counts, late deliveries included) and one per link (hardware_id
+``uav<i>``: packets, drops, mean and last realized delay).
+
+Parameters: :data:`~netuav_netem.relay_config.RELAY_PARAMETERS` plus every
+link key given (declared as given, see
+:func:`~netuav_netem.relay_config.relay_extra_parameter`). Link keys change
+live: the new value is validated by building the whole configuration again,
+and the changed links take it from the next packet on.
 
 An invalid configuration prints one line ``delay_relay: invalid
 configuration: ...`` and exits with code 2 before any topic is created.
@@ -43,30 +56,26 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.node import Node
 
 from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
-from netuav_common.ros_params import flat_parameters
+from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
 from .link import REASON_SHUTDOWN, LinkModel
 from .ns3_links import Ns3Links
 from .ns3_pump import Ns3Pump
-from .relay_config import RelayConfig, relay_config_from_parameters
+from .relay_config import RELAY_PARAMETERS, RelayConfig, relay_config_from_parameters, relay_extra_parameter
 from .scheduler import ReleaseScheduler
 
-__all__ = ["ROUTES", "RECORDS_TOPIC", "DelayRelay", "flat_parameters", "params_file_dir", "main"]
+__all__ = ["ROUTE_TYPES", "RECORDS_TOPIC", "DelayRelay", "params_file_dir", "main"]
 
 NODE_NAME = "delay_relay"
-RECORDS_TOPIC = "/netem/records"
-DIAGNOSTICS_TOPIC = "/netem/diagnostics"
-GROUND_TRUTH_TOPIC = "/uav{i}/ground_truth"
+RECORDS_TOPIC = "netem/records"
+GROUND_TRUTH_TOPIC = "uav{i}/ground_truth"
+DIAGNOSTICS_PERIOD_S = 1.0
 #: An ns-3 run with more late deliveries than this fraction is reported as not keeping real time.
 LATE_WARN_FRACTION = 0.01
 
-#: (direction, input topic pattern, output topic pattern, message type). The
-#: type is only needed for type support of the raw subscription/publisher.
-ROUTES: tuple[tuple[str, str, str, type], ...] = (
-    ("uplink", "/ground/uav{i}/control", "/uav{i}/control", ControlSequence),
-    ("downlink", "/uav{i}/state", "/ground/uav{i}/state", UavState),
-)
+#: Message type per direction, only needed for type support of the raw subscription/publisher.
+ROUTE_TYPES: dict[str, type] = {"uplink": ControlSequence, "downlink": UavState}
 
 _DIRECTION_CODE = {"uplink": DelayRecord.DIRECTION_UPLINK, "downlink": DelayRecord.DIRECTION_DOWNLINK}
 
@@ -113,6 +122,10 @@ class _Channel:
     publisher: Any = None
     next_seq: int = 0
     record: Any = None  # DelayRecord template with this channel's constant fields
+    released: int = 0
+    dropped: int = 0
+    delay_sum_s: float = 0.0
+    last_delay_s: float = math.nan
 
     def __post_init__(self) -> None:
         rec = DelayRecord()
@@ -164,9 +177,11 @@ class DelayRelay:
         if self._pump is not None:
             self._pump.start()  # imports ns-3 (seconds), before any packet can arrive
         for uav in range(1, config.n_uav + 1):
-            for direction, src, dst, msg_type in ROUTES:
+            for direction, (src, dst) in config.routes.items():
+                msg_type = ROUTE_TYPES[direction]
                 link = None if config.uses_ns3(uav, direction) else config.link(uav, direction)
-                ch = _Channel(uav, direction, src.format(i=uav), dst.format(i=uav), link)
+                ch = _Channel(uav, direction, node.resolve_topic_name(src.format(i=uav)),
+                              node.resolve_topic_name(dst.format(i=uav)), link)
                 # No QoS event handlers: each adds wait-set entries that the
                 # executor rebuilds on every wake-up (a measurable per-message cost).
                 ch.publisher = node.create_publisher(msg_type, ch.output_topic, DATA_QOS,
@@ -185,8 +200,8 @@ class DelayRelay:
                 node.create_subscription(UavState, GROUND_TRUTH_TOPIC.format(i=uav),
                                          lambda m, u=uav: pump.move(u, (m.position.x, m.position.y, m.position.z)),
                                          DATA_QOS)
-            self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
-            node.create_timer(1.0, self._publish_diagnostics)
+        self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
+        node.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         node.get_logger().info(
             f"relaying {config.n_uav} UAV(s), seed {config.seed}, link time 0 at {self._t0_ns * 1e-9:.6f} s: "
             + "; ".join(f"{k}: {v['delay']}" for k, v in config.describe().items()))
@@ -235,6 +250,7 @@ class DelayRelay:
         transit = ch.link.transmit((sent_ns - self._t0_ns) * 1e-9)
         if transit.dropped:
             self.dropped += 1
+            ch.dropped += 1
             self._publish_record(ch, seq, sent_ns, transit.delay_s, sent_ns + round(transit.delay_s * 1e9), 0,
                                  len(data), transit.reason)
             return
@@ -267,27 +283,57 @@ class DelayRelay:
 
         def lost() -> None:
             self.dropped += 1
+            ch.dropped += 1
             self._publish_record(ch, seq, sent_ns, math.nan, sent_ns, 0, len(data), "ns3_loss")
 
         self._pump.submit(ch.uav_id, ch.direction, sent_ns, len(data), delivered, lost)
 
     def _publish_diagnostics(self) -> None:
-        assert self._pump is not None
-        s = self._pump.stats
-        status = DiagnosticStatus(name="delay_relay: ns-3 channel", hardware_id="ns3")
-        keeping_up = s.late_fraction <= LATE_WARN_FRACTION
-        status.level = DiagnosticStatus.OK if keeping_up else DiagnosticStatus.WARN
-        status.message = "keeping real time" if keeping_up else \
-            f"not keeping real time: {s.late} of {s.delivered} deliveries late"
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
-            ("sent", s.sent), ("delivered", s.delivered), ("lost", s.lost), ("late", s.late),
-            ("late_fraction", f"{s.late_fraction:.4f}"), ("max_lag_ms", f"{s.max_lag_s * 1e3:.3f}"),
-            ("ns3_time_s", f"{self._pump.links.channel.now_s:.3f}"))]
-        if not keeping_up:
-            self.node.get_logger().warning(status.message, throttle_duration_sec=10.0)
-        msg = DiagnosticArray(status=[status])
+        name = self.node.get_fully_qualified_name().lstrip("/")
+        relay = DiagnosticStatus(name=name, hardware_id="netem", level=DiagnosticStatus.OK, message="ok")
+        values = [("queue_depth", self.pending), ("released", self.released), ("dropped", self.dropped),
+                  ("held_at_shutdown", self.discarded)]
+        if self._pump is not None:
+            s = self._pump.stats
+            keeping_up = s.late_fraction <= LATE_WARN_FRACTION
+            if not keeping_up:
+                relay.level = DiagnosticStatus.WARN
+                relay.message = f"ns-3 not keeping real time: {s.late} of {s.delivered} deliveries late"
+                self.node.get_logger().warning(relay.message, throttle_duration_sec=10.0)
+            values += [("ns3.sent", s.sent), ("ns3.delivered", s.delivered), ("ns3.lost", s.lost),
+                       ("ns3.late", s.late), ("ns3.late_fraction", f"{s.late_fraction:.4f}"),
+                       ("ns3.max_lag_ms", f"{s.max_lag_s * 1e3:.3f}"),
+                       ("ns3.time_s", f"{self._pump.links.channel.now_s:.3f}")]
+        relay.values = [KeyValue(key=k, value=str(v)) for k, v in values]
+        statuses = [relay]
+        for ch in self.channels:
+            with self._count_lock:
+                released, delay_sum, last = ch.released, ch.delay_sum_s, ch.last_delay_s
+            mean = delay_sum / released if released else math.nan
+            statuses.append(DiagnosticStatus(
+                name=f"{name}: uav{ch.uav_id} {ch.direction}", hardware_id=f"uav{ch.uav_id}",
+                level=DiagnosticStatus.OK, message=f"{ch.topic} -> {ch.output_topic}",
+                values=[KeyValue(key=k, value=str(v)) for k, v in (
+                    ("released", released), ("dropped", ch.dropped), ("mean_delay_s", f"{mean:.4f}"),
+                    ("last_delay_s", f"{last:.4f}"))]))
+        msg = DiagnosticArray(status=statuses)
         _time_msg(self._now_ns(), msg.header.stamp)
         self._diagnostics.publish(msg)
+
+    def retune(self, config: RelayConfig, _changed: set[str]) -> None:
+        """Take a validated live change: every link whose spec changed gets a new model for the next packet."""
+        for ch in self.channels:
+            key = (ch.uav_id, ch.direction)
+            if config.specs[key] == self.config.specs[key]:
+                continue
+            if config.uses_ns3(*key) or ch.link is None:
+                raise ValueError(f"uav{ch.uav_id}.{ch.direction}: a link cannot move to or from ns3 while running")
+        links = {(ch.uav_id, ch.direction): config.link(ch.uav_id, ch.direction) for ch in self.channels
+                 if config.specs[(ch.uav_id, ch.direction)] != self.config.specs[(ch.uav_id, ch.direction)]}
+        for ch in self.channels:
+            if (ch.uav_id, ch.direction) in links:
+                ch.link = links[(ch.uav_id, ch.direction)]
+        self.config = config
 
     # ------------------------------------------------------------ release
     def _release_loop(self) -> None:
@@ -323,6 +369,11 @@ class DelayRelay:
             released.append((packet, self._now_ns()))
         with self._count_lock:
             self.released += len(released)
+            for packet, actual_ns in released:  # the realized delay: actual release - arrival
+                ch = packet.channel
+                ch.released += 1
+                ch.last_delay_s = (actual_ns - packet.sent_ns) * 1e-9
+                ch.delay_sum_s += ch.last_delay_s
         for packet, actual_ns in released:
             self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s,
                                  packet.scheduled_ns, actual_ns, len(packet.data), "")
@@ -403,9 +454,8 @@ def main(args: Sequence[str] | None = None) -> int:
         return (f"{relay.released} released, {relay.dropped} dropped, "
                 f"{relay.discarded} held at shutdown, recorded as discarded{late}")
 
-    return run_node(NODE_NAME, argv,
-                    lambda node: relay_config_from_parameters(flat_parameters(node), params_file_dir(argv)),
-                    DelayRelay, stop)
+    return run_node(NODE_NAME, argv, lambda params: relay_config_from_parameters(params, params_file_dir(argv)),
+                    DelayRelay, stop, RELAY_PARAMETERS, relay_extra_parameter, live=DelayRelay.retune)
 
 
 if __name__ == "__main__":

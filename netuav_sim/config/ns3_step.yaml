@@ -11,7 +11,7 @@
     control_period: 0.1
     planning_gain: 0.05
     seed: 1
-/ground_station:
+/**/ground_station:
   ros__parameters:
     compensation: online
     mpc:
@@ -34,7 +34,7 @@
     profiles: [crazyflie_agile, crazyflie_sluggish]
     initial_positions: [0.0, 0.0, 0.0, 0.0]
     altitude: 1.0
-/delay_relay:
+/**/delay_relay:
   ros__parameters:
     uplink:
       delay: {type: ns3}

@@ -7,7 +7,7 @@
     control_period: 0.1
     planning_gain: 0.05
     seed: 1
-/ground_station:
+/**/ground_station:
   ros__parameters:
     compensation: online
     mpc:
@@ -34,7 +34,7 @@
     altitude: 1.0
     # velocity_feedforward: false (the default): the paper's vehicles track a
     # position reference only (Sec. II-A); true also hands them the planned velocity.
-/delay_relay:
+/**/delay_relay:
   ros__parameters:
     uplink:
       delay: {type: gaussian, mean: 0.7, variance: 0.2}

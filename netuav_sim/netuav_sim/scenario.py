@@ -30,9 +30,11 @@ __all__ = ["Scenario", "flatten_parameters", "SIMULATION_DEFAULTS", "SHARED_KEYS
 
 SHARED_KEYS = ("n_uav", "control_period", "seed", "planning_gain")
 SIMULATION_DEFAULTS: dict[str, Any] = {"duration": 60.0, "episodes": 1}
-_SECTIONS = {"ground": ("/ground_station", "ground_station"),
+# The first name of each is what files are written with: ``/**/<node>`` matches the node in any
+# namespace (a fleet under ``-r __ns:=/fleet_a``); ``/<node>`` only at the root.
+_SECTIONS = {"ground": ("/**/ground_station", "/ground_station", "ground_station"),
              "vehicle": ("/**/vehicle", "vehicle"),
-             "relay": ("/delay_relay", "delay_relay"),
+             "relay": ("/**/delay_relay", "/delay_relay", "delay_relay"),
              "simulation": ("/simulation", "simulation"),
              "shared": ("/**",)}
 

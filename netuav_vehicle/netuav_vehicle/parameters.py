@@ -30,12 +30,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from netuav_common.param_specs import ParamDoc, specs_from
 from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
 
 from .profiles import QuadrotorParams, get_profile
 from .wind import WindConfig
 
-__all__ = ["VEHICLE_DEFAULTS", "VehicleConfig", "vehicle_config_from_parameters"]
+__all__ = ["VEHICLE_DEFAULTS", "VEHICLE_PARAMETERS", "VehicleConfig", "vehicle_config_from_parameters"]
 
 VEHICLE_DEFAULTS: dict[str, Any] = {
     "uav_id": 1,
@@ -54,6 +55,26 @@ VEHICLE_DEFAULTS: dict[str, Any] = {
     "wind.gust_std": 0.0,
     "wind.gust_time_constant": 2.0,
 }
+
+
+VEHICLE_PARAMETERS = specs_from(VEHICLE_DEFAULTS, {
+    "uav_id": ParamDoc("this UAV's id, 1-based; checked against the node's namespace (.../uav<id>)", 1),
+    "n_uav": ParamDoc("fleet size (only checked against uav_id)", 1),
+    "seed": ParamDoc("random seed; the wind is seeded [seed, uav_id]", 0),
+    "control_period": ParamDoc("1/f_l: control period, s", 1e-3, 10.0),
+    "planning_gain": ParamDoc("v: the setpoint moves v * u per control period, m", 1e-6, 10.0, live=True),
+    "profiles": ParamDoc("quadrotor profile names; UAV i takes profiles[(i-1) % len]"),
+    "profile": ParamDoc("this UAV's profile, overriding profiles ('': use profiles)"),
+    "initial_positions": ParamDoc("flat [x1, y1, x2, y2, ...] start positions per UAV, m (world frame)"),
+    "altitude": ParamDoc("flight altitude, m", 0.05, 100.0),
+    "physics_hz": ParamDoc("pybullet physics rate, Hz", 10, 10000),
+    "expected_length": ParamDoc("Nu a ControlSequence must have (0: any length)", 0),
+    "velocity_feedforward": ParamDoc("also pass the setpoint's ramp velocity to the position controller",
+                                     live=True),
+    "wind.mean": ParamDoc("constant wind [wx, wy], m/s"),
+    "wind.gust_std": ParamDoc("gust standard deviation per axis, m/s", 0.0, 50.0),
+    "wind.gust_time_constant": ParamDoc("gust correlation time, s", 1e-3),
+})
 
 
 @dataclass(frozen=True)

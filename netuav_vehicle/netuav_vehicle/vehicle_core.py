@@ -190,6 +190,14 @@ class VehicleCore:
         self._ticks = 0
         quad.set_position_setpoint(self._sx, self._sy, self._altitude)
 
+    def retune(self, v: float, velocity_feedforward: bool) -> None:
+        """Change the planning gain ``v`` and the feed-forward switch from the next tick on."""
+        v = _finite("v", v)
+        if v <= 0.0:
+            raise ValueError(f"v must be > 0, got {v!r}")
+        self._v = v
+        self._ff = bool(velocity_feedforward)
+
     # ------------------------------------------------------------ properties
     @property
     def uav_id(self) -> int:

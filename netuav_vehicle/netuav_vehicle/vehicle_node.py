@@ -4,28 +4,36 @@ Usage::
 
     ros2 run netuav_vehicle vehicle --ros-args -r __ns:=/uav1 -p uav_id:=1 --params-file scenario.yaml
 
-Every control period (a steady-clock timer at ``f_l = 1 / control_period``),
-at ROS time ``t``, in the in-process simulator's order:
+Topic names are relative to the node's namespace (``/uav<i>``, or
+``/fleet_a/uav<i>`` in a namespaced fleet); ``uav_id`` only has to agree
+with the namespace's last part (a warning otherwise).
 
-a. measure: publish ``/uav<i>/state`` and ``/uav<i>/ground_truth``
-   (netuav_msgs/UavState, stamp ``t``) and ``/uav<i>/pose``
+Every control period (a ROS-clock timer at ``f_l = 1 / control_period``, so
+it follows ``/clock`` under ``use_sim_time`` like the stamps), at ROS time
+``t``, in the in-process simulator's order:
+
+a. measure: publish ``state`` and ``ground_truth``
+   (netuav_msgs/UavState, stamp ``t``) and ``pose``
    (geometry_msgs/PoseStamped);
 b. control tick: the buffer picks ``u(t)`` from the sequences received so far;
 c. physics: ``physics_hz * control_period`` pybullet steps in one burst.
 
-``/uav<i>/control`` (netuav_msgs/ControlSequence) is validated on arrival
+``control`` (netuav_msgs/ControlSequence) is validated on arrival
 (:func:`~netuav_vehicle.sequence_check.check_sequence`); rejected messages are
 dropped with a rate-limited warning (one per reason per 5 s) and counted per
 reason (:data:`~netuav_vehicle.sequence_check.REJECT_REASONS`, including
 ``duplicate`` and ``reordered`` packets the buffer did not take).
 
-Counters: every ``DIAGNOSTICS_PERIOD_S`` (1 s, steady clock) the node
-publishes a diagnostic_msgs/DiagnosticArray on ``/uav<i>/diagnostics`` with
-one DiagnosticStatus ``uav<i>/vehicle``: level OK, or WARN while in failsafe
+Counters: every ``DIAGNOSTICS_PERIOD_S`` (1 s) the node
+publishes a diagnostic_msgs/DiagnosticArray on ``/diagnostics`` with
+one DiagnosticStatus ``<node's full name>`` (hardware_id ``uav<i>``): level OK, or WARN while in failsafe
 or when messages were rejected in the last period; values ``ticks``,
 ``sequences_accepted``, ``failsafe``, ``failsafe_ticks``,
 ``rejected_total``, ``rejected.<reason>`` for every reason, and
 ``errors.<where>``. Entering and leaving failsafe is logged once each time.
+
+Parameters: :data:`~netuav_vehicle.parameters.VEHICLE_PARAMETERS`
+(``planning_gain`` and ``velocity_feedforward`` change live).
 
 An invalid configuration prints one line ``vehicle: invalid configuration:
 ...`` and exits with code 2 before any topic is created.
@@ -42,20 +50,19 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
-from netuav_common.ros_params import flat_parameters
+from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, UavState
 
-from .parameters import VehicleConfig, vehicle_config_from_parameters
+from .parameters import VEHICLE_PARAMETERS, VehicleConfig, vehicle_config_from_parameters
 from .quadrotor import QuadrotorWorld
 from .sequence_check import REJECT_REASONS, check_sequence
 from .vehicle_core import Measurement, VehicleCore
 from .wind import WindModel
 
-__all__ = ["VehicleNode", "flat_parameters", "quaternion_from_rpy", "main"]
+__all__ = ["VehicleNode", "quaternion_from_rpy", "main"]
 
 NODE_NAME = "vehicle"
 FRAME_ID = "world"
@@ -105,18 +112,17 @@ class VehicleNode:
         self._in_failsafe: bool | None = None
         self._warned_at: dict[str, float] = {}
         self._rejected_at_last_diag = 0
-        self._diag_pub = node.create_publisher(DiagnosticArray, f"/uav{i}/diagnostics", DATA_QOS)
-        self._state_pub = node.create_publisher(UavState, f"/uav{i}/state", DATA_QOS)
-        self._truth_pub = node.create_publisher(UavState, f"/uav{i}/ground_truth", DATA_QOS)
-        self._pose_pub = node.create_publisher(PoseStamped, f"/uav{i}/pose", DATA_QOS)
-        node.create_subscription(ControlSequence, f"/uav{i}/control", self.on_sequence, INPUT_QOS)
-        if node.get_namespace() not in ("/", f"/uav{i}"):
-            self._log.warning(f"namespace {node.get_namespace()} does not match uav_id {i}; "
-                              f"topics are /uav{i}/...")
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = node.create_timer(config.control_period, self.tick, clock=self._steady)
-        self._diag_timer = node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics, clock=self._steady)
-        self._log.info(f"uav{i}: start {config.initial_position}, f_l {1.0 / config.control_period:g} Hz, "
+        self._diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
+        self._state_pub = node.create_publisher(UavState, "state", DATA_QOS)
+        self._truth_pub = node.create_publisher(UavState, "ground_truth", DATA_QOS)
+        self._pose_pub = node.create_publisher(PoseStamped, "pose", DATA_QOS)
+        node.create_subscription(ControlSequence, "control", self.on_sequence, INPUT_QOS)
+        if node.get_namespace().rsplit("/", 1)[-1] != f"uav{i}":
+            self._log.warning(f"namespace {node.get_namespace()} does not end in uav{i} (uav_id {i})")
+        self._timer = node.create_timer(config.control_period, self.tick)
+        self._diag_timer = node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
+        self._log.info(f"{node.get_fully_qualified_name()} (uav{i}): start {config.initial_position}, "
+                       f"f_l {1.0 / config.control_period:g} Hz, "
                        f"{self.substeps} physics steps per tick")
 
     # ------------------------------------------------------------ control tick
@@ -213,7 +219,7 @@ class VehicleNode:
 
     # ------------------------------------------------------------ diagnostics
     def counters(self) -> dict[str, int]:
-        """The node's counters, as published on ``/uav<i>/diagnostics``."""
+        """The node's counters, as published on ``/diagnostics``."""
         values = {"ticks": self.core.tick_count, "sequences_accepted": self.core.buffer.accepted_count,
                   "failsafe": int(bool(self._in_failsafe)), "failsafe_ticks": self.failsafe_ticks,
                   "rejected_total": sum(self.rejected.values())}
@@ -225,7 +231,7 @@ class VehicleNode:
         values = self.counters()
         i = self.config.uav_id
         status = DiagnosticStatus()
-        status.name = f"uav{i}/vehicle"
+        status.name = self.node.get_fully_qualified_name().lstrip("/")
         status.hardware_id = f"uav{i}"
         new_rejects = values["rejected_total"] - self._rejected_at_last_diag
         self._rejected_at_last_diag = values["rejected_total"]
@@ -243,6 +249,11 @@ class VehicleNode:
         _stamp(self._clock.now().nanoseconds, array.header.stamp)
         array.status = [status]
         self._diag_pub.publish(array)
+
+    def retune(self, config: VehicleConfig, _changed: set[str]) -> None:
+        """Apply a validated live parameter change."""
+        self.core.retune(config.planning_gain, config.velocity_feedforward)
+        self.config = config
 
     # ------------------------------------------------------------ shutdown
     def close(self) -> None:
@@ -265,8 +276,8 @@ def main(args: Sequence[str] | None = None) -> int:
         vehicle.close()
         return summary
 
-    return run_node(NODE_NAME, list(sys.argv if args is None else args),
-                    lambda node: vehicle_config_from_parameters(flat_parameters(node)), VehicleNode, stop)
+    return run_node(NODE_NAME, list(sys.argv if args is None else args), vehicle_config_from_parameters,
+                    VehicleNode, stop, VEHICLE_PARAMETERS, live=VehicleNode.retune)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,102 @@
+"""What a node's parameters are: name, default, description, range, and whether it may change live.
+
+ROS-free: :mod:`netuav_common.rclpy_node` turns these into
+``rcl_interfaces/ParameterDescriptor`` declarations; the configuration
+builders keep their defaults dicts, and :func:`specs_from` pairs each default
+with its documentation, so a default is still written once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["ParamDoc", "ParamSpec", "specs_from", "reference_table"]
+
+
+@dataclass(frozen=True)
+class ParamDoc:
+    """The documentation of one parameter.
+
+    ``lo``/``hi`` bound a number (inclusive; None: unbounded on that side);
+    ``live`` parameters may change while the node runs (through the on-set
+    callback), every other one is declared read-only.
+    """
+
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    live: bool = False
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One declared parameter."""
+
+    name: str
+    default: Any
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    live: bool = False
+
+    @property
+    def kind(self) -> str:
+        """bool | integer | double | string | array (the declared ROS type; arrays are dynamically typed)."""
+        d = self.default
+        if isinstance(d, bool):
+            return "bool"
+        if isinstance(d, int):
+            return "integer"
+        if isinstance(d, float):
+            return "double"
+        if isinstance(d, str):
+            return "string"
+        return "array"
+
+    def coerce(self, value: Any) -> Any:
+        """``value`` as this parameter's type where that loses nothing (an integer for a double)."""
+        if self.kind == "double" and isinstance(value, int) and not isinstance(value, bool):
+            return float(value)
+        if self.kind == "array" and not isinstance(value, (str, bytes)) and hasattr(value, "__iter__"):
+            return list(value)
+        return value
+
+    def range_text(self) -> str:
+        """``[lo, hi]`` for the reference table, or ""."""
+        if self.lo is None and self.hi is None:
+            return ""
+        lo = "-inf" if self.lo is None else f"{self.lo:g}"
+        hi = "inf" if self.hi is None else f"{self.hi:g}"
+        return f"[{lo}, {hi}]"
+
+    def bounds(self) -> tuple[float, float]:
+        """(lo, hi) with infinities for open sides."""
+        return (-math.inf if self.lo is None else self.lo, math.inf if self.hi is None else self.hi)
+
+
+def specs_from(defaults: Mapping[str, Any], docs: Mapping[str, ParamDoc]) -> tuple[ParamSpec, ...]:
+    """One :class:`ParamSpec` per default; every default needs a doc and every doc a default.
+
+    Raises
+    ------
+    ValueError
+        Naming the parameters that lack one or the other.
+    """
+    missing, extra = sorted(set(defaults) - set(docs)), sorted(set(docs) - set(defaults))
+    if missing or extra:
+        raise ValueError(f"parameter docs out of step with the defaults: undocumented {missing}, "
+                         f"documented without a default {extra}")
+    return tuple(ParamSpec(name, defaults[name], d.description, d.lo, d.hi, d.live)
+                 for name, d in ((n, docs[n]) for n in defaults))
+
+
+def reference_table(specs: tuple[ParamSpec, ...]) -> str:
+    """A Markdown table of ``specs`` (the README's parameter reference is generated from it)."""
+    rows = ["| parameter | type | default | range | live | description |", "|---|---|---|---|---|---|"]
+    for s in specs:
+        rows.append(f"| `{s.name}` | {s.kind} | `{s.default!r}` | {s.range_text()} | {'yes' if s.live else ''} "
+                    f"| {s.description} |")
+    return "\n".join(rows)
