@@ -142,7 +142,7 @@ def test_split_ros_args():
 
 
 def test_pre_v9_integer_qos_enums_read_as_rmw_wrote_them():
-    """Humble/Iron metadata writes rmw's integers: reliability 1 reliable, 2 best effort; durability 1 transient local."""
+    """Humble/Iron metadata holds rmw integers: reliability 1 reliable, 2 best effort; durability 1 transient local."""
     from netuav_bag.playback import playback_qos, recorded_policy
 
     humble = {"history": 1, "depth": 5, "reliability": 1, "durability": 1}
