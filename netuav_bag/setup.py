@@ -18,7 +18,7 @@ setup(
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="netuav maintainers",
-    maintainer_email="maintainers@netuav.invalid",
+    maintainer_email="netuav@users.noreply.github.com",
     description="Recorder, player and Foxglove bridge of netuav: rosbag2-compatible MCAP bags without rosbag2.",
     license="Apache-2.0",
     tests_require=["pytest"],

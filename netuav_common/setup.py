@@ -15,7 +15,7 @@ setup(
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="netuav maintainers",
-    maintainer_email="maintainers@netuav.invalid",
+    maintainer_email="netuav@users.noreply.github.com",
     description="Small helpers shared by the netuav packages: delay rounding and ROS parameter flattening.",
     license="Apache-2.0",
     tests_require=["pytest"],

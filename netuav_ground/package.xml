@@ -4,17 +4,19 @@
   <name>netuav_ground</name>
   <version>0.1.0</version>
   <description>Ground station of netuav: joint MPC over all UAVs (OSQP) with linear and LS-SVR downlink delay compensation.</description>
-  <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
+  <maintainer email="netuav@users.noreply.github.com">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>netuav_common</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>netuav_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-osqp</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- No rosdep key in rosdistro for osqp: pip, pinned in ros2_ws/requirements.txt -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

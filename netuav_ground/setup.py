@@ -18,7 +18,7 @@ setup(
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="netuav maintainers",
-    maintainer_email="maintainers@netuav.invalid",
+    maintainer_email="netuav@users.noreply.github.com",
     description=(
         "Ground station of netuav: joint MPC over all UAVs (OSQP) with linear and LS-SVR"
         " downlink delay compensation."

@@ -4,7 +4,7 @@
   <name>netuav_msgs</name>
   <version>0.1.0</version>
   <description>Interfaces of netuav: UAV states, control sequences, delay records and ground diagnostics.</description>
-  <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
+  <maintainer email="netuav@users.noreply.github.com">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>

@@ -4,14 +4,15 @@
   <name>netuav_netem</name>
   <version>0.1.0</version>
   <description>Delay relay of netuav: per-UAV, per-direction delay and loss models on timestamped topics, type-agnostic.</description>
-  <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
+  <maintainer email="netuav@users.noreply.github.com">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>netuav_common</exec_depend>
-  <exec_depend>rclpy</exec_depend>
   <exec_depend>netuav_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- No rosdep key in rosdistro for ns-3 (optional, the ns3 links): pip, pinned in ros2_ws/requirements.txt -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

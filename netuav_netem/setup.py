@@ -18,7 +18,7 @@ setup(
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="netuav maintainers",
-    maintainer_email="maintainers@netuav.invalid",
+    maintainer_email="netuav@users.noreply.github.com",
     description=(
         "Delay relay of netuav: per-UAV, per-direction delay and loss models on"
         " timestamped topics, type-agnostic."

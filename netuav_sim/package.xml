@@ -4,16 +4,18 @@
   <name>netuav_sim</name>
   <version>0.1.0</version>
   <description>Scenarios, the in-process closed-loop simulator and experiments of netuav.</description>
-  <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
+  <maintainer email="netuav@users.noreply.github.com">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>netuav_ground</exec_depend>
   <exec_depend>netuav_vehicle</exec_depend>
   <exec_depend>netuav_netem</exec_depend>
   <exec_depend>netuav_bag</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- No rosdep key in rosdistro for mcap-ros2-support: pip, pinned in ros2_ws/requirements.txt -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -18,7 +18,7 @@ setup(
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="netuav maintainers",
-    maintainer_email="maintainers@netuav.invalid",
+    maintainer_email="netuav@users.noreply.github.com",
     description="Scenarios, the in-process closed-loop simulator and experiments of netuav.",
     license="Apache-2.0",
     tests_require=["pytest"],

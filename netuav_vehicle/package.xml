@@ -4,16 +4,16 @@
   <name>netuav_vehicle</name>
   <version>0.1.0</version>
   <description>Vehicle node of netuav: pybullet quadrotor dynamics, cascaded PID control and the uplink input buffer.</description>
-  <maintainer email="maintainers@netuav.invalid">netuav maintainers</maintainer>
+  <maintainer email="netuav@users.noreply.github.com">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>netuav_common</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>netuav_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-pybullet</exec_depend>
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -18,7 +18,7 @@ setup(
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="netuav maintainers",
-    maintainer_email="maintainers@netuav.invalid",
+    maintainer_email="netuav@users.noreply.github.com",
     description=(
         "Vehicle node of netuav: pybullet quadrotor dynamics, cascaded PID control and"
         " the uplink input buffer."
