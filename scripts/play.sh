@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Replay a recorded bag: scripts/play.sh BAG [--rate R] [--topics /a /b]
-#   [--remap /old:=/new ...] [--start-offset S] [--loop] [--wait-subscribers T]
+# Replay a recorded bag: scripts/play.sh BAG [-r|--rate R] [--topics /a /b]
+#   [--remap /old:=/new ...] [--start-offset S] [-l|--loop] [--clock [HZ]] [--wait-subscribers T]
 #   [--delay D] [--ros-args ...]   (see: scripts/play.sh --help)
 set -euo pipefail
 # shellcheck source=lib/common.sh

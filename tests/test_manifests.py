@@ -34,3 +34,13 @@ def test_license_and_maintainer_are_real():
         assert (REPO / name / "LICENSE").read_text() == (REPO / "LICENSE").read_text(), name
         email = root.find("maintainer").get("email")
         assert email.endswith("@users.noreply.github.com"), (name, email)
+
+
+def test_the_parameter_reference_is_the_declared_one():
+    """docs/parameters.md is what scripts/lib/param_reference.py prints from the nodes' specs."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, str(REPO / "scripts" / "lib" / "param_reference.py")], capture_output=True,
+                         text=True, check=True).stdout
+    assert out == (REPO / "docs" / "parameters.md").read_text(), "regenerate docs/parameters.md"

@@ -97,6 +97,7 @@ def reference_table(specs: tuple[ParamSpec, ...]) -> str:
     """A Markdown table of ``specs`` (the README's parameter reference is generated from it)."""
     rows = ["| parameter | type | default | range | live | description |", "|---|---|---|---|---|---|"]
     for s in specs:
+        text = s.description.replace("|", "\\|")  # a literal | inside a Markdown table cell
         rows.append(f"| `{s.name}` | {s.kind} | `{s.default!r}` | {s.range_text()} | {'yes' if s.live else ''} "
-                    f"| {s.description} |")
+                    f"| {text} |")
     return "\n".join(rows)
