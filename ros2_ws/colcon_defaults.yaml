@@ -1,7 +1,9 @@
 # colcon defaults for this workspace; scripts/lib/common.sh points
-# COLCON_DEFAULTS_FILE here. The packages live at the repository root.
+# COLCON_DEFAULTS_FILE here. The packages live at the repository root; vendor/tf2_msgs is
+# upstream's tf2_msgs interface package (no PyPI wheel; over a system install it overlays the
+# same definitions).
 build:
-  base-paths: ["../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim"]
+  base-paths: ["vendor/tf2_msgs", "../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim"]
   build-base: build
   install-base: install
   cmake-args: ["-DBUILD_TESTING=ON", "-DCMAKE_BUILD_TYPE=Release"]

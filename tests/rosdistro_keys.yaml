@@ -25,3 +25,5 @@ jazzy:  # packages released in jazzy/distribution.yaml
   - rosidl_default_generators
   - rosidl_default_runtime
   - std_msgs
+  - tf2_msgs  # built in the workspace from ros2/geometry2 (ros2_ws/vendor/tf2_msgs) where no system ROS has it
+  - visualization_msgs

@@ -17,9 +17,14 @@ from pathlib import Path
 import pytest
 import yaml
 from support.domains import claim_domain
-from support.processes import REPO, ProcessGroup, ros2_run_command, ros_env, wait_until
+from support.processes import REPO, ProcessGroup, node_command, ros2_run_command, ros_env, wait_until
+
+from netuav_sim.graph import graph_description
 
 FLEETS = {"fleet_a": (1.5, -1.5), "fleet_b": (-1.5, 1.5)}  # each fleet's step target
+#: tf2_msgs/msg/TFMessage's RIHS01 hash: what rosidl computes from upstream's definitions (ros2/geometry2
+#: jazzy, vendored byte for byte in ros2_ws/vendor/tf2_msgs); a changed definition would change it.
+TF_MESSAGE_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
 UPLINK_MEAN = 0.2
 NEW_UPLINK_MEAN = 0.6
 
@@ -113,6 +118,8 @@ class _Client:
 def fleets(tmp_path_factory: pytest.TempPathFactory):
     """Both fleets running, and a client on their domain; everything stopped afterwards."""
     from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import Odometry
+    from tf2_msgs.msg import TFMessage
 
     from netuav_msgs.msg import DelayRecord, UavState
 
@@ -122,19 +129,21 @@ def fleets(tmp_path_factory: pytest.TempPathFactory):
         procs = {}
         for fleet, target in FLEETS.items():
             tmp = tmp_path_factory.mktemp(fleet)
-            common = ["--ros-args", "--params-file", str(_scenario(tmp, target)), "-r"]
-            for name, pkg, exe, args in (
-                    ("delay_relay", "netuav_netem", "delay_relay", [*common, f"__ns:=/{fleet}"]),
-                    ("vehicle", "netuav_vehicle", "vehicle", [*common, f"__ns:=/{fleet}/uav1", "-p", "uav_id:=1"]),
-                    ("ground_station", "netuav_ground", "ground_station", [*common, f"__ns:=/{fleet}"])):
-                logs[f"{fleet}/{name}"] = tmp / f"{name}.log"
-                procs[f"{fleet}/{name}"] = group.start(ros2_run_command(pkg, exe, args), env,
-                                                       log=logs[f"{fleet}/{name}"])
+            # The description run_graph.sh and the launch file start, moved to the fleet's namespace
+            # (the recorder left out here: tests/test_graph.py records a whole run).
+            for node in graph_description(_scenario(tmp, target), tmp, n_uav=1, namespace=f"/{fleet}"):
+                if node.executable == "recorder":
+                    continue
+                key = f"{fleet}/{node.executable}"
+                logs[key] = tmp / f"{node.name}.log"
+                procs[key] = group.start(node_command(node), env, log=logs[key])
         client = _Client(domain)
         try:
             truth = {f: client.listen(f"/{f}/uav1/ground_truth", UavState) for f in FLEETS}
             records = {f: client.listen(f"/{f}/netem/records", DelayRecord) for f in FLEETS}
             diagnostics = client.listen("/diagnostics", DiagnosticArray)
+            odom = client.listen("/fleet_a/uav1/odom", Odometry)
+            tf = client.listen("/tf", TFMessage)
 
             def all_logs() -> str:
                 return "\n".join(f"--- {k} (exit {procs[k].poll()}):\n{v.read_text()}" for k, v in logs.items())
@@ -145,6 +154,7 @@ def fleets(tmp_path_factory: pytest.TempPathFactory):
 
             assert client.spin_until(started, 90.0), all_logs()
             yield {"client": client, "truth": truth, "records": records, "diagnostics": diagnostics,
+                   "odom": odom, "tf": tf,
                    "logs": all_logs, "procs": procs, "group": group}
         finally:
             client.close()
@@ -279,3 +289,31 @@ def test_an_unknown_parameter_at_start_up_is_one_line_and_exit_2(tmp_path):
     lines = [line for line in proc.stderr.splitlines() if "pybullet build time" not in line and line.strip()]
     assert proc.returncode == 2, proc.stderr
     assert len(lines) == 1 and "planing_gain" in lines[0], lines
+
+
+def test_vehicles_publish_odometry_and_tf_in_their_namespaced_frames(fleets):
+    """nav_msgs/Odometry world -> <ns>/base_link matching the ground truth, twist in the body frame; the same on /tf."""
+    import math
+
+    client = fleets["client"]
+    odom, tf, truth = fleets["odom"], fleets["tf"], fleets["truth"]["fleet_a"]
+    assert client.spin_until(lambda: len(odom) >= 20 and len(tf) >= 40, 10.0), fleets["logs"]()
+    truth_at = {(m.header.stamp.sec, m.header.stamp.nanosec): m for _t, m in truth}
+    matched = 0
+    for _t, o in odom[-20:]:
+        assert o.header.frame_id == "world" and o.child_frame_id == "fleet_a/uav1/base_link"
+        m = truth_at.get((o.header.stamp.sec, o.header.stamp.nanosec))
+        if m is None:
+            continue
+        matched += 1
+        p = o.pose.pose.position
+        assert (p.x, p.y, p.z) == (m.position.x, m.position.y, m.position.z)
+        q = o.pose.pose.orientation
+        assert math.isclose(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, rel_tol=1e-9)
+        v, w = o.twist.twist.linear, m.velocity  # a rotation keeps the speed
+        assert math.isclose(math.hypot(v.x, v.y, v.z), math.hypot(w.x, w.y, w.z), rel_tol=1e-6, abs_tol=1e-9)
+    assert matched >= 10
+    children = {(t.header.frame_id, t.child_frame_id) for _t, m in tf for t in m.transforms}
+    assert {("world", "fleet_a/uav1/base_link"), ("world", "fleet_b/uav1/base_link")} <= children, children
+    infos = client.node.get_publishers_info_by_topic("/tf")
+    assert len(infos) == 2 and {str(i.topic_type_hash) for i in infos} == {TF_MESSAGE_HASH}

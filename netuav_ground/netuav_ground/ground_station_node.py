@@ -7,10 +7,12 @@ e.g. ``/fleet_a``). Subscribes to every UAV's delayed state
 MPC at f_l on the ROS clock once all UAVs were observed, and publishes one
 ControlSequence per UAV (``ground/uav<i>/control``), GroundDiagnostics
 (``ground/diagnostics``) and, in frame ``world``, each UAV's estimated path
-(``ground/uav<i>/estimated_path``) and the reference (``ground/reference_path``)
-as nav_msgs/Path. Parameters: :data:`netuav_ground.parameters.GROUND_PARAMETERS`,
-declared with descriptors; the MPC weights and bounds and ``stale_timeout``
-change live (validated; an invalid value is refused with its reason).
+(``ground/uav<i>/estimated_path``, once per ``PATH_EVERY`` steps with the last
+``PATH_LENGTH`` of those poses: 1 Hz, one minute) and the reference
+(``ground/reference_path``, latched, 1 Hz) as nav_msgs/Path.
+Parameters: :data:`netuav_ground.parameters.GROUND_PARAMETERS`, declared with
+descriptors; the MPC weights and bounds and ``stale_timeout`` change live
+(validated; an invalid value is refused with its reason).
 
 Learning: in ``online`` mode (with ``learner.train_every_step``, the
 default) every training pair matched since the last step is learned right
@@ -73,7 +75,8 @@ from .parameters import GROUND_PARAMETERS, ground_config_from_parameters
 INPUT_QOS = reliable_qos(50)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
-PATH_LENGTH = 600  # poses kept per estimated path (60 s at 10 Hz)
+PATH_EVERY = 10  # steps between path poses and path messages: 1 Hz at f_l = 10 Hz
+PATH_LENGTH = 60  # poses kept per estimated path: the last minute at one pose per second
 WARN_THROTTLE_S = 5.0  # at most one warning per reject reason per this many seconds
 REJECT_LOG_PERIOD_S = 10.0  # per-reason counts logged this often while they change
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
@@ -355,6 +358,8 @@ class GroundStationNode(Node):
         self._ros_diag_pub.publish(array)
 
     def _publish_paths(self, stamp: Time, step) -> None:
+        if step.step % PATH_EVERY:
+            return
         for q, pub in enumerate(self._path_pubs):
             pose = PoseStamped()
             pose.header.stamp = stamp
@@ -367,17 +372,16 @@ class GroundStationNode(Node):
             path.header.frame_id = "world"
             path.poses = list(self._paths[q])
             pub.publish(path)
-        if step.step % 10 == 0:
-            ref = PathMsg()
-            ref.header.stamp = stamp
-            ref.header.frame_id = "world"
-            for point in step.reference[:, 0, :]:
-                pose = PoseStamped()
-                pose.header = ref.header
-                pose.pose.position.x, pose.pose.position.y = float(point[0]), float(point[1])
-                pose.pose.orientation.w = 1.0
-                ref.poses.append(pose)
-            self._ref_pub.publish(ref)
+        ref = PathMsg()
+        ref.header.stamp = stamp
+        ref.header.frame_id = "world"
+        for point in step.reference[:, 0, :]:
+            pose = PoseStamped()
+            pose.header = ref.header
+            pose.pose.position.x, pose.pose.position.y = float(point[0]), float(point[1])
+            pose.pose.orientation.w = 1.0
+            ref.poses.append(pose)
+        self._ref_pub.publish(ref)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -13,8 +13,10 @@ it follows ``/clock`` under ``use_sim_time`` like the stamps), at ROS time
 ``t``, in the in-process simulator's order:
 
 a. measure: publish ``state`` and ``ground_truth``
-   (netuav_msgs/UavState, stamp ``t``) and ``pose``
-   (geometry_msgs/PoseStamped);
+   (netuav_msgs/UavState, stamp ``t``), ``pose`` (geometry_msgs/PoseStamped),
+   ``odom`` (nav_msgs/Odometry: frame ``world``, child ``<ns>/base_link``,
+   twist in the child frame as nav_msgs specifies) and the same transform on
+   ``/tf`` (tf2_msgs/TFMessage);
 b. control tick: the buffer picks ``u(t)`` from the sequences received so far;
 c. physics: ``physics_hz * control_period`` pybullet steps in one burst.
 
@@ -49,11 +51,13 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped
+from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from tf2_msgs.msg import TFMessage
 
 from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
-from netuav_common.topics import DIAGNOSTICS_TOPIC
+from netuav_common.topics import DIAGNOSTICS_TOPIC, TF_TOPIC
 from netuav_msgs.msg import ControlSequence, UavState
 
 from .parameters import VEHICLE_PARAMETERS, VehicleConfig, vehicle_config_from_parameters
@@ -62,12 +66,15 @@ from .sequence_check import REJECT_REASONS, check_sequence
 from .vehicle_core import Measurement, VehicleCore
 from .wind import WindModel
 
-__all__ = ["VehicleNode", "quaternion_from_rpy", "main"]
+__all__ = ["VehicleNode", "base_link_frame", "body_velocity", "quaternion_from_rpy", "main"]
 
 NODE_NAME = "vehicle"
 FRAME_ID = "world"
 WARN_THROTTLE_S = 5.0
 DIAGNOSTICS_PERIOD_S = 1.0
+
+# tf2_ros's dynamic broadcaster QoS: reliable, volatile, keep last 100.
+TF_QOS = reliable_qos(100)
 
 # Deeper reader queue for the uplink: a burst (or a stalled executor) must not
 # overwrite sequences before validation has seen and counted them.
@@ -83,6 +90,23 @@ def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, f
             cr * sp * cy + sr * cp * sy,
             cr * cp * sy - sr * sp * cy,
             cr * cp * cy + sr * sp * sy)
+
+
+def base_link_frame(namespace: str) -> str:
+    """``<namespace>/base_link`` without the leading slash, as tf2 frame ids go (``/uav1`` -> ``uav1/base_link``)."""
+    prefix = namespace.strip("/")
+    return f"{prefix}/base_link" if prefix else "base_link"
+
+
+def body_velocity(rpy: tuple[float, float, float], v_world: tuple[float, float, float]) -> tuple[float, float, float]:
+    """``R^T v``: a world-frame velocity in the body frame of ZYX attitude ``rpy`` (``R = Rz Ry Rx``)."""
+    roll, pitch, yaw = rpy
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    rot = ((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+           (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+           (-sp, cp * sr, cp * cr))
+    return tuple(sum(rot[r][c] * v_world[r] for r in range(3)) for c in range(3))  # type: ignore[return-value]
 
 
 def _stamp(ns: int, stamp: Any) -> None:
@@ -116,6 +140,9 @@ class VehicleNode:
         self._state_pub = node.create_publisher(UavState, "state", DATA_QOS)
         self._truth_pub = node.create_publisher(UavState, "ground_truth", DATA_QOS)
         self._pose_pub = node.create_publisher(PoseStamped, "pose", DATA_QOS)
+        self._odom_pub = node.create_publisher(Odometry, "odom", DATA_QOS)
+        self._tf_pub = node.create_publisher(TFMessage, TF_TOPIC, TF_QOS)
+        self.base_frame = base_link_frame(node.get_namespace())
         node.create_subscription(ControlSequence, "control", self.on_sequence, INPUT_QOS)
         if node.get_namespace().rsplit("/", 1)[-1] != f"uav{i}":
             self._log.warning(f"namespace {node.get_namespace()} does not end in uav{i} (uav_id {i})")
@@ -186,6 +213,19 @@ class VehicleNode:
         q = pose.pose.orientation
         q.x, q.y, q.z, q.w = quaternion_from_rpy(roll, pitch, yaw)
         self._pose_pub.publish(pose)
+        odom = Odometry()
+        odom.header = msg.header
+        odom.child_frame_id = self.base_frame
+        odom.pose.pose = pose.pose
+        v = odom.twist.twist.linear
+        v.x, v.y, v.z = body_velocity((roll, pitch, yaw), (msg.velocity.x, msg.velocity.y, msg.velocity.z))
+        self._odom_pub.publish(odom)
+        tf = TransformStamped()
+        tf.header = msg.header
+        tf.child_frame_id = self.base_frame
+        tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z = px, py, pz
+        tf.transform.rotation = pose.pose.orientation
+        self._tf_pub.publish(TFMessage(transforms=[tf]))
 
     # ------------------------------------------------------------ uplink
     def on_sequence(self, msg: ControlSequence) -> None:

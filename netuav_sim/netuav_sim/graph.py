@@ -1,0 +1,116 @@
+"""The node graph of one run, described once (ROS-free).
+
+:func:`graph_description` turns a scenario file and the run's options into
+the nodes to start, in start order: package, executable, namespace,
+parameter files, overrides and remaps. Three things consume it: the
+launcher behind ``scripts/run_graph.sh`` (:mod:`netuav_sim.launcher`), the
+ROS 2 launch file ``netuav_sim/launch/graph.launch.py``, and the tests'
+process helpers. Stop order is the reverse of the start order, so the
+recorder (first) stops last.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = ["NodeLaunch", "graph_description", "fleet_size", "join_namespace"]
+
+
+def join_namespace(*parts: str) -> str:
+    """``/fleet_a`` + ``uav1`` -> ``/fleet_a/uav1``; empty parts and ``/`` drop out."""
+    inner = [p.strip("/") for p in parts if p.strip("/")]
+    return "/" + "/".join(inner)
+
+
+def _value_text(value: Any) -> str:
+    """A ``-p name:=value`` value as the ROS command line reads it (YAML)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return value
+    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
+
+
+@dataclass(frozen=True)
+class NodeLaunch:
+    """One node of the graph."""
+
+    name: str  # unique in the graph: the log file's name
+    package: str
+    executable: str
+    namespace: str = "/"
+    params_files: tuple[str, ...] = ()
+    overrides: tuple[tuple[str, Any], ...] = ()
+    remaps: tuple[tuple[str, str], ...] = ()
+    ready_log: str | None = None  # a log line that says the node is ready for the next one
+    env: dict[str, str] = field(default_factory=dict)
+
+    def ros_args(self) -> list[str]:
+        """``--ros-args`` and this node's namespace, parameter files, overrides and remaps."""
+        args = ["--ros-args"]
+        if self.namespace != "/":
+            args += ["-r", f"__ns:={self.namespace}"]
+        for src, dst in self.remaps:
+            args += ["-r", f"{src}:={dst}"]
+        for path in self.params_files:
+            args += ["--params-file", path]
+        for name, value in self.overrides:
+            args += ["-p", f"{name}:={_value_text(value)}"]
+        return args
+
+
+def fleet_size(config: str | Path) -> int:
+    """``n_uav`` of a scenario file's ``/**`` section (2 when it does not say)."""
+    doc = yaml.safe_load(Path(config).read_text()) or {}
+    return int((doc.get("/**") or {}).get("ros__parameters", {}).get("n_uav", 2))
+
+
+def graph_description(config: str | Path, out: str | Path, n_uav: int | None = None, mode: str | None = None,
+                      namespace: str = "/", foxglove_port: int | None = None,
+                      recorder_params: Sequence[tuple[str, Any]] = ()) -> list[NodeLaunch]:
+    """The nodes of one run, in start order.
+
+    Parameters
+    ----------
+    config : path
+        The scenario (a ROS 2 parameters file every node gets).
+    out : path
+        The run directory: the recorder writes ``<out>/bag``.
+    n_uav : int, optional
+        Fleet size (default: the scenario's).
+    mode : str, optional
+        Compensation mode of the ground station (default: the scenario's).
+    namespace : str
+        The fleet's namespace (``/``, or e.g. ``/fleet_a``).
+    foxglove_port : int, optional
+        Also start the Foxglove bridge on this port.
+    recorder_params : pairs, optional
+        Extra recorder overrides (e.g. ``("keep_all", True)``).
+    """
+    config = str(Path(config).resolve())
+    n = fleet_size(config) if n_uav is None else int(n_uav)
+    if n < 1:
+        raise ValueError(f"n_uav must be >= 1, got {n}")
+    ns = join_namespace(namespace)
+    shared = ((config,), (("n_uav", n),))
+    nodes = [NodeLaunch("recorder", "netuav_bag", "recorder", ns,
+                        overrides=(("output", str(Path(out) / "bag")), *recorder_params),
+                        ready_log="recorder ready")]
+    if foxglove_port is not None:
+        nodes.append(NodeLaunch("foxglove_bridge", "netuav_bag", "foxglove_bridge", ns,
+                                overrides=(("port", int(foxglove_port)),)))
+    # An ns3 link first imports ns-3 (10-30 s): the vehicles wait for the relay's "relaying".
+    nodes.append(NodeLaunch("delay_relay", "netuav_netem", "delay_relay", ns, *shared, ready_log="relaying"))
+    nodes += [NodeLaunch(f"vehicle_uav{i}", "netuav_vehicle", "vehicle", join_namespace(ns, f"uav{i}"),
+                         shared[0], (*shared[1], ("uav_id", i))) for i in range(1, n + 1)]
+    # A node-specific rule (the node's name, full in a namespace): a plain -p would lose to the
+    # file's ground_station section.
+    target = "ground_station" if ns == "/" else f"{ns}/ground_station"
+    ground = shared[1] + (((f"{target}:compensation", mode),) if mode else ())
+    nodes.append(NodeLaunch("ground_station", "netuav_ground", "ground_station", ns, shared[0], ground))
+    return nodes
