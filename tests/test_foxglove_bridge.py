@@ -32,7 +32,7 @@ from support.processes import REPO, ros2_run_command, ros_env, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 LAYOUT = REPO / "netuav_bag" / "config" / "foxglove_layout.json"
-STATE, GROUND_DIAG, BRIDGE_DIAG = "/uav1/state", "/ground/diagnostics", "/foxglove_bridge/diagnostics"
+STATE, GROUND_DIAG, BRIDGE_DIAG = "/uav1/state", "/ground/diagnostics", "/diagnostics"
 RUN_S = 30
 PHASE_BASE = 1_000_000_000  # relay_load.py: seq = phase * PHASE_BASE + index, phases from 1
 
@@ -242,7 +242,8 @@ def test_vanished_and_slow_clients_do_not_slow_the_graph(live_run):
         span = (times[-1] - times[0]) * 1e-9
         assert span >= 20 and abs((len(times) - 1) / span - 10.0) < 0.5, (topic, len(times), span)
     # The bridge's diagnostics, decoded: forwarding grew, the slow client's drops were reported.
-    diags = [main.decode(f) for f in main.frames if f.topic == BRIDGE_DIAG]
+    diags = [d for d in (main.decode(f) for f in main.frames if f.topic == BRIDGE_DIAG)
+             if d.status and d.status[0].name == "foxglove_bridge"]  # /diagnostics: every node's
     assert len(diags) >= 5
     values = [{kv.key: kv.value for kv in d.status[0].values} for d in diags]
     assert all(d.status[0].name == "foxglove_bridge" for d in diags)
@@ -311,7 +312,8 @@ def test_a_stalled_client_loses_messages_counted_in_diagnostics_and_holds_up_not
     fast = {(f.topic, struct.unpack_from("<Q", f.payload, 28)[0]) for f in reader.frames if f.topic in topics}
     in_fast_phase = {key for key in fast if key[1] // PHASE_BASE == 2}
     assert len(in_fast_phase) == phases[1]["sent"], (len(in_fast_phase), phases[1])
-    status = [reader.decode(f).status[0] for f in reader.frames if f.topic == BRIDGE_DIAG]
+    status = [s for s in (reader.decode(f).status[0] for f in reader.frames if f.topic == BRIDGE_DIAG)
+              if s.name == "foxglove_bridge"]
     reports = [int({kv.key: kv.value for kv in s.values}["outbox_full_reports"]) for s in status]
     assert reports[-1] >= 1, reports
     assert any(s.level in (1, b"\x01") and "dropped" in s.message for s in status)

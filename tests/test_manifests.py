@@ -11,7 +11,13 @@ DEPENDS = ("depend", "build_depend", "buildtool_depend", "exec_depend", "test_de
 
 
 def _manifests() -> dict[str, ET.Element]:
-    return {p.parent.name: ET.parse(p).getroot() for p in sorted(REPO.glob("netuav_*/package.xml"))}
+    """Package name -> manifest, the cross-package tests' own (tests/) included."""
+    paths = [*sorted(REPO.glob("netuav_*/package.xml")), REPO / "tests" / "package.xml"]
+    return {ET.parse(p).getroot().findtext("name"): ET.parse(p).getroot() for p in paths}
+
+
+def _directory(name: str) -> str:
+    return "tests" if name == "netuav_system_tests" else name
 
 
 def test_every_dependency_is_a_workspace_package_or_a_rosdistro_key():
@@ -19,7 +25,7 @@ def test_every_dependency_is_a_workspace_package_or_a_rosdistro_key():
     checked = yaml.safe_load((REPO / "tests" / "rosdistro_keys.yaml").read_text())
     known = set(checked["rosdep"]) | set(checked["jazzy"])
     manifests = _manifests()
-    assert len(manifests) == 7
+    assert len(manifests) == 8
     unknown = {name: sorted(dep.text for tag in DEPENDS for dep in root.iter(tag)
                             if dep.text not in known and dep.text not in manifests)
                for name, root in manifests.items()}
@@ -31,7 +37,7 @@ def test_license_and_maintainer_are_real():
     assert "Apache License" in (REPO / "LICENSE").read_text() and "Version 2.0" in (REPO / "LICENSE").read_text()
     for name, root in _manifests().items():
         assert root.findtext("license") == "Apache-2.0", name
-        assert (REPO / name / "LICENSE").read_text() == (REPO / "LICENSE").read_text(), name
+        assert (REPO / _directory(name) / "LICENSE").read_text() == (REPO / "LICENSE").read_text(), name
         email = root.find("maintainer").get("email")
         assert email.endswith("@users.noreply.github.com"), (name, email)
 
@@ -44,3 +50,32 @@ def test_the_parameter_reference_is_the_declared_one():
     out = subprocess.run([sys.executable, str(REPO / "scripts" / "lib" / "param_reference.py")], capture_output=True,
                          text=True, check=True).stdout
     assert out == (REPO / "docs" / "parameters.md").read_text(), "regenerate docs/parameters.md"
+
+
+def test_each_nodes_parameter_file_is_its_declared_defaults_and_rcl_reads_it(ros_domain):
+    """<pkg>/config/<node>.yaml are generated from the specs; rcl parses each into exactly those values."""
+    import sys
+
+    import rclpy
+    from rclpy.context import Context
+
+    sys.path.insert(0, str(REPO / "scripts" / "lib"))
+    import param_reference
+
+    from netuav_common.rclpy_node import declare_specs, make_node
+    from netuav_common.ros_params import flat_parameters
+
+    files = param_reference.yaml_files()
+    assert len(files) == 5
+    for (path, text), (title, specs) in zip(files.items(), param_reference.NODES):
+        assert path.read_text() == text, f"regenerate {path} (scripts/lib/param_reference.py --yaml)"
+        context = Context()
+        rclpy.init(args=["--ros-args", "--params-file", str(path)], context=context, domain_id=ros_domain)
+        try:
+            node = make_node(title.split(" ")[0], namespace="/fleet_x", context=context,
+                             start_parameter_services=False)
+            given = flat_parameters(node)
+            assert given == declare_specs(node, specs) == {s.name: s.default for s in specs}, path
+            node.destroy_node()
+        finally:
+            rclpy.shutdown(context=context)

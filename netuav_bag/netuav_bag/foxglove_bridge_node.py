@@ -14,7 +14,7 @@ nothing but discovery.  The server is the Foxglove SDK's
 (subprotocol ``foxglove.sdk.v1``, the SDK's name of the Foxglove WebSocket
 protocol v1); its per-client outbox drops the oldest message when a client
 is slow.  Diagnostics (diagnostic_msgs/DiagnosticArray) on
-``/foxglove_bridge/diagnostics``, forwarded too.  Parameters and their
+``/diagnostics`` (status ``foxglove_bridge``), forwarded too.  Parameters and their
 validation: :mod:`netuav_bag.live_bridge`.
 """
 

@@ -23,6 +23,7 @@ from typing import Any
 
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES
 from netuav_common.param_specs import ParamDoc, specs_from
+from netuav_common.topics import DIAGNOSTICS_TOPIC as COMMON_DIAGNOSTICS_TOPIC
 from netuav_common.typed_params import as_float, as_int, as_list, as_str, with_defaults
 
 __all__ = [
@@ -37,7 +38,7 @@ __all__ = [
 ]
 
 NODE_NAME = "foxglove_bridge"
-DIAGNOSTICS_TOPIC = "/foxglove_bridge/diagnostics"
+DIAGNOSTICS_TOPIC = COMMON_DIAGNOSTICS_TOPIC  # the bridge reports on /diagnostics like every node
 PARAMETERS: dict[str, Any] = {
     "host": "127.0.0.1",
     "port": 8765,
