@@ -3,12 +3,15 @@
 # upstream's tf2_msgs interface package (no PyPI wheel; over a system install it overlays the
 # same definitions).
 build:
-  base-paths: ["vendor/tf2_msgs", "../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim"]
+  base-paths: ["vendor/tf2_msgs", "../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim", "../tests"]
   build-base: build
   install-base: install
   cmake-args: ["-DBUILD_TESTING=ON", "-DCMAKE_BUILD_TYPE=Release"]
+# ../tests is the package netuav_system_tests (the cross-package tests); one package at a time,
+# so the node-graph tests do not share the two cores with the unit tests.
 test:
-  base-paths: ["../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim"]
+  base-paths: ["../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim", "../tests"]
+  executor: sequential
   build-base: build
   install-base: install
   return-code-on-test-failure: true

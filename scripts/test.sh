@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Set up on first use, build every package, lint (ruff) and type-check (mypy,
-# ROS-free core modules), run `colcon test` for every package and the
-# cross-package tests in tests/, print `colcon test-result --verbose`, and
-# exit non-zero if anything failed or no test ran.
-#   scripts/test.sh [PYTEST_ARGS...]   extra arguments go to the tests/ run
+# ROS-free core modules), run `colcon test` (every package, the cross-package
+# tests in tests/ too: they are the package netuav_system_tests), print
+# `colcon test-result --verbose`, and exit non-zero if anything failed or no test ran.
+#   scripts/test.sh [PYTEST_ARGS...]   extra arguments go to every package's pytest (--pytest-args)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 netuav_prepare
@@ -20,16 +20,13 @@ mypy "${core_modules[@]}" || { netuav_error "mypy found problems"; status=1; }
 
 results="$NETUAV_WS/build"
 (cd "$NETUAV_WS" && colcon test-result --test-result-base build --delete-yes >/dev/null 2>&1 || true)
-rm -rf "$results/netuav_integration"
-mkdir -p "$results/netuav_integration"
+rm -rf "$results/netuav_integration"  # where an older test.sh put the tests/ results
 
-netuav_log "colcon test"
-(cd "$NETUAV_WS" && colcon --log-base log test --event-handlers console_cohesion+ summary+) \
+netuav_log "colcon test (the packages' own tests, then tests/: real processes over DDS)"
+pytest_args=()
+[ $# -gt 0 ] && pytest_args=(--pytest-args "$@")
+(cd "$NETUAV_WS" && colcon --log-base log test --event-handlers console_cohesion+ summary+ "${pytest_args[@]}") \
   || { netuav_error "colcon test reported failures"; status=1; }
-
-netuav_log "tests/ (cross-package, real processes over DDS)"
-pytest tests -p no:cacheprovider --junit-xml="$results/netuav_integration/pytest.xml" "$@" \
-  || { netuav_error "tests/ reported failures"; status=1; }
 
 netuav_log "colcon test-result"
 (cd "$NETUAV_WS" && colcon test-result --test-result-base build --verbose) || status=1

@@ -75,7 +75,9 @@ def test_each_nodes_parameter_file_is_its_declared_defaults_and_rcl_reads_it(ros
             node = make_node(title.split(" ")[0], namespace="/fleet_x", context=context,
                              start_parameter_services=False)
             given = flat_parameters(node)
-            assert given == declare_specs(node, specs) == {s.name: s.default for s in specs}, path
+            defaults = {s.name: s.default for s in specs}
+            assert given == {k: v for k, v in defaults.items() if v != []}, path  # [] is commented out
+            assert declare_specs(node, specs) == defaults, path
             node.destroy_node()
         finally:
             rclpy.shutdown(context=context)

@@ -362,12 +362,14 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str,
         a bad configuration.
     """
     request = init_node_process(argv)
-    node = make_node(node_name)
+    node = None
     try:
+        node = make_node(node_name)  # an empty array in a params file is "not set": rclpy refuses it here
         config = configure(declare_specs(node, specs, extra, configure))
     except (ValueError, TypeError, KeyError) as exc:
         print(f"{node_name}: invalid configuration: {exc}", file=sys.stderr, flush=True)
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
         return 2
     adapter = start(node, config)

@@ -131,7 +131,8 @@ netuav_activate_ros() {
 
 # Digest of every source that goes into the build.
 netuav_source_digest() {
-  (cd "$NETUAV_ROOT" && find "${NETUAV_PACKAGES[@]}" ros2_ws/vendor -type f \
+  (cd "$NETUAV_ROOT" && find "${NETUAV_PACKAGES[@]}" ros2_ws/vendor ros2_ws/colcon_defaults.yaml tests/package.xml \
+      tests/setup.py -type f \
       -not -path '*/__pycache__/*' -not -name '*.pyc' -not -path '*/.pytest_cache/*' -print0 \
     | sort -z | xargs -0 sha256sum; echo "${ROS_DISTRO:-venv}") | sha256sum | cut -c1-16
 }

@@ -36,8 +36,11 @@ def yaml_files() -> dict[Path, str]:
                  f"/**/{node}:", "  ros__parameters:"]
         for s in specs:
             value = yaml.safe_dump(s.default, default_flow_style=True).strip().removesuffix("...").strip()
-            live = "live; " if s.live else ""
-            lines.append(f"    {s.name}: {value}  # {live}{s.description}{' ' + s.range_text() if s.lo is not None or s.hi is not None else ''}")
+            bounds = f" {s.range_text()}" if s.lo is not None or s.hi is not None else ""
+            comment = f"{'live; ' if s.live else ''}{s.description}{bounds}"
+            # rcl reads an empty YAML array as "not set", which no node can declare: leave it out.
+            lead = "# " if s.default == [] else ""
+            lines.append(f"    {lead}{s.name}: {value}  # {comment}")
         out[REPO / pkg / "config" / f"{node}.yaml"] = "\n".join(lines) + "\n"
     return out
 
