@@ -11,7 +11,8 @@ fraction is < 1 % and there is no growing backlog, else 0.  The ``n10_bridge``
 variant runs the same 10-UAV graph with ``--foxglove`` and a WebSocket client
 subscribed to the topics of the shipped layout (netuav_bag/config/
 foxglove_layout.json), as the Foxglove app would be, to show what the bridge
-costs the graph.
+costs the graph.  ``n50`` runs 50 UAVs with ``--fleet``: every vehicle a node of
+one ``netuav_vehicle fleet`` process on one executor.
 """
 
 from __future__ import annotations
@@ -112,11 +113,12 @@ def _watch(port: int, stop: threading.Event, seen: dict[str, int]) -> None:
     seen["topics"] = len(subscribed)
 
 
-def _graph_run(n: int, run_dir: Path, duration: float, bridge: bool) -> tuple[subprocess.CompletedProcess, dict]:
+def _graph_run(n: int, run_dir: Path, duration: float, bridge: bool,
+               fleet: bool = False) -> tuple[subprocess.CompletedProcess, dict]:
     seen: dict[str, int] = {}
     with claim_domain() as domain:
         cmd = [str(REPO / "scripts" / "run_graph.sh"), "--n-uav", str(n), "--duration", str(duration),
-               "--out", str(run_dir)]
+               "--out", str(run_dir)] + (["--fleet"] if fleet else [])
         stop = threading.Event()
         watcher = None
         if bridge:
@@ -138,17 +140,17 @@ def _graph_run(n: int, run_dir: Path, duration: float, bridge: bool) -> tuple[su
 
 def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    variants = [(n, f"n{n}", False) for n in NS] + [(10, "n10_bridge", True)]
+    variants = [(n, f"n{n}", False, False) for n in NS] + [(10, "n10_bridge", True, False), (50, "n50", False, True)]
     if quick:
-        for _n, tag, _bridge in variants:
+        for _n, tag, _bridge, _fleet in variants:
             for key in (f"graph.realtime_ok.{tag}", f"graph.deadline_miss_fraction.{tag}"):
                 out[key] = null_figure("skipped in --quick (a graph run takes >= 30 s)", unit="")
         return out
     work = work or Path(tempfile.mkdtemp(prefix="netuav-bench-graph-"))
     duration = float(os.environ.get("NETUAV_BENCH_GRAPH_S", "30"))
-    for n, tag, bridge in variants:
+    for n, tag, bridge, fleet in variants:
         run_dir = work / tag
-        proc, seen = _graph_run(n, run_dir, duration, bridge)
+        proc, seen = _graph_run(n, run_dir, duration, bridge, fleet)
         if proc.returncode != 0 or not (run_dir / "bag").exists() or (bridge and not seen.get("frames")):
             reason = f"run_graph.sh exit {proc.returncode}: {proc.stderr[-300:]}; client {seen}"
             out[f"graph.realtime_ok.{tag}"] = null_figure(reason, unit="")

@@ -28,6 +28,7 @@ setup(
     entry_points={
         "console_scripts": [
             "vehicle = netuav_vehicle.vehicle_node:main",
+            "fleet = netuav_vehicle.fleet_node:main",
         ],
     },
 )

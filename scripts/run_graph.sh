@@ -9,6 +9,7 @@
 # Ctrl-C at any time stops everything the same way and leaves a valid bag.
 # --foxglove [PORT] also starts the Foxglove bridge (netuav_bag foxglove_bridge)
 # on ws://127.0.0.1:PORT (default 8765) to watch the run live in the Foxglove app.
+# --fleet runs every vehicle in one process (netuav_vehicle fleet: one node per UAV, one executor).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 
@@ -18,7 +19,8 @@ duration=30
 out=""
 mode=""
 foxglove=""
-usage() { sed -n '2,10p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+fleet=""
+usage() { sed -n '2,12p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config="$2"; shift 2 ;;
@@ -28,6 +30,7 @@ while [ $# -gt 0 ]; do
     --mode) mode="$2"; shift 2 ;;
     --foxglove)
       if [[ "${2:-}" =~ ^[0-9]+$ ]]; then foxglove="$2"; shift 2; else foxglove=8765; shift; fi ;;
+    --fleet) fleet=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) netuav_error "unknown option $1"; usage >&2; exit 2 ;;
   esac
@@ -64,4 +67,5 @@ cp "$config" "$out/scenario.yaml"
 launch=(--config "$config" --n-uav "$n_uav" --duration "$duration" --out "$out")
 [ -n "$mode" ] && launch+=(--mode "$mode")
 [ -n "$foxglove" ] && launch+=(--foxglove "$foxglove")
+[ -n "$fleet" ] && launch+=(--fleet)
 exec python3 -m netuav_sim.launcher "${launch[@]}"

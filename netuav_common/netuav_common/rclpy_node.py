@@ -139,7 +139,7 @@ def init_node_process(args: Sequence[str] | None) -> StopRequest:
     return request
 
 
-def stop_node(node: Node, name: str, stop: Callable[[], str]) -> int:
+def stop_node(node: Node | Sequence[Node], name: str, stop: Callable[[], str]) -> int:
     """The stop order of every netuav node, once its executor stopped spinning.
 
     1. cancel every timer of the node (no callback is running: the executor
@@ -157,7 +157,8 @@ def stop_node(node: Node, name: str, stop: Callable[[], str]) -> int:
 
     Parameters
     ----------
-    node : Node
+    node : Node or sequence of Node
+        One node, or every node of a process that hosts several (the fleet).
     name : str
         Prefix of the summary line.
     stop : callable
@@ -169,24 +170,30 @@ def stop_node(node: Node, name: str, stop: Callable[[], str]) -> int:
         0, or 1 if ``stop`` raised.
     """
     code = 0
-    for timer in list(node.timers):
-        timer.cancel()
+    nodes = [node] if isinstance(node, Node) else list(node)
+    for each in nodes:
+        for timer in list(each.timers):
+            timer.cancel()
     try:
         summary = stop()
     except Exception as exc:  # noqa: BLE001 - still say so, and still release DDS
         summary, code = f"stop failed: {exc!r}", 1
     print(f"[{name}] stopping: {summary}", file=sys.stderr, flush=True)
-    node.destroy_node()
+    for each in nodes:
+        each.destroy_node()
     rclpy.try_shutdown()
     return code
 
 
-def spin_and_stop(node: Node, request: StopRequest, stop: Callable[[], str], name: str | None = None) -> int:
-    """Spin ``node`` until ``request`` is set, then :func:`stop_node` (also when a callback raised).
+def spin_and_stop(node: Node | Sequence[Node], request: StopRequest, stop: Callable[[], str],
+                  name: str | None = None) -> int:
+    """Spin ``node`` (or several, on one executor) until ``request`` is set, then :func:`stop_node`.
+
+    Also when a callback raised.
 
     Parameters
     ----------
-    node : Node
+    node : Node or sequence of Node
     request : StopRequest
         From :func:`init_node_process`.
     stop : callable
@@ -199,15 +206,18 @@ def spin_and_stop(node: Node, request: StopRequest, stop: Callable[[], str], nam
     int
         The exit code: 0 after a clean shutdown, 1 if ``stop`` failed.
     """
+    nodes = [node] if isinstance(node, Node) else list(node)
     executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    for each in nodes:
+        executor.add_node(each)
     try:
         executor.spin_until_future_complete(request.future)
     finally:
         request.request()  # also after a callback raised: its wake-up then finds the executor still there
-        executor.remove_node(node)
+        for each in nodes:
+            executor.remove_node(each)
         executor.shutdown(timeout_sec=0.0)
-        code = stop_node(node, name or node.get_name(), stop)
+        code = stop_node(nodes, name or nodes[0].get_name(), stop)
     return code
 
 

@@ -48,6 +48,7 @@ class NodeLaunch:
     overrides: tuple[tuple[str, Any], ...] = ()
     remaps: tuple[tuple[str, str], ...] = ()
     ready_log: str | None = None  # a log line that says the node is ready for the next one
+    arguments: tuple[str, ...] = ()  # the executable's own, before --ros-args
     env: dict[str, str] = field(default_factory=dict)
 
     def ros_args(self) -> list[str]:
@@ -72,7 +73,7 @@ def fleet_size(config: str | Path) -> int:
 
 def graph_description(config: str | Path, out: str | Path, n_uav: int | None = None, mode: str | None = None,
                       namespace: str = "/", foxglove_port: int | None = None,
-                      recorder_params: Sequence[tuple[str, Any]] = ()) -> list[NodeLaunch]:
+                      recorder_params: Sequence[tuple[str, Any]] = (), fleet: bool = False) -> list[NodeLaunch]:
     """The nodes of one run, in start order.
 
     Parameters
@@ -91,6 +92,9 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
         Also start the Foxglove bridge on this port.
     recorder_params : pairs, optional
         Extra recorder overrides (e.g. ``("keep_all", True)``).
+    fleet : bool
+        All vehicles in one process (``netuav_vehicle fleet``: one node per
+        UAV on one executor) instead of one ``vehicle`` process each.
     """
     config = str(Path(config).resolve())
     n = fleet_size(config) if n_uav is None else int(n_uav)
@@ -106,8 +110,12 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
                                 overrides=(("port", int(foxglove_port)),)))
     # An ns3 link first imports ns-3 (10-30 s): the vehicles wait for the relay's "relaying".
     nodes.append(NodeLaunch("delay_relay", "netuav_netem", "delay_relay", ns, *shared, ready_log="relaying"))
-    nodes += [NodeLaunch(f"vehicle_uav{i}", "netuav_vehicle", "vehicle", join_namespace(ns, f"uav{i}"),
-                         shared[0], (*shared[1], ("uav_id", i))) for i in range(1, n + 1)]
+    if fleet:  # its nodes are <ns>/uav<i>/vehicle; a process-wide __ns would put them all in one
+        nodes.append(NodeLaunch("vehicles", "netuav_vehicle", "fleet", "/", shared[0], shared[1],
+                                arguments=("--n-uav", str(n), "--namespace", ns)))
+    else:
+        nodes += [NodeLaunch(f"vehicle_uav{i}", "netuav_vehicle", "vehicle", join_namespace(ns, f"uav{i}"),
+                             shared[0], (*shared[1], ("uav_id", i))) for i in range(1, n + 1)]
     # A node-specific rule (the node's name, full in a namespace): a plain -p would lose to the
     # file's ground_station section.
     target = "ground_station" if ns == "/" else f"{ns}/ground_station"

@@ -46,7 +46,7 @@ def ros2_run_command(package: str, executable: str, args: Sequence[str] = ()) ->
 
 def node_command(node: NodeLaunch) -> list[str]:
     """The command line that starts ``node``."""
-    return ros2_run_command(node.package, node.executable, node.ros_args())
+    return ros2_run_command(node.package, node.executable, [*node.arguments, *node.ros_args()])
 
 
 class ProcessGroup:
@@ -183,9 +183,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--mode", default=None)
     parser.add_argument("--namespace", default="/")
     parser.add_argument("--foxglove", type=int, default=None, metavar="PORT")
+    parser.add_argument("--fleet", action="store_true", help="all vehicles in one process")
     opts = parser.parse_args(argv)
-    nodes = graph_description(opts.config, opts.out, opts.n_uav, opts.mode, opts.namespace, opts.foxglove)
-    n = sum(1 for node in nodes if node.executable == "vehicle")
+    nodes = graph_description(opts.config, opts.out, opts.n_uav, opts.mode, opts.namespace, opts.foxglove,
+                              fleet=opts.fleet)
+    n = opts.n_uav or sum(1 for node in nodes if node.executable == "vehicle")
     print(f"[netuav] scenario {Path(opts.config).name}: {n} UAVs for {opts.duration:g}s"
           f"{', compensation ' + opts.mode if opts.mode else ''}, ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '')}; "
           f"logs in {Path(opts.out) / 'logs'}", file=sys.stderr, flush=True)

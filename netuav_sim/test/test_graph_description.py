@@ -59,3 +59,13 @@ def test_launch_file_defines_generate_launch_description():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert len(module.generate_launch_description().entities) == 6
+
+
+def test_the_fleet_variant_is_one_process_for_every_vehicle(tmp_path):
+    """``fleet=True``: one ``netuav_vehicle fleet`` with its own options and no process-wide namespace."""
+    nodes = graph_description(STEP, tmp_path, n_uav=50, namespace="/fleet_a", fleet=True)
+    assert [n.executable for n in nodes] == ["recorder", "delay_relay", "fleet", "ground_station"]
+    fleet = nodes[2]
+    assert fleet.arguments == ("--n-uav", "50", "--namespace", "/fleet_a")
+    assert fleet.namespace == "/" and not any(a.startswith("__ns") for a in fleet.ros_args())
+    assert "n_uav:=50" in fleet.ros_args()

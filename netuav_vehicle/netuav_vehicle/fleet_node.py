@@ -1,0 +1,82 @@
+"""ROS 2 executable ``fleet``: N vehicle nodes in one process on one executor (the composition idiom).
+
+Usage::
+
+    ros2 run netuav_vehicle fleet --n-uav 50 [--namespace /fleet_a] --ros-args --params-file scenario.yaml
+
+Each UAV ``i`` is a full :class:`~netuav_vehicle.vehicle_node.VehicleNode` on a
+node ``vehicle`` in namespace ``<namespace>/uav<i>`` with ``uav_id`` ``i``
+(a node-level override, so one parameters file serves all); topics,
+parameters and services are each node's own, exactly as N ``vehicle``
+processes would have them. What is shared: the process, one
+SingleThreadedExecutor, and the stop order (every vehicle's timers and
+worlds, then the nodes, then the context).
+
+Options come before ``--ros-args`` (a ``-r __ns:=`` there would move every
+node of the process to one namespace). An invalid configuration of any UAV
+prints one line and exits with code 2 before any topic is created.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+import rclpy
+from rclpy.parameter import Parameter
+
+from netuav_common.rclpy_node import declare_specs, init_node_process, make_node, spin_and_stop, watch_parameters
+
+from .parameters import VEHICLE_PARAMETERS, vehicle_config_from_parameters
+from .vehicle_node import VehicleNode
+
+__all__ = ["main"]
+
+
+def _options(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
+    own = list(argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:])
+    parser = argparse.ArgumentParser(prog="fleet", description=__doc__.splitlines()[0])
+    parser.add_argument("--n-uav", type=int, required=True, help="vehicles in this process (uav1..uavN)")
+    parser.add_argument("--namespace", default="/", help="the fleet's namespace (default /)")
+    return parser.parse_args(own), [argv[0], *argv[len(own) + 1:]]
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Console script ``fleet``."""
+    opts, ros_argv = _options(list(sys.argv if args is None else args))
+    if opts.n_uav < 1:
+        print(f"fleet: invalid configuration: --n-uav must be >= 1, got {opts.n_uav}", file=sys.stderr)
+        return 2
+    request = init_node_process(ros_argv)
+    base = "/" + opts.namespace.strip("/") if opts.namespace.strip("/") else ""
+    vehicles: list[VehicleNode] = []
+    nodes = []
+    try:
+        for i in range(1, opts.n_uav + 1):
+            node = make_node("vehicle", namespace=f"{base}/uav{i}", parameter_overrides=[Parameter("uav_id", value=i)])
+            nodes.append(node)
+            config = vehicle_config_from_parameters(
+                declare_specs(node, VEHICLE_PARAMETERS, validate=vehicle_config_from_parameters))
+            vehicles.append(VehicleNode(node, config))
+            watch_parameters(node, vehicle_config_from_parameters, vehicles[-1].retune)
+    except (ValueError, TypeError, KeyError) as exc:
+        print(f"fleet: invalid configuration (uav{len(nodes)}): {exc}", file=sys.stderr, flush=True)
+        for vehicle in vehicles:
+            vehicle.close()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+
+    def stop() -> str:
+        ticks = sum(vehicle.core.tick_count for vehicle in vehicles)
+        for vehicle in vehicles:
+            vehicle.close()
+        return f"{len(vehicles)} vehicles, {ticks} ticks"
+
+    return spin_and_stop(nodes, request, stop, "fleet")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

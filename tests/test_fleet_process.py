@@ -1,0 +1,49 @@
+"""``netuav_vehicle fleet``: several vehicle nodes in one process, each what a ``vehicle`` process would be."""
+
+from __future__ import annotations
+
+import signal
+
+from support.processes import REPO, ros2_run_command, ros_env, wait_until
+
+STEP = REPO / "netuav_sim" / "config" / "step.yaml"
+
+
+def test_one_process_hosts_a_vehicle_node_per_uav_with_its_own_topics_and_parameters(ros_domain, processes,
+                                                                                     rclpy_context, tmp_path):
+    """Three UAVs in one process: /uav<i>/vehicle nodes, states with their own ids, live parameters each, clean stop."""
+    import rclpy
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from netuav_msgs.msg import UavState
+
+    log = tmp_path / "fleet.log"
+    proc = processes.start(ros2_run_command("netuav_vehicle", "fleet", [
+        "--n-uav", "3", "--ros-args", "--params-file", str(STEP), "-p", "n_uav:=3"]), ros_env(ros_domain), log)
+    node = rclpy.create_node("fleet_probe", context=rclpy_context)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    states: dict[str, list] = {f"/uav{i}/state": [] for i in (1, 2, 3)}
+    for topic, got in states.items():
+        node.create_subscription(UavState, topic, got.append, 10)
+    try:
+        assert wait_until(lambda: (executor.spin_once(timeout_sec=0.05) or True)
+                          and all(len(v) >= 5 for v in states.values()), 60.0), log.read_text()
+        assert {topic: {m.uav_id for m in got} for topic, got in states.items()} == {
+            "/uav1/state": {1}, "/uav2/state": {2}, "/uav3/state": {3}}
+        names = set(node.get_node_names_and_namespaces())
+        assert {("vehicle", f"/uav{i}") for i in (1, 2, 3)} <= names, names
+        client = node.create_client(SetParameters, "/uav3/vehicle/set_parameters")
+        assert client.wait_for_service(timeout_sec=10.0)
+        for value, ok in ((-1.0, False), (0.07, True)):
+            future = client.call_async(SetParameters.Request(
+                parameters=[Parameter("planning_gain", value=value).to_parameter_msg()]))
+            executor.spin_until_future_complete(future, timeout_sec=10.0)
+            assert future.result().results[0].successful is ok, value
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+    assert processes.stop(proc, signal.SIGINT) == 0, log.read_text()
+    assert "[fleet] stopping: 3 vehicles" in log.read_text()
