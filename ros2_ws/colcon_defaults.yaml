@@ -7,11 +7,10 @@ build:
   build-base: build
   install-base: install
   cmake-args: ["-DBUILD_TESTING=ON", "-DCMAKE_BUILD_TYPE=Release"]
-# ../tests is the package netuav_system_tests (the cross-package tests); one package at a time,
-# so the node-graph tests do not share the two cores with the unit tests.
+# ../tests is the package netuav_system_tests (the cross-package tests); it test-depends on every
+# other package, so colcon starts it when their unit tests are done: the node graphs run alone.
 test:
   base-paths: ["../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim", "../tests"]
-  executor: sequential
   build-base: build
   install-base: install
   return-code-on-test-failure: true

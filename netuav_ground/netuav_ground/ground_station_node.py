@@ -68,7 +68,7 @@ from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 
 from .ground_core import MAX_AGE_S, MAX_FUTURE_S, GroundStationCore, check_observation
-from .parameters import GROUND_PARAMETERS, ground_config_from_parameters
+from .parameters import GROUND_PARAMETERS, ground_config_from_parameters, ground_extra_parameter
 
 # Deeper reader queue for the downlink: a burst must not overwrite states
 # before validation has seen and counted them.
@@ -99,7 +99,7 @@ class GroundStationNode(Node):
     def __init__(self) -> None:
         super().__init__("ground_station", automatically_declare_parameters_from_overrides=True)
         self.config, self.settings = ground_config_from_parameters(
-            declare_specs(self, GROUND_PARAMETERS, validate=ground_config_from_parameters))
+            declare_specs(self, GROUND_PARAMETERS, ground_extra_parameter, validate=ground_config_from_parameters))
         self.core = GroundStationCore(self.config)
         n = self.config.n_uav
         self.rejected: Counter[str] = Counter()

@@ -45,7 +45,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from netuav_common.param_specs import ParamDoc, specs_from
+from netuav_common.param_specs import ParamDoc, ParamSpec, specs_from
 from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
 
 from .ground_core import GroundConfig
@@ -53,7 +53,8 @@ from .mpc import MPCConfig
 from .planning_model import PlanningModel
 from .reference import reference_from_spec
 
-__all__ = ["GROUND_DEFAULTS", "GROUND_PARAMETERS", "GroundNodeSettings", "ground_config_from_parameters"]
+__all__ = ["GROUND_DEFAULTS", "GROUND_PARAMETERS", "ground_extra_parameter", "GroundNodeSettings",
+           "ground_config_from_parameters"]
 
 GROUND_DEFAULTS: dict[str, Any] = {
     "n_uav": 2,
@@ -115,6 +116,16 @@ GROUND_DOCS: dict[str, ParamDoc] = {
     "reference.file": ParamDoc("CSV with header time_s,x,y"),
 }
 GROUND_PARAMETERS = specs_from(GROUND_DEFAULTS, GROUND_DOCS)
+#: Given keys under this prefix are a compensation method's own: declared as given (read-only) and
+#: left to the configuration builder to accept or refuse.
+METHOD_PARAMETER_PREFIX = "estimator."
+
+
+def ground_extra_parameter(name: str, value: Any) -> ParamSpec | None:
+    """The spec of a given ``estimator.*`` key (declared as given, read-only), or None."""
+    if name.startswith(METHOD_PARAMETER_PREFIX):
+        return ParamSpec(name, value, "the compensation method's own parameter (validated by the method)")
+    return None
 
 
 @dataclass(frozen=True)
