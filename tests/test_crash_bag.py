@@ -1,4 +1,4 @@
-"""Crash-safe bags (issue #7, item 5): SIGKILL the recorder of a running graph, recover, count.
+"""Crash-safe bags: SIGKILL the recorder of a running graph, recover, count.
 
 The graph (delay relay, two vehicles, ground station, recorder) is started
 here through ``ros2 run`` (or the project's stand-in), every node in its own

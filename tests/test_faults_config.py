@@ -1,4 +1,4 @@
-"""Bad configuration (issue #7, item 2), through the real processes and scripts.
+"""Bad configuration, through the real processes and scripts.
 
 Each case stops the node (or script) before it runs anything, with exactly one
 message that names the parameter and what is allowed, and a non-zero exit

@@ -1,4 +1,4 @@
-"""Bad input at every node (issue #7, item 1), published from separate processes.
+"""Bad input at every node, published from separate processes.
 
 NaN/inf fields, unknown uav_id, wrong length or control period, stamps in the
 future or far in the past, duplicated and reordered packets, out-of-range

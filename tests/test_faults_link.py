@@ -1,4 +1,4 @@
-"""Link loss (issue #7, item 3): a relay cut window, failsafe and recovery.
+"""Link loss: a relay cut window, failsafe and recovery.
 
 Both UAVs' uplink is cut from t = 8 s to t = 12 s. The vehicles keep
 following the last plan they hold until it runs out (Nu control periods after

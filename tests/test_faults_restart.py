@@ -1,4 +1,4 @@
-"""Node restarts (issue #7, item 4) with real processes: relay, 2 vehicles, ground station.
+"""Node restarts with real processes: relay, 2 vehicles, ground station.
 
 * A vehicle killed (SIGKILL) is detected as stale by the ground station after
   ``stale_timeout`` (GroundDiagnostics.active false, zero plan), and

@@ -1,4 +1,4 @@
-"""Ground station and vehicles on two hosts of the test's own (issue #7, item 6).
+"""Ground station and vehicles on two hosts of the test's own.
 
 Two network namespaces joined by one veth pair stand for two hosts; the
 addresses exist only inside them (host A 10.213.0.1/30, host B

@@ -1,4 +1,4 @@
-"""DDS security (issue #7, item 8): what the installed ROS 2 can and cannot do.
+"""DDS security: what the installed ROS 2 can and cannot do.
 
 See docs/security.md.  In short: the ROS 2 Jazzy PyPI wheels ship a Fast DDS
 (libfastrtps 2.14) built without ``-DSECURITY=ON``, so SROS2 enclaves cannot

@@ -37,3 +37,4 @@ def test_mapping_and_keys_name_where():
         check_keys({"x": 1, "z": 2}, "link", required=["x"], optional=["y"])
     with pytest.raises(ValueError, match=r"link: missing required key\(s\) \['x'\]"):
         check_keys({"y": 1}, "link", required=["x"], optional=["y"])
+

@@ -27,7 +27,7 @@ stall. The cost: a UAV that died during a stall is detected that much later,
 and while every step runs over two periods late, detection takes
 ``stale_timeout_s / period`` steps rather than ``stale_timeout_s``.
 
-Input validation (issue #7): :func:`check_observation` is the ROS-free check
+Input validation: :func:`check_observation` is the ROS-free check
 of one received state message (id, finiteness, range, stamp);
 :meth:`GroundStationCore.offer_observation` then classifies what survives as
 ``accepted``, ``duplicate`` (stamp equal to the newest held) or ``reordered``

@@ -1,4 +1,4 @@
-"""Input validation and NaN guards of GroundStationCore (issue #7)."""
+"""Input validation and NaN guards of GroundStationCore."""
 
 from __future__ import annotations
 

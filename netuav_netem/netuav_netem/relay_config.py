@@ -41,12 +41,13 @@ from pathlib import Path
 from typing import Any
 
 from netuav_common.param_specs import ParamSpec
+from netuav_common.param_tree import nest_parameters
 
 from .link import DIRECTIONS, LinkModel, link_from_spec
 from .ns3_channel import Ns3ChannelConfig, ns3_config_from_parameters
 
 __all__ = ["ROUTE_DEFAULTS", "RelayConfig", "relay_config_from_parameters", "link_spec_from_parameters",
-           "nest_parameters", "RELAY_PARAMETERS", "relay_extra_parameter"]
+           "RELAY_PARAMETERS", "relay_extra_parameter"]
 
 _UAV_KEY = re.compile(r"^uav(\d+)\.(uplink|downlink)\.(.+)$")
 _LINK_KEY = re.compile(r"^(uplink|downlink)\.(.+)$")
@@ -101,18 +102,6 @@ def _routes(params: Mapping[str, Any], n_uav: int) -> dict[str, tuple[str, str]]
         raise ValueError(f"routes must name four different topics, got {routes}")
     return routes
 NS3_DELAY = {"type": "ns3"}
-
-
-def nest_parameters(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """Nest flat dotted parameter names into dicts (the inverse of flattening)."""
-    out: dict[str, Any] = {}
-    for key, value in flat.items():
-        node = out
-        *parents, leaf = key.split(".")
-        for part in parents:
-            node = node.setdefault(part, {})
-        node[leaf] = value
-    return out
 
 
 def _schedule_segments(delay: dict[str, Any], where: str) -> dict[str, Any]:

@@ -24,9 +24,9 @@ from typing import Any
 
 import yaml
 
-from netuav_netem.relay_config import nest_parameters
+from netuav_common.param_tree import flatten_parameters, nest_parameters
 
-__all__ = ["Scenario", "flatten_parameters", "SIMULATION_DEFAULTS", "SHARED_KEYS"]
+__all__ = ["Scenario", "SIMULATION_DEFAULTS", "SHARED_KEYS"]
 
 SHARED_KEYS = ("n_uav", "control_period", "seed", "planning_gain")
 SIMULATION_DEFAULTS: dict[str, Any] = {"duration": 60.0, "episodes": 1}
@@ -37,18 +37,6 @@ _SECTIONS = {"ground": ("/**/ground_station", "/ground_station", "ground_station
              "relay": ("/**/delay_relay", "/delay_relay", "delay_relay"),
              "simulation": ("/simulation", "simulation"),
              "shared": ("/**",)}
-
-
-def flatten_parameters(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Flatten nested YAML parameters to ROS's dotted names."""
-    flat: dict[str, Any] = {}
-    for key, value in tree.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            flat.update(flatten_parameters(value, name + "."))
-        else:
-            flat[name] = value
-    return flat
 
 
 @dataclass

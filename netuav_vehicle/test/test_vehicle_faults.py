@@ -1,4 +1,4 @@
-"""Bad input at the vehicle core and sequence check (issue #7)."""
+"""Bad input at the vehicle core and sequence check."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Soak (issue #7, item 7): four UAVs for ten minutes; memory, deadlines, bag.
+"""Soak: four UAVs for ten minutes; memory, deadlines, bag.
 
 Skipped unless ``NETUAV_SOAK=1`` (``scripts/soak.sh`` sets it).  Knobs:
 ``NETUAV_SOAK_MINUTES`` (default 10), ``NETUAV_SOAK_UAVS`` (4),
