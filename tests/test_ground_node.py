@@ -34,6 +34,7 @@ def test_bad_configuration_stops_with_a_clear_message(override, named, ros_domai
 def test_plans_once_every_uav_was_observed(ros_domain, processes, rclpy_context):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from visualization_msgs.msg import Marker, MarkerArray
 
     from netuav_msgs.msg import ControlSequence, GroundDiagnostics
 
@@ -41,8 +42,9 @@ def test_plans_once_every_uav_was_observed(ros_domain, processes, rclpy_context)
                                      ["--ros-args", "--params-file", str(STEP),
                                       "-p", "ground_station:compensation:=linear"]), env=ros_env(ros_domain))
     node = rclpy.create_node("netuav_test_probe", context=rclpy_context)
-    plans, diagnostics = [], []
+    plans, diagnostics, markers = [], [], []
     node.create_subscription(ControlSequence, "/ground/uav2/control", plans.append, 10)
+    node.create_subscription(MarkerArray, "/ground/markers", markers.append, 10)
     node.create_subscription(GroundDiagnostics, "/ground/diagnostics", diagnostics.append, 10)
     executor = SingleThreadedExecutor(context=rclpy_context)
     executor.add_node(node)
@@ -61,7 +63,7 @@ def test_plans_once_every_uav_was_observed(ros_domain, processes, rclpy_context)
     processes.start([sys.executable, str(PUBLISHER), "/ground/uav2/state", "netuav_msgs/msg/UavState",
                      json.dumps({"uav_id": 2, "header.stamp": "$now", "position.x": 0.0})], env=ros_env(ros_domain))
     end = time.monotonic() + 15
-    while time.monotonic() < end and len(plans) < 5:
+    while time.monotonic() < end and (len(plans) < 5 or not markers):
         executor.spin_once(timeout_sec=0.05)
     processes.stop(uav1)
     executor.shutdown()
@@ -75,6 +77,13 @@ def test_plans_once_every_uav_was_observed(ros_domain, processes, rclpy_context)
     assert list(plan.reference_x[:1]) == [2.0] and list(plan.reference_y[:1]) == [-2.0]
     assert diagnostics and diagnostics[-1].compensation_mode == "linear"
     assert list(diagnostics[-1].uav_ids) == [1, 2]
+    # The reference (step.yaml's target) and the estimates, one sphere per UAV each, in world.
+    shown = {(m.ns, m.id): m for m in markers[-1].markers}
+    assert set(shown) == {("estimate", 1), ("estimate", 2), ("reference", 1), ("reference", 2)}
+    assert all(m.header.frame_id == "world" and m.type == Marker.SPHERE for m in shown.values())
+    assert (shown["reference", 2].pose.position.x, shown["reference", 2].pose.position.y) == (2.0, -2.0)
+    # Both UAVs report (0, 0) stamped now: the estimate is y + gamma, within a step's motion of it.
+    assert abs(shown["estimate", 2].pose.position.x) < 0.5 and abs(shown["estimate", 2].pose.position.y) < 0.5
 
 
 def test_oracle_mode_estimates_the_ground_truth(ros_domain, processes, rclpy_context):

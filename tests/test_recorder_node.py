@@ -87,10 +87,12 @@ def test_records_netuav_topics_only(tmp_path, ros_domain, processes):
     assert header.profile == "ros2"
     assert summary is not None and summary.statistics is not None
     schemas = {s.name: s for s in summary.schemas.values()}
-    assert set(schemas) == {"netuav_msgs/msg/UavState", "netuav_msgs/msg/DelayRecord"}
+    # The recorder's own /diagnostics is recorded too (the default prefixes include it).
+    assert set(schemas) == {"netuav_msgs/msg/UavState", "netuav_msgs/msg/DelayRecord",
+                            "diagnostic_msgs/msg/DiagnosticArray"}
     assert all(s.encoding == "ros2msg" for s in schemas.values())
     channels = {c.topic: c for c in summary.channels.values()}
-    assert set(channels) == {"/uav1/state", "/netem/records"}
+    assert set(channels) == {"/uav1/state", "/netem/records", "/diagnostics"}
     for ch in channels.values():
         assert ch.message_encoding == "cdr"
         qos = yaml.safe_load(ch.metadata["offered_qos_profiles"])
@@ -109,8 +111,16 @@ def test_records_netuav_topics_only(tmp_path, ros_domain, processes):
         assert 0 < msg.publish_time <= msg.log_time + 10**9  # source timestamp, same machine clock
 
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    assert meta["message_count"] == 2 * COUNT
-    assert sum(t["message_count"] for t in meta["topics_with_message_count"]) == 2 * COUNT
+    diagnostics = [ros for topic, _s, _c, _m, ros in decoded if topic == "/diagnostics"]
+    assert meta["message_count"] == 2 * COUNT + len(diagnostics)
+    assert sum(t["message_count"] for t in meta["topics_with_message_count"]) == meta["message_count"]
+    # Once per second: what it had written and flushed so far, never more than the bag holds.
+    statuses = [st for array in diagnostics for st in array.status]
+    assert len(statuses) >= 1 and all(st.name == "recorder" and st.hardware_id == "recorder" for st in statuses)
+    written = [int({kv.key: kv.value for kv in st.values}["messages_written"]) for st in statuses]
+    assert written == sorted(written) and written[-1] <= meta["message_count"]
+    last = {kv.key: kv.value for kv in statuses[-1].values}
+    assert int(last["dropped"]) == 0 and int(last["bytes"]) > 0 and int(last["topics"]) >= 2
 
 
 def test_explicit_topic_list(tmp_path, ros_domain, processes):
@@ -171,9 +181,13 @@ def test_sigkill_then_recover(tmp_path, ros_domain, processes):
         reader = make_reader(fh)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics is not None
-        recovered = summary.statistics.message_count
-        seqs = [m.sequence for _s, _c, m in reader.iter_messages()]
+        total = summary.statistics.message_count
+        messages = [(channel.topic, m.sequence) for _s, channel, m in reader.iter_messages()]
+    # The states, in order; the recorder's own /diagnostics (1 Hz) is in the bag beside them.
+    seqs = [seq for topic, seq in messages if topic == "/uav1/state"]
+    recovered = len(seqs)
     assert n - 30 <= recovered <= n
     assert seqs == list(range(recovered))
+    assert {topic for topic, _seq in messages} <= {"/uav1/state", "/diagnostics"}
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    assert meta["message_count"] == recovered
+    assert meta["message_count"] == total == len(messages)

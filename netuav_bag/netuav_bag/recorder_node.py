@@ -49,16 +49,19 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
 from netuav_bag.rosbag2 import DEFAULT_CHUNK_SIZE, Rosbag2McapWriter
 from netuav_common.param_specs import ParamSpec
-from netuav_common.rclpy_node import declare_specs, init_node_process, make_node, spin_and_stop
+from netuav_common.rclpy_node import DATA_QOS, declare_specs, init_node_process, make_node, spin_and_stop
 from netuav_common.ros_params import flat_parameters
+from netuav_common.topics import DIAGNOSTICS_TOPIC
 
 NODE_NAME = "recorder"
+DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
 DRAIN_MAX = 5000  # messages taken per callback before yielding to the executor
 PARAMETERS: dict[str, Any] = {
     "output": "",
@@ -195,6 +198,8 @@ class Recorder:
         self._now_ns = (lambda: self._clock.now().nanoseconds) if use_sim_time else time.time_ns
         self._discovery_timer = node.create_timer(config.discovery_period, self.discover)
         self._flush_timer = node.create_timer(config.flush_period, self._flush) if config.flush_period > 0 else None
+        self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
+        self._diagnostics_timer = node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
         self.discover()
 
     # -- discovery -------------------------------------------------------------
@@ -272,6 +277,28 @@ class Recorder:
             self.writer.flush()
             self._unflushed = False
 
+    def publish_diagnostics(self) -> None:
+        """/diagnostics: messages written and flushed, topics, bytes on disk (hardware_id ``recorder``).
+
+        Nothing the recorder takes from DDS is dropped (it writes every
+        message it takes), so ``dropped`` counts write failures: none today,
+        as a failed write ends the recorder.
+        """
+        if self._stopped:
+            return
+        try:
+            size = self.writer.mcap_path.stat().st_size
+        except OSError:
+            size = 0
+        status = DiagnosticStatus(name=self.node.get_fully_qualified_name().lstrip("/"), hardware_id="recorder",
+                                  level=DiagnosticStatus.OK, message="recording")
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
+            ("messages_written", self.writer.message_count), ("messages_flushed", self.writer.flushed_message_count),
+            ("dropped", 0), ("topics", len(self.counts)), ("bytes", size))]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self._clock.now().to_msg()
+        self._diagnostics.publish(array)
+
     # -- shutdown --------------------------------------------------------------
 
     def stop(self) -> None:
@@ -280,6 +307,7 @@ class Recorder:
         self.drain_all()
         self._stopped = True
         self._discovery_timer.cancel()
+        self._diagnostics_timer.cancel()
         if self._flush_timer is not None:
             self._flush_timer.cancel()
         for sub in self.subscriptions.values():

@@ -9,7 +9,9 @@ ControlSequence per UAV (``ground/uav<i>/control``), GroundDiagnostics
 (``ground/diagnostics``) and, in frame ``world``, each UAV's estimated path
 (``ground/uav<i>/estimated_path``, once per ``PATH_EVERY`` steps with the last
 ``PATH_LENGTH`` of those poses: 1 Hz, one minute) and the reference
-(``ground/reference_path``, latched, 1 Hz) as nav_msgs/Path.
+(``ground/reference_path``, latched, 1 Hz) as nav_msgs/Path, and both as
+visualization_msgs/MarkerArray (``ground/markers``, 1 Hz: a sphere per UAV at
+its estimate and at its current reference point, z = 0).
 Parameters: :data:`netuav_ground.parameters.GROUND_PARAMETERS`, declared with
 descriptors; the MPC weights and bounds and ``stale_timeout`` change live
 (validated; an invalid value is refused with its reason).
@@ -61,6 +63,8 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
 
 from netuav_common.rclpy_node import (
     DATA_QOS,
@@ -83,6 +87,9 @@ LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
 PATH_EVERY = 10  # steps between path poses and path messages: 1 Hz at f_l = 10 Hz
 PATH_LENGTH = 60  # poses kept per estimated path: the last minute at one pose per second
+#: Marker colours per UAV (matplotlib's tab10, as the evaluation's plots), cycled.
+UAV_COLORS = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16), (0.58, 0.4, 0.74),
+              (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81))
 WARN_THROTTLE_S = 5.0  # at most one warning per reject reason per this many seconds
 REJECT_LOG_PERIOD_S = 10.0  # per-reason counts logged this often while they change
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
@@ -122,6 +129,7 @@ class GroundStationNode(Node):
         self._paths: list[deque[PoseStamped]] = [deque(maxlen=PATH_LENGTH) for _ in range(n)]
         self._diag_pub = self.create_publisher(GroundDiagnostics, "ground/diagnostics", DATA_QOS)
         self._ref_pub = self.create_publisher(PathMsg, "ground/reference_path", LATCHED_QOS)
+        self._marker_pub = self.create_publisher(MarkerArray, "ground/markers", DATA_QOS)
         self._ros_diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         self._last_step = None
         for q in range(n):
@@ -389,6 +397,27 @@ class GroundStationNode(Node):
             pose.pose.orientation.w = 1.0
             ref.poses.append(pose)
         self._ref_pub.publish(ref)
+        self._marker_pub.publish(_markers(stamp, step.estimates, step.reference[0]))
+
+
+def _marker(stamp: Time, ns: str, uav_index: int, xy: np.ndarray, diameter: float, alpha: float) -> Marker:
+    """A sphere in the x-y plane of ``world`` for UAV ``uav_index`` (0-based), in its colour."""
+    marker = Marker(ns=ns, id=uav_index + 1, type=Marker.SPHERE, action=Marker.ADD)
+    marker.header.stamp = stamp
+    marker.header.frame_id = "world"
+    marker.pose.position.x, marker.pose.position.y = float(xy[0]), float(xy[1])
+    marker.pose.orientation.w = 1.0
+    marker.scale.x = marker.scale.y = marker.scale.z = diameter
+    r, g, b = UAV_COLORS[uav_index % len(UAV_COLORS)]
+    marker.color = ColorRGBA(r=r, g=g, b=b, a=alpha)
+    return marker
+
+
+def _markers(stamp: Time, estimates: np.ndarray, reference: np.ndarray) -> MarkerArray:
+    """Each UAV's estimate (ns ``estimate``, solid) and current reference point (ns ``reference``, faint)."""
+    return MarkerArray(markers=[
+        *(_marker(stamp, "estimate", q, xy, 0.15, 1.0) for q, xy in enumerate(estimates)),
+        *(_marker(stamp, "reference", q, xy, 0.3, 0.35) for q, xy in enumerate(reference))])
 
 
 def main(args: list[str] | None = None) -> int:
