@@ -59,6 +59,7 @@ from netuav_common.param_specs import ParamSpec
 from netuav_common.rclpy_node import DATA_QOS, declare_specs, init_node_process, make_node, spin_and_stop
 from netuav_common.ros_params import flat_parameters
 from netuav_common.topics import DIAGNOSTICS_TOPIC
+from netuav_common.validation import strict_bool
 
 NODE_NAME = "recorder"
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
@@ -123,12 +124,6 @@ def _string_list(name: str, value: Any) -> list[str]:
     return items
 
 
-def _boolean(name: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise ConfigError(f"parameter {name} must be true or false, not {value!r}")
-    return value
-
-
 def read_config(overrides: dict[str, Any]) -> RecorderConfig:
     """Validate the parameter overrides (name -> value) into a configuration."""
     unknown = sorted(
@@ -175,7 +170,7 @@ def read_config(overrides: dict[str, Any]) -> RecorderConfig:
         discovery_period=number("discovery_period", float, 0.0, True),
         flush_period=number("flush_period", float, 0.0, False),
         qos_depth=number("qos_depth", int, 0, True),
-        keep_all=_boolean("keep_all", overrides.get("keep_all", PARAMETERS["keep_all"])),
+        keep_all=strict_bool(overrides.get("keep_all", PARAMETERS["keep_all"]), "parameter keep_all"),
     )
 
 
