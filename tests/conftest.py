@@ -64,10 +64,10 @@ class GraphRun:
 
 @pytest.fixture(scope="session")
 def recorded_graph_run(tmp_path_factory: pytest.TempPathFactory) -> GraphRun:
-    """``scripts/run_graph.sh`` on step.yaml (online LS-SVR, learning pair by pair) for 30 s, once per session."""
+    """``scripts/run_graph.sh`` on step.yaml (online LS-SVR, learning pair by pair) for 40 s, once per session."""
     out = tmp_path_factory.mktemp("graph") / "run"
     cmd = [str(REPO / "scripts" / "run_graph.sh"), "--config", str(REPO / "netuav_sim" / "config" / "step.yaml"),
-           "--duration", "30", "--out", str(out), "--mode", "online"]
+           "--duration", "40", "--out", str(out), "--mode", "online"]
     with claim_domain() as domain:
         proc = run_script(cmd, env=ros_env(domain), timeout=150)
     return GraphRun(out, proc.returncode, proc.stdout, proc.stderr)

@@ -61,7 +61,7 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
                 "/ground/uav1/estimated_path": "nav_msgs/msg/Path"}
     for topic, type_name in expected.items():
         assert schemas.get(topic) == type_name, topic
-    # 10 Hz on every per-UAV topic for most of the 30 s (how much depends on
+    # 10 Hz on every per-UAV topic for most of the 40 s (how much depends on
     # start-up); the relay records every packet in both directions.
     bag_end = max(times[-1] for times in log_times.values())
     for topic in ("/uav1/state", "/uav2/state", "/ground/uav1/control"):
@@ -75,9 +75,11 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
     from netuav_sim.scenario import Scenario
 
     summary = summarize(load_bag_run(bag), Scenario.from_file(out / "scenario.yaml"))
-    # Both UAVs approach (2, -2) from (0, 0), 2.83 m away. The agile one is there after 30 s; the
-    # sluggish one, which lags its moving setpoint by 0.86 m at 0.5 m/s without velocity feed-forward,
-    # is still settling under the online learner (in-process, same scenario: 0.57 m at 30 s).
+    # Both UAVs approach (2, -2) from (0, 0), 2.83 m away. The agile one is there well before 40 s
+    # (in-process, same scenario, seeds 1-3: under 0.23 m from 25 s on; a graph spends its first
+    # 3-5 s waiting for the delayed observations); the sluggish one, which lags its moving setpoint
+    # by 0.86 m at 0.5 m/s without velocity feed-forward, is still settling under the online learner
+    # (in-process: 0.09-0.90 m at 35-40 s).
     assert summary["uavs"][1]["final_distance_m"] < 0.5, summary["uavs"]
     assert summary["uavs"][2]["final_distance_m"] < 1.0, summary["uavs"]
     # Realized delays against the configured N(mean, variance 0.2), truncated at 0.
