@@ -229,6 +229,30 @@ def test_live_parameter_changes_are_validated_and_applied(fleets):
         assert proc.poll() is None, f"{fleet} exited:\n{fleets['logs']()}"
 
 
+def test_live_compensation_switch_takes_effect_and_a_bad_method_is_refused(fleets):
+    """Switching fleet_b's ground station to ``oracle`` live: its estimates become the UAV's ground truth."""
+    from netuav_msgs.msg import GroundDiagnostics
+
+    client = fleets["client"]
+    ground = "/fleet_b/ground_station"
+    refused = client.set_parameter(ground, "compensation", "no_such_method")
+    assert not refused.successful and "compensation must be one of" in refused.reason
+    assert client.get_parameter(ground, "compensation") == "linear"
+    diagnostics = client.listen("/fleet_b/ground/diagnostics", GroundDiagnostics)
+    assert client.set_parameter(ground, "compensation", "oracle").successful
+    truth = fleets["truth"]["fleet_b"]
+
+    def oracle_estimates() -> list:
+        return [d for _t, d in diagnostics if d.compensation_mode == "oracle"]
+
+    assert client.spin_until(lambda: len(oracle_estimates()) >= 10, 20.0), fleets["logs"]()
+    seen = {(t.position.x, t.position.y) for _t, t in truth}
+    # The oracle's estimate is a ground-truth position the station received (the same float64 values).
+    assert all((d.estimate_x[0], d.estimate_y[0]) in seen for d in oracle_estimates()[2:])
+    assert client.set_parameter(ground, "compensation", "linear").successful
+    assert fleets["procs"]["fleet_b/ground_station"].poll() is None, fleets["logs"]()
+
+
 def test_live_uplink_delay_change_shows_in_the_realized_delays(fleets):
     """Raising fleet_a's ``uplink.delay.mean`` raises its realized uplink delays from the next packet, not fleet_b's."""
     from netuav_msgs.msg import DelayRecord

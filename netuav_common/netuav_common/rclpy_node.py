@@ -356,7 +356,8 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str,
         ``configure(params) -> config`` from the flat declared values;
         raises ValueError, TypeError or KeyError for a bad configuration.
     start : callable
-        ``start(node, config) -> adapter``: creates the node's topics and timers.
+        ``start(node, config) -> adapter``: creates the node's topics and timers;
+        may raise ValueError too (exit code 2).
     stop : callable
         ``stop(adapter) -> summary``: ends the adapter's threads, flushes
         what must be kept, returns the text of the ``stopping:`` line.
@@ -376,13 +377,13 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str,
     try:
         node = make_node(node_name)  # an empty array in a params file is "not set": rclpy refuses it here
         config = configure(declare_specs(node, specs, extra, configure))
+        adapter = start(node, config)  # may refuse what only it can check (a file it must read)
     except (ValueError, TypeError, KeyError) as exc:
         print(f"{node_name}: invalid configuration: {exc}", file=sys.stderr, flush=True)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
         return 2
-    adapter = start(node, config)
     if live is not None:
         watch_parameters(node, configure, lambda cfg, changed: live(adapter, cfg, changed))
     return spin_and_stop(node, request, lambda: stop(adapter), node_name)

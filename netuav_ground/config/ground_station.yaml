@@ -4,7 +4,7 @@
     n_uav: 2  # fleet size N [1, 1000]
     control_period: 0.1  # 1/f_l: control period, s [0.001, 10]
     seed: 0  # random seed [0, inf]
-    compensation: linear  # delay compensation: none | linear | batch | online | oracle
+    compensation: linear  # live; delay compensation: an installed method (check_scenario --list-estimators)
     mpc.horizon: 20  # Np: prediction horizon, steps [1, 1000]
     mpc.control_horizon: 20  # Nu: control horizon, steps (1..Np) [1, 1000]
     mpc.q_weight: 2.0  # live; Q = q I: tracking weight [0, inf]

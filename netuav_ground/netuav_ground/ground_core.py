@@ -215,15 +215,12 @@ class GroundStationCore:
         self.history = InputHistory(n, config.mpc.horizon + 64)
         self._input_times: deque[float] = deque(maxlen=self.history.length)  # newest first, as the history
         self.plan_history = InputHistory(n, self.history.length, steps=config.mpc.control_horizon)
-        self.estimators = [
-            StateEstimator(config.compensation, config.mpc.model, c=config.learner_c,
-                           length_scale=config.learner_length_scale, budget=config.learner_budget,
-                           train_every_step=config.train_every_step, feature_set=config.learner_features,
-                           standardize=config.learner_standardize, params=config.estimator_params, uav_index=q)
-            for q in range(n)
-        ]
+        # Built per (method, its parameters) and kept, so switching the method
+        # live and back finds what it had learned.
+        self._estimator_sets: dict[tuple[str, tuple[tuple[str, Any], ...]], list[StateEstimator]] = {}
+        self.estimators = self._estimators_for(config)
         #: The method needs the true current state at every step (the oracle).
-        self.needs_truth = self.estimators[0].needs_truth if self.estimators else False
+        self.needs_truth = bool(self.estimators and self.estimators[0].needs_truth)
         self.collectors = self._new_collectors()
         self._obs_stamp = np.full(n, -np.inf)
         self._obs_pos = np.zeros((n, 2))
@@ -242,20 +239,39 @@ class GroundStationCore:
         self.learning = True  # False: matched pairs are dropped (a test episode learns nothing)
 
     def retune(self, config: GroundConfig) -> None:
-        """Take ``config``'s MPC weights and bounds and stale timeout from the next step on.
+        """Take ``config``'s MPC weights and bounds, stale timeout and method from the next step on.
 
-        Everything else (fleet size, horizons, compensation, learner,
-        reference) must be what the core was built with: the estimators and
-        the input history keep their state.
+        The fleet size, horizons, planning model, learner settings and
+        reference must be what the core was built with. The observations,
+        the input history and the pending training pairs are kept across a
+        change of method; a method used before comes back with what it had
+        learned, a new one starts empty.
         """
-        def shape(c: GroundConfig) -> tuple[Any, ...]:
-            return (c.mpc.n_uav, c.mpc.horizon, c.mpc.control_horizon, c.mpc.model, c.compensation)
+        def fixed(c: GroundConfig) -> tuple[Any, ...]:
+            return (c.mpc.n_uav, c.mpc.horizon, c.mpc.control_horizon, c.mpc.model, c.learner_c,
+                    c.learner_length_scale, c.learner_budget, c.train_every_step, c.learner_features,
+                    c.learner_standardize, c.reference)
 
-        if shape(config) != shape(self.config):
-            raise ValueError("only the MPC weights and bounds and stale_timeout can change while running")
+        if fixed(config) != fixed(self.config):
+            raise ValueError("only the MPC weights and bounds, stale_timeout, compensation and its estimator.* "
+                             "parameters can change while running")
+        estimators = self._estimators_for(config)  # builds (and validates) a new method before anything changes
         if config.mpc != self.config.mpc:
             self.mpc = JointMPC(config.mpc)
+        self.estimators = estimators
+        self.needs_truth = bool(estimators and estimators[0].needs_truth)
         self.config = config
+
+    def _estimators_for(self, config: GroundConfig) -> list[StateEstimator]:
+        key = (config.compensation, tuple(sorted((k, repr(v)) for k, v in config.estimator_params.items())))
+        if key not in self._estimator_sets:
+            self._estimator_sets[key] = [
+                StateEstimator(config.compensation, config.mpc.model, c=config.learner_c,
+                               length_scale=config.learner_length_scale, budget=config.learner_budget,
+                               train_every_step=config.train_every_step, feature_set=config.learner_features,
+                               standardize=config.learner_standardize, params=config.estimator_params, uav_index=q)
+                for q in range(config.n_uav)]
+        return self._estimator_sets[key]
 
     def _new_collectors(self) -> list[TrainingPairCollector]:
         # Pairs match within half a control period; a pair waits at most for
@@ -431,27 +447,27 @@ class GroundStationCore:
         if job is not None:
             self.install_episode(job())
 
-    def episode_job(self) -> Callable[[], list[tuple[int, Any, float]]] | None:
+    def episode_job(self) -> Callable[[], list[tuple[StateEstimator, Any, float]]] | None:
         """The episode's training of every UAV's learner as one job (None: nothing to learn).
 
         The job may run in another thread while control steps go on with the
         current learners (see :meth:`StateEstimator.episode_job`); hand its
         result to :meth:`install_episode`.
         """
-        jobs = [(q, job) for q, e in enumerate(self.estimators) if (job := e.episode_job()) is not None]
+        jobs = [(e, job) for e in self.estimators if (job := e.episode_job()) is not None]
         if not jobs:
             return None
 
-        def run() -> list[tuple[int, Any, float]]:
-            return [(q, *job()) for q, job in jobs]
+        def run() -> list[tuple[StateEstimator, Any, float]]:
+            return [(e, *job()) for e, job in jobs]
 
         return run
 
-    def install_episode(self, results: list[tuple[int, Any, float]]) -> None:
-        """Install the learners an :meth:`episode_job` trained."""
-        for q, learner, seconds in results:
-            self.estimators[q].install_learner(learner, seconds)
-        self.last_learner_update_s = sum(seconds for _q, _l, seconds in results)
+    def install_episode(self, results: list[tuple[StateEstimator, Any, float]]) -> None:
+        """Install the learners an :meth:`episode_job` trained (into the estimators it was made for)."""
+        for estimator, learner, seconds in results:
+            estimator.install_learner(learner, seconds)
+        self.last_learner_update_s = sum(seconds for _e, _l, seconds in results)
 
     @property
     def learner_samples(self) -> int:

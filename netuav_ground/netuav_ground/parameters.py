@@ -97,7 +97,8 @@ GROUND_DOCS: dict[str, ParamDoc] = {
     "n_uav": ParamDoc("fleet size N", 1, 1000),
     "control_period": ParamDoc("1/f_l: control period, s", 1e-3, 10.0),
     "seed": ParamDoc("random seed", 0),
-    "compensation": ParamDoc("delay compensation: none | linear | batch | online | oracle"),
+    "compensation": ParamDoc("delay compensation: an installed method (check_scenario --list-estimators)",
+                             live=True),
     "mpc.horizon": ParamDoc("Np: prediction horizon, steps", 1, 1000),
     "mpc.control_horizon": ParamDoc("Nu: control horizon, steps (1..Np)", 1, 1000),
     "mpc.q_weight": ParamDoc("Q = q I: tracking weight", 0.0, None, live=True),
@@ -127,11 +128,11 @@ GROUND_PARAMETERS = specs_from(GROUND_DEFAULTS, GROUND_DOCS)
 def ground_extra_parameter(name: str, value: Any) -> ParamSpec | None:
     """The spec of a given ``estimator.*`` key, or None.
 
-    Such a key is a compensation method's own: declared as given (read-only)
-    and left to the method's validator to accept or refuse.
+    Such a key is a compensation method's own: declared as given (live, like
+    ``compensation``) and left to the method's validator to accept or refuse.
     """
     if name.startswith(ESTIMATOR_PREFIX):
-        return ParamSpec(name, value, "the compensation method's own parameter (validated by the method)")
+        return ParamSpec(name, value, "the compensation method's own parameter (validated by the method)", live=True)
     return None
 
 

@@ -81,3 +81,25 @@ def test_pairs_wait_for_train_pending_and_per_episode_online_waits_for_the_episo
     assert per_episode.learner_samples == 0
     per_episode.end_episode()
     assert per_episode.learner_samples > 0
+
+
+def test_live_method_switch_keeps_observations_and_brings_back_what_was_learned():
+    core = _core("online", learner_budget=50)
+    _run_steps(core, 40, delay_steps=5, learn=True)
+    learned = core.learner_samples
+    assert learned > 0
+    online_estimators = core.estimators
+    core.retune(GroundConfig(mpc=MPCConfig(n_uav=2), compensation="linear", learner_budget=50))
+    assert core.learner_samples == 0 and core.ready()  # the observations stayed
+    # Linear compensation of the held observation (stamp 3.4 s, 0.6 s old at 4.0 s): with the
+    # integrator model A = I, B = v I, gamma is v times the sum of the last 6 inputs sent.
+    inputs = core.history.as_array()
+    step = core.step(4.0)
+    np.testing.assert_allclose(step.estimates, step.observations + 0.05 * inputs[:6].sum(axis=0), atol=1e-12)
+    core.retune(GroundConfig(mpc=MPCConfig(n_uav=2), compensation="online", learner_budget=50))
+    assert core.estimators is online_estimators and core.learner_samples == learned
+    with pytest.raises(ValueError, match="can change while running"):
+        core.retune(GroundConfig(mpc=MPCConfig(n_uav=2), compensation="online", learner_budget=60))
+    with pytest.raises(ValueError, match="compensation must be one of"):
+        core.retune(GroundConfig(mpc=MPCConfig(n_uav=2), compensation="no_such_method", learner_budget=50))
+    assert core.config.compensation == "online"  # a refused change changed nothing

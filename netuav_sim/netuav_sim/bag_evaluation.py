@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from netuav_bag.rosbag2 import Rosbag2McapReader
+from netuav_common.stamps import stamp_seconds as _t
 from netuav_netem.link import REASON_SHUTDOWN
 
 from .scenario import Scenario
@@ -50,10 +51,6 @@ class BagRun:
     diagnostics: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # t, solve ms, samples
     observation_ages: np.ndarray = field(default_factory=lambda: np.zeros(0))  # s, every step and active UAV
     topic_counts: dict[str, int] = field(default_factory=dict)
-
-
-def _t(stamp: Any) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def load_bag_run(bag: str | Path) -> BagRun:

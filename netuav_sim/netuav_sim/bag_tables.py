@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from netuav_bag.rosbag2 import Rosbag2McapReader
+from netuav_common.stamps import stamp_seconds
 
 __all__ = ["flatten_message", "table_name", "write_tables"]
 
@@ -41,7 +42,7 @@ def _is_time(value: Any) -> bool:
 def _plain(value: Any) -> Any:
     """A field as JSON-able data: times in seconds, messages as flat dicts, arrays as lists."""
     if _is_time(value):
-        return value.sec + value.nanosec * 1e-9
+        return stamp_seconds(value)
     if _is_message(value):
         return flatten_message(value)
     if isinstance(value, (bytes, bytearray)):

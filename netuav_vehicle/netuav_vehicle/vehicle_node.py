@@ -47,7 +47,6 @@ import math
 import sys
 from collections import Counter
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -57,6 +56,8 @@ from rclpy.node import Node
 from tf2_msgs.msg import TFMessage
 
 from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
+from netuav_common.reject_log import RejectLog
+from netuav_common.stamps import set_stamp, stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC, TF_TOPIC
 from netuav_msgs.msg import ControlSequence, UavState
 
@@ -109,10 +110,6 @@ def body_velocity(rpy: tuple[float, float, float], v_world: tuple[float, float, 
     return tuple(sum(rot[r][c] * v_world[r] for r in range(3)) for c in range(3))  # type: ignore[return-value]
 
 
-def _stamp(ns: int, stamp: Any) -> None:
-    stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
-
-
 class VehicleNode:
     """Topics, timer, pybullet world and :class:`VehicleCore` of one UAV, on ``node``."""
 
@@ -128,13 +125,13 @@ class VehicleNode:
         self.core = VehicleCore(i, quad, config.control_period, config.planning_gain, config.altitude,
                                 config.expected_length, config.velocity_feedforward, wind)
         self.substeps = max(1, int(round(config.physics_hz * config.control_period)))
-        self.rejected: Counter[str] = Counter()
+        self.rejects = RejectLog(node.get_logger().warning, WARN_THROTTLE_S)
+        self.rejected = self.rejects.counts
         self.stale = 0  # accepted by validation, discarded by the buffer (not newer)
         self.errors: Counter[str] = Counter()
         self._uplink_delay = 0.0
         self.failsafe_ticks = 0
         self._in_failsafe: bool | None = None
-        self._warned_at: dict[str, float] = {}
         self._rejected_at_last_diag = 0
         self._diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         self._state_pub = node.create_publisher(UavState, "state", DATA_QOS)
@@ -192,7 +189,7 @@ class VehicleNode:
 
     def _publish_measurement(self, now_ns: int, m: Measurement) -> None:
         msg = UavState()
-        _stamp(now_ns, msg.header.stamp)
+        set_stamp(msg.header.stamp, now_ns)
         msg.header.frame_id = FRAME_ID
         msg.uav_id = int(m.uav_id)
         msg.seq = int(m.seq)
@@ -230,7 +227,7 @@ class VehicleNode:
     # ------------------------------------------------------------ uplink
     def on_sequence(self, msg: ControlSequence) -> None:
         now_s = self._clock.now().nanoseconds * 1e-9
-        stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        stamp_s = stamp_seconds(msg.header.stamp)
         try:
             problem = check_sequence(
                 uav_id=msg.uav_id, control_period=msg.control_period, inputs_x=msg.inputs_x,
@@ -249,13 +246,8 @@ class VehicleNode:
         except (ValueError, TypeError, OverflowError) as exc:
             problem = ("invalid", str(exc))
         reason, text = problem
-        self.rejected[reason] += 1
-        # Rate-limited per reason: rclpy's throttle is per call site and would
-        # let one frequent reason hide every other.
-        if now_s - self._warned_at.get(reason, -math.inf) >= WARN_THROTTLE_S:
-            self._warned_at[reason] = now_s
-            self._log.warning(f"rejected ControlSequence seq {msg.seq} ({reason}): {text} "
-                              f"(rejected so far: {dict(self.rejected)})")
+        self.rejects.reject(reason, now_s, lambda: f"rejected ControlSequence seq {msg.seq} ({reason}): {text} "
+                                                   f"(rejected so far: {dict(self.rejected)})")
 
     # ------------------------------------------------------------ diagnostics
     def counters(self) -> dict[str, int]:
@@ -286,7 +278,7 @@ class VehicleNode:
         status.message = "; ".join(problems) or "ok"
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         array = DiagnosticArray()
-        _stamp(self._clock.now().nanoseconds, array.header.stamp)
+        set_stamp(array.header.stamp, self._clock.now().nanoseconds)
         array.status = [status]
         self._diag_pub.publish(array)
 
