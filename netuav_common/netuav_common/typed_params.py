@@ -14,14 +14,18 @@ from .validation import finite_float, strict_bool
 __all__ = ["as_bool", "as_float", "as_int", "as_list", "as_str", "with_defaults"]
 
 
-def with_defaults(params: Mapping[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
+def with_defaults(params: Mapping[str, Any], defaults: Mapping[str, Any], prefix: str = "",
+                  always_allowed: tuple[str, ...] = ("use_sim_time",)) -> dict[str, Any]:
     """``params`` over ``defaults``; a name ``defaults`` lacks is an error listing the allowed ones.
 
-    ``use_sim_time`` is always allowed: rclpy gives it to every node.
+    ``always_allowed`` names pass without a default (``use_sim_time``: rclpy
+    gives it to every node). ``prefix`` is put before every name in the
+    error (a compensation method's keys are ``estimator.<key>``).
     """
-    unknown = sorted(set(params) - set(defaults) - {"use_sim_time"})
+    unknown = sorted(set(params) - set(defaults) - set(always_allowed))
     if unknown:
-        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(defaults))}")
+        allowed = ", ".join(prefix + k for k in sorted(defaults)) or "none"
+        raise ValueError(f"unknown parameter(s) {', '.join(prefix + k for k in unknown)}; allowed: {allowed}")
     return {**defaults, **params}
 
 

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["check_keys", "finite_float", "nonneg_float", "require_mapping", "strict_bool"]
+__all__ = ["check_keys", "finite_float", "int_at_least", "nonneg_float", "positive_float", "require_mapping",
+           "strict_bool"]
 
 
 def require_mapping(spec: Any, where: str) -> Mapping[str, Any]:
@@ -55,6 +56,22 @@ def nonneg_float(value: Any, name: str) -> float:
     if out < 0.0:
         raise ValueError(f"{name} must be >= 0, got {out!r}")
     return out
+
+
+def positive_float(value: Any, name: str) -> float:
+    """A finite real number > 0 as float (no bools)."""
+    ok = not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating)) \
+        and math.isfinite(value) and value > 0
+    if not ok:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def int_at_least(value: Any, name: str, low: int) -> int:
+    """An integer (not a bool) >= ``low``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
 
 
 def strict_bool(value: Any, name: str) -> bool:

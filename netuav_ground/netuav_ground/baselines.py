@@ -24,6 +24,7 @@ import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
 from netuav_common.timing import delay_steps
+from netuav_common.validation import int_at_least, nonneg_float, positive_float, strict_bool
 
 from .compensation import FEATURE_SETS, feature_dim, feature_vector
 from .estimators import Estimator, EstimatorContext, Observation, TrainingPair, check_parameters
@@ -31,22 +32,13 @@ from .estimators import Estimator, EstimatorContext, Observation, TrainingPair, 
 __all__ = ["ModelPredictor", "ModelPredictorConfig", "GPResidual", "GPConfig", "rbf_kernel"]
 
 
-def _positive(params: Mapping[str, Any], key: str, allow_zero: bool = False) -> float:
-    value = params[key]
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) \
-        and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        raise ValueError(f"estimator.{key} must be a finite number {'>= 0' if allow_zero else '> 0'}, got {value!r}")
-    return float(value)
-
-
 @dataclass(frozen=True)
 class ModelPredictorConfig:
-    """See :class:`ModelPredictor`."""
+    """See :class:`ModelPredictor` (defaults: ``ModelPredictor.DEFAULTS``)."""
 
-    uplink_delay_s: float = 0.0
-    estimate_uplink_delay: bool = True
-    use_applied_input: bool = True
+    uplink_delay_s: float
+    estimate_uplink_delay: bool
+    use_applied_input: bool
 
 
 #: Plan ages (s) the predictor's uplink estimate is the median of.
@@ -84,11 +76,9 @@ class ModelPredictor(Estimator):
     @classmethod
     def validate_parameters(cls, params: Mapping[str, Any]) -> ModelPredictorConfig:
         p = check_parameters(params, cls.DEFAULTS)
-        for key in ("estimate_uplink_delay", "use_applied_input"):
-            if not isinstance(p[key], bool):
-                raise ValueError(f"estimator.{key} must be true or false, got {p[key]!r}")
-        return ModelPredictorConfig(_positive(p, "uplink_delay", allow_zero=True), p["estimate_uplink_delay"],
-                                    p["use_applied_input"])
+        return ModelPredictorConfig(nonneg_float(p["uplink_delay"], "estimator.uplink_delay"),
+                                    strict_bool(p["estimate_uplink_delay"], "estimator.estimate_uplink_delay"),
+                                    strict_bool(p["use_applied_input"], "estimator.use_applied_input"))
 
     @property
     def uplink_delay_s(self) -> float:
@@ -149,12 +139,12 @@ def rbf_kernel(a: np.ndarray, b: np.ndarray, length_scale: float, variance: floa
 
 @dataclass(frozen=True)
 class GPConfig:
-    """GP hyper-parameters (fixed, not optimised) and the sample budget."""
+    """GP hyper-parameters (fixed, not optimised) and the sample budget (defaults: ``GPResidual.DEFAULTS``)."""
 
-    budget: int = 300
-    length_scale: float = 1.0
-    signal_variance: float = 0.1
-    noise_variance: float = 0.01
+    budget: int
+    length_scale: float
+    signal_variance: float
+    noise_variance: float
 
 
 @dataclass(frozen=True)
@@ -192,11 +182,9 @@ class GPResidual(Estimator):
     @classmethod
     def validate_parameters(cls, params: Mapping[str, Any]) -> GPConfig:
         p = check_parameters(params, cls.DEFAULTS)
-        budget = p["budget"]
-        if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
-            raise ValueError(f"estimator.budget must be an integer >= 1, got {budget!r}")
-        return GPConfig(budget, _positive(p, "length_scale"), _positive(p, "signal_variance"),
-                        _positive(p, "noise_variance"))
+        return GPConfig(int_at_least(p["budget"], "estimator.budget", 1),
+                        *(positive_float(p[key], f"estimator.{key}")
+                          for key in ("length_scale", "signal_variance", "noise_variance")))
 
     @property
     def sample_count(self) -> int:

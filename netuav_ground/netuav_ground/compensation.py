@@ -26,6 +26,7 @@ import numpy as np
 
 from netuav_common.arrays import finite_array
 from netuav_common.timing import delay_steps
+from netuav_common.validation import int_at_least
 
 from .estimators import (
     Estimator,
@@ -108,8 +109,7 @@ class InputHistory:
 
     def __init__(self, n_uav: int, length: int, steps: int | None = None) -> None:
         for name, value in (("n_uav", n_uav), ("length", length), ("steps", 1 if steps is None else steps)):
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+            int_at_least(value, name, 1)
         self.n_uav = n_uav
         self.length = length
         self._entry: tuple[int, ...] = (n_uav, 2) if steps is None else (steps, n_uav, 2)
@@ -298,7 +298,8 @@ class StateEstimator:
     learner_factory : callable, optional
         Overrides the LS-SVR learner of ``batch`` / ``online``.
     c, length_scale, budget, train_every_step, feature_set, standardize
-        The ``learner.*`` parameters (see :class:`LSSVRCompensation`).
+        The ``learner.*`` parameters (see :class:`LSSVRCompensation`;
+        declared defaults: :func:`netuav_ground.parameters.learner_arguments`).
     params : mapping, optional
         The method's own parameters.
     uav_index : int
@@ -311,12 +312,12 @@ class StateEstimator:
         model: PlanningModel,
         learner_factory: LearnerFactory | None = None,
         *,
-        c: float = 10.0,
-        length_scale: float = 1.0,
-        budget: int = 3000,
-        train_every_step: bool = True,
-        feature_set: str = "paper",
-        standardize: bool = False,
+        c: float,
+        length_scale: float,
+        budget: int,
+        train_every_step: bool,
+        feature_set: str,
+        standardize: bool,
         params: Mapping[str, Any] | None = None,
         uav_index: int = 0,
     ) -> None:

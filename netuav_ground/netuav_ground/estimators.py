@@ -34,6 +34,8 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from netuav_common.typed_params import with_defaults
+
 from .planning_model import PlanningModel
 
 __all__ = [
@@ -224,13 +226,8 @@ class EstimatorFactory(Protocol):
 
 
 def check_parameters(params: Mapping[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
-    """``params`` over ``defaults``; a key ``defaults`` lacks is a ``ValueError`` naming it."""
-    unknown = sorted(set(params) - set(defaults))
-    if unknown:
-        allowed = ", ".join(f"{PARAMETER_PREFIX}{k}" for k in sorted(defaults)) or "none"
-        raise ValueError(f"unknown parameter(s) {', '.join(PARAMETER_PREFIX + k for k in unknown)}; "
-                         f"allowed: {allowed}")
-    return {**defaults, **params}
+    """``params`` over ``defaults``; a key ``defaults`` lacks is a ``ValueError`` naming ``estimator.<key>``."""
+    return with_defaults(params, defaults, prefix=PARAMETER_PREFIX, always_allowed=())
 
 
 _REGISTERED: dict[str, EstimatorFactory] = {}

@@ -47,6 +47,8 @@ from typing import Any
 
 import numpy as np
 
+from netuav_common.validation import int_at_least, positive_float
+
 from .compensation import (
     EXTRA_DIM,
     FEATURE_SETS,
@@ -57,7 +59,7 @@ from .compensation import (
 )
 from .estimators import BUILTIN_ESTIMATORS, Observation, validate_estimator_parameters
 from .mpc import JointMPC, MPCConfig
-from .reference import Reference, StepReference
+from .reference import Reference
 
 __all__ = ["GroundConfig", "GroundStationCore", "GroundStep", "COMPENSATION_MODES", "OBSERVATION_REJECT_REASONS",
            "check_observation"]
@@ -113,7 +115,7 @@ def check_observation(
     return None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class GroundConfig:
     """Everything the ground station's algorithm needs.
 
@@ -148,16 +150,16 @@ class GroundConfig:
         The reference every UAV tracks.
     """
 
-    mpc: MPCConfig = field(default_factory=MPCConfig)
-    compensation: str = "linear"
-    learner_c: float = 10.0
-    learner_length_scale: float = 1.0
-    learner_budget: int = 3000
-    train_every_step: bool = True
-    learner_features: str = "paper"
-    learner_standardize: bool = False
-    stale_timeout_s: float = 5.0
-    reference: Reference = field(default_factory=StepReference)
+    mpc: MPCConfig
+    compensation: str
+    learner_c: float
+    learner_length_scale: float
+    learner_budget: int
+    train_every_step: bool
+    learner_features: str
+    learner_standardize: bool
+    stale_timeout_s: float
+    reference: Reference
     estimator_params: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -165,12 +167,10 @@ class GroundConfig:
         if self.learner_features not in FEATURE_SETS:
             raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}; "
                              f"got {self.learner_features!r}")
-        if not (isinstance(self.learner_budget, int) and self.learner_budget >= 1):
-            raise ValueError(f"learner.budget must be an integer >= 1, got {self.learner_budget!r}")
+        int_at_least(self.learner_budget, "learner.budget", 1)
         for name, value in (("learner.c", self.learner_c), ("learner.length_scale", self.learner_length_scale),
                             ("stale_timeout", self.stale_timeout_s)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+            positive_float(value, name)
 
     @property
     def n_uav(self) -> int:

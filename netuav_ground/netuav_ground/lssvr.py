@@ -36,14 +36,11 @@ import numpy as np
 import scipy.linalg
 from scipy.linalg import blas
 
+from netuav_common.validation import int_at_least, positive_float
+
 from .blas_block import symv_upper, syr_upper
 
 __all__ = ["rbf_kernel", "LSSVR", "OnlineLSSVR"]
-
-
-def _check_positive(name: str, value: float) -> None:
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 def _as_features(name: str, x: Any, dim: int | None = None, single_ok: bool = True) -> np.ndarray:
@@ -123,9 +120,9 @@ class LSSVR:
     support_Y : np.ndarray, shape (l, K)
     """
 
-    def __init__(self, c: float = 10.0, length_scale: float = 1.0) -> None:
-        _check_positive("c", c)
-        _check_positive("length_scale", length_scale)
+    def __init__(self, c: float, length_scale: float) -> None:
+        positive_float(c, "c")
+        positive_float(length_scale, "length_scale")
         self.c = float(c)
         self.length_scale = float(length_scale)
         self.alpha = np.zeros((0, 1))
@@ -225,18 +222,16 @@ class OnlineLSSVR:
 
     def __init__(
         self,
-        c: float = 10.0,
-        length_scale: float = 1.0,
-        budget: int = 3000,
+        c: float,
+        length_scale: float,
+        budget: int,
         refresh_interval: int = 10000,
         residual_tol: float = 1e-8,
     ) -> None:
-        _check_positive("c", c)
-        _check_positive("length_scale", length_scale)
-        _check_positive("residual_tol", residual_tol)
-        for name, value, low in (("budget", budget, 2), ("refresh_interval", refresh_interval, 1)):
-            if not isinstance(value, int) or isinstance(value, bool) or value < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        for name, value in (("c", c), ("length_scale", length_scale), ("residual_tol", residual_tol)):
+            positive_float(value, name)
+        int_at_least(budget, "budget", 2)
+        int_at_least(refresh_interval, "refresh_interval", 1)
         self.c = float(c)
         self.length_scale = float(length_scale)
         self.budget = budget

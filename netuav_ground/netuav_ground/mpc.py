@@ -28,7 +28,6 @@ decision), and optionally ``|Delta u| <= increment_bound``.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -37,6 +36,7 @@ import osqp
 import scipy.sparse as sp
 
 from netuav_common.arrays import finite_array
+from netuav_common.validation import int_at_least, nonneg_float, positive_float
 
 from .planning_model import PlanningModel
 
@@ -47,11 +47,6 @@ _ACCEPTED_STATUS = ("solved", "solved inaccurate")
 
 class MPCSolveError(RuntimeError):
     """Raised when the MPC cannot be set up or produce any plan."""
-
-
-def _check_positive(name: str, value: float) -> None:
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -111,9 +106,7 @@ class MPCConfig:
 
     def __post_init__(self) -> None:
         for name in ("n_uav", "horizon", "max_iter", "check_termination", "adaptive_rho_interval"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+            int_at_least(getattr(self, name), name, 1)
         if (
             not isinstance(self.control_horizon, int)
             or isinstance(self.control_horizon, bool)
@@ -124,15 +117,10 @@ class MPCConfig:
                 f"got {self.control_horizon!r}"
             )
         for name in ("q_weight", "state_bound", "input_bound", "eps_abs", "eps_rel", "rho"):
-            _check_positive(name, getattr(self, name))
-        if (
-            not isinstance(self.r_weight, (int, float))
-            or not math.isfinite(self.r_weight)
-            or self.r_weight < 0
-        ):
-            raise ValueError(f"r_weight must be a finite number >= 0, got {self.r_weight!r}")
+            positive_float(getattr(self, name), name)
+        nonneg_float(self.r_weight, "r_weight")
         if self.increment_bound is not None:
-            _check_positive("increment_bound", self.increment_bound)
+            positive_float(self.increment_bound, "increment_bound")
         if not isinstance(self.model, PlanningModel):
             raise ValueError(f"model must be a PlanningModel, got {type(self.model).__name__}")
 

@@ -47,12 +47,13 @@ the same way. Keys (dotted, as ROS flattens nested YAML):
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from netuav_common.param_specs import ParamDoc, ParamSpec, specs_from
 from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
 
+from .compensation import StateEstimator
 from .estimators import PARAMETER_PREFIX as ESTIMATOR_PREFIX
 from .ground_core import GroundConfig
 from .mpc import MPCConfig
@@ -60,7 +61,8 @@ from .planning_model import PlanningModel
 from .reference import reference_from_spec
 
 __all__ = ["GROUND_DEFAULTS", "GROUND_PARAMETERS", "ground_extra_parameter", "GroundNodeSettings",
-           "ground_config_from_parameters"]
+           "ground_config_from_parameters", "learner_arguments", "default_ground_config",
+           "default_state_estimator"]
 
 GROUND_DEFAULTS: dict[str, Any] = {
     "n_uav": 2,
@@ -186,3 +188,25 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
     settings = GroundNodeSettings(as_float(p, "learner.episode_length"), as_str(p, "learner.checkpoint"),
                                   as_int(p, "seed"))
     return config, settings
+
+
+def learner_arguments(params: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """:class:`~netuav_ground.compensation.StateEstimator`'s learner keywords from flat ``learner.*`` parameters.
+
+    Without ``params``: the declared defaults, the one place they are written.
+    """
+    p = with_defaults({} if params is None else dict(params), GROUND_DEFAULTS)
+    return {"c": as_float(p, "learner.c"), "length_scale": as_float(p, "learner.length_scale"),
+            "budget": as_int(p, "learner.budget"), "train_every_step": as_bool(p, "learner.train_every_step"),
+            "feature_set": as_str(p, "learner.features"), "standardize": as_bool(p, "learner.standardize")}
+
+
+def default_ground_config(**changes: Any) -> GroundConfig:
+    """The ground configuration at the declared defaults, with ``changes`` to its fields."""
+    return replace(ground_config_from_parameters({})[0], **changes)
+
+
+def default_state_estimator(mode: str, model: PlanningModel, learner_factory: Any = None,
+                            **changes: Any) -> StateEstimator:
+    """One UAV's :class:`~netuav_ground.compensation.StateEstimator` at the declared learner defaults."""
+    return StateEstimator(mode, model, learner_factory, **{**learner_arguments(), **changes})

@@ -7,10 +7,11 @@ where ``x`` is the x-y position and ``u`` the planning input.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from netuav_common.validation import positive_float
 
 __all__ = ["PlanningModel"]
 
@@ -33,9 +34,7 @@ class PlanningModel:
 
     def __post_init__(self) -> None:
         for name in ("v", "control_period"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+            positive_float(getattr(self, name), name)
 
     @property
     def A(self) -> np.ndarray:

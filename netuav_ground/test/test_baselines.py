@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 
 from netuav_ground.baselines import GPResidual, ModelPredictor
-from netuav_ground.compensation import StateEstimator, linear_compensation
+from netuav_ground.compensation import linear_compensation
 from netuav_ground.estimators import Observation, TrainingPair
+from netuav_ground.parameters import default_state_estimator
 from netuav_ground.planning_model import PlanningModel
 from netuav_vehicle.input_buffer import InputBuffer
 
 MODEL = PlanningModel(v=0.05, control_period=0.1)
-CONTEXT = StateEstimator("linear", MODEL).context  # the ground station's defaults
+CONTEXT = default_state_estimator("linear", MODEL).context  # the ground station's defaults
 NOW = 50.0
 
 
@@ -124,12 +125,12 @@ def test_gp_residual_is_the_posterior_mean_of_the_newest_budget_pairs():
 
 
 def test_gp_residual_checkpoint_and_parameters(tmp_path):
-    est = StateEstimator("gp_residual", MODEL, params={"budget": 10})
+    est = default_state_estimator("gp_residual", MODEL, params={"budget": 10})
     for i in range(5):
         est.add_training_pair(np.array([0.1 * i, 0.0]), np.zeros(2), np.array([0.1 * i + 0.05, 0.0]))
     est.end_episode()
     np.savez(tmp_path / "gp.npz", **est.get_state())
-    restored = StateEstimator("gp_residual", MODEL, params={"budget": 10})
+    restored = default_state_estimator("gp_residual", MODEL, params={"budget": 10})
     with np.load(tmp_path / "gp.npz") as data:
         restored.set_state(dict(data))
     y, g = np.array([0.22, 0.0]), np.zeros(2)

@@ -7,12 +7,13 @@ import pytest
 
 from netuav_ground.checkpoint import restore_checkpoint, save_checkpoint
 from netuav_ground.compensation import StateEstimator
+from netuav_ground.parameters import default_state_estimator
 from netuav_ground.planning_model import PlanningModel
 
 
 def _trained(seed: int) -> list[StateEstimator]:
     rng = np.random.default_rng(seed)
-    estimators = [StateEstimator("online", PlanningModel(), budget=40, uav_index=q) for q in range(2)]
+    estimators = [default_state_estimator("online", PlanningModel(), budget=40, uav_index=q) for q in range(2)]
     for estimator in estimators:
         for _ in range(60):
             y, gamma = rng.normal(size=2), rng.normal(size=2) * 0.1
@@ -26,7 +27,7 @@ def test_saved_learners_come_back_equal(tmp_path):
     saved = _trained(1)
     save_checkpoint(path, saved)
     assert not list(tmp_path.glob("*.tmp.npz"))  # written under a temporary name, then renamed
-    restored = [StateEstimator("online", PlanningModel(), budget=40, uav_index=q) for q in range(2)]
+    restored = [default_state_estimator("online", PlanningModel(), budget=40, uav_index=q) for q in range(2)]
     assert restore_checkpoint(path, restored)
     probe = np.array([0.3, -0.2])
     for a, b in zip(saved, restored):
@@ -35,7 +36,7 @@ def test_saved_learners_come_back_equal(tmp_path):
 
 
 def test_missing_file_is_no_checkpoint_and_a_foreign_file_is_an_error(tmp_path):
-    estimators = [StateEstimator("online", PlanningModel(), budget=40)]
+    estimators = [default_state_estimator("online", PlanningModel(), budget=40)]
     assert not restore_checkpoint(tmp_path / "absent.npz", estimators)
     foreign = tmp_path / "foreign.npz"
     foreign.write_text("not an npz file\n")

@@ -6,12 +6,12 @@ import pytest
 from netuav_ground.compensation import (
     SCALER_WARMUP_PAIRS,
     InputHistory,
-    StateEstimator,
     TrainingPairCollector,
     delay_steps,
     linear_compensation,
 )
 from netuav_ground.lssvr import LSSVR
+from netuav_ground.parameters import default_state_estimator
 from netuav_ground.planning_model import PlanningModel
 
 MODEL = PlanningModel(v=0.05, control_period=0.1)
@@ -104,17 +104,17 @@ def test_input_history_validates():
 
 def test_estimator_none_and_linear():
     y, g = np.array([1.0, 2.0]), np.array([0.1, -0.3])
-    assert np.array_equal(StateEstimator("none", MODEL).estimate(y, g), y)
-    np.testing.assert_allclose(StateEstimator("linear", MODEL).estimate(y, g), [1.1, 1.7])
+    assert np.array_equal(default_state_estimator("none", MODEL).estimate(y, g), y)
+    np.testing.assert_allclose(default_state_estimator("linear", MODEL).estimate(y, g), [1.1, 1.7])
 
 
 def test_estimator_unknown_mode():
     with pytest.raises(ValueError, match="none.*linear.*batch.*online.*oracle"):
-        StateEstimator("kalman", MODEL)
+        default_state_estimator("kalman", MODEL)
 
 
 def test_estimator_rejects_nan():
-    est = StateEstimator("linear", MODEL)
+    est = default_state_estimator("linear", MODEL)
     with pytest.raises(ValueError, match="finite"):
         est.estimate(np.array([np.nan, 0.0]), np.zeros(2))
     with pytest.raises(ValueError, match="shape"):
@@ -143,8 +143,8 @@ def _mean_error(est, data):
 @pytest.mark.parametrize("mode, every_pair", [("batch", False), ("online", False), ("online", True)])
 def test_learning_modes_reduce_error_vs_linear(mode, every_pair):
     rng = np.random.default_rng(5)
-    est = StateEstimator(mode, MODEL, c=100.0, length_scale=1.0, budget=120, train_every_step=every_pair)
-    lin = StateEstimator("linear", MODEL)
+    est = default_state_estimator(mode, MODEL, c=100.0, length_scale=1.0, budget=120, train_every_step=every_pair)
+    lin = default_state_estimator("linear", MODEL)
     test_data = _episode(rng, 100)
     before = _mean_error(est, test_data)
     assert before == pytest.approx(_mean_error(lin, test_data))  # learned term is 0 untrained
@@ -161,7 +161,7 @@ def test_learning_modes_reduce_error_vs_linear(mode, every_pair):
 
 def test_online_every_step_and_checkpoint(tmp_path):
     rng = np.random.default_rng(6)
-    est = StateEstimator("online", MODEL, budget=30, train_every_step=True)
+    est = default_state_estimator("online", MODEL, budget=30, train_every_step=True)
     for i, (y, g, x) in enumerate(zip(*_episode(rng, 50), strict=True)):
         est.add_training_pair(y, g, x)
         assert est.sample_count == min(i, 30)  # queued, learned at the next train_pending
@@ -170,7 +170,7 @@ def test_online_every_step_and_checkpoint(tmp_path):
     assert est.episode_job() is None  # nothing left for an episode update
     path = tmp_path / "est.npz"
     np.savez(path, **est.get_state())
-    restored = StateEstimator("online", MODEL, budget=30, train_every_step=True)
+    restored = default_state_estimator("online", MODEL, budget=30, train_every_step=True)
     with np.load(path) as data:
         restored.set_state(dict(data))
     y, g = np.array([0.3, -0.4]), np.array([0.1, 0.2])
@@ -180,14 +180,14 @@ def test_online_every_step_and_checkpoint(tmp_path):
 
 def test_batch_checkpoint_roundtrip(tmp_path):
     rng = np.random.default_rng(7)
-    est = StateEstimator("batch", MODEL)
+    est = default_state_estimator("batch", MODEL)
     for y, g, x in zip(*_episode(rng, 40), strict=True):
         est.add_training_pair(y, g, x)
     est.end_episode()
     est.add_training_pair(np.zeros(2), np.zeros(2), np.ones(2))  # pending, untrained
     path = tmp_path / "b.npz"
     np.savez(path, **est.get_state())
-    restored = StateEstimator("batch", MODEL)
+    restored = default_state_estimator("batch", MODEL)
     with np.load(path) as data:
         restored.set_state(dict(data))
     assert restored.sample_count == 40
@@ -196,8 +196,8 @@ def test_batch_checkpoint_roundtrip(tmp_path):
 
 
 def test_train_every_step_applies_to_online_only():
-    assert not StateEstimator("batch", MODEL, train_every_step=True).train_every_step
-    assert StateEstimator("online", MODEL).train_every_step  # the paper's online learning is the default
+    assert not default_state_estimator("batch", MODEL, train_every_step=True).train_every_step
+    assert default_state_estimator("online", MODEL).train_every_step  # the paper's online learning is the default
 
 
 def test_collector_matches_within_tolerance_and_removes():
@@ -247,8 +247,8 @@ def test_episode_job_trains_a_new_learner_without_touching_the_live_one():
         return y + g + 0.2 * np.tanh(y)
 
     for mode in ("online", "batch"):
-        direct = StateEstimator(mode, PlanningModel(), budget=40, train_every_step=False)
-        threaded = StateEstimator(mode, PlanningModel(), budget=40, train_every_step=False)
+        direct = default_state_estimator(mode, PlanningModel(), budget=40, train_every_step=False)
+        threaded = default_state_estimator(mode, PlanningModel(), budget=40, train_every_step=False)
         for y, g in pairs:
             direct.add_training_pair(y, g, truth(y, g))
             threaded.add_training_pair(y, g, truth(y, g))
@@ -263,14 +263,14 @@ def test_episode_job_trains_a_new_learner_without_touching_the_live_one():
         np.testing.assert_allclose(threaded.estimate(probe_y, probe_g), direct.estimate(probe_y, probe_g),
                                    rtol=1e-12, atol=1e-12)
         assert threaded.sample_count == direct.sample_count > 0 and threaded.last_update_time_s == seconds
-    assert StateEstimator("linear", PlanningModel()).episode_job() is None
+    assert default_state_estimator("linear", PlanningModel()).episode_job() is None
 
 
 def test_online_pair_by_pair_equals_batch_fit_below_budget():
     """Below the budget, learning pair by pair (eq. 9) gives the batch LS-SVR of the same pairs (eq. 6)."""
     rng = np.random.default_rng(11)
     ys, gs, xs = _episode(rng, 80)
-    online = StateEstimator("online", MODEL, c=10.0, length_scale=1.0, budget=200)
+    online = default_state_estimator("online", MODEL, c=10.0, length_scale=1.0, budget=200)
     for y, g, x in zip(ys, gs, xs, strict=True):
         online.add_training_pair(y, g, x)
         online.train_pending()
@@ -291,7 +291,7 @@ def test_extended_features_use_the_observed_velocity_and_input():
     xs = ys + gs + residual
     errors = {}
     for features in ("paper", "extended"):
-        est = StateEstimator("batch", MODEL, c=100.0, length_scale=1.0, feature_set=features)
+        est = default_state_estimator("batch", MODEL, c=100.0, length_scale=1.0, feature_set=features)
         for y, g, x, e in zip(ys[:150], gs[:150], xs[:150], extras[:150], strict=True):
             est.add_training_pair(y, g, x, e)
         est.end_episode()
@@ -307,7 +307,7 @@ def test_standardized_batch_equals_a_fit_on_standardized_data():
     ys, gs, xs = _episode(rng, 60)
     ys = ys * 5.0  # features of very different scales
     xs = ys + gs + np.array([_residual(y / 5.0, g) for y, g in zip(ys, gs, strict=True)])
-    est = StateEstimator("batch", MODEL, c=10.0, length_scale=1.0, standardize=True)
+    est = default_state_estimator("batch", MODEL, c=10.0, length_scale=1.0, standardize=True)
     for y, g, x in zip(ys, gs, xs, strict=True):
         est.add_training_pair(y, g, x)
     est.end_episode()
@@ -322,7 +322,7 @@ def test_standardized_batch_equals_a_fit_on_standardized_data():
 def test_standardized_online_waits_for_its_scale_then_learns_and_checkpoints(tmp_path):
     rng = np.random.default_rng(14)
     ys, gs, xs = _episode(rng, 150)
-    est = StateEstimator("online", MODEL, budget=120, standardize=True)
+    est = default_state_estimator("online", MODEL, budget=120, standardize=True)
     for i, (y, g, x) in enumerate(zip(ys, gs, xs, strict=True)):
         est.add_training_pair(y, g, x)
         est.train_pending()
@@ -331,7 +331,7 @@ def test_standardized_online_waits_for_its_scale_then_learns_and_checkpoints(tmp
     assert est.sample_count == 120
     path = tmp_path / "s.npz"
     np.savez(path, **est.get_state())
-    restored = StateEstimator("online", MODEL, budget=120, standardize=True)
+    restored = default_state_estimator("online", MODEL, budget=120, standardize=True)
     with np.load(path) as data:
         restored.set_state(dict(data))
     probe_y, probe_g = np.array([0.4, 0.1]), np.array([0.0, -0.2])

@@ -7,12 +7,13 @@ import time
 import numpy as np
 
 from netuav_ground.episode_training import EpisodeTrainer
-from netuav_ground.ground_core import GroundConfig, GroundStationCore
+from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.mpc import MPCConfig
+from netuav_ground.parameters import default_ground_config
 
 
 def _core() -> GroundStationCore:
-    return GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=1), compensation="batch"))
+    return GroundStationCore(default_ground_config(mpc=MPCConfig(n_uav=1), compensation="batch"))
 
 
 def _feed(core: GroundStationCore, steps: int) -> None:

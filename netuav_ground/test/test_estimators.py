@@ -7,7 +7,6 @@ import logging
 import numpy as np
 import pytest
 
-from netuav_ground.compensation import StateEstimator
 from netuav_ground.estimators import (
     BUILTIN_ESTIMATORS,
     Estimator,
@@ -19,9 +18,9 @@ from netuav_ground.estimators import (
     register_estimator,
     unregister_estimator,
 )
-from netuav_ground.ground_core import GroundConfig, GroundStationCore
+from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.mpc import MPCConfig
-from netuav_ground.parameters import ground_config_from_parameters
+from netuav_ground.parameters import default_ground_config, default_state_estimator, ground_config_from_parameters
 from netuav_ground.planning_model import PlanningModel
 
 
@@ -101,7 +100,7 @@ def plugins():
 
 
 def _core(mode: str, **kw) -> GroundStationCore:
-    return GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2), compensation=mode, **kw))
+    return GroundStationCore(default_ground_config(mpc=MPCConfig(n_uav=2), compensation=mode, **kw))
 
 
 def _run(core: GroundStationCore, steps: int) -> list:
@@ -154,7 +153,7 @@ def test_plugin_parameters_come_from_estimator_keys_and_are_validated_by_the_plu
     with pytest.raises(ValueError, match=r"unknown parameter\(s\) estimator\.ofset; allowed: estimator\.offset"):
         ground_config_from_parameters({"compensation": "offset", "estimator.ofset": 1.0})
     with pytest.raises(ValueError, match=r"compensation 'bad_validator': invalid parameters: cannot read that"):
-        GroundConfig(compensation="bad_validator")
+        default_ground_config(compensation="bad_validator")
 
 
 def test_a_shipped_method_without_parameters_refuses_estimator_keys():
@@ -163,7 +162,7 @@ def test_a_shipped_method_without_parameters_refuses_estimator_keys():
 
 
 def test_a_failing_training_job_is_counted_and_the_station_goes_on(plugins):
-    est = StateEstimator("offset", PlanningModel(), params={"offset": 0.0})
+    est = default_state_estimator("offset", PlanningModel(), params={"offset": 0.0})
     est.add_training_pair(np.zeros(2), np.zeros(2), np.ones(2))
     assert est.method.count == 1 and est.uses_learner
     est.end_episode()  # the job raises LinAlgError inside: counted, nothing installed
@@ -172,13 +171,13 @@ def test_a_failing_training_job_is_counted_and_the_station_goes_on(plugins):
 
 
 def test_plugin_state_round_trips_through_a_checkpoint(plugins, tmp_path):
-    est = StateEstimator("offset", PlanningModel())
+    est = default_state_estimator("offset", PlanningModel())
     for _ in range(3):
         est.add_training_pair(np.zeros(2), np.zeros(2), np.ones(2))
     np.savez(tmp_path / "c.npz", **est.get_state())
-    restored = StateEstimator("offset", PlanningModel())
+    restored = default_state_estimator("offset", PlanningModel())
     with np.load(tmp_path / "c.npz") as data:
         restored.set_state(dict(data))
     assert restored.method.count == 3
     with pytest.raises(ValueError, match="does not match"):
-        StateEstimator("linear", PlanningModel()).set_state(est.get_state())
+        default_state_estimator("linear", PlanningModel()).set_state(est.get_state())

@@ -5,14 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from netuav_ground.ground_core import COMPENSATION_MODES, GroundConfig, GroundStationCore
+from netuav_ground.ground_core import COMPENSATION_MODES, GroundStationCore
 from netuav_ground.mpc import MPCConfig
+from netuav_ground.parameters import default_ground_config
 
 PERIOD = 0.1
 
 
 def _core(mode: str, **kw) -> GroundStationCore:
-    return GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2), compensation=mode, **kw))
+    return GroundStationCore(default_ground_config(mpc=MPCConfig(n_uav=2), compensation=mode, **kw))
 
 
 def test_oracle_estimates_are_the_true_positions():
@@ -89,17 +90,17 @@ def test_live_method_switch_keeps_observations_and_brings_back_what_was_learned(
     learned = core.learner_samples
     assert learned > 0
     online_estimators = core.estimators
-    core.retune(GroundConfig(mpc=MPCConfig(n_uav=2), compensation="linear", learner_budget=50))
+    core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="linear", learner_budget=50))
     assert core.learner_samples == 0 and core.ready()  # the observations stayed
     # Linear compensation of the held observation (stamp 3.4 s, 0.6 s old at 4.0 s): with the
     # integrator model A = I, B = v I, gamma is v times the sum of the last 6 inputs sent.
     inputs = core.history.as_array()
     step = core.step(4.0)
     np.testing.assert_allclose(step.estimates, step.observations + 0.05 * inputs[:6].sum(axis=0), atol=1e-12)
-    core.retune(GroundConfig(mpc=MPCConfig(n_uav=2), compensation="online", learner_budget=50))
+    core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="online", learner_budget=50))
     assert core.estimators is online_estimators and core.learner_samples == learned
     with pytest.raises(ValueError, match="can change while running"):
-        core.retune(GroundConfig(mpc=MPCConfig(n_uav=2), compensation="online", learner_budget=60))
+        core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="online", learner_budget=60))
     with pytest.raises(ValueError, match="compensation must be one of"):
-        core.retune(GroundConfig(mpc=MPCConfig(n_uav=2), compensation="no_such_method", learner_budget=50))
+        core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="no_such_method", learner_budget=50))
     assert core.config.compensation == "online"  # a refused change changed nothing

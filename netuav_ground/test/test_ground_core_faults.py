@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from netuav_ground.ground_core import OBSERVATION_REJECT_REASONS, GroundConfig, GroundStationCore, check_observation
+from netuav_ground.ground_core import OBSERVATION_REJECT_REASONS, GroundStationCore, check_observation
 from netuav_ground.mpc import MPCConfig
+from netuav_ground.parameters import default_ground_config
 
 NOW = 1000.0
 
@@ -39,7 +40,7 @@ def test_check_observation(kw, reason):
 
 
 def _core(mode: str = "linear") -> GroundStationCore:
-    return GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
+    return GroundStationCore(default_ground_config(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
                                           compensation=mode))
 
 
@@ -91,7 +92,7 @@ def test_nonfinite_plan_is_replaced_by_zero_and_reported_as_fallback(monkeypatch
 
 
 def _stale_core() -> GroundStationCore:
-    return GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
+    return GroundStationCore(default_ground_config(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
                                           stale_timeout_s=1.0))
 
 

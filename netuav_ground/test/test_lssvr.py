@@ -62,7 +62,7 @@ def test_batch_single_output_shape():
     rng = np.random.default_rng(2)
     x = rng.uniform(-1, 1, (20, 3))
     y = np.sin(x[:, 0])
-    model = LSSVR().fit(x, y)
+    model = LSSVR(c=10.0, length_scale=1.0).fit(x, y)
     assert model.alpha.shape == (20, 1) and model.bias.shape == (1,)
     pred = model.predict(x[:4])
     assert pred.shape == (4,)
@@ -72,18 +72,19 @@ def test_batch_single_output_shape():
 
 @pytest.mark.parametrize("cls", [LSSVR, OnlineLSSVR])
 def test_hyperparameter_validation(cls):
+    budget = {"budget": 10} if cls is OnlineLSSVR else {}
     with pytest.raises(ValueError, match="c must be"):
-        cls(c=0.0)
+        cls(c=0.0, length_scale=1.0, **budget)
     with pytest.raises(ValueError, match="length_scale must be"):
-        cls(length_scale=-1.0)
+        cls(c=10.0, length_scale=-1.0, **budget)
 
 
 def test_nan_inputs_raise():
     x = np.zeros((3, 2))
     x[1, 1] = np.nan
     with pytest.raises(ValueError, match="finite"):
-        LSSVR().fit(x, np.zeros(3))
-    online = OnlineLSSVR(budget=5)
+        LSSVR(c=10.0, length_scale=1.0).fit(x, np.zeros(3))
+    online = OnlineLSSVR(c=10.0, length_scale=1.0, budget=5)
     with pytest.raises(ValueError, match="finite"):
         online.partial_fit(x, np.zeros(3))
     with pytest.raises(ValueError, match="finite"):
@@ -160,10 +161,10 @@ def test_many_rows_equals_one_by_one():
     rng = np.random.default_rng(13)
     x = rng.uniform(-2, 2, (400, 4))
     y = _target(x)
-    seq = OnlineLSSVR(budget=100)
+    seq = OnlineLSSVR(c=10.0, length_scale=1.0, budget=100)
     for i in range(400):
         seq.partial_fit(x[i : i + 1], y[i : i + 1])
-    block = OnlineLSSVR(budget=100)
+    block = OnlineLSSVR(c=10.0, length_scale=1.0, budget=100)
     block.partial_fit(x[:30], y[:30])
     block.partial_fit(x[30:250], y[30:250])  # grows past the budget inside one call
     block.partial_fit(x[250:], y[250:])
@@ -176,7 +177,7 @@ def test_state_roundtrip(tmp_path):
     rng = np.random.default_rng(14)
     x = rng.uniform(-2, 2, (90, 4))
     y = _target(x)
-    online = OnlineLSSVR(budget=40).partial_fit(x, y)
+    online = OnlineLSSVR(c=10.0, length_scale=1.0, budget=40).partial_fit(x, y)
     path = tmp_path / "l.npz"
     np.savez(path, **online.get_state())
     with np.load(path) as data:
@@ -186,7 +187,7 @@ def test_state_roundtrip(tmp_path):
 
 
 def test_empty_model_predicts_zero():
-    assert np.array_equal(OnlineLSSVR(budget=3).predict(np.zeros((2, 4))), np.zeros(2))
+    assert np.array_equal(OnlineLSSVR(c=10.0, length_scale=1.0, budget=3).predict(np.zeros((2, 4))), np.zeros(2))
 
 
 def test_growing_in_large_batches_keeps_the_inverse_exact():

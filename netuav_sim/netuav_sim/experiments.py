@@ -56,6 +56,7 @@ from typing import Any
 import numpy as np
 
 from netuav_ground.estimators import installed_estimators
+from netuav_ground.parameters import GROUND_DEFAULTS
 from netuav_netem.relay_config import relay_config_from_parameters
 from netuav_vehicle.profiles import get_profile
 from netuav_vehicle.step_response import ramp_lag, step_response
@@ -182,10 +183,10 @@ class ExperimentConfig:
     map_train_episodes: int = 3
     ns3_cells: tuple[str, ...] = ("gaussian/2", "10/2", "55/2", "10/4")
     ns3_seeds: int = 3
-    budget: int = 3000
-    learner_c: float = 10.0
-    learner_length_scale: float = 1.0
-    train_every_step: bool = True
+    budget: int = GROUND_DEFAULTS["learner.budget"]
+    learner_c: float = GROUND_DEFAULTS["learner.c"]
+    learner_length_scale: float = GROUND_DEFAULTS["learner.length_scale"]
+    train_every_step: bool = GROUND_DEFAULTS["learner.train_every_step"]
     velocity_feedforward: bool = False
     wind_mean_xy: tuple[float, float] = (0.0, 0.0)
     wind_gust_std: float = 0.0

@@ -149,6 +149,10 @@ class Simulator:
         vehicle = scenario.node_parameters("vehicle")
         self.vehicle_configs = [vehicle_config_from_parameters({**vehicle, "uav_id": q + 1, "n_uav": n})
                                 for q in range(n)]
+        # One clock for the whole loop: the vehicles tick in lockstep with the ground station.
+        if self.vehicle_configs[0].control_period != self.ground_config.control_period:
+            raise ValueError(f"control_period differs between ground ({self.ground_config.control_period} s) "
+                             f"and vehicle ({self.vehicle_configs[0].control_period} s)")
         self.ground = GroundStationCore(self.ground_config)
         self.episode = 0
 

@@ -78,6 +78,8 @@ def test_invalid_scenario_is_rejected_before_running(tmp_path):
     bad.write_text("/ground_station:\n  ros__parameters:\n    mpc: {horizon: 0}\n")
     with pytest.raises(ValueError, match="horizon"):
         Simulator(Scenario.from_file(bad))
+    with pytest.raises(ValueError, match="control_period differs between ground"):
+        Simulator(_scenario(vehicle={"control_period": 0.05}))
 
 
 def test_oracle_estimates_are_the_true_positions_and_ages_are_recorded():

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from netuav_common.timing import ROUNDING_TOLERANCE, delay_steps
+from netuav_common.validation import finite_float, int_at_least, nonneg_float, positive_float
 
 __all__ = [
     "ROUNDING_TOLERANCE",
@@ -41,23 +42,6 @@ __all__ = [
     "BufferOutput",
     "InputBuffer",
 ]
-
-
-def _require_finite(name: str, value: float) -> float:
-    try:
-        f = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite real number, got {value!r}") from None
-    if not math.isfinite(f):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return f
-
-
-def _require_period(control_period: float) -> float:
-    period = _require_finite("control_period", control_period)
-    if period <= 0.0:
-        raise ValueError(f"control_period must be > 0 s, got {control_period!r}")
-    return period
 
 
 @dataclass
@@ -117,20 +101,9 @@ class InputBuffer:
         expected_length: int | None = None,
         clock_tolerance_s: float = 1e-3,
     ) -> None:
-        self._period = _require_period(control_period)
-        if expected_length is not None:
-            if (
-                isinstance(expected_length, bool)
-                or not isinstance(expected_length, (int, np.integer))
-                or expected_length < 1
-            ):
-                raise ValueError(f"expected_length must be None or an integer >= 1, got {expected_length!r}")
-            expected_length = int(expected_length)
-        self._expected_length = expected_length
-        tol = _require_finite("clock_tolerance_s", clock_tolerance_s)
-        if tol < 0.0:
-            raise ValueError(f"clock_tolerance_s must be >= 0 s, got {clock_tolerance_s!r}")
-        self._clock_tol = tol
+        self._period = positive_float(control_period, "control_period")
+        self._expected_length = None if expected_length is None else int_at_least(expected_length, "expected_length", 1)
+        self._clock_tol = nonneg_float(clock_tolerance_s, "clock_tolerance_s")
 
         # Stored as plain tuples: select() runs every tick and indexing a
         # tuple is much cheaper than building arrays.
@@ -232,7 +205,7 @@ class InputBuffer:
             wrong shape or length.  The held sequence is left unchanged.
         """
         try:
-            stamp = _require_finite("stamp_s", stamp_s)
+            stamp = finite_float(stamp_s, "stamp_s")
             try:
                 arr = np.asarray(inputs, dtype=float)
             except (TypeError, ValueError):
@@ -283,7 +256,7 @@ class InputBuffer:
         ValueError
             If ``now_s`` is not finite.
         """
-        now = _require_finite("now_s", now_s)
+        now = finite_float(now_s, "now_s")
         stamp = self._stamp
         if stamp is None:
             self._failsafe_count += 1

@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from netuav_common.validation import finite_float, nonneg_float, positive_float
+
 __all__ = [
     "GRAVITY",
     "PIDGains",
@@ -25,25 +27,6 @@ __all__ = [
 
 #: Magnitude of the gravitational acceleration [m/s^2] (world -z in ENU).
 GRAVITY = 9.81
-
-
-def _check_finite(name: str, value: float) -> None:
-    if not isinstance(value, (int, float)) or isinstance(value, bool):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-
-
-def _check_positive(name: str, value: float) -> None:
-    _check_finite(name, value)
-    if value <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-
-
-def _check_nonnegative(name: str, value: float) -> None:
-    _check_finite(name, value)
-    if value < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -75,7 +58,7 @@ class PIDGains:
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd", "i_limit"):
-            _check_nonnegative(f"PIDGains.{name}", getattr(self, name))
+            nonneg_float(getattr(self, name), f"PIDGains.{name}")
 
 
 @dataclass(frozen=True)
@@ -146,9 +129,9 @@ class QuadrotorParams:
             "max_rpm",
             "motor_time_constant",
         ):
-            _check_positive(attr, getattr(self, attr))
-        _check_nonnegative("drag_coefficient", self.drag_coefficient)
-        _check_finite("max_tilt", self.max_tilt)
+            positive_float(getattr(self, attr), attr)
+        nonneg_float(self.drag_coefficient, "drag_coefficient")
+        finite_float(self.max_tilt, "max_tilt")
         if not 0.0 < self.max_tilt < 0.5 * math.pi:
             raise ValueError(f"max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}")
         for attr in ("pos_xy", "pos_z", "att_rp", "att_yaw"):

@@ -29,21 +29,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from netuav_common.validation import finite_float, int_at_least, positive_float
 from netuav_vehicle.input_buffer import BufferOutput, InputBuffer
 from netuav_vehicle.quadrotor import Quadrotor
 from netuav_vehicle.wind import WindModel
 
 __all__ = ["TickReport", "Measurement", "VehicleCore"]
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        f = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite real number, got {value!r}") from None
-    if not math.isfinite(f):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return f
 
 
 @dataclass
@@ -160,17 +151,11 @@ class VehicleCore:
         velocity_feedforward: bool = False,
         wind: WindModel | None = None,
     ) -> None:
-        if isinstance(uav_id, bool) or not isinstance(uav_id, (int, np.integer)) or uav_id < 0:
-            raise ValueError(f"uav_id must be an integer >= 0, got {uav_id!r}")
         if not isinstance(quad, Quadrotor):
             raise ValueError(f"quad must be a Quadrotor, got {type(quad).__name__}")
-        self._v = _finite("v", v)
-        if self._v <= 0.0:
-            raise ValueError(f"v must be > 0, got {v!r}")
-        self._altitude = _finite("altitude", altitude)
-        if self._altitude <= 0.0:
-            raise ValueError(f"altitude must be > 0 m, got {altitude!r}")
-        self._uav_id = int(uav_id)
+        self._v = positive_float(v, "v")
+        self._altitude = positive_float(altitude, "altitude")
+        self._uav_id = int_at_least(uav_id, "uav_id", 0)
         self._quad = quad
         # InputBuffer validates control_period and expected_length.
         self._buffer = InputBuffer(control_period=control_period, expected_length=expected_length)
@@ -192,10 +177,7 @@ class VehicleCore:
 
     def retune(self, v: float, velocity_feedforward: bool) -> None:
         """Change the planning gain ``v`` and the feed-forward switch from the next tick on."""
-        v = _finite("v", v)
-        if v <= 0.0:
-            raise ValueError(f"v must be > 0, got {v!r}")
-        self._v = v
+        self._v = positive_float(v, "v")
         self._ff = bool(velocity_feedforward)
 
     # ------------------------------------------------------------ properties
@@ -357,7 +339,7 @@ class VehicleCore:
         ValueError
             If ``now_s`` is not finite.
         """
-        stamp = _finite("now_s", now_s)
+        stamp = finite_float(now_s, "now_s")
         st = self._quad.state()
         m = Measurement(
             stamp=stamp,
