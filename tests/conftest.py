@@ -16,6 +16,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from support.domains import claim_domain  # noqa: E402
 from support.processes import REPO, ProcessGroup, ros_env, run_script  # noqa: E402
 
+pytest_plugins = ["netuav_common.pytest_environment"]
+
 # Never let discovery leave this machine, whatever the caller's shell had.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 

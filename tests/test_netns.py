@@ -141,10 +141,11 @@ def _controls(events: list[dict], since: float, until: float = float("inf")) -> 
     return sum(1 for e in events if e.get("kind") == "control" and since <= e["t"] < until)
 
 
+pytestmark = [pytest.mark.needs_root, pytest.mark.needs_netns]
+
+
 @pytest.fixture
 def two_hosts():
-    if os.geteuid() != 0:
-        pytest.skip("network namespaces need root (ip netns add)")
     hosts = TwoHosts()
     try:
         try:

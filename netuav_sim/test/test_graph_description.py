@@ -50,11 +50,12 @@ def test_bad_fleet_size_is_refused(tmp_path):
 
 
 def test_launch_file_defines_generate_launch_description():
-    """Always: it parses and defines the entry point; where launch_ros imports, it also builds."""
     tree = ast.parse(LAUNCH.read_text())
     assert "generate_launch_description" in {f.name for f in tree.body if isinstance(f, ast.FunctionDef)}
-    if importlib.util.find_spec("launch") is None or importlib.util.find_spec("launch_ros") is None:
-        pytest.skip("launch / launch_ros are not importable here (not on PyPI; a system ROS 2 install has them)")
+
+
+@pytest.mark.needs_system_ros
+def test_launch_file_builds_one_action_per_node():
     spec = importlib.util.spec_from_file_location("graph_launch", LAUNCH)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

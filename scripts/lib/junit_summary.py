@@ -27,10 +27,28 @@ def count(results: Path) -> dict[str, int]:
     return totals
 
 
+def skipped(results: Path) -> list[tuple[str, str]]:
+    """``(test id, reason)`` of every skipped test case under ``results``."""
+    found = []
+    for path in sorted(results.rglob("*.xml")):
+        try:
+            root = ET.parse(path).getroot()
+        except ET.ParseError:
+            continue
+        for case in root.iter("testcase"):
+            skip = case.find("skipped")
+            if skip is not None:
+                reason = (skip.get("message") or "").removeprefix("Skipped: ")
+                found.append((f"{case.get('classname', '')}::{case.get('name', '')}", reason))
+    return found
+
+
 def main(results: str) -> int:
     t = count(Path(results))
     failed = t["failures"] + t["errors"]
     passed = t["tests"] - failed - t["skipped"]
+    for test, reason in skipped(Path(results)):
+        print(f"netuav: skipped {test}: {reason}")
     print(f"netuav: {passed} passed, {failed} failed, {t['skipped']} skipped")
     if t["tests"] == 0:
         print("netuav: error: no test ran", file=sys.stderr)
