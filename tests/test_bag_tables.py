@@ -12,7 +12,7 @@ from support.processes import REPO, run_script
 EVALUATE = REPO / "scripts" / "evaluate.sh"
 
 
-def test_tables_hold_every_message_flattened_with_times_in_seconds(recorded_graph_run, tmp_path):
+def test_tables_hold_every_message(recorded_graph_run, tmp_path):
     """Counted and decoded again with mcap + mcap_ros2 directly (not the reader the tables use)."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory

@@ -32,7 +32,7 @@ def test_bad_plugin_parameter_stops_the_ground_station_naming_it(tmp_path, ros_d
     assert len(lines) == 1 and "estimator.gain" in lines[0] and PLUGIN in lines[0], proc.stderr
 
 
-def test_graph_runs_the_plugin_and_its_estimates_reach_the_diagnostics(tmp_path):
+def test_graph_runs_the_plugin(tmp_path):
     """run_graph.sh with real relay and vehicle nodes; each diagnosed estimate is ``y + gain v age``.
 
     The oracle rebuilds every estimate from the bag alone: the delayed state

@@ -160,7 +160,7 @@ def fleets(tmp_path_factory: pytest.TempPathFactory):
             client.close()
 
 
-def test_two_fleets_under_namespaces_fly_their_own_references_and_do_not_cross(fleets):
+def test_two_fleets_do_not_cross(fleets):
     """Each fleet's vehicle moves toward its own ground station's target; no topic leaves its namespace."""
     client = fleets["client"]
     truth = fleets["truth"]
@@ -191,7 +191,7 @@ def test_two_fleets_under_namespaces_fly_their_own_references_and_do_not_cross(f
         assert proc.poll() is None, f"{fleet} exited:\n{fleets['logs']()}"
 
 
-def test_parameters_are_declared_with_descriptions_ranges_and_read_only(fleets):
+def test_parameter_descriptors(fleets):
     """DescribeParameters answers for every node: a description, ranges where bounded, read-only if structural."""
     from rcl_interfaces.msg import ParameterType
 
@@ -229,7 +229,7 @@ def test_live_parameter_changes_are_validated_and_applied(fleets):
         assert proc.poll() is None, f"{fleet} exited:\n{fleets['logs']()}"
 
 
-def test_live_compensation_switch_takes_effect_and_a_bad_method_is_refused(fleets):
+def test_live_compensation_switch(fleets):
     """Switching fleet_b's ground station to ``oracle`` live: its estimates become the UAV's ground truth."""
     from netuav_msgs.msg import GroundDiagnostics
 
@@ -315,7 +315,7 @@ def test_an_unknown_parameter_at_start_up_is_one_line_and_exit_2(tmp_path):
     assert len(lines) == 1 and "planing_gain" in lines[0], lines
 
 
-def test_vehicles_publish_odometry_and_tf_in_their_namespaced_frames(fleets):
+def test_odometry_and_tf_frames(fleets):
     """nav_msgs/Odometry world -> <ns>/base_link matching the ground truth, twist in the body frame; the same on /tf."""
     import math
 

@@ -166,7 +166,8 @@ def _diag_values(m: Any) -> tuple:
             tuple(m.uav_ids), tuple(m.estimate_x), tuple(m.estimate_y), tuple(m.observation_age), tuple(m.active))
 
 
-def test_run_ends_cleanly_and_server_binds_loopback_with_the_sdk_subprotocol(live_run):
+def test_server_binds_loopback(live_run):
+    """Run ends cleanly and server binds loopback with the sdk subprotocol."""
     assert live_run.returncode == 0, live_run.output[-2000:]
     assert live_run.listening == {"0100007F"}, live_run.listening  # 127.0.0.1 only
     main = live_run.main
@@ -187,7 +188,8 @@ def test_channels_carry_the_recorders_schemas(live_run):
         assert ch["schema"] == schema.data.decode(), topic  # the full definition, dependencies included
 
 
-def test_decoded_state_and_diagnostics_are_what_the_recorder_wrote(live_run):
+def test_decoded_messages_match_the_bag(live_run):
+    """Decoded state and diagnostics are what the recorder wrote."""
     _schemas, bag = _bag(live_run)
     main = live_run.main
     states = [f for f in main.frames if f.topic == STATE]

@@ -20,7 +20,7 @@ def _directory(name: str) -> str:
     return "tests" if name == "netuav_system_tests" else name
 
 
-def test_every_dependency_is_a_workspace_package_or_a_rosdistro_key():
+def test_dependencies_are_rosdep_keys():
     """Keys checked against ros/rosdistro (tests/rosdistro_keys.yaml names the commit); none is a placeholder."""
     checked = yaml.safe_load((REPO / "tests" / "rosdistro_keys.yaml").read_text())
     known = set(checked["rosdep"]) | set(checked["jazzy"])
@@ -52,7 +52,7 @@ def test_the_parameter_reference_is_the_declared_one():
     assert out == (REPO / "docs" / "parameters.md").read_text(), "regenerate docs/parameters.md"
 
 
-def test_each_nodes_parameter_file_is_its_declared_defaults_and_rcl_reads_it(ros_domain):
+def test_parameter_files_are_the_defaults(ros_domain):
     """<pkg>/config/<node>.yaml are generated from the specs; rcl parses each into exactly those values."""
     import sys
 

@@ -14,7 +14,8 @@ from netuav_bag.live_bridge import (
 )
 
 
-def test_defaults_bind_loopback_and_forward_the_recorders_topics_and_own_diagnostics():
+def test_defaults_bind_loopback_and_forward_recorded_topics():
+    """Defaults bind loopback and forward the recorders topics and own diagnostics."""
     config = bridge_config_from_parameters({})
     assert config.host == "127.0.0.1"
     assert config.port == 8765
@@ -49,7 +50,8 @@ def _record(logger: str, text: str) -> logging.LogRecord:
     return logging.LogRecord(logger, logging.INFO, "", 0, text, (), None)
 
 
-def test_sdk_reports_of_full_outboxes_and_backlog_disconnects_are_counted():
+def test_full_outboxes_and_disconnects_are_counted():
+    """Sdk reports of full outboxes and backlog disconnects are counted."""
     drops = SdkDropReports()
     drops.emit(_record("foxglove.websocket.connected_client.send_lossy", "outbox for client 127.0.0.1:5000 full"))
     drops.emit(_record("foxglove.websocket.connected_client", "Disconnected because the message backlog on the "
@@ -58,7 +60,8 @@ def test_sdk_reports_of_full_outboxes_and_backlog_disconnects_are_counted():
     assert (drops.outbox_full, drops.backlog_disconnects) == (1, 1)
 
 
-def test_status_warns_only_after_a_new_full_outbox_report_and_tracks_subscriptions():
+def test_status_warns_after_a_new_full_outbox():
+    """Status warns only after a new full outbox report and tracks subscriptions."""
     stats, drops = BridgeStats(), SdkDropReports()
     stats.add_topic("/uav1/state")
     stats.forwarded["/uav1/state"] = 5
@@ -76,7 +79,8 @@ def test_status_warns_only_after_a_new_full_outbox_report_and_tracks_subscriptio
     assert not stats.status(drops, 1)[0]
 
 
-def test_wanted_topics_follow_subscriptions_and_changes_are_reported_once():
+def test_wanted_topics_follow_subscriptions():
+    """Wanted topics follow subscriptions and changes are reported once."""
     stats = BridgeStats()
     assert not stats.take_changed() and stats.wanted() == set()
     stats.subscribed(1, "/a")

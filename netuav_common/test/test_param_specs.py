@@ -7,7 +7,8 @@ import pytest
 from netuav_common.param_specs import ParamDoc, ParamSpec, reference_table, specs_from
 
 
-def test_specs_pair_every_default_with_its_doc_and_refuse_a_missing_one():
+def test_every_default_needs_a_doc():
+    """Specs pair every default with its doc and refuse a missing one."""
     specs = specs_from({"a": 1.0, "b": [1, 2]}, {"a": ParamDoc("A", 0.0, live=True), "b": ParamDoc("B")})
     assert [(s.name, s.kind, s.live, s.lo) for s in specs] == [("a", "double", True, 0.0), ("b", "array", False, None)]
     with pytest.raises(ValueError, match="undocumented \\['b'\\]"):
@@ -16,7 +17,8 @@ def test_specs_pair_every_default_with_its_doc_and_refuse_a_missing_one():
         specs_from({"a": 1.0}, {"a": ParamDoc("A"), "c": ParamDoc("C")})
 
 
-def test_an_integer_for_a_double_is_taken_and_arrays_become_lists():
+def test_values_are_coerced_without_loss():
+    """An integer for a double is taken and arrays become lists."""
     assert ParamSpec("x", 1.0, "").coerce(2) == 2.0 and isinstance(ParamSpec("x", 1.0, "").coerce(2), float)
     assert ParamSpec("x", 1, "").coerce(True) is True  # a bool is not silently an integer
     assert ParamSpec("x", [0.0], "").coerce((1.0, 2.0)) == [1.0, 2.0]

@@ -7,7 +7,8 @@ import pytest
 from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
 
 
-def test_with_defaults_fills_in_and_names_unknown_keys_with_their_prefix():
+def test_with_defaults_names_unknown_keys():
+    """With defaults fills in and names unknown keys with their prefix."""
     assert with_defaults({"a": 2}, {"a": 1, "b": 3}) == {"a": 2, "b": 3}
     assert with_defaults({"use_sim_time": True}, {"a": 1})["use_sim_time"] is True  # every node has it
     with pytest.raises(ValueError, match=r"unknown parameter\(s\) x\.c; allowed: x\.a, x\.b"):

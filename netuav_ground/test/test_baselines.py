@@ -49,7 +49,7 @@ def _plans(rng, h=12, nu=6):
     return plans, NOW - 0.1 * np.arange(1, h + 1)  # newest first: the last step was one period ago
 
 
-def test_model_predictor_replays_what_the_vehicles_buffer_applies():
+def test_model_predictor_replays_the_buffer():
     """Uplink 0.3 s: the element of the newest arrived plan at each of the 5 ticks, as the InputBuffer picks it."""
     rng = np.random.default_rng(4)
     plans, times = _plans(rng)
@@ -66,7 +66,8 @@ def test_model_predictor_replays_what_the_vehicles_buffer_applies():
     assert np.abs(want - (obs.y + obs.gamma)).max() > 1e-3
 
 
-def test_model_predictor_closed_form_and_equal_to_eq4_without_uplink_delay():
+def test_model_predictor_closed_form():
+    """Model predictor closed form and equal to eq4 without uplink delay."""
     rng = np.random.default_rng(1)
     plans, times = _plans(rng)
     obs = _obs(0.5, plans[:, 0], times, plans=plans)
@@ -106,7 +107,8 @@ def _direct_gp_mean(xs, zs, x, ell, sf2, sn2):
     return np.array(ks) @ np.linalg.solve(np.array(k), np.array(zs))
 
 
-def test_gp_residual_is_the_posterior_mean_of_the_newest_budget_pairs():
+def test_gp_residual_is_the_posterior_mean():
+    """Gp residual is the posterior mean of the newest budget pairs."""
     rng = np.random.default_rng(7)
     gp = _gp(budget=4, length_scale=0.8, signal_variance=0.5, noise_variance=0.02)
     pairs = [TrainingPair(y=rng.uniform(-1, 1, 2), gamma=rng.uniform(-0.2, 0.2, 2), extra=np.zeros(4),

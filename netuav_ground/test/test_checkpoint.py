@@ -35,7 +35,8 @@ def test_saved_learners_come_back_equal(tmp_path):
         np.testing.assert_allclose(b.estimate(probe, np.zeros(2)), a.estimate(probe, np.zeros(2)), rtol=0, atol=1e-12)
 
 
-def test_missing_file_is_no_checkpoint_and_a_foreign_file_is_an_error(tmp_path):
+def test_missing_and_foreign_checkpoints(tmp_path):
+    """Missing file is no checkpoint and a foreign file is an error."""
     estimators = [default_state_estimator("online", PlanningModel(), budget=40)]
     assert not restore_checkpoint(tmp_path / "absent.npz", estimators)
     foreign = tmp_path / "foreign.npz"

@@ -238,7 +238,7 @@ def test_collector_hard_cap_and_validation():
         col.record(1.0, np.array([np.nan, 0.0]), np.zeros(2))
 
 
-def test_episode_job_trains_a_new_learner_without_touching_the_live_one():
+def test_episode_job_leaves_the_live_learner():
     """The job's learner equals end_episode's; the estimator serves the old one until installed."""
     rng = np.random.default_rng(3)
     pairs = [(rng.normal(size=2), rng.normal(size=2) * 0.1) for _ in range(60)]
@@ -319,7 +319,8 @@ def test_standardized_batch_equals_a_fit_on_standardized_data():
     np.testing.assert_allclose(est.estimate(probe[:2], probe[2:]), expected, atol=1e-10)
 
 
-def test_standardized_online_waits_for_its_scale_then_learns_and_checkpoints(tmp_path):
+def test_standardized_online_learner(tmp_path):
+    """Standardized online waits for its scale then learns and checkpoints."""
     rng = np.random.default_rng(14)
     ys, gs, xs = _episode(rng, 150)
     est = default_state_estimator("online", MODEL, budget=120, standardize=True)

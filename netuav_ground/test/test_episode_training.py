@@ -23,7 +23,8 @@ def _feed(core: GroundStationCore, steps: int) -> None:
         core.step(k * 0.1)
 
 
-def test_episode_update_in_a_thread_matches_the_inline_one_and_saves(tmp_path):
+def test_threaded_update_equals_inline(tmp_path):
+    """Episode update in a thread matches the inline one and saves."""
     inline, threaded = _core(), _core()
     _feed(inline, 60)
     _feed(threaded, 60)
@@ -46,7 +47,8 @@ def test_episode_update_in_a_thread_matches_the_inline_one_and_saves(tmp_path):
     trainer.finish()
 
 
-def test_a_checkpoint_that_cannot_be_written_is_reported_not_raised(tmp_path):
+def test_unwritable_checkpoint_is_reported(tmp_path):
+    """A checkpoint that cannot be written is reported not raised."""
     core = _core()
     _feed(core, 40)
     errors: list[str] = []

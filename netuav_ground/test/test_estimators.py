@@ -143,7 +143,8 @@ def test_a_failing_plugin_falls_back_to_linear_compensation(plugins, mode, caplo
     np.testing.assert_array_equal(steps[-1].observations, reference[-1].observations)  # nothing was changed
 
 
-def test_plugin_parameters_come_from_estimator_keys_and_are_validated_by_the_plugin(plugins):
+def test_plugin_validates_its_own_keys(plugins):
+    """Plugin parameters come from estimator keys and are validated by the plugin."""
     config, _ = ground_config_from_parameters({"n_uav": 2, "compensation": "offset", "estimator.offset": 0.25})
     assert config.estimator_params == {"offset": 0.25}
     steps = _run(GroundStationCore(config), 2)
@@ -156,12 +157,14 @@ def test_plugin_parameters_come_from_estimator_keys_and_are_validated_by_the_plu
         default_ground_config(compensation="bad_validator")
 
 
-def test_a_shipped_method_without_parameters_refuses_estimator_keys():
+def test_shipped_method_refuses_estimator_keys():
+    """A shipped method without parameters refuses estimator keys."""
     with pytest.raises(ValueError, match=r"compensation 'linear'.*estimator\.gain.*allowed: none"):
         ground_config_from_parameters({"compensation": "linear", "estimator.gain": 1.0})
 
 
-def test_a_failing_training_job_is_counted_and_the_station_goes_on(plugins):
+def test_failing_training_is_counted(plugins):
+    """A failing training job is counted and the station goes on."""
     est = default_state_estimator("offset", PlanningModel(), params={"offset": 0.0})
     est.add_training_pair(np.zeros(2), np.zeros(2), np.ones(2))
     assert est.method.count == 1 and est.uses_learner

@@ -27,7 +27,8 @@ def test_oracle_estimates_are_the_true_positions():
     np.testing.assert_array_equal(step.observations, [[0.0, 0.0], [1.0, 1.0]])  # what arrived, for the record
 
 
-def test_oracle_without_truth_is_an_error_and_non_finite_truth_is_refused():
+def test_oracle_refuses_missing_or_nonfinite_truth():
+    """Oracle without truth is an error and non finite truth is refused."""
     core = _core("oracle")
     core.on_observation(0, 0.0, np.zeros(2))
     core.on_observation(1, 0.0, np.zeros(2))
@@ -73,7 +74,8 @@ def test_online_learns_every_pair_as_it_arrives():
     assert all(e.pairs_seen == core.learner_updates // 2 for e in core.estimators)
 
 
-def test_pairs_wait_for_train_pending_and_per_episode_online_waits_for_the_episode():
+def test_when_pairs_are_learned():
+    """Pairs wait for train pending and per episode online waits for the episode."""
     core = _core("online", learner_budget=50)
     assert max(_run_steps(core, 30, delay_steps=5, learn=False)) == 0  # queued, not learned
     assert core.train_pending() > 0 and core.learner_samples > 0
@@ -84,7 +86,8 @@ def test_pairs_wait_for_train_pending_and_per_episode_online_waits_for_the_episo
     assert per_episode.learner_samples > 0
 
 
-def test_live_method_switch_keeps_observations_and_brings_back_what_was_learned():
+def test_live_method_switch():
+    """Live method switch keeps observations and brings back what was learned."""
     core = _core("online", learner_budget=50)
     _run_steps(core, 40, delay_steps=5, learn=True)
     learned = core.learner_samples

@@ -80,7 +80,8 @@ def test_nan_from_the_learner_never_reaches_the_mpc():
     assert core.estimator_fallbacks == 2 and core.nonfinite_replaced == 0
 
 
-def test_nonfinite_plan_is_replaced_by_zero_and_reported_as_fallback(monkeypatch):
+def test_nonfinite_plan_is_replaced(monkeypatch):
+    """Nonfinite plan is replaced by zero and reported as fallback."""
     core = _core()
     core.on_observation(0, 0.0, np.array([0.0, 0.0]))
     core.on_observation(1, 0.0, np.array([1.0, 1.0]))
@@ -140,7 +141,8 @@ def test_a_uav_that_stops_reporting_goes_stale_after_the_timeout():
     assert all(not s.active[0] and not s.plans[:, 0, :].any() for s in steps if s.time_s > 1.9)
 
 
-def test_a_stall_of_the_station_itself_does_not_make_every_uav_stale():
+def test_station_stall_is_not_uav_staleness():
+    """A stall of the station itself does not make every uav stale."""
     core = _stale_core()
     for k in range(10):
         _observe_both(core, 0.1 * k)
@@ -162,7 +164,8 @@ def test_a_stall_of_the_station_itself_does_not_make_every_uav_stale():
     _assert_only_uav_1_stale_from(_only_uav_2_reports(core, range(27, 40), 27), 3.5)
 
 
-def test_a_uav_that_died_before_a_stall_is_detected_that_much_later():
+def test_dead_uav_detected_after_stall():
+    """A uav that died before a stall is detected that much later."""
     core = _stale_core()
     for k in range(10):
         if k <= 5:
@@ -176,7 +179,8 @@ def test_a_uav_that_died_before_a_stall_is_detected_that_much_later():
     _assert_only_uav_1_stale_from(steps, 2.9)
 
 
-def test_observations_that_keep_arriving_but_are_too_old_are_stale():
+def test_old_observations_are_stale():
+    """Observations that keep arriving but are too old are stale."""
     core = _stale_core()
     for k in range(20):
         t = 0.1 * k

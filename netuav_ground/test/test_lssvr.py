@@ -211,7 +211,7 @@ def test_growing_in_large_batches_keeps_the_inverse_exact():
     assert np.max(np.abs(model.inverse() - exact)) < 1e-6 * np.max(np.abs(exact))
 
 
-def test_growing_one_sample_at_a_time_stays_exactly_symmetric_and_equals_the_batch_fit():
+def test_growth_equals_batch_fit():
     """Online learning pair by pair appends single rows: the inverse stays symmetric to the bit, no drift."""
     rng = np.random.default_rng(21)
     x = rng.uniform(-2, 2, (400, 4))

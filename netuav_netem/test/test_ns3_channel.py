@@ -110,7 +110,7 @@ def test_uncontended_packet_takes_difs_plus_airtime(ns3, payload: int, rate: int
     assert np.allclose([o.delay_s * 1e6 for o in out], expected_us, atol=0.01)
 
 
-def test_back_to_back_packets_add_sifs_ack_difs_and_backoff_slots(ns3) -> None:
+def test_back_to_back_packet_timing(ns3) -> None:
     """The second of two packets queued together waits SIFS + ACK + DIFS + b slots, b uniform in 0..CWmin."""
     config = _config(standard="80211a", rate_control="constant", propagation="friis", fading="none")
     payload, distance = 300, 10.0

@@ -50,7 +50,8 @@ def test_overshoot_projects_past_the_target_along_the_step():
         overshoot(xy, target, target)
 
 
-def test_recovery_counts_post_switch_iterations_above_the_pre_switch_level():
+def test_recovery_iterations():
+    """Recovery counts post switch iterations above the pre switch level."""
     errors = [0.9, 0.5, 0.42, 0.40, 0.41, 0.8, 0.6, 0.45, 0.39, 0.38]
     count, ok, level = recovery_iterations(errors, switch_index=5, window=3)
     assert level == pytest.approx(0.42) and ok and count == 3
@@ -139,7 +140,8 @@ def test_mean_ci_is_the_student_t_interval():
     assert mean_ci([0.5])["ci95"] == [0.5, 0.5]
 
 
-def test_gap_closed_is_zero_for_linear_one_for_the_oracle_and_undefined_without_a_gap():
+def test_gap_closed_bounds():
+    """Gap closed is zero for linear one for the oracle and undefined without a gap."""
     assert gap_closed(0.5, 0.5, 0.3) == 0.0
     assert gap_closed(0.5, 0.3, 0.3) == 1.0
     assert gap_closed(0.5, 0.45, 0.3) == pytest.approx(0.25)

@@ -15,7 +15,8 @@ STEP = PKG / "config" / "step.yaml"
 LAUNCH = PKG / "launch" / "graph.launch.py"
 
 
-def test_nodes_start_recorder_first_then_relay_vehicles_and_ground_station(tmp_path):
+def test_start_order(tmp_path):
+    """Nodes start recorder first then relay vehicles and ground station."""
     nodes = graph_description(STEP, tmp_path, n_uav=3)
     assert [n.name for n in nodes] == ["recorder", "delay_relay", "vehicle_uav1", "vehicle_uav2", "vehicle_uav3",
                                        "ground_station"]
@@ -28,7 +29,8 @@ def test_nodes_start_recorder_first_then_relay_vehicles_and_ground_station(tmp_p
     assert nodes[1].ready_log == "relaying"
 
 
-def test_a_fleet_namespace_moves_every_node_and_the_mode_targets_the_ground_station(tmp_path):
+def test_fleet_namespace_and_mode(tmp_path):
+    """A fleet namespace moves every node and the mode targets the ground station."""
     nodes = graph_description(STEP, tmp_path, n_uav=1, mode="none", namespace="fleet_a", foxglove_port=8800)
     assert {n.name: n.namespace for n in nodes} == {
         "recorder": "/fleet_a", "foxglove_bridge": "/fleet_a", "delay_relay": "/fleet_a",

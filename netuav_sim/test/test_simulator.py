@@ -82,7 +82,8 @@ def test_invalid_scenario_is_rejected_before_running(tmp_path):
         Simulator(_scenario(vehicle={"control_period": 0.05}))
 
 
-def test_oracle_estimates_are_the_true_positions_and_ages_are_recorded():
+def test_oracle_estimates_and_ages():
+    """Oracle estimates are the true positions and ages are recorded."""
     result = Simulator(_scenario(ground={"compensation": "oracle"})).run_episode(20.0)
     started = np.isfinite(result.estimates[:, 0, 0])
     assert started.sum() > 150

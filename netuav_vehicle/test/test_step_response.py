@@ -37,7 +37,7 @@ def _second_order_step(kp: float, c: float) -> dict[str, float]:
 
 
 @pytest.mark.parametrize("name", PROFILES)
-def test_step_response_is_close_to_the_second_order_position_loop(name: str) -> None:
+def test_step_response_matches_second_order(name: str) -> None:
     """Attitude and motor lags make the real loop a little faster-rising, not different in kind."""
     p = get_profile(name)
     measured = step_response(p)

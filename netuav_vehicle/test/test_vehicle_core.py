@@ -191,7 +191,7 @@ def _hover_in_wind(wind: WindModel | None, profile: str = "crazyflie_agile",
 
 
 @pytest.mark.parametrize("profile", ["crazyflie_agile", "crazyflie_sluggish"])
-def test_constant_wind_pushes_a_hovering_vehicle_to_a_steady_offset(profile: str) -> None:
+def test_constant_wind_steady_offset(profile: str) -> None:
     """Drag on the airspeed c (w - v) against the P position loop: offset c w / (m kp) along w.
 
     Agile: 0.01 / (0.027 * 4) = 0.0926 m per m/s; sluggish 0.02 / (0.0324 * 1) = 0.617.
