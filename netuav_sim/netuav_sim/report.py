@@ -306,7 +306,7 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             "waypoint are the MPC's own. Linear compensation, y + gamma, estimates a point biased towards the "
             "setpoint, which is what the planner's model needs; the true position is not, so a more accurate "
             "position estimate need not track better.")
-    est = [(m, s.get(f"fig2.estimation_error_m.{m}")) for m in ("none", "linear", "batch", "online", "oracle")]
+    est = [(m, s.get(f"fig2.estimation_error_m.{m}")) for m in FIG2_MODES]
     if all(e for _, e in est):
         lines.append(
             "- **Estimation against tracking.** The oracle bounds the *estimation* error (it is 0 there), not the "
