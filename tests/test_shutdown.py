@@ -1,8 +1,8 @@
 """Stop cleanly, every time: the 2-UAV graph started and stopped over and over by scripts/run_graph.sh.
 
 Knobs (``scripts/soak.sh --shutdown-cycles N`` sets them): ``NETUAV_SHUTDOWN_CYCLES``
-(default 4 runs), ``NETUAV_SHUTDOWN_LOAD_EVERY`` (every k-th run with a busy
-process on each core; default 2, 0: never), ``NETUAV_SHUTDOWN_DURATION`` (s per
+(default 6 runs), ``NETUAV_SHUTDOWN_LOAD_EVERY`` (every k-th run with a busy
+process on each core; default 3, so one loaded run each with batch and with linear compensation; 0: never), ``NETUAV_SHUTDOWN_DURATION`` (s per
 run, default 3).
 """
 
@@ -25,8 +25,8 @@ from support.processes import REPO, ros2_run_command, ros_env, run_script, wait_
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
-CYCLES = int(os.environ.get("NETUAV_SHUTDOWN_CYCLES", "4"))
-LOAD_EVERY = int(os.environ.get("NETUAV_SHUTDOWN_LOAD_EVERY", "2"))
+CYCLES = int(os.environ.get("NETUAV_SHUTDOWN_CYCLES", "6"))
+LOAD_EVERY = int(os.environ.get("NETUAV_SHUTDOWN_LOAD_EVERY", "3"))
 DURATION_S = os.environ.get("NETUAV_SHUTDOWN_DURATION", "3")
 NODES = ("recorder", "delay_relay", "vehicle_uav1", "vehicle_uav2", "ground_station")
 BAD_LINE = re.compile(r"Traceback|context is invalid|\bERROR\b")
@@ -99,7 +99,7 @@ def _problems(out: Path, proc: subprocess.CompletedProcess[str]) -> list[str]:
 
 
 def test_graph_stops_cleanly_every_time(tmp_path):
-    """The 2-UAV graph, started and stopped by run_graph.sh CYCLES times (default 10).
+    """The 2-UAV graph, started and stopped by run_graph.sh CYCLES times (default 6).
 
     Every other run uses batch compensation with a learner update every
     second, so the ground station's training thread is busy when it stops;
