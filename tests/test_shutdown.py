@@ -2,8 +2,8 @@
 
 Knobs (``scripts/soak.sh --shutdown-cycles N`` sets them): ``NETUAV_SHUTDOWN_CYCLES``
 (default 6 runs), ``NETUAV_SHUTDOWN_LOAD_EVERY`` (every k-th run with a busy
-process on each core; default 3, so one loaded run each with batch and with linear compensation; 0: never), ``NETUAV_SHUTDOWN_DURATION`` (s per
-run, default 3).
+process on each core; default 3: one loaded run with each compensation; 0: never),
+``NETUAV_SHUTDOWN_DURATION`` (s per run, default 3).
 """
 
 from __future__ import annotations
