@@ -33,6 +33,7 @@ from typing import Any, TypeVar
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -48,6 +49,8 @@ AdapterT = TypeVar("AdapterT")
 
 #: Signals that stop a node.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: How often a node on the EventsExecutor checks for a stop request, s.
+EVENTS_POLL_S = 0.1
 
 
 def reliable_qos(depth: int) -> QoSProfile:
@@ -186,7 +189,7 @@ def stop_node(node: Node | Sequence[Node], name: str, stop: Callable[[], str]) -
 
 
 def spin_and_stop(node: Node | Sequence[Node], request: StopRequest, stop: Callable[[], str],
-                  name: str | None = None) -> int:
+                  name: str | None = None, events_executor: bool = False) -> int:
     """Spin ``node`` (or several, on one executor) until ``request`` is set, then :func:`stop_node`.
 
     Also when a callback raised.
@@ -200,6 +203,11 @@ def spin_and_stop(node: Node | Sequence[Node], request: StopRequest, stop: Calla
         ``stop() -> summary``, see :func:`stop_node`.
     name : str, optional
         Prefix of the summary line (default: the node's name).
+    events_executor : bool
+        Spin on rclpy's EventsExecutor (``rclpy.experimental``, C++-driven: it
+        does not rebuild a wait set over every entity on each wake-up, which
+        with many nodes in one process costs more than their callbacks)
+        instead of the SingleThreadedExecutor.
 
     Returns
     -------
@@ -207,11 +215,17 @@ def spin_and_stop(node: Node | Sequence[Node], request: StopRequest, stop: Calla
         The exit code: 0 after a clean shutdown, 1 if ``stop`` failed.
     """
     nodes = [node] if isinstance(node, Node) else list(node)
-    executor = SingleThreadedExecutor()
+    executor = EventsExecutor() if events_executor else SingleThreadedExecutor()
     for each in nodes:
         executor.add_node(each)
     try:
-        executor.spin_until_future_complete(request.future)
+        if events_executor:
+            # Its spin_until_future_complete does not return when another thread completes the
+            # future; a stop is seen within one poll period instead.
+            while not request.requested:
+                executor.spin_once(timeout_sec=EVENTS_POLL_S)
+        else:
+            executor.spin_until_future_complete(request.future)
     finally:
         request.request()  # also after a callback raised: its wake-up then finds the executor still there
         for each in nodes:
@@ -386,4 +400,4 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str,
         return 2
     if live is not None:
         watch_parameters(node, configure, lambda cfg, changed: live(adapter, cfg, changed))
-    return spin_and_stop(node, request, lambda: stop(adapter), node_name)
+    return spin_and_stop(node, request, lambda: stop(adapter), node_name, events_executor=True)

@@ -8,8 +8,9 @@ Each UAV ``i`` is a full :class:`~netuav_vehicle.vehicle_node.VehicleNode` on a
 node ``vehicle`` in namespace ``<namespace>/uav<i>`` with ``uav_id`` ``i``
 (a node-level override, so one parameters file serves all); topics,
 parameters and services are each node's own, exactly as N ``vehicle``
-processes would have them. What is shared: the process, one
-SingleThreadedExecutor, and the stop order (every vehicle's timers and
+processes would have them. What is shared: the process, one executor
+(rclpy's EventsExecutor: with 50 nodes the SingleThreadedExecutor's wait-set
+rebuilds alone took most of a core), and the stop order (every vehicle's timers and
 worlds, then the nodes, then the context).
 
 Options come before ``--ros-args`` (a ``-r __ns:=`` there would move every
@@ -75,7 +76,7 @@ def main(args: Sequence[str] | None = None) -> int:
             vehicle.close()
         return f"{len(vehicles)} vehicles, {ticks} ticks"
 
-    return spin_and_stop(nodes, request, stop, "fleet")
+    return spin_and_stop(nodes, request, stop, "fleet", events_executor=True)
 
 
 if __name__ == "__main__":
