@@ -49,28 +49,28 @@ from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, TransformStamped
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from tf2_msgs.msg import TFMessage
 
 from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
 from netuav_common.reject_log import RejectLog
-from netuav_common.stamps import set_stamp, stamp_seconds
+from netuav_common.stamps import stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC, TF_TOPIC
 from netuav_msgs.msg import ControlSequence, UavState
 
+from . import vehicle_messages as vm
 from .parameters import VEHICLE_PARAMETERS, VehicleConfig, vehicle_config_from_parameters
 from .quadrotor import QuadrotorWorld
 from .sequence_check import REJECT_REASONS, check_sequence
 from .vehicle_core import Measurement, VehicleCore
 from .wind import WindModel
 
-__all__ = ["VehicleNode", "base_link_frame", "body_velocity", "quaternion_from_rpy", "main"]
+__all__ = ["VehicleNode", "main"]
 
 NODE_NAME = "vehicle"
-FRAME_ID = "world"
 WARN_THROTTLE_S = 5.0
 DIAGNOSTICS_PERIOD_S = 1.0
 
@@ -80,34 +80,6 @@ TF_QOS = reliable_qos(100)
 # Deeper reader queue for the uplink: a burst (or a stalled executor) must not
 # overwrite sequences before validation has seen and counted them.
 INPUT_QOS = reliable_qos(50)
-
-
-def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """Unit quaternion ``(x, y, z, w)`` of ZYX roll/pitch/yaw (``R = Rz Ry Rx``)."""
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    return (sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy)
-
-
-def base_link_frame(namespace: str) -> str:
-    """``<namespace>/base_link`` without the leading slash, as tf2 frame ids go (``/uav1`` -> ``uav1/base_link``)."""
-    prefix = namespace.strip("/")
-    return f"{prefix}/base_link" if prefix else "base_link"
-
-
-def body_velocity(rpy: tuple[float, float, float], v_world: tuple[float, float, float]) -> tuple[float, float, float]:
-    """``R^T v``: a world-frame velocity in the body frame of ZYX attitude ``rpy`` (``R = Rz Ry Rx``)."""
-    roll, pitch, yaw = rpy
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
-                              math.cos(yaw), math.sin(yaw))
-    rot = ((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
-           (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
-           (-sp, cp * sr, cp * cr))
-    return tuple(sum(rot[r][c] * v_world[r] for r in range(3)) for c in range(3))  # type: ignore[return-value]
 
 
 class VehicleNode:
@@ -139,7 +111,7 @@ class VehicleNode:
         self._pose_pub = node.create_publisher(PoseStamped, "pose", DATA_QOS)
         self._odom_pub = node.create_publisher(Odometry, "odom", DATA_QOS)
         self._tf_pub = node.create_publisher(TFMessage, TF_TOPIC, TF_QOS)
-        self.base_frame = base_link_frame(node.get_namespace())
+        self.base_frame = vm.base_link_frame(node.get_namespace())
         node.create_subscription(ControlSequence, "control", self.on_sequence, INPUT_QOS)
         if node.get_namespace().rsplit("/", 1)[-1] != f"uav{i}":
             self._log.warning(f"namespace {node.get_namespace()} does not end in uav{i} (uav_id {i})")
@@ -188,41 +160,12 @@ class VehicleNode:
                         throttle_duration_sec=WARN_THROTTLE_S)
 
     def _publish_measurement(self, now_ns: int, m: Measurement) -> None:
-        msg = UavState()
-        set_stamp(msg.header.stamp, now_ns)
-        msg.header.frame_id = FRAME_ID
-        msg.uav_id = int(m.uav_id)
-        msg.seq = int(m.seq)
-        px, py, pz = (float(v) for v in m.position)
-        roll, pitch, yaw = (float(v) for v in m.attitude)
-        msg.position.x, msg.position.y, msg.position.z = px, py, pz
-        msg.attitude.x, msg.attitude.y, msg.attitude.z = roll, pitch, yaw
-        msg.velocity.x, msg.velocity.y, msg.velocity.z = (float(v) for v in m.velocity)
-        msg.applied_input = [float(m.applied_input[0]), float(m.applied_input[1])]
-        msg.buffer_index = int(m.buffer_index)
-        msg.uplink_delay = self._uplink_delay
-        msg.failsafe = bool(m.failsafe)
-        self._state_pub.publish(msg)
-        self._truth_pub.publish(msg)
-        pose = PoseStamped()
-        pose.header = msg.header
-        pose.pose.position = msg.position
-        q = pose.pose.orientation
-        q.x, q.y, q.z, q.w = quaternion_from_rpy(roll, pitch, yaw)
+        state, pose, odom, tf = vm.measurement_messages(now_ns, m, self._uplink_delay, self.base_frame)
+        self._state_pub.publish(state)
+        self._truth_pub.publish(state)
         self._pose_pub.publish(pose)
-        odom = Odometry()
-        odom.header = msg.header
-        odom.child_frame_id = self.base_frame
-        odom.pose.pose = pose.pose
-        v = odom.twist.twist.linear
-        v.x, v.y, v.z = body_velocity((roll, pitch, yaw), (msg.velocity.x, msg.velocity.y, msg.velocity.z))
         self._odom_pub.publish(odom)
-        tf = TransformStamped()
-        tf.header = msg.header
-        tf.child_frame_id = self.base_frame
-        tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z = px, py, pz
-        tf.transform.rotation = pose.pose.orientation
-        self._tf_pub.publish(TFMessage(transforms=[tf]))
+        self._tf_pub.publish(tf)
 
     # ------------------------------------------------------------ uplink
     def on_sequence(self, msg: ControlSequence) -> None:
@@ -261,26 +204,10 @@ class VehicleNode:
 
     def publish_diagnostics(self) -> None:
         values = self.counters()
-        i = self.config.uav_id
-        status = DiagnosticStatus()
-        status.name = self.node.get_fully_qualified_name().lstrip("/")
-        status.hardware_id = f"uav{i}"
         new_rejects = values["rejected_total"] - self._rejected_at_last_diag
         self._rejected_at_last_diag = values["rejected_total"]
-        problems = []
-        if values["failsafe"]:
-            problems.append("failsafe (hold position)")
-        if new_rejects:
-            problems.append(f"{new_rejects} control messages rejected")
-        if any(v for k, v in values.items() if k.startswith("errors.")):
-            problems.append("errors")
-        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
-        status.message = "; ".join(problems) or "ok"
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray()
-        set_stamp(array.header.stamp, self._clock.now().nanoseconds)
-        array.status = [status]
-        self._diag_pub.publish(array)
+        self._diag_pub.publish(vm.diagnostics(self._clock.now().nanoseconds, self.node.get_fully_qualified_name(),
+                                              self.config.uav_id, values, new_rejects))
 
     def retune(self, config: VehicleConfig, _changed: set[str]) -> None:
         """Apply a validated live parameter change."""
