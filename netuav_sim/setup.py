@@ -28,6 +28,7 @@ setup(
             "evaluate_bag = netuav_sim.bag_evaluation:main",
             "check_scenario = netuav_sim.scenario_check:main",
             "reproduce = netuav_sim.reproduce:main",
+            "sweep = netuav_sim.sweep.cli:main",
         ],
     },
 )

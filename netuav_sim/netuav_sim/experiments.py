@@ -83,6 +83,7 @@ __all__ = [
     "make_tasks",
     "summarize",
     "run_task",
+    "learned_then_tested_metrics",
 ]
 
 EXPERIMENTS = ("profiles", "fig1", "fig2", "fig3", "fig4", "map", "ages", "ns3")
@@ -496,6 +497,13 @@ def _learned_then_tested(scenario: Scenario, episodes: int, duration_s: float,
     training: dict[str, Any] = _train(sim, episodes, duration_s, step_times=step_times) if learns else {}
     test = _test(sim, duration_s, config)
     return test, {**training, **_method_costs(sim, [*step_times, test.estimator_time_s], training)}
+
+
+def learned_then_tested_metrics(scenario: Scenario, episodes: int, duration_s: float,
+                                config: ExperimentConfig) -> dict[str, Any]:
+    """The train-then-test protocol of Fig. 2 and the map on any scenario: test metrics, training record, costs."""
+    result, training = _learned_then_tested(scenario, episodes, duration_s, config)
+    return {**_test_metrics(result), **training}
 
 
 def run_fig1(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any]:

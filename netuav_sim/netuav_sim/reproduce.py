@@ -2,8 +2,9 @@
 
     scripts/reproduce.sh [--quick] [--seeds N] [--out DIR] [--jobs J] [--only fig1,fig3]
 
-Every (experiment, seed, variant) is one task of a process pool over the
-machine's cores; progress goes to stderr. Writes to DIR (default
+Every (experiment, seed, variant) is one task, run on a local Dask cluster
+of worker processes (the runner of ``scripts/sweep.sh``, :mod:`netuav_sim.sweep`);
+progress goes to stderr. Writes to DIR (default
 ``results/``): ``summary.json`` (flat dotted keys, each ``{"mean", "std",
 "n"}`` over seeds), ``results.json`` (every task's metrics and series),
 ``run.json`` (configuration, seeds, wall times), the PNG plots and
@@ -22,75 +23,44 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import math  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait  # noqa: E402
 from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any, TextIO  # noqa: E402
 
-from .experiments import EXPERIMENTS, ExperimentConfig, Task, make_tasks, run_task, summarize  # noqa: E402
+from .experiments import EXPERIMENTS, ExperimentConfig, Task, make_tasks, summarize  # noqa: E402
 from .source_digest import source_digest  # noqa: E402
+from .sweep.runner import ProgressBar, dask_client, run_on_dask  # noqa: E402
+from .sweep.table import finite_json  # noqa: E402
+from .sweep.tasks import SweepTask, experiment_task  # noqa: E402
 
 __all__ = ["main", "parse_args", "run_tasks", "ProgressBar"]
 
 
-class ProgressBar:
-    """Plain-text progress on a stream: ``[#####-----] 12/40 fig2 online seed 3``.
+def run_tasks(tasks: list[Task], jobs: int, stream: TextIO = sys.stderr, code_digest: str = "") -> list[dict[str, Any]]:
+    """Run ``tasks`` on a local Dask cluster of ``jobs`` worker processes (:mod:`netuav_sim.sweep.runner`).
 
-    Parameters
-    ----------
-    total : int
-        Number of tasks.
-    stream : TextIO
-        Where to write (stderr).
-    width : int
-        Bar width in characters.
+    Results come back in the order the tasks finish; a task that raises stops
+    the reproduction (after the others have run) with its error.
     """
-
-    def __init__(self, total: int, stream: TextIO, width: int = 20) -> None:
-        self.total, self.stream, self.width = total, stream, width
-        self.done = 0
-        self.start = time.perf_counter()
-        self.tty = bool(getattr(stream, "isatty", lambda: False)())
-
-    def render(self, label: str) -> str:
-        """The progress line after ``self.done`` tasks, the latest being ``label``."""
-        filled = self.width * self.done // self.total if self.total else self.width
-        elapsed = time.perf_counter() - self.start
-        return f"[{'#' * filled}{'-' * (self.width - filled)}] {self.done}/{self.total} {label} ({elapsed:.0f} s)"
-
-    def update(self, label: str) -> None:
-        """Count one more finished task and print the line."""
-        self.done += 1
-        line = self.render(label)
-        if self.tty:
-            end = "\n" if self.done == self.total else ""
-            self.stream.write("\r\033[K" + line + end)
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
-
-
-def run_tasks(tasks: list[Task], jobs: int, stream: TextIO = sys.stderr) -> list[dict[str, Any]]:
-    """Run ``tasks`` on ``jobs`` processes (in this process if ``jobs`` is 1), with progress."""
-    bar = ProgressBar(len(tasks), stream)
     results: list[dict[str, Any]] = []
-    if jobs <= 1:
-        for task in tasks:
-            results.append(run_task(task))
-            bar.update(task.label)
-        return results
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        pending: dict[Future[dict[str, Any]], Task] = {pool.submit(run_task, t): t for t in tasks}
-        while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in done:
-                task = pending.pop(fut)
-                results.append(fut.result())
-                bar.update(task.label)
+    errors: list[str] = []
+
+    def on_done(task: SweepTask, result: dict[str, Any] | None, error: str) -> None:
+        if error:
+            errors.append(f"{task.label}: {error}")
+        elif result is not None:
+            results.append(result)
+
+    sweep_tasks = [experiment_task(t, code_digest) for t in tasks]
+    with dask_client(None, jobs) as client:
+        outcome = run_on_dask(client, sweep_tasks, on_done, stream)
+    if outcome.interrupted:
+        raise KeyboardInterrupt
+    if errors:
+        raise RuntimeError(f"{len(errors)} task(s) failed: " + "; ".join(errors))
     return results
 
 
@@ -130,16 +100,6 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
     return replace(config, **changes) if changes else config
 
 
-def _finite_json(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite_json(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite_json(v) for v in value]
-    return value
-
-
 def _rebuild(out: Path, plots: bool) -> int:
     """Summary, plots and report again from a finished run's files."""
     results = json.loads((out / "results.json").read_text())
@@ -148,7 +108,7 @@ def _rebuild(out: Path, plots: bool) -> int:
     config = ExperimentConfig(**fields)
     summary = summarize(results, config)
     summary["source_digest"] = run.get("source_digest", "")
-    (out / "summary.json").write_text(json.dumps(_finite_json(summary), indent=2, sort_keys=True) + "\n")
+    (out / "summary.json").write_text(json.dumps(finite_json(summary), indent=2, sort_keys=True) + "\n")
     from .report import write_report
 
     write_report(out, summary, results, run, plots=plots)
@@ -171,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{jobs} processes, {'quick' if args.quick else 'full'} run -> {out}", file=sys.stderr)
     digest = source_digest()  # of the code that runs now, before anything can change it
     t0 = time.perf_counter()
-    results = run_tasks(tasks, jobs)
+    results = run_tasks(tasks, jobs, code_digest=digest)
     wall = time.perf_counter() - t0
     summary = summarize(results, config)
     summary["source_digest"] = digest
@@ -179,8 +139,8 @@ def main(argv: list[str] | None = None) -> int:
            "experiments": list(experiments), "jobs": jobs, "cpu_count": os.cpu_count(),
            "python": platform.python_version(), "wall_time_s": wall, "source_digest": digest,
            "task_wall_s": {f"{r['experiment']} {r['variant']} seed {r['seed']}": r["wall_s"] for r in results}}
-    (out / "summary.json").write_text(json.dumps(_finite_json(summary), indent=2, sort_keys=True) + "\n")
-    (out / "results.json").write_text(json.dumps(_finite_json(results)) + "\n")
+    (out / "summary.json").write_text(json.dumps(finite_json(summary), indent=2, sort_keys=True) + "\n")
+    (out / "results.json").write_text(json.dumps(finite_json(results)) + "\n")
     (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
     from .report import write_report  # matplotlib only once the runs are done
 
