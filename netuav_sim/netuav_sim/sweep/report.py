@@ -54,6 +54,17 @@ def _ok_rows(table: ResultsTable) -> list[dict[str, str]]:
     return [r for r in table.rows.values() if not r.get("error")]
 
 
+def _label(text: str) -> str:
+    """A parameter value for a tick: a list of profiles as its distinct short names."""
+    try:
+        value = json.loads(text)
+    except ValueError:
+        return text.replace("crazyflie_", "")
+    if isinstance(value, list):
+        return ",".join(str(v).replace("crazyflie_", "") for v in dict.fromkeys(value))
+    return text
+
+
 def _axis(values: Sequence[str]) -> tuple[list[float], list[str] | None]:
     """x positions of parameter values: the numbers themselves, else 0, 1, ... with the values as labels."""
     order = list(dict.fromkeys(values))
@@ -87,7 +98,7 @@ def _grid_figure(path: Path, metric: str, study: Study, rows: Sequence[dict[str,
         ax.set_xlabel(param)
         ax.set_ylabel(metric)
         if labels is not None:
-            ax.set_xticks(xs, [label.replace("crazyflie_", "") for label in labels], fontsize=7)
+            ax.set_xticks(xs, [_label(label) for label in labels], fontsize=7)
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.suptitle(f"{study.name}: {metric} (mean, 95 % interval over seeds and the other parameters)", fontsize=9)

@@ -106,7 +106,7 @@ def dask_client(scheduler: str | None = None, local: int = 2, quiet: bool = True
     env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
     with dask.config.set({"distributed.nanny.pre-spawn-environ": {**env, **WORKER_ENV}}):
         with LocalCluster(n_workers=local, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None, silence_logs=40 if quiet else 30) as cluster:
+                          dashboard_address=None, silence_logs=50 if quiet else 30) as cluster:
             with Client(cluster) as client:
                 yield client
 
