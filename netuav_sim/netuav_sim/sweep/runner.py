@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import sys
 import time
 import traceback
@@ -105,10 +106,16 @@ def dask_client(scheduler: str | None = None, local: int = 2, quiet: bool = True
         return
     env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
     with dask.config.set({"distributed.nanny.pre-spawn-environ": {**env, **WORKER_ENV}}):
-        with LocalCluster(n_workers=local, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None, silence_logs=50 if quiet else 30) as cluster:
-            with Client(cluster) as client:
-                yield client
+        # The workers inherit an ignored SIGINT: Ctrl-C (sent to the whole process group) reaches this
+        # process alone, which cancels the tasks and closes the cluster in order.
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            cluster = LocalCluster(n_workers=local, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=None, silence_logs=50 if quiet else 30)
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        with cluster, Client(cluster) as client:
+            yield client
 
 
 def _error_text(exc: BaseException) -> str:
