@@ -39,6 +39,10 @@ Keys
     zero delay, no loss: highest offered rate with nothing lost (target >= 5000).
 ``sim.realtime_factor.n<N>`` (N = 1, 2, 4, 8, 16, 32)
     in-process simulator, step.yaml, linear compensation (target >= 50 at N = 2).
+``sweep.tasks_per_s.local1`` / ``.local2``, ``sweep.overhead_fraction``
+    one small grid study (12 tasks of a few seconds) through the sweep runner on a local Dask
+    cluster of 1 and 2 workers: tasks per wall second; on 1 worker, (wall - task compute) / task
+    compute (target <= 0.05).
 ``graph.deadline_miss_fraction.n<N>``, ``graph.realtime_ok.n<N>`` (N = 2, 5, 10)
     the ROS graph (run_graph.sh) for 30 s: control deadline misses and backlog.
 ``recorder.max_msgs_per_s``
@@ -75,7 +79,7 @@ if __package__ in (None, ""):
 from bench import common  # noqa: E402
 from netuav_ground.estimators import BUILTIN_ESTIMATORS  # noqa: E402
 
-SECTIONS = ("mpc", "lssvr", "estimator", "relay", "sim", "graph", "recorder", "bridge", "ns3")
+SECTIONS = ("mpc", "lssvr", "estimator", "relay", "sim", "sweep", "graph", "recorder", "bridge", "ns3")
 
 # key -> (comparison, threshold, description); checked against the median.
 TARGETS: dict[str, tuple[str, float, str]] = {
@@ -89,6 +93,7 @@ TARGETS: dict[str, tuple[str, float, str]] = {
     "relay.added_latency_ms.p99": ("<=", 2.0, "<= 2 ms"),
     "relay.max_passthrough_msgs_per_s": (">=", 5000.0, ">= 5000"),
     "sim.realtime_factor.n2": (">=", 50.0, ">= 50"),
+    "sweep.overhead_fraction": ("<=", 0.05, "<= 0.05"),
     "graph.realtime_ok.n10": (">=", 1.0, "1 (holds)"),
     "graph.realtime_ok.n10_bridge": (">=", 1.0, "1 (holds)"),
     "recorder.max_msgs_per_s": (">=", 20000.0, ">= 20000"),
@@ -105,6 +110,7 @@ EXPECTED_KEYS = (
        "relay.subscriber_latency_ms.p50", "relay.subscriber_latency_ms.p99",
        "relay.max_passthrough_msgs_per_s"]
     + [f"sim.realtime_factor.n{n}" for n in (1, 2, 4, 8, 16, 32)]
+    + ["sweep.tasks_per_s.local1", "sweep.tasks_per_s.local2", "sweep.overhead_fraction"]
     + [f"graph.{k}.n{n}" for k in ("realtime_ok", "deadline_miss_fraction") for n in (2, 5, 10)]
     + ["graph.realtime_ok.n10_bridge", "graph.deadline_miss_fraction.n10_bridge"]
     + ["recorder.max_msgs_per_s"]
@@ -130,6 +136,9 @@ def run_section(name: str, quick: bool, work: Path) -> dict[str, Any]:
     if name == "sim":
         from bench import sim_bench
         return sim_bench.run(quick)
+    if name == "sweep":
+        from bench import sweep_bench
+        return sweep_bench.run(quick)
     if name == "graph":
         from bench import graph_bench
         return graph_bench.run(quick, work / "graph")
