@@ -16,6 +16,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- No rosdep key in rosdistro for mcap-ros2-support: pip, pinned in ros2_ws/requirements.txt -->
+  <!-- Nor for dask and distributed (no python3-dask, python3-distributed or -pip keys in rosdep/python.yaml):
+       pip, pinned in ros2_ws/requirements.txt (studies, scripts/sweep.sh) -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -3,7 +3,7 @@
 # jazzy/distribution.yaml). tests/test_manifests.py checks every package.xml against this list.
 # Looked up and not found there (so pip from ros2_ws/requirements.txt, said in the README):
 # python3-osqp(-pip), python3-mcap(-pip), python3-mcap-ros2-support(-pip), python3-foxglove-sdk-pip,
-# python3-pybullet (python3-pybullet-pip exists and is used).
+# python3-pybullet (python3-pybullet-pip exists and is used), python3-dask(-pip), python3-distributed(-pip).
 rosdistro_commit: 8468e88ccd523427f9131e39d2af0938f1c298b2
 rosdep:  # rosdep/python.yaml
   - python3-matplotlib
