@@ -140,6 +140,8 @@ def test_killed_worker_and_ctrl_c_then_resume_give_the_complete_table(cluster, t
     finally:
         _stop(proc)
     assert proc.returncode == 0, stderr[-3000:]
+    # The worker did die, and its nanny started a new one.
+    assert wait_until(lambda: len(pids2 := client.run(os.getpid)) == 2 and pids[victim[0]] not in pids2.values(), 60)
     rows = _table(killed)
     assert len(rows) == 12 and all(r["error"] == "" for r in rows), rows
     # The task the killed worker was running is in the table, done (elsewhere, or there after the nanny's restart).

@@ -3,7 +3,8 @@
 ROS-free: each experiment is a plain function of (seed, variant, config)
 that builds its scenario in code, runs :class:`~netuav_sim.simulator.Simulator`
 episodes and returns a JSON-able dict of metrics and (small) time series.
-:mod:`netuav_sim.reproduce` spreads the tasks over a process pool and
+:mod:`netuav_sim.reproduce` runs the tasks on a local Dask cluster
+(:mod:`netuav_sim.sweep`, also ``scripts/sweep.sh``'s runner) and
 :mod:`netuav_sim.report` turns their results into tables and plots.
 
 Definitions

@@ -45,7 +45,8 @@ def test_grid_expands_to_points_times_modes_times_seeds():
     first = study.tasks[0]
     assert dict(first.params) == {"relay.downlink.delay.mean": 0.5, "vehicle.profiles": ["crazyflie_agile"] * 2,
                                   "ground.learner.budget": None, "mode": "linear", "seed": 3}
-    assert first.label == "linear seed 3 mean=0.5 profiles=agile budget=None"
+    assert first.label == "linear seed 3 mean=0.5 profiles=agile"
+    assert study.tasks[-1].label == "online seed 7 mean=3.0 budget=100"
     run = study.tasks[-1].payload
     assert isinstance(run, GridRun) and run.episodes == 1 and run.duration_s == 5.0
     # The point, the mode and the seed are in the resolved scenario; the rest is the paper's step.

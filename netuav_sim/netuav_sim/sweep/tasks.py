@@ -75,7 +75,8 @@ def experiment_task(task: Task, code_digest: str) -> SweepTask:
 
 def grid_task(run: GridRun, params: Mapping[str, Any], code_digest: str) -> SweepTask:
     """A grid point x mode x seed as a sweep task; ``params`` are its table columns."""
-    shown = " ".join(f"{k.split('.')[-1]}={_short(v)}" for k, v in params.items() if k not in ("mode", "seed"))
+    shown = " ".join(f"{k.split('.')[-1]}={_short(v)}" for k, v in params.items()
+                     if k not in ("mode", "seed") and v is not None)
     label = f"{params['mode']} seed {params['seed']} {shown}".strip()
     return SweepTask(key=task_key(run.resolved(), code_digest), label=label, params=dict(params), payload=run)
 
