@@ -211,6 +211,26 @@ def test_an_experiment_task_on_dask_equals_run_task_in_process(cluster):
         assert theirs == ours, task.label
 
 
+def test_an_experiment_study_writes_reproduces_summary(cluster, tmp_path):
+    """A fig1 study on the workers: summary.json is experiments.summarize of run_task here, key for key."""
+    from netuav_sim.experiments import run_task, summarize
+    from netuav_sim.sweep.cli import run_study
+    from netuav_sim.sweep.report import write_study_report
+    from netuav_sim.sweep.study import experiment_tasks, parse_study
+    from netuav_sim.sweep.table import finite_json
+
+    _, client, _ = cluster
+    study = parse_study({"name": "f", "experiment": "fig1", "config": "quick", "seeds": 2,
+                         "overrides": {"fig1_delays": [0.0, 1.0], "fig1_duration_s": 5.0}}, "sha256:test")
+    outcome, table = run_study(study, tmp_path, client, resume=False)
+    assert outcome.finished == 8 and outcome.failed == 0
+    write_study_report(tmp_path, study, table, plots=False)
+    assert study.config is not None
+    here = finite_json(summarize([run_task(t) for t in experiment_tasks(study)], study.config))
+    theirs = json.loads((tmp_path / "summary.json").read_text())
+    assert "fig1.overshoot_m.1.0" in theirs and theirs == here
+
+
 def test_invalid_study_exits_2_with_one_line(tmp_path):
     with claim_domain() as domain:
         study = tmp_path / "bad.yaml"
