@@ -90,6 +90,7 @@ netuav_bootstrap_venv() {
   mkdir -p "$(dirname "$log")"
   netuav_log "creating the virtual environment ros2_ws/.venv from the pinned wheels (first run: about a minute)"
   rm -rf "$NETUAV_VENV"
+  rm -f "$NETUAV_STAMPS/example_plugin"  # a new venv has no plugin: install it again
   if ! "$python" -m venv "$NETUAV_VENV" >"$log" 2>&1; then
     netuav_error "could not create a virtual environment with $python (see $log); on Debian: apt-get install python3.11-venv"
     return 1

@@ -12,6 +12,7 @@ to disk at once. Workers run one thread each; the nanny starts them with
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import os
 import signal
@@ -155,10 +156,13 @@ def run_on_dask(client: Any, tasks: Sequence[SweepTask], on_done: OnDone, stream
                 outcome.compute_s += float(result.get("wall_s", 0.0))
                 error = ""
             else:
-                exc = fut.exception()
-                result, error = None, _error_text(exc)
+                try:
+                    exc, where = fut.exception(), fut.traceback()
+                except asyncio.CancelledError as cancelled:  # the scheduler dropped it (e.g. it restarted)
+                    exc, where = cancelled, None
+                error = _error_text(exc)
                 outcome.failed += 1
-                tb = "".join(traceback.format_exception(type(exc), exc, fut.traceback()))
+                tb = "".join(traceback.format_exception(type(exc), exc, where))
                 result = {"traceback": tb}
             on_done(task, result, error)
             if error:
