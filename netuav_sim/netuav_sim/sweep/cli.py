@@ -2,8 +2,9 @@
 
     scripts/sweep.sh STUDY.yaml [--out DIR] [--scheduler tcp://HOST:PORT | --local N] [--resume] [--no-plots]
 
-Writes to DIR (default ``results/sweeps/<study name>``): ``results.csv``
-and ``tasks/<task_key>.json`` as tasks finish, then ``study.json``, the plots
+Writes to DIR (default ``results/sweeps/<study name>``): ``study.json``
+(the study, the code digest, where it ran; ``finished`` and the times at the
+end), ``results.csv`` and ``tasks/<task_key>.json`` as tasks finish, then the plots
 and ``report.md`` (and, for a study of experiments.py tasks, ``summary.json``
 as ``scripts/reproduce.sh`` writes it). Exit 0 when every task succeeded, 1
 when some failed (each recorded with its error), 2 for an invalid study or
@@ -92,6 +93,10 @@ def main(argv: list[str] | None = None) -> int:
     local = args.local or os.cpu_count() or 1
     where = args.scheduler or f"a local cluster of {local} worker processes"
     print(f"sweep: study {study.name}: {len(study.tasks)} tasks on {where} -> {out}", file=sys.stderr)
+    about: dict[str, Any] = {
+        "name": study.name, "kind": study.kind, "study_file": str(args.study), "source_digest": digest,
+        "tasks": len(study.tasks), "scheduler": args.scheduler, "local_workers": None if args.scheduler else local}
+    (out / "study.json").write_text(json.dumps({**about, "finished": False}, indent=2) + "\n")
     try:
         with dask_client(args.scheduler, local) as client:
             outcome, table = run_study(study, out, client, args.resume)
@@ -101,10 +106,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sweep: interrupted; the finished tasks are in {out / 'results.csv'}: "
               f"scripts/sweep.sh {args.study} --out {out} --resume", file=sys.stderr)
         return 130
-    (out / "study.json").write_text(json.dumps(finite_json({
-        "name": study.name, "kind": study.kind, "study_file": str(args.study), "source_digest": digest,
-        "tasks": len(study.tasks), "scheduler": args.scheduler, "local_workers": None if args.scheduler else local,
-        "wall_time_s": outcome.wall_s, "compute_time_s": outcome.compute_s}), indent=2) + "\n")
+    about.update(finished=True, wall_time_s=outcome.wall_s, compute_time_s=outcome.compute_s)
+    (out / "study.json").write_text(json.dumps(finite_json(about), indent=2) + "\n")
     from .report import write_study_report  # matplotlib only once the tasks are done
 
     write_study_report(out, study, table, plots=not args.no_plots)
