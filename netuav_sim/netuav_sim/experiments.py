@@ -3,7 +3,8 @@
 ROS-free: each experiment is a plain function of (seed, variant, config)
 that builds its scenario in code, runs :class:`~netuav_sim.simulator.Simulator`
 episodes and returns a JSON-able dict of metrics and (small) time series.
-:mod:`netuav_sim.reproduce` spreads the tasks over a process pool and
+:mod:`netuav_sim.reproduce` runs the tasks on a local Dask cluster
+(:mod:`netuav_sim.sweep`, also ``scripts/sweep.sh``'s runner) and
 :mod:`netuav_sim.report` turns their results into tables and plots.
 
 Definitions
@@ -84,6 +85,7 @@ __all__ = [
     "make_tasks",
     "summarize",
     "run_task",
+    "learned_then_tested_metrics",
 ]
 
 EXPERIMENTS = ("profiles", "fig1", "fig2", "fig3", "fig4", "map", "ages", "ns3")
@@ -497,6 +499,13 @@ def _learned_then_tested(scenario: Scenario, episodes: int, duration_s: float,
     training: dict[str, Any] = _train(sim, episodes, duration_s, step_times=step_times) if learns else {}
     test = _test(sim, duration_s, config)
     return test, {**training, **_method_costs(sim, [*step_times, test.estimator_time_s], training)}
+
+
+def learned_then_tested_metrics(scenario: Scenario, episodes: int, duration_s: float,
+                                config: ExperimentConfig) -> dict[str, Any]:
+    """The train-then-test protocol of Fig. 2 and the map on any scenario: test metrics, training record, costs."""
+    result, training = _learned_then_tested(scenario, episodes, duration_s, config)
+    return {**_test_metrics(result), **training}
 
 
 def run_fig1(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any]:
