@@ -78,20 +78,29 @@ class TopicDiscovery:
     def __init__(self, node: Node, topics: Sequence[str], prefixes: Sequence[str], qos_depth: int,
                  keep_all: bool, on_topic: Callable[[DiscoveredTopic], None]) -> None:
         self.node = node
-        # Relative names (e.g. the default prefixes ``uav``, ``ground``) are the node's namespace's.
-        self.topics = [node.resolve_topic_name(t) for t in topics]
-        self.prefixes = [p if p.startswith("/") else node.resolve_topic_name(p) for p in prefixes]
+        self.topics: list[str] = []
+        self.prefixes: list[str] = []
+        self.set_filter(topics, prefixes)
         self.qos_depth = qos_depth
         self.keep_all = keep_all
         self.on_topic = on_topic
         self.known: set[str] = set()
         self.ignored: set[str] = set()
 
+    def set_filter(self, topics: Sequence[str], prefixes: Sequence[str]) -> None:
+        """Which topics to find; already known topics stay known (the caller drops what no longer matches)."""
+        # Relative names (e.g. the default prefixes ``uav``, ``ground``) are the node's namespace's.
+        self.topics = [self.node.resolve_topic_name(t) for t in topics]
+        self.prefixes = [p if p.startswith("/") else self.node.resolve_topic_name(p) for p in prefixes]
+
+    def selected(self, name: str) -> bool:
+        return topic_selected(name, self.topics, self.prefixes)
+
     def poll(self) -> None:
         for name, types in self.node.get_topic_names_and_types():
             if name in self.known or name in self.ignored:
                 continue
-            if not topic_selected(name, self.topics, self.prefixes):
+            if not self.selected(name):
                 continue
             found = self._inspect(name, list(types))
             if found is not None:

@@ -5,12 +5,12 @@ Usage::
     ros2_run netuav_bag recorder --ros-args -p output:=BAG_DIR \\
         [-p topics:="['/a','/b']"] [-p topic_prefixes:="['uav','ground','netem','/diagnostics','/tf']"]
 
-Parameters (declared read-only; anything else is an error, exit code 2):
+Parameters (declared; read-only except the topic filter; anything else is an error, exit code 2):
 
 * ``output`` (string, required): bag directory; must not exist or be empty.
-* ``topics`` (string array, default ``[]``): exact topic names to record
+* ``topics`` (string array, default ``[]``, live): exact topic names to record
   (relative ones are the node's namespace's).
-* ``topic_prefixes`` (string array): record every topic whose name starts
+* ``topic_prefixes`` (string array, live): record every topic whose name starts
   with one of these.  Default ``['uav', 'ground', 'netem', '/diagnostics',
   '/tf']`` (every netuav topic of the recorder's namespace, relay records
   and ground diagnostics included, and the standard ``/diagnostics`` and
@@ -26,6 +26,17 @@ Parameters (declared read-only; anything else is an error, exit code 2):
   nothing is dropped on the recorder's side even when it falls behind for a
   moment (a reliable publisher is back-pressured instead).  Measured on 2
   busy cores at 20,000 msgs/s: keep-last 1000 lost ~0.7 %, keep-all none.
+
+The topic filter may change while recording (``ros2 param set``): the new
+value is validated as at start-up (a bad one is refused with its reason and
+changes nothing); newly matching topics are subscribed at once, topics that no
+longer match stop being recorded (their channels stay in the bag).
+
+A failed write (disk full, I/O error) is reported once (an ERROR log line and
+ERROR on ``/diagnostics``); the recorder then stops writing and subscribing
+but keeps running, and the bag keeps the messages of its complete chunks with
+a metadata.yaml that names the failure (``custom_data`` ``netuav.incomplete``).
+``dropped`` on /diagnostics counts the messages taken but not kept.
 
 Topics are found by polling ``get_topic_names_and_types()`` and subscribed
 raw (serialized CDR bytes are written, never deserialized).  Subscription
@@ -51,12 +62,20 @@ from typing import Any
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
-from netuav_bag.rosbag2 import DEFAULT_CHUNK_SIZE, Rosbag2McapWriter
+from netuav_bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriteError, Rosbag2McapWriter
 from netuav_common.param_specs import ParamSpec
-from netuav_common.rclpy_node import DATA_QOS, declare_specs, init_node_process, make_node, spin_and_stop
+from netuav_common.rclpy_node import (
+    DATA_QOS,
+    declare_specs,
+    init_node_process,
+    make_node,
+    spin_and_stop,
+    watch_parameters,
+)
 from netuav_common.ros_params import flat_parameters
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_common.validation import strict_bool
@@ -87,10 +106,12 @@ _DOCS = {
     "qos_depth": "subscription history depth (keep last)",
     "keep_all": "keep-all subscription history instead of keep-last qos_depth",
 }
-RECORDER_PARAMETERS = tuple(ParamSpec(name, default, _DOCS[name]) for name, default in PARAMETERS.items())
+LIVE_PARAMETERS = frozenset({"topics", "topic_prefixes"})
+RECORDER_PARAMETERS = tuple(ParamSpec(name, default, _DOCS[name], live=name in LIVE_PARAMETERS)
+                            for name, default in PARAMETERS.items())
 
 
-class ConfigError(Exception):
+class ConfigError(ValueError):
     """A parameter problem: reported in one line, exit code 2."""
 
 
@@ -124,6 +145,18 @@ def _string_list(name: str, value: Any) -> list[str]:
     return items
 
 
+def topic_filter(values: dict[str, Any]) -> tuple[list[str], list[str]]:
+    """The validated (topics, topic_prefixes) of parameter values; prefixes default as documented."""
+    topics = _string_list("topics", values.get("topics", []))
+    if "topic_prefixes" in values:
+        prefixes = _string_list("topic_prefixes", values["topic_prefixes"])
+    else:
+        prefixes = [] if topics else list(DEFAULT_TOPIC_PREFIXES)
+    if not topics and not prefixes:
+        raise ConfigError("nothing to record: topics and topic_prefixes are both empty")
+    return topics, prefixes
+
+
 def read_config(overrides: dict[str, Any]) -> RecorderConfig:
     """Validate the parameter overrides (name -> value) into a configuration."""
     unknown = sorted(
@@ -140,13 +173,7 @@ def read_config(overrides: dict[str, Any]) -> RecorderConfig:
             raise ConfigError(f"output {out} exists and is not a directory")
         if any(out.iterdir()):
             raise ConfigError(f"output {out} exists and is not empty; choose a new bag directory")
-    topics = _string_list("topics", overrides.get("topics", []))
-    if "topic_prefixes" in overrides:
-        prefixes = _string_list("topic_prefixes", overrides["topic_prefixes"])
-    else:
-        prefixes = [] if topics else list(DEFAULT_TOPIC_PREFIXES)
-    if not topics and not prefixes:
-        raise ConfigError("nothing to record: topics and topic_prefixes are both empty")
+    topics, prefixes = topic_filter(overrides)
 
     def number(name: str, kind: type, minimum: float, strict: bool) -> Any:
         value = overrides.get(name, PARAMETERS[name])
@@ -188,6 +215,7 @@ class Recorder:
         self.counts: dict[str, int] = {}
         self._stopped = False
         self._unflushed = False
+        self.failure: str | None = None  # why writing stopped (a failed write), once it did
         use_sim_time = node.get_parameter("use_sim_time").value if node.has_parameter("use_sim_time") else False
         self._clock = node.get_clock()
         self._now_ns = (lambda: self._clock.now().nanoseconds) if use_sim_time else time.time_ns
@@ -200,8 +228,25 @@ class Recorder:
     # -- discovery -------------------------------------------------------------
 
     def discover(self) -> None:
-        if not self._stopped:
+        if self.failure is not None and self.subscriptions:
+            self._unsubscribe(list(self.subscriptions))  # outside any subscription callback
+        if not self._stopped and self.failure is None:
             self._discovery.poll()
+
+    def _unsubscribe(self, names: list[str]) -> None:
+        for name in names:
+            self.node.destroy_subscription(self.subscriptions.pop(name))
+            self._discovery.known.discard(name)  # found again if it matches again
+
+    def retune(self, topics_and_prefixes: tuple[list[str], list[str]], _changed: set[str]) -> None:
+        """A validated live change of the topic filter: stop recording what no longer matches, find the new."""
+        topics, prefixes = topics_and_prefixes
+        self._discovery.set_filter(topics, prefixes)
+        gone = [name for name in self.subscriptions if not self._discovery.selected(name)]
+        self._unsubscribe(gone)
+        for name in gone:
+            self.log.info(f"no longer recording {name} (topic filter changed)")
+        self.discover()
 
     def _subscribe(self, topic: DiscoveredTopic) -> None:
         name = topic.name
@@ -225,26 +270,32 @@ class Recorder:
         now_ns = self._now_ns
 
         def on_message(data: bytes, info: dict[str, Any]) -> None:
-            if self._stopped:
+            if self._stopped or self.failure is not None:
                 return
-            t = now_ns()
-            write(topic, data, t, info.get("source_timestamp") or t)
-            n = 1
-            # Drain what else is queued without a round trip through the executor.
-            sub = holder[0]
+            n = 0
             try:
-                with sub.handle:
-                    take = sub.handle.take_message
-                    msg_type = sub.msg_type
-                    while n < DRAIN_MAX:
-                        taken = take(msg_type, True)
-                        if taken is None:
-                            break
-                        t = now_ns()
-                        write(topic, taken[0], t, taken[1].get("source_timestamp") or t)
-                        n += 1
-            except Exception:  # handle destroyed or an rclpy without take_message: the executor goes on
-                pass
+                t = now_ns()
+                n = 1
+                write(topic, data, t, info.get("source_timestamp") or t)
+                # Drain what else is queued without a round trip through the executor.
+                sub = holder[0]
+                try:
+                    with sub.handle:
+                        take = sub.handle.take_message
+                        msg_type = sub.msg_type
+                        while n < DRAIN_MAX:
+                            taken = take(msg_type, True)
+                            if taken is None:
+                                break
+                            t = now_ns()
+                            n += 1
+                            write(topic, taken[0], t, taken[1].get("source_timestamp") or t)
+                except BagWriteError:
+                    raise
+                except Exception:  # handle destroyed or an rclpy without take_message: the executor goes on
+                    pass
+            except BagWriteError as exc:
+                self._write_failed(exc)
             self.counts[topic] += n
             self._unflushed = True
 
@@ -253,6 +304,8 @@ class Recorder:
     def drain_all(self) -> None:
         """Take whatever is still queued on every subscription (before closing)."""
         for topic, sub in self.subscriptions.items():
+            if self.failure is not None:
+                return
             n = 0
             try:
                 with sub.handle:
@@ -261,23 +314,41 @@ class Recorder:
                         if taken is None:
                             break
                         t = self._now_ns()
-                        self.writer.write(topic, taken[0], t, taken[1].get("source_timestamp") or t)
                         n += 1
+                        self.writer.write(topic, taken[0], t, taken[1].get("source_timestamp") or t)
+            except BagWriteError as exc:
+                self._write_failed(exc)
             except Exception:
                 pass
             self.counts[topic] += n
 
     def _flush(self) -> None:
         if self._unflushed and not self._stopped and not self.writer.closed:
-            self.writer.flush()
+            try:
+                self.writer.flush()
+            except BagWriteError as exc:
+                self._write_failed(exc)
             self._unflushed = False
+
+    def _write_failed(self, exc: BagWriteError) -> None:
+        """Report a failed write once; from now on nothing is written (the writer kept the complete chunks)."""
+        if self.failure is not None:
+            return
+        self.failure = str(exc)
+        self.log.error(f"{exc}; stopped writing (the graph goes on; the bag keeps what it had completed)")
+        self.publish_diagnostics()
+
+    @property
+    def dropped(self) -> int:
+        """Messages taken from DDS but not in the bag (after a failed write)."""
+        return sum(self.counts.values()) - self.writer.kept_message_count if self.failure is not None else 0
 
     def publish_diagnostics(self) -> None:
         """/diagnostics: messages written and flushed, topics, bytes on disk (hardware_id ``recorder``).
 
-        Nothing the recorder takes from DDS is dropped (it writes every
-        message it takes), so ``dropped`` counts write failures: none today,
-        as a failed write ends the recorder.
+        The recorder writes every message it takes, so ``dropped`` counts
+        what a failed write cost: the messages taken but not kept (level
+        ERROR from then on).
         """
         if self._stopped:
             return
@@ -285,11 +356,13 @@ class Recorder:
             size = self.writer.mcap_path.stat().st_size
         except OSError:
             size = 0
+        failed = self.failure is not None
         status = DiagnosticStatus(name=self.node.get_fully_qualified_name().lstrip("/"), hardware_id="recorder",
-                                  level=DiagnosticStatus.OK, message="recording")
+                                  level=DiagnosticStatus.ERROR if failed else DiagnosticStatus.OK,
+                                  message=f"stopped writing: {self.failure}" if failed else "recording")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in (
             ("messages_written", self.writer.message_count), ("messages_flushed", self.writer.flushed_message_count),
-            ("dropped", 0), ("topics", len(self.counts)), ("bytes", size))]
+            ("dropped", self.dropped), ("topics", len(self.counts)), ("bytes", size))]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._clock.now().to_msg()
         self._diagnostics.publish(array)
@@ -309,6 +382,8 @@ class Recorder:
             self.node.destroy_subscription(sub)
         self.writer.close()
         total = sum(self.counts.values())
+        if self.failure is not None:
+            self.log.error(f"bag incomplete: {self.failure}; {self.dropped} messages not kept")
         self.log.info(f"bag {self.writer.bag_dir.resolve()}: {total} messages on {len(self.counts)} topics")
         for topic in sorted(self.counts):
             self.log.info(f"  {topic}: {self.counts[topic]} messages")
@@ -321,7 +396,10 @@ def main(args: list[str] | None = None) -> int:
         given = flat_parameters(node)  # what the command line and params files set, by the public API
         declare_specs(node, RECORDER_PARAMETERS)
         config = read_config(given)
+        if "topic_prefixes" not in given and config.topic_prefixes != PARAMETERS["topic_prefixes"]:
+            node.set_parameters([Parameter("topic_prefixes", Parameter.Type.STRING_ARRAY, config.topic_prefixes)])
         recorder = Recorder(node, config)
+        watch_parameters(node, topic_filter, recorder.retune)
     except (ConfigError, FileExistsError, ValueError, OSError) as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)
         node.destroy_node()
@@ -332,7 +410,8 @@ def main(args: list[str] | None = None) -> int:
 
     def stop() -> str:
         recorder.stop()
-        return f"{sum(recorder.counts.values())} messages on {len(recorder.counts)} topics"
+        kept = "" if recorder.failure is None else f"; bag incomplete, {recorder.writer.kept_message_count} kept"
+        return f"{sum(recorder.counts.values())} messages on {len(recorder.counts)} topics{kept}"
 
     return spin_and_stop(node, request, stop)
 

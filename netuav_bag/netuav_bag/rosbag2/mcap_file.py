@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
@@ -10,6 +11,17 @@ from mcap.writer import IndexType
 from mcap.writer import Writer as _McapWriter
 
 from .layout import COMPRESSIONS, LIBRARY, PROFILE, RECORD_OVERHEAD
+
+
+@dataclass(frozen=True)
+class CompleteState:
+    """The file as of its last complete chunk: end offset, messages, time span, messages per channel."""
+
+    offset: int
+    count: int
+    start_ns: int
+    end_ns: int
+    channel_counts: dict[int, int]
 
 
 class McapFile:
@@ -51,6 +63,8 @@ class McapFile:
         self.start_ns = 0
         self.end_ns = 0
         self.closed = False
+        self._channel_counts: dict[int, int] = {}
+        self.last_chunk = CompleteState(self._fh.tell(), 0, 0, 0, {})
 
     def add_channel(
         self,
@@ -83,6 +97,7 @@ class McapFile:
         else:
             self.start_ns = self.end_ns = log_time
         self.count += 1
+        self._channel_counts[channel_id] = self._channel_counts.get(channel_id, 0) + 1
         self._pending += len(data) + RECORD_OVERHEAD
         if self._pending >= self._chunk_size:
             self.flush()
@@ -94,6 +109,24 @@ class McapFile:
             os.fsync(self._fh.fileno())
         self._pending = 0
         self.flushed_count = self.count
+        self.last_chunk = CompleteState(self._fh.tell(), self.count, self.start_ns, self.end_ns,
+                                        dict(self._channel_counts))
+
+    def salvage(self) -> CompleteState:
+        """After a failed write: cut the file back to its last complete chunk and close it.
+
+        Whatever the failed write left behind (a partial chunk) is removed,
+        which also gives its space back on a full disk; the file then reads as
+        a killed recorder's does (complete chunks, no summary).
+        """
+        self.closed = True
+        try:
+            self._fh.close()
+        except OSError:
+            pass  # the buffered rest of the failed chunk: cut off below anyway
+        os.truncate(self.path, self.last_chunk.offset)
+        self.flushed_count = self.last_chunk.count
+        return self.last_chunk
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         self._mcap.add_metadata(name, data)

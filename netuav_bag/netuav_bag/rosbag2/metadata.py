@@ -12,6 +12,10 @@ from .qos import parse_offered_qos
 from .yaml_text import yaml_dump
 
 
+#: ``custom_data`` key of metadata.yaml that marks a bag whose writing failed (value: the reason).
+INCOMPLETE_KEY = "netuav.incomplete"
+
+
 @dataclass
 class TopicState:
     name: str
@@ -79,11 +83,15 @@ def bag_metadata(
 
 def _write_text_atomic(path: Path, text: str, fsync: bool = True) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-        fh.flush()
-        if fsync:
-            os.fsync(fh.fileno())
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            if fsync:
+                os.fsync(fh.fileno())
+    except OSError:
+        tmp.unlink(missing_ok=True)  # e.g. a full disk: no half-written file left behind
+        raise
     os.replace(tmp, path)
 
 
@@ -91,3 +99,24 @@ def write_metadata_yaml(bag_dir: Path, metadata: dict[str, Any]) -> Path:
     path = bag_dir / METADATA_FILE
     _write_text_atomic(path, yaml_dump({"rosbag2_bagfile_information": metadata}) + "\n")
     return path
+
+
+def incomplete_reason(bag_dir: str | os.PathLike[str]) -> str | None:
+    """Why the bag in ``bag_dir`` is incomplete, or ``None`` when its writer finished it.
+
+    Incomplete: no metadata.yaml (a killed or failed writer), or one whose
+    ``custom_data`` carries :data:`INCOMPLETE_KEY` (the writer kept only the
+    complete chunks after a write failed).
+    """
+    import yaml  # only this check parses YAML
+
+    path = Path(bag_dir) / METADATA_FILE
+    if not path.is_file():
+        return f"no {METADATA_FILE} (run scripts/recover_bag.sh {bag_dir})"
+    try:
+        info = (yaml.safe_load(path.read_text(encoding="utf-8")) or {}).get("rosbag2_bagfile_information") or {}
+    except (yaml.YAMLError, OSError) as exc:
+        return f"{METADATA_FILE} unreadable: {exc}"
+    custom = info.get("custom_data") or {}
+    reason = custom.get(INCOMPLETE_KEY) if isinstance(custom, dict) else None
+    return str(reason) if reason else None

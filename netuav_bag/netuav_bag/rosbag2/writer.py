@@ -7,9 +7,13 @@ from pathlib import Path
 from typing import Any
 
 from .layout import DEFAULT_CHUNK_SIZE, MESSAGE_ENCODING, ROS_DISTRO, SCHEMA_ENCODING
-from .mcap_file import McapFile
-from .metadata import FileSummary, TopicState, bag_metadata, write_metadata_yaml
+from .mcap_file import CompleteState, McapFile
+from .metadata import INCOMPLETE_KEY, FileSummary, TopicState, bag_metadata, write_metadata_yaml
 from .yaml_text import yaml_dump
+
+
+class BagWriteError(OSError):
+    """Writing the bag failed (disk full, I/O error); the writer took what was complete."""
 
 
 class Rosbag2McapWriter:
@@ -46,6 +50,8 @@ class Rosbag2McapWriter:
         self._file = McapFile(self.bag_dir / self.relative_file_path, chunk_size, compression, fsync)
         self._topics: dict[str, TopicState] = {}
         self._closed = False
+        self.failure: str | None = None
+        self._salvaged: CompleteState | None = None
 
     @property
     def mcap_path(self) -> Path:
@@ -59,6 +65,11 @@ class Rosbag2McapWriter:
     def flushed_message_count(self) -> int:
         """Messages already handed to the OS (survive a kill of this process)."""
         return self._file.flushed_count
+
+    @property
+    def kept_message_count(self) -> int:
+        """Messages in the bag as it stands: all of them, or after a failure those of the complete chunks."""
+        return self._salvaged.count if self._salvaged is not None else self._file.count
 
     @property
     def closed(self) -> bool:
@@ -117,19 +128,52 @@ class Rosbag2McapWriter:
             raise KeyError(f"topic {topic!r} was not added with add_topic()") from None
         if self._closed:
             self._check_open()
-        self._file.write(
-            t.channel_id,
-            data,
-            log_time_ns,
-            log_time_ns if publish_time_ns is None else publish_time_ns,
-            t.count,
-        )
+        try:
+            self._file.write(
+                t.channel_id,
+                data,
+                log_time_ns,
+                log_time_ns if publish_time_ns is None else publish_time_ns,
+                t.count,
+            )
+        except OSError as exc:
+            raise self._fail(exc) from exc
         t.count += 1
 
     def flush(self) -> None:
         """End the current chunk now and hand it to the OS."""
         self._check_open()
-        self._file.flush()
+        try:
+            self._file.flush()
+        except OSError as exc:
+            raise self._fail(exc) from exc
+
+    def _fail(self, exc: OSError) -> BagWriteError:
+        """A write failed: keep the complete chunks, write metadata.yaml for them, stop writing.
+
+        The file is cut back to its last complete chunk (no summary: it reads
+        as a killed recorder's file does); metadata.yaml counts those messages
+        and names the failure under ``custom_data`` (:data:`INCOMPLETE_KEY`).
+        Writing metadata.yaml may fail too on a full disk; then
+        ``scripts/recover_bag.sh`` (with space) rebuilds it.
+        """
+        self.failure = f"{exc.strerror or exc}" if isinstance(exc, OSError) else str(exc)
+        self._closed = True
+        state = self._salvaged = self._file.salvage()
+        by_channel = state.channel_counts
+        topics = [TopicState(t.name, t.type_name, t.channel_id, t.offered_qos, t.type_hash,
+                             t.serialization_format, by_channel.get(t.channel_id, 0))
+                  for t in self._topics.values()]
+        custom = {**self.custom_data, INCOMPLETE_KEY: f"write failed: {self.failure}; kept the "
+                  f"{state.count} messages of the complete chunks"}
+        meta = bag_metadata([FileSummary(self.relative_file_path, state.start_ns, state.end_ns, state.count)],
+                            topics, custom, self.ros_distro)
+        try:
+            write_metadata_yaml(self.bag_dir, meta)
+        except OSError:
+            pass  # no space even for metadata.yaml: recover_bag rebuilds it
+        return BagWriteError(exc.errno, f"bag {self.bag_dir}: write failed ({self.failure}); "
+                             f"kept {state.count} messages up to the last complete chunk")
 
     def metadata(self) -> dict[str, Any]:
         """The BagMetadata mapping (what goes under rosbag2_bagfile_information)."""
