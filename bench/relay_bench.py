@@ -42,6 +42,8 @@ def _params(path: Path, n_uav: int, delay: float) -> Path:
         "/**:\n  ros__parameters:\n"
         f"    n_uav: {n_uav}\n    control_period: 0.1\n    seed: 1\n"
         "/delay_relay:\n  ros__parameters:\n"
+        # The relay's own capacity is measured: its per-link overload guard (200/s, 500 held) is lifted.
+        "    overload: {max_rate: 1000000.0, max_held: 1000000}\n"
         f"    uplink:\n      delay: {{type: constant, value: {delay}}}\n"
         f"    downlink:\n      delay: {{type: constant, value: {delay}}}\n")
     return path

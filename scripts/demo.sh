@@ -28,3 +28,7 @@ netuav_prepare
   --duration "$duration" --out "$out" "${live[@]}"
 echo
 netuav_ros2_run netuav_sim evaluate_bag "$out/bag" --out "$out"
+# A bag the recorder could not finish (e.g. the disk filled): say so under the results, which cover only what it kept.
+incomplete="$(python3 -c 'import sys; from netuav_sim.launcher import bag_incomplete; from pathlib import Path
+print(bag_incomplete(Path(sys.argv[1])) or "")' "$out/bag")"
+if [ -n "$incomplete" ]; then printf 'netuav: warning: bag incomplete: %s; the results above cover what it kept\n' "$incomplete" >&2; fi

@@ -42,16 +42,19 @@ from typing import Any
 
 from netuav_common.param_specs import ParamSpec
 from netuav_common.param_tree import nest_parameters
+from netuav_common.validation import finite_float
 
 from .link import DIRECTIONS, LinkModel, link_from_spec
 from .ns3_channel import Ns3ChannelConfig, ns3_config_from_parameters
+from .overload import OverloadLimits
 
 __all__ = ["ROUTE_DEFAULTS", "RelayConfig", "relay_config_from_parameters", "link_spec_from_parameters",
            "RELAY_PARAMETERS", "relay_extra_parameter"]
 
 _UAV_KEY = re.compile(r"^uav(\d+)\.(uplink|downlink)\.(.+)$")
 _LINK_KEY = re.compile(r"^(uplink|downlink)\.(.+)$")
-_TOP_LEVEL = {"n_uav", "seed", "control_period", "planning_gain", "use_sim_time"}
+_TOP_LEVEL = {"n_uav", "seed", "control_period", "planning_gain", "use_sim_time", "overload.max_rate",
+              "overload.max_held"}
 _NS3_PREFIX = "ns3."
 #: Default routes: direction -> (input topic pattern, output topic pattern), relative names.
 ROUTE_DEFAULTS: dict[str, tuple[str, str]] = {
@@ -67,6 +70,10 @@ RELAY_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("seed", 0, "seed of every link's random stream (each drawn from [seed, uav, direction])", 0),
     *(ParamSpec(f"routes.{d}.{end}", pattern, f"{d} {end} topic, {{i}}: the UAV id; relative to the namespace")
       for d, pair in ROUTE_DEFAULTS.items() for end, pattern in zip(("input", "output"), pair)),
+    ParamSpec("overload.max_rate", OverloadLimits.max_rate, "per link: packets/s taken in (token bucket, burst "
+              "one second's worth); the excess is dropped and counted as rate_limit", 1e-6),
+    ParamSpec("overload.max_held", OverloadLimits.max_held, "per link: packets held for delayed release at most; "
+              "a packet beyond it is dropped and counted as queue_full", 1),
 )
 
 
@@ -170,6 +177,7 @@ class RelayConfig:
     base_dir: Path | None = None
     ns3: Ns3ChannelConfig | None = None  # the shared channel, when a link is an ns3 link
     routes: dict[str, tuple[str, str]] = field(default_factory=lambda: dict(ROUTE_DEFAULTS))
+    limits: OverloadLimits = field(default_factory=OverloadLimits)
 
     def uses_ns3(self, uav_id: int, direction: str) -> bool:
         """True if this (UAV, direction) goes through the ns-3 channel."""
@@ -226,7 +234,10 @@ def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path
     used = any(spec["delay"] == NS3_DELAY for spec in specs.values())
     if ns3 and not used:
         raise ValueError(f"parameter(s) {sorted(_NS3_PREFIX + k for k in ns3)} given, but no link has delay.type ns3")
+    limits = OverloadLimits(finite_float(params.get("overload.max_rate", OverloadLimits.max_rate),
+                                         "overload.max_rate"),
+                            params.get("overload.max_held", OverloadLimits.max_held))
     config = RelayConfig(n_uav, seed, specs, Path(base_dir) if base_dir else None, channel if used else None,
-                         _routes(params, n_uav))
+                         _routes(params, n_uav), limits)
     config.describe()  # builds every model: invalid values fail here, before anything runs
     return config

@@ -24,10 +24,17 @@ Usage::
 Links of ``delay.type: ns3`` go through one ns-3 802.11 channel instead
 (:mod:`netuav_netem.ns3_pump`): positions from ``uav<i>/ground_truth``.
 
+Overload: each link takes at most ``overload.max_rate`` packets/s and holds
+at most ``overload.max_held`` for release (:mod:`netuav_netem.overload`); the
+excess is dropped, counted per reason (``rate_limit``, ``queue_full``) and
+not recorded per packet, so a flood on one UAV's topic costs the relay
+bounded memory and leaves the other links alone.
+
 Once a second a diagnostic_msgs/DiagnosticArray goes to ``/diagnostics``: one
-status for the relay (queue depth, released, dropped, held; the ns-3
-channel's counts, late deliveries included) and one per link (hardware_id
-``uav<i>``: packets, drops, mean and last realized delay).
+status for the relay (queue depth, released, dropped, the overload drops per
+reason, held; the ns-3 channel's counts, late deliveries included; WARN while
+a link is overloaded) and one per link (hardware_id ``uav<i>``: packets,
+drops, drops per overload reason, held, mean and last realized delay).
 
 Parameters: :data:`~netuav_netem.relay_config.RELAY_PARAMETERS` plus every
 link key given (declared as given, see
@@ -62,6 +69,7 @@ from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 from .link import REASON_SHUTDOWN, LinkModel
 from .ns3_links import Ns3Links
 from .ns3_pump import Ns3Pump
+from .overload import OVERLOAD_REASONS, LinkGuard, OverloadLimits
 from .relay_config import RELAY_PARAMETERS, RelayConfig, relay_config_from_parameters, relay_extra_parameter
 from .scheduler import ReleaseScheduler
 
@@ -126,6 +134,7 @@ class _Channel:
     dropped: int = 0
     delay_sum_s: float = 0.0
     last_delay_s: float = math.nan
+    guard: LinkGuard = field(default_factory=lambda: LinkGuard(OverloadLimits()))
 
     def __post_init__(self) -> None:
         rec = DelayRecord()
@@ -181,7 +190,7 @@ class DelayRelay:
                 msg_type = ROUTE_TYPES[direction]
                 link = None if config.uses_ns3(uav, direction) else config.link(uav, direction)
                 ch = _Channel(uav, direction, node.resolve_topic_name(src.format(i=uav)),
-                              node.resolve_topic_name(dst.format(i=uav)), link)
+                              node.resolve_topic_name(dst.format(i=uav)), link, guard=LinkGuard(config.limits))
                 # No QoS event handlers: each adds wait-set entries that the
                 # executor rebuilds on every wake-up (a measurable per-message cost).
                 ch.publisher = node.create_publisher(msg_type, ch.output_topic, DATA_QOS,
@@ -244,6 +253,11 @@ class DelayRelay:
         sent_ns = self._now_ns()
         seq = ch.next_seq
         ch.next_seq += 1
+        with self._cond:  # held is also counted down by the release thread
+            overload = ch.guard.admit(sent_ns * 1e-9)
+        if overload is not None:
+            self._overloaded(ch, overload)
+            return
         if ch.link is None:
             self._ns3_submit(ch, data, seq, sent_ns)
             return
@@ -263,6 +277,7 @@ class DelayRelay:
             # the hand-over to the release thread (pass-through throughput).
             direct = packet.scheduled_ns <= sent_ns and (head is None or head > release_s)
             if not direct:
+                ch.guard.held += 1
                 self._queue.push(release_s, packet)
                 if head is None or release_s < head:
                     self._cond.notify()
@@ -277,6 +292,7 @@ class DelayRelay:
             packet = _Packet(ch, data, seq, sent_ns, delay_s, scheduled_ns=release_ns)
             with self._cond:
                 head = self._queue.next_release_time()
+                ch.guard.held += 1
                 self._queue.push(release_ns * 1e-9, packet)
                 if head is None or release_ns * 1e-9 < head:
                     self._cond.notify()
@@ -288,11 +304,25 @@ class DelayRelay:
 
         self._pump.submit(ch.uav_id, ch.direction, sent_ns, len(data), delivered, lost)
 
+    def _overloaded(self, ch: _Channel, reason: str) -> None:
+        """A packet the link's guard refused: counted (no record per packet: a flood stays off the records)."""
+        self.dropped += 1
+        ch.dropped += 1
+        if ch.guard.dropped[reason] == 1:
+            self.node.get_logger().warning(
+                f"{ch.topic}: overloaded, dropping packets ({reason}; limits {self.config.limits.max_rate:g}/s, "
+                f"{self.config.limits.max_held} held); counts on /diagnostics")
+
     def _publish_diagnostics(self) -> None:
         name = self.node.get_fully_qualified_name().lstrip("/")
         relay = DiagnosticStatus(name=name, hardware_id="netem", level=DiagnosticStatus.OK, message="ok")
+        overloaded = {reason: sum(ch.guard.dropped[reason] for ch in self.channels) for reason in OVERLOAD_REASONS}
         values = [("queue_depth", self.pending), ("released", self.released), ("dropped", self.dropped),
+                  *((f"dropped.{reason}", n) for reason, n in overloaded.items()),
                   ("held_at_shutdown", self.discarded)]
+        if any(overloaded.values()):
+            relay.level = DiagnosticStatus.WARN
+            relay.message = "overloaded: " + ", ".join(f"{n} {r}" for r, n in overloaded.items() if n)
         if self._pump is not None:
             s = self._pump.stats
             keeping_up = s.late_fraction <= LATE_WARN_FRACTION
@@ -310,12 +340,15 @@ class DelayRelay:
             with self._count_lock:
                 released, delay_sum, last = ch.released, ch.delay_sum_s, ch.last_delay_s
             mean = delay_sum / released if released else math.nan
+            over = sum(ch.guard.dropped.values())
             statuses.append(DiagnosticStatus(
                 name=f"{name}: uav{ch.uav_id} {ch.direction}", hardware_id=f"uav{ch.uav_id}",
-                level=DiagnosticStatus.OK, message=f"{ch.topic} -> {ch.output_topic}",
+                level=DiagnosticStatus.WARN if over else DiagnosticStatus.OK,
+                message=f"{ch.topic} -> {ch.output_topic}" + (f"; overloaded ({over} dropped)" if over else ""),
                 values=[KeyValue(key=k, value=str(v)) for k, v in (
-                    ("released", released), ("dropped", ch.dropped), ("mean_delay_s", f"{mean:.4f}"),
-                    ("last_delay_s", f"{last:.4f}"))]))
+                    ("released", released), ("dropped", ch.dropped),
+                    *((f"dropped.{r}", n) for r, n in ch.guard.dropped.items()), ("held", ch.guard.held),
+                    ("mean_delay_s", f"{mean:.4f}"), ("last_delay_s", f"{last:.4f}"))]))
         msg = DiagnosticArray(status=statuses)
         _time_msg(self._now_ns(), msg.header.stamp)
         self._diagnostics.publish(msg)
@@ -351,6 +384,8 @@ class DelayRelay:
                         cond.wait(min(wait, _MAX_WAIT_S))
                         continue
                     due = queue.pop_due(now_ns * 1e-9)
+                    for packet in due:
+                        packet.channel.guard.held -= 1
                     break
                 else:
                     return

@@ -121,6 +121,13 @@ def _wait_ready(proc: subprocess.Popen[str], log: Path, line: str, timeout: floa
     return False
 
 
+def bag_incomplete(bag: Path) -> str | None:
+    """Why the recorded bag is incomplete (no bag, a failed write, no metadata.yaml), or None."""
+    from netuav_bag.rosbag2 import incomplete_reason
+
+    return incomplete_reason(bag) if bag.is_dir() else f"no bag directory {bag}"
+
+
 def run_graph(nodes: Sequence[NodeLaunch], out: Path, duration: float, env: dict[str, str] | None = None) -> int:
     """Start ``nodes`` in order, run for ``duration`` s, stop them in reverse order; the exit code."""
     logs = out / "logs"
@@ -166,6 +173,9 @@ def run_graph(nodes: Sequence[NodeLaunch], out: Path, duration: float, env: dict
         if rc != 0:
             failed.append(f"{node.name} (exit {rc})")
     print(f"bag: {out / 'bag'}", flush=True)
+    incomplete = bag_incomplete(out / "bag") if any(n.executable == "recorder" for n in nodes) else None
+    if incomplete is not None:
+        print(f"netuav: warning: bag incomplete: {incomplete}", file=sys.stderr, flush=True)
     if failed and code == 0:
         print(f"netuav: error: not every node stopped cleanly: {' '.join(failed)}; logs in {logs}",
               file=sys.stderr, flush=True)

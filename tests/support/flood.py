@@ -1,0 +1,58 @@
+"""A misbehaving node: publishes one message type on one topic as fast as it can, for a while.
+
+Usage: python flood.py TOPIC PKG/msg/TYPE JSON_FIELDS DURATION_S [--start-after S]
+
+Reliable keep-last 10 (the fleet's data QoS).  Fields as in publisher.py
+("$seq", "$now" included).  At the end prints one line on stdout:
+``flood: <n> messages in <t> s (<rate> msg/s)``; the rate is what this
+machine reached, measured here, not assumed.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import rclpy
+from publisher import fill, load_type
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+
+def main() -> int:
+    argv = [a for a in sys.argv[1:] if not a.startswith("--start-after")]
+    start_after = next((float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--start-after=")), 0.0)
+    topic, type_name, fields, duration = argv[0], argv[1], json.loads(argv[2]), float(argv[3])
+    rclpy.init()
+    node = rclpy.create_node("netuav_flood")
+    msg_type = load_type(type_name)
+    pub = node.create_publisher(msg_type, topic, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    clock = node.get_clock()
+    msg = msg_type()
+    dynamic = {k: v for k, v in fields.items() if v in ("$seq", "$now")}
+    fill(msg, {k: v for k, v in fields.items() if k not in dynamic})
+    time.sleep(start_after)
+    print(f"flood: started on {topic}", flush=True)
+    sent = 0
+    t0 = time.monotonic()
+    end = t0 + duration
+    try:
+        while True:
+            if dynamic:
+                now = clock.now().to_msg()
+                fill(msg, {k: (sent if v == "$seq" else now) for k, v in dynamic.items()})
+            pub.publish(msg)
+            sent += 1
+            if not sent & 63 and time.monotonic() >= end:
+                break
+    except KeyboardInterrupt:
+        pass
+    elapsed = time.monotonic() - t0
+    print(f"flood: {sent} messages in {elapsed:.2f} s ({sent / elapsed:.0f} msg/s)", flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
