@@ -1,6 +1,8 @@
 """A misbehaving node: publishes one message type on one topic as fast as it can, for a while.
 
-Usage: python flood.py TOPIC PKG/msg/TYPE JSON_FIELDS DURATION_S [--start-after S]
+Usage: python flood.py TOPIC PKG/msg/TYPE JSON_FIELDS DURATION_S [--rate HZ]
+
+Without ``--rate``: as fast as it can; with it, paced to HZ (in batches of 50).
 
 Reliable keep-last 10 (the fleet's data QoS).  Fields as in publisher.py
 ("$seq", "$now" included).  At the end prints one line on stdout:
@@ -20,8 +22,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 
 def main() -> int:
-    argv = [a for a in sys.argv[1:] if not a.startswith("--start-after")]
-    start_after = next((float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--start-after=")), 0.0)
+    argv = [a for a in sys.argv[1:] if not a.startswith("--rate=")]
+    rate = next((float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--rate=")), 0.0)
     topic, type_name, fields, duration = argv[0], argv[1], json.loads(argv[2]), float(argv[3])
     rclpy.init()
     node = rclpy.create_node("netuav_flood")
@@ -31,7 +33,6 @@ def main() -> int:
     msg = msg_type()
     dynamic = {k: v for k, v in fields.items() if v in ("$seq", "$now")}
     fill(msg, {k: v for k, v in fields.items() if k not in dynamic})
-    time.sleep(start_after)
     print(f"flood: started on {topic}", flush=True)
     sent = 0
     t0 = time.monotonic()
@@ -43,8 +44,12 @@ def main() -> int:
                 fill(msg, {k: (sent if v == "$seq" else now) for k, v in dynamic.items()})
             pub.publish(msg)
             sent += 1
-            if not sent & 63 and time.monotonic() >= end:
-                break
+            if sent % 50 == 0:
+                now_s = time.monotonic()
+                if now_s >= end:
+                    break
+                if rate > 0.0 and t0 + sent / rate > now_s:
+                    time.sleep(t0 + sent / rate - now_s)
     except KeyboardInterrupt:
         pass
     elapsed = time.monotonic() - t0

@@ -1,0 +1,230 @@
+"""Resources running out during a real run: the disk fills up and one UAV's topic is flooded.
+
+One 2-UAV graph run serves every test here (``scripts/run_graph.sh``, linear
+compensation), made the way a user would meet it:
+
+* its ``--out`` is a 256 KiB tmpfs the test mounts (root only), which the
+  bag fills after a few seconds;
+* a separate process (``support/flood.py``) publishes ``UavState`` for
+  UAV 1 on ``/uav1/state`` at ``FLOOD_RATE`` msg/s for ``FLOOD_S`` seconds
+  while the graph runs (the rate it reached is printed; unpaced it reaches
+  about 24,000 msg/s here, and then takes a core of the two for itself:
+  the bench measures that case, ``bench/flood_bench.py``);
+* a second recorder on the ordinary disk records ``/netem/records``,
+  ``/ground/diagnostics`` and ``/diagnostics`` to judge the run by;
+* resident memory (VmRSS) of the relay and the ground station is sampled
+  from ``/proc`` every ``SAMPLE_S``.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+from support.bags import decoded_messages
+from support.domains import claim_domain
+from support.procstat import node_pid, rss_kib
+from support.processes import REPO, ProcessGroup, ros2_run_command, ros_env, wait_until
+from support.tmpfs import small_tmpfs
+
+pytestmark = pytest.mark.root
+
+FLOOD = REPO / "tests" / "support" / "flood.py"
+STEP = REPO / "netuav_sim" / "config" / "step.yaml"
+TMPFS_SIZE = "256k"
+DURATION_S = 34.0
+FLOOD_S = 10.0
+FLOOD_START_S = 6.0  # after the ground station's first plan
+SAMPLE_S = 0.5
+CONTROL_PERIOD_S = 0.1
+#: Bounds on resident memory growth from before the flood to its end (RSS, MiB).
+RSS_GROWTH_MIB = {"delay_relay": 16.0, "ground_station": 16.0}
+FLOOD_RATE = 5000.0
+
+
+@dataclass
+class Run:
+    out: Path
+    judge_bag: Path
+    returncode: int
+    stdout: str
+    stderr: str
+    flood_line: str
+    flood_window_ns: tuple[int, int]
+    rss: dict[str, list[tuple[float, int]]] = field(default_factory=dict)
+    flood_window_mono: tuple[float, float] = (0.0, 0.0)
+
+
+def _level(level) -> int:
+    return level if isinstance(level, int) else level[0]
+
+
+def _sample_rss(root: int, names: list[str], rss: dict[str, list[tuple[float, int]]], stop: threading.Event):
+    pids: dict[str, int] = {}
+    while not stop.is_set():
+        for name in names:
+            if name not in pids:
+                pid = node_pid(root, name)
+                if pid is not None:
+                    pids[name] = pid
+            value = rss_kib(pids[name]) if name in pids else None
+            if value is not None:
+                rss.setdefault(name, []).append((time.monotonic(), value))
+        stop.wait(SAMPLE_S)
+
+
+@pytest.fixture(scope="module")
+def exhausted(tmp_path_factory: pytest.TempPathFactory):
+    tmp = tmp_path_factory.mktemp("exhaustion")
+    with small_tmpfs(tmp / "small_disk", TMPFS_SIZE) as disk, claim_domain() as domain, ProcessGroup() as group:
+        env = ros_env(domain)
+        out = disk / "run"
+        judge_bag = tmp / "judge_bag"
+        judge = group.start(ros2_run_command("netuav_bag", "recorder", [
+            "--ros-args", "-p", f"output:={judge_bag}",
+            "-p", "topics:=['/netem/records', '/ground/diagnostics', '/diagnostics']"]),
+            env=env, log=tmp / "judge_recorder.log")
+        assert wait_until(lambda: "recorder ready" in (tmp / "judge_recorder.log").read_text(), 30.0)
+        graph = subprocess.Popen([str(REPO / "scripts" / "run_graph.sh"), "--config", str(STEP), "--mode", "linear",
+                                  "--duration", str(DURATION_S), "--out", str(out)], env=env,
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        rss: dict[str, list[tuple[float, int]]] = {}
+        stop = threading.Event()
+        sampler = threading.Thread(target=_sample_rss, args=(graph.pid, list(RSS_GROWTH_MIB), rss, stop), daemon=True)
+        sampler.start()
+        try:
+            ground_log = out / "logs" / "ground_station.log"
+            assert wait_until(lambda: ground_log.is_file() and "ground station:" in ground_log.read_text(errors="replace"),
+                              60.0) or graph.poll() is None, "the graph did not start"
+            time.sleep(FLOOD_START_S)
+            flood_log = tmp / "flood.log"
+            t0_ns, t0 = time.time_ns(), time.monotonic()
+            flood = group.start([sys.executable, str(FLOOD), "/uav1/state", "netuav_msgs/msg/UavState",
+                                 '{"uav_id": 1, "header.stamp": "$now", "position.z": 1.0}', str(FLOOD_S), f"--rate={FLOOD_RATE:g}"],
+                                env=env, log=flood_log)
+            flood.wait(FLOOD_S + 30.0)
+            t1_ns, t1 = time.time_ns(), time.monotonic()
+            stdout, stderr = graph.communicate(timeout=DURATION_S + 120.0)
+        except BaseException:
+            if graph.poll() is None:
+                os.killpg(graph.pid, signal.SIGINT)
+                graph.communicate(timeout=60)
+            raise
+        finally:
+            stop.set()
+            sampler.join()
+        judge.send_signal(signal.SIGINT)
+        assert judge.wait(30) == 0
+        flood_line = next((line for line in flood_log.read_text().splitlines() if " msg/s" in line), "")
+        run = Run(out, judge_bag, graph.returncode, stdout, stderr, flood_line, (t0_ns, t1_ns), rss, (t0, t1))
+        print(f"\nexhaustion run: {flood_line}; rss samples: { {k: len(v) for k, v in rss.items()} }")
+        yield run
+
+
+def test_disk_full_keeps_the_graph_running_and_the_bag(exhausted: Run):
+    """The recorder fails once, reports it, keeps running; every node exits 0; the bag opens with what it kept."""
+    from netuav_bag.rosbag2 import Rosbag2McapReader, incomplete_reason
+
+    run = exhausted
+    logs = run.out / "logs"
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "bag incomplete" in run.stderr and "write failed" in run.stderr, run.stderr[-2000:]
+    assert "exited early" not in run.stderr
+    for exit_file in sorted(logs.glob("*.exit")):
+        assert exit_file.read_text().strip() == "0", exit_file.name
+    assert len(list(logs.glob("*.exit"))) == 5  # recorder, relay, two vehicles, ground station
+    recorder_log = (logs / "recorder.log").read_text(errors="replace")
+    assert recorder_log.count("stopped writing") == 1, recorder_log[-2000:]
+    assert "Traceback" not in recorder_log
+    bag = run.out / "bag"
+    reason = incomplete_reason(bag)
+    assert reason is not None and "write failed" in reason
+    reader = Rosbag2McapReader(bag)
+    counts: dict[str, int] = {}
+    for topic, _data, _t, _p in reader.messages():
+        counts[topic] = counts.get(topic, 0) + 1
+    assert sum(counts.values()) > 100
+    import yaml
+
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["message_count"] == sum(counts.values())
+    meta = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
+    assert {k: v for k, v in meta.items() if v} == counts
+    # The recorder's ERROR on /diagnostics, seen by the second recorder, once the disk was full.
+    errors = [s for m in decoded_messages(run.judge_bag, ["/diagnostics"]) for s in m.status
+              if s.hardware_id == "recorder" and _level(s.level) == 2]
+    assert errors and "stopped writing" in errors[-1].message
+    dropped = {kv.key: kv.value for kv in errors[-1].values}["dropped"]
+    assert int(dropped) > 0
+
+
+def test_flood_is_bounded_and_counted(exhausted: Run):
+    """A flood of one UAV's state: bounded memory, counted drops, the control period kept, UAV 2 untouched."""
+    run = exhausted
+    rate = float(run.flood_line.split("(")[1].split()[0]) if "(" in run.flood_line else 0.0
+    assert rate >= 0.95 * FLOOD_RATE, run.flood_line
+    t0, t1 = run.flood_window_mono
+    for name, bound in RSS_GROWTH_MIB.items():
+        samples = run.rss.get(name, [])
+        before = [kib for t, kib in samples if t < t0]
+        during = [kib for t, kib in samples if t0 <= t <= t1 + 2.0]
+        assert before and during, f"{name}: no RSS samples ({len(samples)})"
+        growth = (max(during) - before[-1]) / 1024.0
+        print(f"{name}: RSS {before[-1] / 1024:.1f} MiB before the flood, max {max(during) / 1024:.1f} MiB during "
+              f"(+{growth:.1f} MiB)")
+        assert growth < bound, f"{name}: RSS grew {growth:.1f} MiB during the flood"
+    f0, f1 = run.flood_window_ns
+    # Drops counted on the relay's /diagnostics, for UAV 1's downlink only.
+    link_drops: dict[tuple[str, str], int] = {}
+    for msg in decoded_messages(run.judge_bag, ["/diagnostics"]):
+        for s in msg.status:
+            if s.hardware_id in ("uav1", "uav2") and ("downlink" in s.name or "uplink" in s.name):
+                values = {kv.key: kv.value for kv in s.values}
+                if "dropped.rate_limit" in values:
+                    key = (s.hardware_id, s.name.rsplit(" ", 1)[-1])
+                    link_drops[key] = max(link_drops.get(key, 0), int(values["dropped.rate_limit"])
+                                          + int(values["dropped.queue_full"]))
+    print(f"relay overload drops per link: {link_drops}")
+    # Most of the flood reached the relay and was counted; the rest was overwritten in the flooder's own
+    # keep-last 10 writer history before the relay took it, which DDS reports to no reader.
+    assert link_drops.get(("uav1", "downlink"), 0) > 0.5 * rate * FLOOD_S
+    assert all(n == 0 for key, n in link_drops.items() if key != ("uav1", "downlink"))
+    # The ground station's control period: gaps between its diagnostics stamps over 1.5 periods, during the flood.
+    stamps = sorted(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                    for m in decoded_messages(run.judge_bag, ["/ground/diagnostics"]))
+    window = [t for t in stamps if f0 <= t <= f1]
+    gaps = np.diff(window) * 1e-9
+    misses = int(np.sum(gaps > 1.5 * CONTROL_PERIOD_S))
+    print(f"ground station during the flood: {len(window)} steps, {misses} deadline misses")
+    assert len(window) >= 0.9 * FLOOD_S / CONTROL_PERIOD_S
+    assert misses / max(1, len(window)) < 0.01
+    # UAV 2's packets during the flood: released when scheduled (the configured delay), none dropped.
+    late, dropped, n, admitted = [], 0, 0, 0
+    for rec in decoded_messages(run.judge_bag, ["/netem/records"]):
+        sent = rec.sent.sec * 1_000_000_000 + rec.sent.nanosec
+        if rec.uav_id == 1 and rec.direction == 1 and f0 <= sent <= f1:
+            admitted += 1
+        if rec.uav_id != 2 or not f0 <= sent <= f1:
+            continue
+        n += 1
+        if rec.dropped:
+            dropped += 1
+            continue
+        actual = rec.actual_release.sec * 1_000_000_000 + rec.actual_release.nanosec
+        scheduled = rec.scheduled_release.sec * 1_000_000_000 + rec.scheduled_release.nanosec
+        late.append((actual - scheduled) * 1e-9)
+    print(f"uav1 downlink during the flood: {admitted} packets admitted (records), "
+          f"{link_drops.get(('uav1', 'downlink'), 0)} dropped and counted, of {round(rate * FLOOD_S)} sent")
+    print(f"uav2 during the flood: {n} packets, {dropped} dropped, release lateness p50 "
+          f"{np.median(late) * 1e3:.1f} ms, p99 {np.percentile(late, 99) * 1e3:.1f} ms")
+    assert n >= 0.8 * 2 * FLOOD_S / CONTROL_PERIOD_S  # both directions at 10 Hz
+    assert dropped == 0
+    assert np.percentile(late, 99) < 0.05
