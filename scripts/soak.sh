@@ -25,7 +25,6 @@ while [ $# -gt 0 ]; do
 done
 [[ "$minutes" =~ ^[0-9]+([.][0-9]+)?$ ]] || { netuav_error "--minutes must be a number, got '$minutes'"; exit 2; }
 [[ "$uavs" =~ ^[1-9][0-9]*$ ]] || { netuav_error "--uavs must be an integer >= 1, got '$uavs'"; exit 2; }
-case "$mode" in none|linear|batch|online) ;; *) netuav_error "--mode: none, linear, batch or online"; exit 2 ;; esac
 if [ -n "$cycles" ]; then
   [[ "$cycles" =~ ^[1-9][0-9]*$ ]] || { netuav_error "--shutdown-cycles must be an integer >= 1, got '$cycles'"; exit 2; }
   [[ "$load_every" =~ ^[0-9]+$ ]] || { netuav_error "--load-every must be an integer >= 0, got '$load_every'"; exit 2; }
@@ -37,6 +36,11 @@ if [ -n "$cycles" ]; then
   exec python3 -m pytest tests/test_shutdown.py -q -s -p no:cacheprovider
 fi
 netuav_prepare
+# The mode (any installed estimator) and the fleet size, checked by the code the nodes run.
+if ! msg="$(netuav_ros2_run netuav_sim check_scenario "$NETUAV_ROOT/netuav_sim/config/step.yaml" \
+    --n-uav "$uavs" --mode "$mode" 2>&1)"; then
+  netuav_error "$(printf '%s' "$msg" | grep -v 'pybullet build time' | tail -n 1)"; exit 2
+fi
 export NETUAV_SOAK=1 NETUAV_SOAK_MINUTES="$minutes" NETUAV_SOAK_UAVS="$uavs" NETUAV_SOAK_MODE="$mode"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 [ -n "$report" ] && export NETUAV_SOAK_REPORT="$(cd "$(dirname "$report")" && pwd)/$(basename "$report")"

@@ -335,6 +335,22 @@ class GroundStationCore:
         self.mpc.reset()
         self.collectors = self._new_collectors()
 
+    def on_clock_jump(self, delta_s: float) -> str:
+        """The clock jumped by ``delta_s``.
+
+        Backwards (a looping or restarted player): every observation, plan
+        and pending training pair is stamped on the old timeline, so they are
+        forgotten (:meth:`reset_observations`; the learner keeps what it
+        learned) and planning resumes once every UAV is observed again.
+        Forwards: a gap; the jump is not taken as the station's own lateness,
+        so UAVs whose observations are now old go stale as after any gap.
+        """
+        if delta_s < 0.0:
+            self.reset_observations()
+            return "observations, plans and pending training pairs reset"
+        self._last_step_s = -math.inf
+        return "treated as a gap"
+
     # -- the control step ------------------------------------------------------
     def _own_lateness(self, now_s: float) -> float:
         """How late this step is after a stall of the station (0 for jitter under two periods)."""

@@ -72,6 +72,7 @@ from netuav_common.rclpy_node import (
     init_node_process,
     reliable_qos,
     spin_and_stop,
+    watch_clock_jumps,
     watch_parameters,
 )
 from netuav_common.topics import DIAGNOSTICS_TOPIC
@@ -152,6 +153,13 @@ class GroundStationNode(Node):
             f"ground station: {n} UAVs, compensation {self.config.compensation}, "
             f"Np={self.config.mpc.horizon} Nu={self.config.mpc.control_horizon}, "
             f"f_l={1 / self.config.control_period:g} Hz")
+        self._clock_jumps = watch_clock_jumps(self, self.on_clock_jump)
+
+    def on_clock_jump(self, delta_s: float) -> str:
+        """ROS time jumped (e.g. a looping player): reset the core; the episode clock goes on from the new time."""
+        with self._lock:
+            self._t0 += delta_s
+            return self.core.on_clock_jump(delta_s)
 
     def retune(self, config: tuple, _changed: set[str]) -> None:
         """Apply a validated live parameter change (MPC weights and bounds, stale_timeout)."""

@@ -62,7 +62,7 @@ from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
+from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
@@ -211,6 +211,7 @@ class DelayRelay:
                                          DATA_QOS)
         self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         node.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        self._clock_jumps = watch_clock_jumps(node, self.on_clock_jump)
         node.get_logger().info(
             f"relaying {config.n_uav} UAV(s), seed {config.seed}, link time 0 at {self._t0_ns * 1e-9:.6f} s: "
             + "; ".join(f"{k}: {v['delay']}" for k, v in config.describe().items()))
@@ -367,6 +368,24 @@ class DelayRelay:
             if (ch.uav_id, ch.direction) in links:
                 ch.link = links[(ch.uav_id, ch.direction)]
         self.config = config
+
+    def on_clock_jump(self, delta_s: float) -> str:
+        """ROS time jumped: back, every held packet keeps the delay it had left and link time goes on; forward, a gap.
+
+        Without it a jump back by J seconds would hold every pending packet J
+        seconds longer, and cut windows and delay schedules would replay.
+        """
+        if delta_s >= 0.0:
+            return "treated as a gap (held packets now due are released)"
+        delta_ns = round(delta_s * 1e9)
+        with self._cond:
+            held = self._queue.shift(delta_s)
+            for packet in held:
+                packet.scheduled_ns += delta_ns
+                packet.sent_ns += delta_ns
+            self._t0_ns += delta_ns
+            self._cond.notify()
+        return f"{len(held)} held packets rescheduled on the new timeline"
 
     # ------------------------------------------------------------ release
     def _release_loop(self) -> None:

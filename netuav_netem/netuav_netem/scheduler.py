@@ -62,6 +62,17 @@ class ReleaseScheduler(Generic[T]):
         """Earliest pending release time, or ``None`` if empty."""
         return self._heap[0][0] if self._heap else None
 
+    def shift(self, delta_s: float) -> list[T]:
+        """Move every pending release time by ``delta_s`` (the clock jumped); the order is unchanged.
+
+        Returns the pending items (in no particular order), for the caller's own bookkeeping.
+        """
+        d = float(delta_s)
+        if not math.isfinite(d):
+            raise ValueError(f"delta_s must be finite, got {delta_s!r}")
+        self._heap = [(t + d, n, item) for t, n, item in self._heap]  # a uniform shift keeps the heap a heap
+        return [item for _, _, item in self._heap]
+
     def clear(self) -> None:
         """Drop all pending items."""
         self._heap.clear()

@@ -298,6 +298,19 @@ class InputBuffer:
             return BufferOutput((0.0, 0.0), 0, True, tau, stamp, self._seq, "exhausted")
         return BufferOutput(self._sequence[index - 1], index, False, tau, stamp, self._seq, "ok")
 
+    def on_clock_jump(self, delta_s: float) -> bool:
+        """The clock jumped by ``delta_s``; True if the held sequence was dropped.
+
+        Backwards: the held sequence is stamped on the old timeline (in the
+        future now, so it would never run out and every new sequence would
+        look older), so it is dropped; the next one that arrives is taken.
+        Forwards: nothing to do, the held sequence runs out as after a gap.
+        """
+        if delta_s < 0.0 and self._stamp is not None:
+            self.reset()
+            return True
+        return False
+
     def reset(self) -> None:
         """Forget the held sequence (counters are kept)."""
         self._sequence = ()

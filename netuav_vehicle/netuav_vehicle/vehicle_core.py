@@ -285,6 +285,15 @@ class VehicleCore:
             return "accepted"
         return "duplicate" if held is not None and float(stamp_s) == held else "reordered"
 
+    def on_clock_jump(self, delta_s: float) -> str:
+        """The clock jumped by ``delta_s``: drop a plan from the old timeline (backwards), move the wind's time."""
+        dropped = self._buffer.on_clock_jump(delta_s)
+        if self._wind is not None:
+            self._wind.shift_time(delta_s)
+        if delta_s < 0.0:
+            return "held plan dropped, waiting for the next one" if dropped else "no plan held"
+        return "treated as a gap"
+
     def control_tick(self, now_s: float) -> TickReport:
         """Run one control tick at time ``now_s``.
 

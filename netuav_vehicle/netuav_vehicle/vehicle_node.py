@@ -56,7 +56,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from tf2_msgs.msg import TFMessage
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
+from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
 from netuav_common.topics import DIAGNOSTICS_TOPIC, TF_TOPIC
 from netuav_msgs.msg import ControlSequence, UavState
 
@@ -151,6 +151,11 @@ class VehicleNode:
         self._log.info(f"{node.get_fully_qualified_name()} (uav{i}): start {config.initial_position}, "
                        f"f_l {1.0 / config.control_period:g} Hz, "
                        f"{self.substeps} physics steps per tick")
+        self._clock_jumps = watch_clock_jumps(node, self.on_clock_jump)
+
+    def on_clock_jump(self, delta_s: float) -> str:
+        """ROS time jumped (e.g. a looping player): the core drops a plan stamped on the old timeline."""
+        return self.core.on_clock_jump(delta_s)
 
     # ------------------------------------------------------------ control tick
     def tick(self) -> None:

@@ -96,6 +96,11 @@ class WindModel:
         """The wind parameters."""
         return self._config
 
+    def shift_time(self, delta_s: float) -> None:
+        """The clock jumped by ``delta_s``: the gust goes on from the new time, as if no time had passed."""
+        if self._t is not None and math.isfinite(delta_s):
+            self._t += float(delta_s)
+
     def velocity(self, t: float) -> tuple[float, float]:
         """Wind velocity (wx, wy) [m/s] at time ``t``.
 
