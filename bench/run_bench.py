@@ -51,6 +51,9 @@ Keys
     as ``.n10``, with ``--foxglove`` and a WebSocket client on the shipped layout's topics.
 ``ns3.sim_realtime_factor.n<N>`` (N = 2, 10), ``ns3.relay_late_fraction.n10``
     the in-process simulator and the graph with ns-3 802.11 links (ns3_step.yaml); null in --quick.
+``flood.rate_msgs_per_s``, ``flood.rss_growth_mib.delay_relay`` / ``.ground_station``
+    a 10 s unpaced flood of ``/uav1/state`` during a 2-UAV graph run: the rate reached and the RSS
+    growth of the relay and the ground station (bench/flood_bench.py); null in --quick.
 ``estimator.step_ms.<name>`` (every installed compensation method, plugins included)
     wall time of the method per control step of step.yaml (2 UAVs): both estimates plus the
     learning after the step, median over one episode's steps (after one training episode), ms.
@@ -75,7 +78,7 @@ if __package__ in (None, ""):
 from bench import common  # noqa: E402
 from netuav_ground.estimators import BUILTIN_ESTIMATORS  # noqa: E402
 
-SECTIONS = ("mpc", "lssvr", "estimator", "relay", "sim", "graph", "recorder", "bridge", "ns3")
+SECTIONS = ("mpc", "lssvr", "estimator", "relay", "sim", "graph", "recorder", "bridge", "ns3", "flood")
 
 # key -> (comparison, threshold, description); checked against the median.
 TARGETS: dict[str, tuple[str, float, str]] = {
@@ -110,6 +113,7 @@ EXPECTED_KEYS = (
     + ["recorder.max_msgs_per_s"]
     + ["bridge.added_latency_ms.p50", "bridge.added_latency_ms.p99", "bridge.max_msgs_per_s"]
     + ["ns3.sim_realtime_factor.n2", "ns3.sim_realtime_factor.n10", "ns3.relay_late_fraction.n10"]
+    + ["flood.rate_msgs_per_s", "flood.rss_growth_mib.delay_relay", "flood.rss_growth_mib.ground_station"]
     + [f"estimator.step_ms.{name}" for name in BUILTIN_ESTIMATORS]
 )
 
@@ -142,6 +146,9 @@ def run_section(name: str, quick: bool, work: Path) -> dict[str, Any]:
     if name == "ns3":
         from bench import ns3_bench
         return ns3_bench.run(quick, work / "ns3")
+    if name == "flood":
+        from bench import flood_bench
+        return flood_bench.run(quick, work / "flood")
     raise ValueError(name)
 
 

@@ -128,6 +128,7 @@ def test_looping_player_clock_resets_every_node(tmp_path: Path, ros_domain, proc
         assert new, "no control step on the new timeline after the jump"
         first = next(t for t, d in diags if t >= jump and d in new)
         assert first - jump < 1.0, f"planning resumed {first - jump:.2f} s after the jump"
+        print(f"clock jump back: planning on the new timeline {first - jump:.2f} s after it")
         # ... with every UAV active on fresh observations: ages as the link makes them, never negative.
         for d in new[3:]:
             assert all(d.active), list(d.active)

@@ -22,16 +22,15 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 from support.bags import decoded_messages
 from support.domains import claim_domain
-from support.procstat import node_pid, rss_kib
+from support.procstat import RssSampler
 from support.processes import REPO, ProcessGroup, ros2_run_command, ros_env, wait_until
 from support.tmpfs import small_tmpfs
 
@@ -59,26 +58,12 @@ class Run:
     stderr: str
     flood_line: str
     flood_window_ns: tuple[int, int]
-    rss: dict[str, list[tuple[float, int]]] = field(default_factory=dict)
-    flood_window_mono: tuple[float, float] = (0.0, 0.0)
+    rss: RssSampler
+    flood_window_mono: tuple[float, float]
 
 
 def _level(level) -> int:
     return level if isinstance(level, int) else level[0]
-
-
-def _sample_rss(root: int, names: list[str], rss: dict[str, list[tuple[float, int]]], stop: threading.Event):
-    pids: dict[str, int] = {}
-    while not stop.is_set():
-        for name in names:
-            if name not in pids:
-                pid = node_pid(root, name)
-                if pid is not None:
-                    pids[name] = pid
-            value = rss_kib(pids[name]) if name in pids else None
-            if value is not None:
-                rss.setdefault(name, []).append((time.monotonic(), value))
-        stop.wait(SAMPLE_S)
 
 
 @pytest.fixture(scope="module")
@@ -96,10 +81,7 @@ def exhausted(tmp_path_factory: pytest.TempPathFactory):
         graph = subprocess.Popen([str(REPO / "scripts" / "run_graph.sh"), "--config", str(STEP), "--mode", "linear",
                                   "--duration", str(DURATION_S), "--out", str(out)], env=env,
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-        rss: dict[str, list[tuple[float, int]]] = {}
-        stop = threading.Event()
-        sampler = threading.Thread(target=_sample_rss, args=(graph.pid, list(RSS_GROWTH_MIB), rss, stop), daemon=True)
-        sampler.start()
+        sampler = RssSampler(graph.pid, list(RSS_GROWTH_MIB), SAMPLE_S).__enter__()
         try:
             ground_log = out / "logs" / "ground_station.log"
             assert wait_until(lambda: ground_log.is_file() and "ground station:" in ground_log.read_text(errors="replace"),
@@ -119,13 +101,12 @@ def exhausted(tmp_path_factory: pytest.TempPathFactory):
                 graph.communicate(timeout=60)
             raise
         finally:
-            stop.set()
-            sampler.join()
+            sampler.__exit__()
         judge.send_signal(signal.SIGINT)
         assert judge.wait(30) == 0
         flood_line = next((line for line in flood_log.read_text().splitlines() if " msg/s" in line), "")
-        run = Run(out, judge_bag, graph.returncode, stdout, stderr, flood_line, (t0_ns, t1_ns), rss, (t0, t1))
-        print(f"\nexhaustion run: {flood_line}; rss samples: { {k: len(v) for k, v in rss.items()} }")
+        run = Run(out, judge_bag, graph.returncode, stdout, stderr, flood_line, (t0_ns, t1_ns), sampler, (t0, t1))
+        print(f"\nexhaustion run: {flood_line}")
         yield run
 
 
@@ -152,6 +133,8 @@ def test_disk_full_keeps_the_graph_running_and_the_bag(exhausted: Run):
     for topic, _data, _t, _p in reader.messages():
         counts[topic] = counts.get(topic, 0) + 1
     assert sum(counts.values()) > 100
+    print(f"disk full: the bag kept {sum(counts.values())} messages on {len(counts)} topics "
+          f"({(bag / f'{bag.name}_0.mcap').stat().st_size} bytes); {reason}")
     import yaml
 
     info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -173,17 +156,13 @@ def test_flood_is_bounded_and_counted(exhausted: Run):
     assert rate >= 0.95 * FLOOD_RATE, run.flood_line
     t0, t1 = run.flood_window_mono
     for name, bound in RSS_GROWTH_MIB.items():
-        samples = run.rss.get(name, [])
-        before = [kib for t, kib in samples if t < t0]
-        during = [kib for t, kib in samples if t0 <= t <= t1 + 2.0]
-        assert before and during, f"{name}: no RSS samples ({len(samples)})"
-        growth = (max(during) - before[-1]) / 1024.0
-        print(f"{name}: RSS {before[-1] / 1024:.1f} MiB before the flood, max {max(during) / 1024:.1f} MiB during "
-              f"(+{growth:.1f} MiB)")
+        before, most, growth = run.rss.growth_mib(name, t0, t1 + 2.0)
+        print(f"{name}: RSS {before:.1f} MiB before the flood, max {most:.1f} MiB during (+{growth:.1f} MiB)")
         assert growth < bound, f"{name}: RSS grew {growth:.1f} MiB during the flood"
     f0, f1 = run.flood_window_ns
     # Drops counted on the relay's /diagnostics, for UAV 1's downlink only.
     link_drops: dict[tuple[str, str], int] = {}
+    queue_full = held = 0
     for msg in decoded_messages(run.judge_bag, ["/diagnostics"]):
         for s in msg.status:
             if s.hardware_id in ("uav1", "uav2") and ("downlink" in s.name or "uplink" in s.name):
@@ -192,7 +171,13 @@ def test_flood_is_bounded_and_counted(exhausted: Run):
                     key = (s.hardware_id, s.name.rsplit(" ", 1)[-1])
                     link_drops[key] = max(link_drops.get(key, 0), int(values["dropped.rate_limit"])
                                           + int(values["dropped.queue_full"]))
-    print(f"relay overload drops per link: {link_drops}")
+                    if key == ("uav1", "downlink"):
+                        queue_full = max(queue_full, int(values["dropped.queue_full"]))
+                        held = max(held, int(values["held"]))
+    print(f"relay overload drops per link: {link_drops}; uav1 downlink: {queue_full} of them queue_full, "
+          f"at most {held} held")
+    # 200/s admitted over a 2.5 s downlink delay fill the 500 held packets: the tail drop is counted too.
+    assert queue_full > 0 and held <= 500
     # Most of the flood reached the relay and was counted; the rest was overwritten in the flooder's own
     # keep-last 10 writer history before the relay took it, which DDS reports to no reader.
     assert link_drops.get(("uav1", "downlink"), 0) > 0.5 * rate * FLOOD_S

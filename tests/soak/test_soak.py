@@ -42,6 +42,7 @@ import numpy as np
 import pytest
 import yaml
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
+from support.procstat import rss_kib
 
 pytestmark = [
     pytest.mark.soak,
@@ -57,16 +58,6 @@ SAMPLE_S = 5.0
 MAX_SLOPE_MIB_PER_MIN = 0.5
 CONTROL_PERIOD_S = 0.1
 MISS_FACTOR = 1.5
-
-
-def rss_kib(pid: int) -> int | None:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    except OSError:
-        return None
-    return None
 
 
 def slope_mib_per_min(samples: list[tuple[float, int]]) -> float:
