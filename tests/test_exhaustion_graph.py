@@ -30,8 +30,8 @@ import numpy as np
 import pytest
 from support.bags import decoded_messages
 from support.domains import claim_domain
-from support.procstat import RssSampler
 from support.processes import REPO, ProcessGroup, ros2_run_command, ros_env, wait_until
+from support.procstat import RssSampler
 from support.tmpfs import small_tmpfs
 
 pytestmark = pytest.mark.root
@@ -84,14 +84,15 @@ def exhausted(tmp_path_factory: pytest.TempPathFactory):
         sampler = RssSampler(graph.pid, list(RSS_GROWTH_MIB), SAMPLE_S).__enter__()
         try:
             ground_log = out / "logs" / "ground_station.log"
-            assert wait_until(lambda: ground_log.is_file() and "ground station:" in ground_log.read_text(errors="replace"),
-                              60.0) or graph.poll() is None, "the graph did not start"
+            started = wait_until(lambda: graph.poll() is not None or (
+                ground_log.is_file() and "ground station:" in ground_log.read_text(errors="replace")), 60.0)
+            assert started and graph.poll() is None, "the graph did not start"
             time.sleep(FLOOD_START_S)
             flood_log = tmp / "flood.log"
             t0_ns, t0 = time.time_ns(), time.monotonic()
             flood = group.start([sys.executable, str(FLOOD), "/uav1/state", "netuav_msgs/msg/UavState",
-                                 '{"uav_id": 1, "header.stamp": "$now", "position.z": 1.0}', str(FLOOD_S), f"--rate={FLOOD_RATE:g}"],
-                                env=env, log=flood_log)
+                                 '{"uav_id": 1, "header.stamp": "$now", "position.z": 1.0}', str(FLOOD_S),
+                                 f"--rate={FLOOD_RATE:g}"], env=env, log=flood_log)
             flood.wait(FLOOD_S + 30.0)
             t1_ns, t1 = time.time_ns(), time.monotonic()
             stdout, stderr = graph.communicate(timeout=DURATION_S + 120.0)

@@ -18,7 +18,13 @@ import yaml
 from mcap.exceptions import EndOfFile
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
-from test_rosbag2 import STRING, T0, _add_topics, _encoder
+from test_rosbag2 import (
+    STRING,
+    T0,
+    _add_topics,
+    _encoder,
+    ament_prefix,  # noqa: F401,E402 - autouse fixture
+)
 
 from netuav_bag.rosbag2 import (
     INCOMPLETE_KEY,
@@ -27,7 +33,6 @@ from netuav_bag.rosbag2 import (
     Rosbag2McapWriter,
     incomplete_reason,
 )
-from test_rosbag2 import ament_prefix  # noqa: F401,E402 - autouse fixture
 
 
 @contextmanager

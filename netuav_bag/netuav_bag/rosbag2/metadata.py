@@ -7,10 +7,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from .layout import BAG_METADATA_VERSION, MESSAGE_ENCODING, METADATA_FILE, STORAGE_IDENTIFIER
 from .qos import parse_offered_qos
 from .yaml_text import yaml_dump
-
 
 #: ``custom_data`` key of metadata.yaml that marks a bag whose writing failed (value: the reason).
 INCOMPLETE_KEY = "netuav.incomplete"
@@ -108,8 +109,6 @@ def incomplete_reason(bag_dir: str | os.PathLike[str]) -> str | None:
     ``custom_data`` carries :data:`INCOMPLETE_KEY` (the writer kept only the
     complete chunks after a write failed).
     """
-    import yaml  # only this check parses YAML
-
     path = Path(bag_dir) / METADATA_FILE
     if not path.is_file():
         return f"no {METADATA_FILE} (run scripts/recover_bag.sh {bag_dir})"
