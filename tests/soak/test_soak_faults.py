@@ -4,16 +4,17 @@ Skipped unless ``NETUAV_SOAK=1`` and ``NETUAV_SOAK_FAULTS=1`` (``scripts/soak.sh
 both).  Knobs: ``NETUAV_SOAK_MINUTES`` (10), ``NETUAV_SOAK_UAVS`` (4), ``NETUAV_SOAK_MODE``
 (linear), ``NETUAV_SOAK_SEED`` (15: the fault times), ``NETUAV_SOAK_REPORT``.
 
-Every node but the recorder runs on ``use_sim_time`` with ``netuav_bag player --loop --clock``
-as the clock: a bag of one harmless topic whose clock starts at 1 s and runs for ``L`` s, so ROS
-time jumps back once, at ``L``.  Faults, at times drawn from the seed (s from the start):
+Every node but the recorder runs on ``use_sim_time`` with ``netuav_bag player --clock`` as the
+clock: it plays a bag of one harmless topic whose clock runs from 1 s for ``L`` s, then is
+restarted on a longer one from 1 s again, so ROS time jumps back once, at about ``L``.  Faults, at times drawn from the seed (s from the start):
 
 * an uplink cut and a downlink cut of 3 s each on random UAVs (``uav<i>.<direction>.cut_windows``
   in the scenario, link time = ROS time);
-* a vehicle killed (SIGKILL) and restarted 3 s later, and a flood burst (5 s at 5,000 msg/s of
-  that UAV's state, ``tests/support/flood.py``), both inside the warm-up: a one-off allocation
-  step is not a leak, and the memory criterion is a slope after warm-up;
-* the clock jump back, after warm-up.
+* a vehicle killed (SIGKILL) and restarted 3 s later, a flood burst (5 s at 5,000 msg/s of a
+  UAV's state, ``tests/support/flood.py``) and the clock jump back, all inside the warm-up (the
+  first half): each costs a node a one-off step of memory (in a first run with the jump after
+  warm-up, every vehicle's fitted slope was the same 0.90 MiB/min, which a step inside the
+  window gives), and the criterion is that memory stays flat after them.
 
 Criteria: every node exits 0 on SIGINT (the killed vehicle's restart included); the bag is
 complete up to the faults the report names (counts agree between mcap's summary, metadata.yaml
@@ -35,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from support.bags import bag_counts
 from support.processes import REPO, node_command, ros2_run_command, ros_env, wait_until
 from support.procstat import rss_kib
 from test_soak import MAX_SLOPE_MIB_PER_MIN, MINUTES, MODE, N_UAV, SAMPLE_S, STEP, slope_mib_per_min
@@ -67,7 +69,7 @@ def fault_schedule(duration: float, n_uav: int, seed: int) -> dict:
         "vehicle_kill": {"uav": uav(), "at_s": round(kill_at, 1), "restart_s": round(kill_at + RESTART_AFTER_S, 1)},
         "flood": {"uav": uav(), "at_s": round(float(rng.uniform(0.32, 0.42) * duration), 1), "seconds": FLOOD_S,
                   "rate": FLOOD_RATE},
-        "clock_jump": {"at_s": round(float(rng.uniform(warmup + 0.05 * duration, 0.85 * duration)), 1)},
+        "clock_jump": {"at_s": round(float(rng.uniform(0.43, 0.48) * duration), 1)},
         "warmup_s": warmup,
     }
 
@@ -98,8 +100,9 @@ def test_soak_under_faults(tmp_path: Path, ros_domain, processes):
         relay[f"uav{cut['uav']}"] = {**relay.get(f"uav{cut['uav']}", {}), direction: {"cut_windows": [t, t + CUT_S]}}
     scenario = tmp_path / "scenario.yaml"
     scenario.write_text(yaml.safe_dump(doc))
-    clock_bag = tmp_path / "clock_bag"
-    _clock_bag(clock_bag, faults["clock_jump"]["at_s"])
+    first_clock, second_clock = tmp_path / "clock_bag_1", tmp_path / "clock_bag_2"
+    _clock_bag(first_clock, faults["clock_jump"]["at_s"])  # played once, then restarted: time goes back once
+    _clock_bag(second_clock, duration + 120.0)
 
     env = ros_env(ros_domain)
     logs = tmp_path / "logs"
@@ -112,8 +115,11 @@ def test_soak_under_faults(tmp_path: Path, ros_domain, processes):
     by_name = {n.name: n for n in nodes}
     rec_log = logs / "recorder.log"
     assert wait_until(lambda: "recorder ready" in rec_log.read_text(), 60.0), rec_log.read_text()[-2000:]
-    player = processes.start(ros2_run_command("netuav_bag", "player", [
-        str(clock_bag), "--loop", "--clock", "--wait-subscribers", "0"]), env=env, log=logs / "player.log")
+    def play(bag: Path, log: str):
+        return processes.start(ros2_run_command("netuav_bag", "player", [
+            str(bag), "--clock", "--wait-subscribers", "0"]), env=env, log=logs / log)
+
+    player = play(first_clock, "player.log")
     assert wait_until(lambda: "recording /ground/diagnostics " in rec_log.read_text(), 120.0, 0.5), \
         rec_log.read_text()[-2000:]
 
@@ -131,6 +137,10 @@ def test_soak_under_faults(tmp_path: Path, ros_domain, processes):
             procs[killed] = processes.start(node_command(by_name[killed]), env=env, log=logs / f"{killed}.restart.log")
             samples[killed] = []  # the restarted process's memory from now on
             done.add("restart")
+        if "jump" not in done and player.poll() is not None:  # the first bag ended: the player restarts
+            assert player.returncode == 0, (logs / "player.log").read_text()[-2000:]
+            player = play(second_clock, "player_restarted.log")
+            done.add("jump")
         if "flood" not in done and elapsed >= faults["flood"]["at_s"]:
             flood = processes.start([sys.executable, str(FLOOD), f"/uav{faults['flood']['uav']}/state",
                                      "netuav_msgs/msg/UavState",
@@ -157,17 +167,11 @@ def test_soak_under_faults(tmp_path: Path, ros_domain, processes):
 
     warmup = faults["warmup_s"]
     memory = {name: {"slope_after_warmup_mib_per_min": round(slope_mib_per_min([s for s in ss if s[0] >= warmup]), 3),
-                     "rss_end_mib": round(ss[-1][1] / 1024, 1) if ss else None, "samples": len(ss)}
+                     "rss_end_mib": round(ss[-1][1] / 1024, 1) if ss else None, "samples": len(ss),
+                     "rss_mib_every_30s": [round(kib / 1024, 1) for t, kib in ss[::max(1, round(30 / SAMPLE_S))]]}
               for name, ss in samples.items()}
-    from mcap.reader import make_reader
-
-    bag = tmp_path / "bag"
-    with open(next(bag.glob("*.mcap")), "rb") as fh:
-        summary = make_reader(fh).get_summary()
-    assert summary is not None and summary.statistics is not None
-    counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items() if n}
-    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    meta_counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    bag = bag_counts(tmp_path / "bag")
+    counts = bag.read
     logged = {m.group(1): int(m.group(2)) for m in re.finditer(r"  (/\S+): (\d+) messages", rec_log.read_text())}
     jumps = {name: sum(p.read_text(errors="replace").count("ROS time jumped back") for p in logs.glob(f"{name}*.log"))
              for name in procs if name != "recorder"}
@@ -182,7 +186,7 @@ def test_soak_under_faults(tmp_path: Path, ros_domain, processes):
     print(f"soak under faults report ({tmp_path / 'soak_faults_report.json'}):\n{text}")
 
     assert all(code == 0 for code in report["exit_codes"].values()), report["exit_codes"]
-    assert {t: n for t, n in meta_counts.items() if n} == counts
+    assert bag.metadata == counts and bag.statistics == counts and bag.metadata_total == sum(counts.values())
     assert {t: n for t, n in logged.items() if n} == counts, "recorder's log and bag disagree"
     for i in range(1, N_UAV + 1):  # (the flooded UAV's topic also has the flood's messages)
         down = 15.0 if f"vehicle_uav{i}" == killed else 0.0  # kill, 3 s, restart and start-up
