@@ -6,7 +6,8 @@ both).  Knobs: ``NETUAV_SOAK_MINUTES`` (10), ``NETUAV_SOAK_UAVS`` (4), ``NETUAV_
 
 Every node but the recorder runs on ``use_sim_time`` with ``netuav_bag player --clock`` as the
 clock: it plays a bag of one harmless topic whose clock runs from 1 s for ``L`` s, then is
-restarted on a longer one from 1 s again, so ROS time jumps back once, at about ``L``.  Faults, at times drawn from the seed (s from the start):
+restarted on a longer one from 1 s again, so ROS time jumps back once, at about ``L``.
+Faults, at times drawn from the seed (s from the start):
 
 * an uplink cut and a downlink cut of 3 s each on random UAVs (``uav<i>.<direction>.cut_windows``
   in the scenario, link time = ROS time);
