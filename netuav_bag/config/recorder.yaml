@@ -2,8 +2,8 @@
 /**/recorder:
   ros__parameters:
     output: ''  # bag directory (required; must not exist or be empty)
-    # topics: []  # exact topic names to record
-    topic_prefixes: [uav, ground, netem, /diagnostics, /tf]  # record every topic whose name starts with one of these
+    # topics: []  # live; exact topic names to record
+    topic_prefixes: [uav, ground, netem, /diagnostics, /tf]  # live; record every topic whose name starts with one of these
     chunk_size: 786432  # uncompressed bytes per MCAP chunk
     compression: zstd  # zstd | lz4 | none
     discovery_period: 0.25  # topic polling period, s

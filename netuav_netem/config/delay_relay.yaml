@@ -7,3 +7,5 @@
     routes.uplink.output: uav{i}/control  # uplink output topic, {i}: the UAV id; relative to the namespace
     routes.downlink.input: uav{i}/state  # downlink input topic, {i}: the UAV id; relative to the namespace
     routes.downlink.output: ground/uav{i}/state  # downlink output topic, {i}: the UAV id; relative to the namespace
+    overload.max_rate: 200.0  # per link: packets/s taken in (token bucket, burst one second's worth); the excess is dropped and counted as rate_limit [1e-06, inf]
+    overload.max_held: 500  # per link: packets held for delayed release at most; a packet beyond it is dropped and counted as queue_full [1, inf]
