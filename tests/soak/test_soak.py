@@ -66,6 +66,19 @@ def slope_mib_per_min(samples: list[tuple[float, int]]) -> float:
     return float(np.polyfit(t, y, 1)[0]) if len(samples) >= 3 and np.ptp(t) > 0 else 0.0
 
 
+def sample_nodes(nodes: dict, samples: dict[str, list[tuple[float, int]]], elapsed: float, logs: Path,
+                 skip: frozenset[str] = frozenset()) -> None:
+    """Every node (but ``skip``) must still run; append its RSS (KiB) at ``elapsed`` s."""
+    for name, proc in nodes.items():
+        if name in skip:
+            continue
+        assert proc.poll() is None, f"{name} exited after {elapsed:.0f} s: " \
+                                    f"{(logs / f'{name}.log').read_text()[-2000:]}"
+        kib = rss_kib(proc.pid)
+        if kib is not None:
+            samples[name].append((elapsed, kib))
+
+
 def diagnostics_misses(stamps_ns: list[int]) -> list[float]:
     """Times (s, relative to the first stamp) where the gap to the previous stamp was a deadline miss."""
     s = np.sort(np.array(stamps_ns, dtype=np.int64)) * 1e-9
@@ -102,12 +115,7 @@ def test_soak(tmp_path, ros_domain, processes):
     wall0 = time.time()
     samples: dict[str, list[tuple[float, int]]] = {name: [] for name in nodes}
     while (elapsed := time.monotonic() - t0) < duration:
-        for name, proc in nodes.items():
-            assert proc.poll() is None, f"{name} exited after {elapsed:.0f} s: " \
-                                        f"{(logs / f'{name}.log').read_text()[-2000:]}"
-            kib = rss_kib(proc.pid)
-            if kib is not None:
-                samples[name].append((elapsed, kib))
+        sample_nodes(nodes, samples, elapsed, logs)
         time.sleep(min(SAMPLE_S, max(0.0, duration - elapsed)))
 
     # Stop like run_graph.sh: ground station first, recorder last.

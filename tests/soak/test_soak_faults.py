@@ -39,8 +39,7 @@ import pytest
 import yaml
 from support.bags import bag_counts
 from support.processes import REPO, node_command, ros2_run_command, ros_env, wait_until
-from support.procstat import rss_kib
-from test_soak import MAX_SLOPE_MIB_PER_MIN, MINUTES, MODE, N_UAV, SAMPLE_S, STEP, slope_mib_per_min
+from test_soak import MAX_SLOPE_MIB_PER_MIN, MINUTES, MODE, N_UAV, SAMPLE_S, STEP, sample_nodes, slope_mib_per_min
 
 from netuav_sim.graph import graph_description
 
@@ -148,14 +147,8 @@ def test_soak_under_faults(tmp_path: Path, ros_domain, processes):
                                      json.dumps({"uav_id": faults["flood"]["uav"], "header.stamp": "$now"}),
                                      str(FLOOD_S), f"--rate={FLOOD_RATE:g}"], env=env, log=logs / "flood.log")
             done.add("flood")
-        for name, proc in procs.items():
-            if name == killed and "kill" in done and "restart" not in done:
-                continue
-            assert proc.poll() is None, f"{name} exited after {elapsed:.0f} s: " \
-                                        f"{(logs / f'{name}.log').read_text()[-2000:]}"
-            kib = rss_kib(proc.pid)
-            if kib is not None:
-                samples[name].append((elapsed, kib))
+        down = frozenset({killed}) if "kill" in done and "restart" not in done else frozenset()
+        sample_nodes(procs, samples, elapsed, logs, down)
         time.sleep(min(SAMPLE_S, max(0.0, duration - elapsed)))
     if flood is not None:
         flood.wait(30)
@@ -190,7 +183,9 @@ def test_soak_under_faults(tmp_path: Path, ros_domain, processes):
     assert bag.metadata == counts and bag.statistics == counts and bag.metadata_total == sum(counts.values())
     assert {t: n for t, n in logged.items() if n} == counts, "recorder's log and bag disagree"
     for i in range(1, N_UAV + 1):  # (the flooded UAV's topic also has the flood's messages)
-        down = 15.0 if f"vehicle_uav{i}" == killed else 0.0  # kill, 3 s, restart and start-up
+        # ROS time stands still while the player restarts (no /clock for its start-up, ~2 s; 5 allowed),
+        # and the killed vehicle is down for 3 s plus its restart and start-up (15 allowed).
+        down = 5.0 + (15.0 if f"vehicle_uav{i}" == killed else 0.0)
         assert counts.get(f"/uav{i}/state", 0) >= 0.9 * 10 * (duration - down), (i, counts.get(f"/uav{i}/state"))
     assert all(n >= 1 for n in jumps.values()), jumps
     for name, m in memory.items():
