@@ -56,6 +56,10 @@ class EpisodeTrainer:
         if self.checkpoint:
             save_checkpoint(self.checkpoint, self.core.estimators)
 
+    def shift(self, delta_s: float) -> None:
+        """Station time jumped by ``delta_s``: the next update is due as long after the jump as it was before."""
+        self._next_s += delta_s
+
     def poll(self, now_s: float) -> bool:
         """Install a finished update, start the next one when due; True if an update was installed."""
         installed = False

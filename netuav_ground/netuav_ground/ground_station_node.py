@@ -65,7 +65,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
+from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
 from netuav_common.reject_log import RejectLog
 from netuav_common.stamps import seconds_to_ns, set_stamp, stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC
@@ -139,6 +139,12 @@ class GroundStation:
         self._log.info(f"ground station: {n} UAVs, compensation {self.config.compensation}, "
                        f"Np={self.config.mpc.horizon} Nu={self.config.mpc.control_horizon}, "
                        f"f_l={1 / self.config.control_period:g} Hz")
+        self._clock_jumps = watch_clock_jumps(node, self.on_clock_jump)
+
+    def on_clock_jump(self, delta_s: float) -> str:
+        """ROS time jumped (e.g. a looping player): reset the core; the episode clock goes on from the new time."""
+        self.trainer.shift(delta_s)
+        return self.core.on_clock_jump(delta_s)
 
     def _now(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9

@@ -24,10 +24,17 @@ Usage::
 Links of ``delay.type: ns3`` go through one ns-3 802.11 channel instead
 (:mod:`netuav_netem.ns3_pump`): positions from ``uav<i>/ground_truth``.
 
+Overload: each link takes at most ``overload.max_rate`` packets/s and holds
+at most ``overload.max_held`` for release (:mod:`netuav_netem.overload`); the
+excess is dropped, counted per reason (``rate_limit``, ``queue_full``) and
+not recorded per packet, so a flood on one UAV's topic costs the relay
+bounded memory and leaves the other links alone.
+
 Once a second a diagnostic_msgs/DiagnosticArray goes to ``/diagnostics``: one
-status for the relay (queue depth, released, dropped, held; the ns-3
-channel's counts, late deliveries included) and one per link (hardware_id
-``uav<i>``: packets, drops, mean and last realized delay).
+status for the relay (queue depth, released, dropped, the overload drops per
+reason, held; the ns-3 channel's counts, late deliveries included; WARN while
+a link is overloaded) and one per link (hardware_id ``uav<i>``: packets,
+drops, drops per overload reason, held, mean and last realized delay).
 
 Parameters: :data:`~netuav_netem.relay_config.RELAY_PARAMETERS` plus every
 link key given (declared as given, see
@@ -55,13 +62,14 @@ from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node
+from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
 from .link import REASON_SHUTDOWN, LinkModel
 from .ns3_links import Ns3Links
 from .ns3_pump import Ns3Pump
+from .overload import OVERLOAD_REASONS, LinkGuard, OverloadLimits
 from .relay_config import RELAY_PARAMETERS, RelayConfig, relay_config_from_parameters, relay_extra_parameter
 from .scheduler import ReleaseScheduler
 
@@ -126,6 +134,7 @@ class _Channel:
     dropped: int = 0
     delay_sum_s: float = 0.0
     last_delay_s: float = math.nan
+    guard: LinkGuard = field(default_factory=lambda: LinkGuard(OverloadLimits()))
 
     def __post_init__(self) -> None:
         rec = DelayRecord()
@@ -181,7 +190,7 @@ class DelayRelay:
                 msg_type = ROUTE_TYPES[direction]
                 link = None if config.uses_ns3(uav, direction) else config.link(uav, direction)
                 ch = _Channel(uav, direction, node.resolve_topic_name(src.format(i=uav)),
-                              node.resolve_topic_name(dst.format(i=uav)), link)
+                              node.resolve_topic_name(dst.format(i=uav)), link, guard=LinkGuard(config.limits))
                 # No QoS event handlers: each adds wait-set entries that the
                 # executor rebuilds on every wake-up (a measurable per-message cost).
                 ch.publisher = node.create_publisher(msg_type, ch.output_topic, DATA_QOS,
@@ -202,6 +211,7 @@ class DelayRelay:
                                          DATA_QOS)
         self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         node.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        self._clock_jumps = watch_clock_jumps(node, self.on_clock_jump)
         node.get_logger().info(
             f"relaying {config.n_uav} UAV(s), seed {config.seed}, link time 0 at {self._t0_ns * 1e-9:.6f} s: "
             + "; ".join(f"{k}: {v['delay']}" for k, v in config.describe().items()))
@@ -244,6 +254,11 @@ class DelayRelay:
         sent_ns = self._now_ns()
         seq = ch.next_seq
         ch.next_seq += 1
+        with self._cond:  # held is also counted down by the release thread
+            overload = ch.guard.admit(sent_ns * 1e-9)
+        if overload is not None:
+            self._overloaded(ch, overload)
+            return
         if ch.link is None:
             self._ns3_submit(ch, data, seq, sent_ns)
             return
@@ -263,6 +278,7 @@ class DelayRelay:
             # the hand-over to the release thread (pass-through throughput).
             direct = packet.scheduled_ns <= sent_ns and (head is None or head > release_s)
             if not direct:
+                ch.guard.held += 1
                 self._queue.push(release_s, packet)
                 if head is None or release_s < head:
                     self._cond.notify()
@@ -277,6 +293,7 @@ class DelayRelay:
             packet = _Packet(ch, data, seq, sent_ns, delay_s, scheduled_ns=release_ns)
             with self._cond:
                 head = self._queue.next_release_time()
+                ch.guard.held += 1
                 self._queue.push(release_ns * 1e-9, packet)
                 if head is None or release_ns * 1e-9 < head:
                     self._cond.notify()
@@ -288,11 +305,25 @@ class DelayRelay:
 
         self._pump.submit(ch.uav_id, ch.direction, sent_ns, len(data), delivered, lost)
 
+    def _overloaded(self, ch: _Channel, reason: str) -> None:
+        """A packet the link's guard refused: counted (no record per packet: a flood stays off the records)."""
+        self.dropped += 1
+        ch.dropped += 1
+        if ch.guard.dropped[reason] == 1:
+            self.node.get_logger().warning(
+                f"{ch.topic}: overloaded, dropping packets ({reason}; limits {self.config.limits.max_rate:g}/s, "
+                f"{self.config.limits.max_held} held); counts on /diagnostics")
+
     def _publish_diagnostics(self) -> None:
         name = self.node.get_fully_qualified_name().lstrip("/")
         relay = DiagnosticStatus(name=name, hardware_id="netem", level=DiagnosticStatus.OK, message="ok")
+        overloaded = {reason: sum(ch.guard.dropped[reason] for ch in self.channels) for reason in OVERLOAD_REASONS}
         values = [("queue_depth", self.pending), ("released", self.released), ("dropped", self.dropped),
+                  *((f"dropped.{reason}", n) for reason, n in overloaded.items()),
                   ("held_at_shutdown", self.discarded)]
+        if any(overloaded.values()):
+            relay.level = DiagnosticStatus.WARN
+            relay.message = "overloaded: " + ", ".join(f"{n} {r}" for r, n in overloaded.items() if n)
         if self._pump is not None:
             s = self._pump.stats
             keeping_up = s.late_fraction <= LATE_WARN_FRACTION
@@ -310,12 +341,15 @@ class DelayRelay:
             with self._count_lock:
                 released, delay_sum, last = ch.released, ch.delay_sum_s, ch.last_delay_s
             mean = delay_sum / released if released else math.nan
+            over = sum(ch.guard.dropped.values())
             statuses.append(DiagnosticStatus(
                 name=f"{name}: uav{ch.uav_id} {ch.direction}", hardware_id=f"uav{ch.uav_id}",
-                level=DiagnosticStatus.OK, message=f"{ch.topic} -> {ch.output_topic}",
+                level=DiagnosticStatus.WARN if over else DiagnosticStatus.OK,
+                message=f"{ch.topic} -> {ch.output_topic}" + (f"; overloaded ({over} dropped)" if over else ""),
                 values=[KeyValue(key=k, value=str(v)) for k, v in (
-                    ("released", released), ("dropped", ch.dropped), ("mean_delay_s", f"{mean:.4f}"),
-                    ("last_delay_s", f"{last:.4f}"))]))
+                    ("released", released), ("dropped", ch.dropped),
+                    *((f"dropped.{r}", n) for r, n in ch.guard.dropped.items()), ("held", ch.guard.held),
+                    ("mean_delay_s", f"{mean:.4f}"), ("last_delay_s", f"{last:.4f}"))]))
         msg = DiagnosticArray(status=statuses)
         _time_msg(self._now_ns(), msg.header.stamp)
         self._diagnostics.publish(msg)
@@ -335,6 +369,24 @@ class DelayRelay:
                 ch.link = links[(ch.uav_id, ch.direction)]
         self.config = config
 
+    def on_clock_jump(self, delta_s: float) -> str:
+        """ROS time jumped: back, every held packet keeps the delay it had left and link time goes on; forward, a gap.
+
+        Without it a jump back by J seconds would hold every pending packet J
+        seconds longer, and cut windows and delay schedules would replay.
+        """
+        if delta_s >= 0.0:
+            return "treated as a gap (held packets now due are released)"
+        delta_ns = round(delta_s * 1e9)
+        with self._cond:
+            held = self._queue.shift(delta_s)
+            for packet in held:
+                packet.scheduled_ns += delta_ns
+                packet.sent_ns += delta_ns
+            self._t0_ns += delta_ns
+            self._cond.notify()
+        return f"{len(held)} held packets rescheduled on the new timeline"
+
     # ------------------------------------------------------------ release
     def _release_loop(self) -> None:
         cond, queue = self._cond, self._queue
@@ -351,6 +403,8 @@ class DelayRelay:
                         cond.wait(min(wait, _MAX_WAIT_S))
                         continue
                     due = queue.pop_due(now_ns * 1e-9)
+                    for packet in due:
+                        packet.channel.guard.held -= 1
                     break
                 else:
                     return
