@@ -171,8 +171,9 @@ def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, proce
     assert processes.stop(ground, signal.SIGINT) == 0, g.log("ground")
 
 
-def test_paused_ground_station_resumes_without_holding_every_uav_out(tmp_path, ros_domain, processes,
-                                                                     rclpy_context):
+def test_paused_ground_station_resumes(tmp_path, ros_domain, processes,
+                                       rclpy_context):
+    """Paused ground station resumes without holding every uav out."""
     g, ground, probe = _start(tmp_path, ros_domain, processes, rclpy_context)
     pause = STALE + 1.0
     try:
@@ -198,8 +199,9 @@ def test_paused_ground_station_resumes_without_holding_every_uav_out(tmp_path, r
     assert processes.stop(ground, signal.SIGINT) == 0, g.log("ground")
 
 
-def test_ground_restart_failsafe_then_resume_with_restored_learner(tmp_path, ros_domain, processes,
-                                                                    rclpy_context):
+def test_ground_restart_restores_learner(tmp_path, ros_domain, processes,
+                                         rclpy_context):
+    """Ground restart failsafe then resume with restored learner."""
     g, ground, probe = _start(tmp_path, ros_domain, processes, rclpy_context)
     checkpoint = tmp_path / "learner.npz"
     try:

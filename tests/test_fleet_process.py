@@ -9,8 +9,8 @@ from support.processes import REPO, ros2_run_command, ros_env, wait_until
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 
 
-def test_one_process_hosts_a_vehicle_node_per_uav_with_its_own_topics_and_parameters(ros_domain, processes,
-                                                                                     rclpy_context, tmp_path):
+def test_one_process_hosts_every_vehicle(ros_domain, processes,
+                                         rclpy_context, tmp_path):
     """Three UAVs in one process: /uav<i>/vehicle nodes, states with their own ids, live parameters each, clean stop."""
     import rclpy
     from rcl_interfaces.srv import SetParameters

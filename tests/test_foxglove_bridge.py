@@ -271,8 +271,8 @@ def test_layout_names_only_advertised_topics_and_fields(live_run):
             assert field_name in fields, (ref, sorted(fields))
 
 
-def test_a_stalled_client_loses_messages_counted_in_diagnostics_and_holds_up_nothing(tmp_path, ros_domain, processes,
-                                                                                     rclpy_context):
+def test_stalled_client_holds_up_nothing(tmp_path, ros_domain, processes,
+                                         rclpy_context):
     """2,000 msg/s through the bridge (default 1,024-message client outboxes) and a client that stops reading.
 
     The reading client gets every message the publisher sent (the bridge never

@@ -264,8 +264,8 @@ def test_relay_loss_is_recorded(tmp_path, ros_domain, processes, rclpy_context):
     assert received == delivered
 
 
-def test_relay_stopped_while_holding_packets_records_them_as_discarded(tmp_path, ros_domain, processes,
-                                                                      rclpy_context):
+def test_held_packets_recorded_at_stop(tmp_path, ros_domain, processes,
+                                       rclpy_context):
     """SIGTERM while every uplink packet is still held: none released, each one recorded with reason shutdown.
 
     The relay stops its release thread and publishes the records before its

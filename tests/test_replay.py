@@ -27,8 +27,8 @@ def _recorded_observations(mcap_path):
     return np.array(rows), min(log_times), max(log_times)
 
 
-def test_replayed_observations_feed_a_ground_station_on_the_bag_clock(recorded_graph_run, tmp_path, ros_domain,
-                                                                      processes, rclpy_context):
+def test_replay_feeds_a_ground_station(recorded_graph_run, tmp_path, ros_domain,
+                                       processes, rclpy_context):
     """The recorded run used the online LS-SVR; the replay runs a ground station with none."""
     assert recorded_graph_run.returncode == 0, recorded_graph_run.stderr[-2000:]
     out = recorded_graph_run.out

@@ -89,7 +89,7 @@ def cluster(tmp_path_factory):
                 _stop(proc)
 
 
-def test_smoke_study_gives_one_table_on_a_local_cluster_and_on_a_scheduler(cluster, tmp_path):
+def test_smoke_study_local_equals_scheduler(cluster, tmp_path):
     """studies/smoke.yaml with --local 2 and against the scheduler: identical tables, every task succeeded."""
     address, client, env = cluster
     # The workers run one BLAS thread (the nanny's environment), as the local cluster's do.
@@ -115,7 +115,7 @@ def test_smoke_study_gives_one_table_on_a_local_cluster_and_on_a_scheduler(clust
     assert _table(tmp_path / "local") == a
 
 
-def test_killed_worker_and_ctrl_c_then_resume_give_the_complete_table(cluster, tmp_path):
+def test_worker_kill_and_resume_complete(cluster, tmp_path):
     """A worker SIGKILLed mid-task: its task reruns elsewhere. Ctrl-C: exit 130, --resume completes. Same tables."""
     address, client, env = cluster
     study = tmp_path / "longer.yaml"

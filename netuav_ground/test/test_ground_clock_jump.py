@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from netuav_ground.ground_core import GroundConfig, GroundStationCore
+from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.mpc import MPCConfig
+from netuav_ground.parameters import default_ground_config
 
 T = 0.1
 
@@ -20,8 +21,9 @@ def _run(core: GroundStationCore, t0: float, steps: int) -> list:
     return out
 
 
-def test_backward_jump_resets_observations_and_pending_pairs_and_resumes() -> None:
-    core = GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
+def test_backward_jump_resets_and_resumes() -> None:
+    """Backward jump resets observations and pending pairs and resumes."""
+    core = GroundStationCore(default_ground_config(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
                                           compensation="online"))
     steps = _run(core, 1000.0, 30)
     assert all(s is not None for s in steps[1:])
@@ -41,14 +43,14 @@ def test_backward_jump_resets_observations_and_pending_pairs_and_resumes() -> No
 
 
 def test_forward_jump_is_a_gap_not_own_lateness() -> None:
-    core = GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
+    core = GroundStationCore(default_ground_config(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
                                           compensation="linear", stale_timeout_s=1.5))
     _run(core, 1000.0, 10)
     assert core.on_clock_jump(5.0) == "treated as a gap"
     step = core.step(1000.9 + 5.0)  # no observation for 5 s: both stale, as after a downlink gap
     assert step is not None and not step.active.any()
     # Without the reset the jump would count as the station's own lateness and keep them active.
-    other = GroundStationCore(GroundConfig(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
+    other = GroundStationCore(default_ground_config(mpc=MPCConfig(n_uav=2, horizon=10, control_horizon=10),
                                            compensation="linear", stale_timeout_s=1.5))
     _run(other, 1000.0, 10)
     late = other.step(1000.9 + 5.0)

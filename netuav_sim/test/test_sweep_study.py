@@ -56,7 +56,8 @@ def test_grid_expands_to_points_times_modes_times_seeds():
     assert len({t.key for t in study.tasks}) == len(study.tasks)
 
 
-def test_task_key_is_the_sha256_of_the_resolved_task_and_the_code_digest():
+def test_task_key_is_a_content_hash():
+    """Task key is the sha256 of the resolved task and the code digest."""
     resolved = {"b": [1, 2.5], "a": {"x": "y"}}
     expected = hashlib.sha256(b'{"a":{"x":"y"},"b":[1,2.5]}' + b"\0" + b"sha256:d").hexdigest()
     assert task_key(resolved, "sha256:d") == expected

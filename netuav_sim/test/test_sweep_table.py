@@ -20,7 +20,8 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
-def test_rows_stream_to_csv_and_json_and_resume_skips_the_succeeded(tmp_path):
+def test_rows_stream_and_resume_skips_done(tmp_path):
+    """Rows stream to csv and json and resume skips the succeeded."""
     table = ResultsTable(tmp_path, ["delay", "mode", "seed"], resume=False)
     table.add("k1", "a", {"delay": 0.5, "mode": "linear", "seed": 1}, "", {"err_m": 1.25, "ok": True},
               {"err_m": 1.25, "series": [1, 2]})
