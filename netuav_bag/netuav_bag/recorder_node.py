@@ -24,8 +24,8 @@ Parameters (declared; read-only except the topic filter; anything else is an err
 * ``qos_depth`` (int, default 1000): subscription history depth (keep last).
 * ``keep_all`` (bool, default false): keep-all subscription history instead:
   nothing is dropped on the recorder's side even when it falls behind for a
-  moment (a reliable publisher is back-pressured instead).  Measured on 2
-  busy cores at 20,000 msgs/s: keep-last 1000 lost ~0.7 %, keep-all none.
+  moment (a reliable publisher is back-pressured instead); docs/faults.md
+  has what each loses under load.
 
 The topic filter may change while recording (``ros2 param set``): the new
 value is validated as at start-up (a bad one is refused with its reason and
@@ -413,7 +413,7 @@ def main(args: list[str] | None = None) -> int:
         kept = "" if recorder.failure is None else f"; bag incomplete, {recorder.writer.kept_message_count} kept"
         return f"{sum(recorder.counts.values())} messages on {len(recorder.counts)} topics{kept}"
 
-    return spin_and_stop(node, request, stop)
+    return spin_and_stop(node, request, stop, events_executor=True)
 
 
 def entry() -> None:

@@ -63,6 +63,7 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.node import Node
 
 from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
+from netuav_common.stamps import set_stamp
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
@@ -111,11 +112,6 @@ def params_file_dir(argv: Sequence[str]) -> Path | None:
         if arg == "--params-file" and i + 1 < len(argv):
             found = Path(argv[i + 1]).resolve().parent
     return found
-
-
-def _time_msg(ns: int, msg: Any) -> Any:
-    msg.sec, msg.nanosec = divmod(int(ns), 1_000_000_000)
-    return msg
 
 
 @dataclass(eq=False)
@@ -351,7 +347,7 @@ class DelayRelay:
                     *((f"dropped.{r}", n) for r, n in ch.guard.dropped.items()), ("held", ch.guard.held),
                     ("mean_delay_s", f"{mean:.4f}"), ("last_delay_s", f"{last:.4f}"))]))
         msg = DiagnosticArray(status=statuses)
-        _time_msg(self._now_ns(), msg.header.stamp)
+        set_stamp(msg.header.stamp, self._now_ns())
         self._diagnostics.publish(msg)
 
     def retune(self, config: RelayConfig, _changed: set[str]) -> None:
@@ -438,12 +434,12 @@ class DelayRelay:
         # scratch costs three times as much as publishing it.
         with self._record_lock:
             rec = ch.record
-            _time_msg(self._now_ns(), rec.header.stamp)
+            set_stamp(rec.header.stamp, self._now_ns())
             rec.seq = seq
-            _time_msg(sent_ns, rec.sent)
+            set_stamp(rec.sent, sent_ns)
             rec.sampled_delay = float(delay_s)
-            _time_msg(scheduled_ns, rec.scheduled_release)
-            _time_msg(actual_ns, rec.actual_release)
+            set_stamp(rec.scheduled_release, scheduled_ns)
+            set_stamp(rec.actual_release, actual_ns)
             rec.dropped = bool(reason)
             rec.reason = reason
             rec.size = size
