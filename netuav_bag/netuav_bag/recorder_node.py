@@ -413,7 +413,7 @@ def main(args: list[str] | None = None) -> int:
         kept = "" if recorder.failure is None else f"; bag incomplete, {recorder.writer.kept_message_count} kept"
         return f"{sum(recorder.counts.values())} messages on {len(recorder.counts)} topics{kept}"
 
-    return spin_and_stop(node, request, stop, events_executor=True)
+    return spin_and_stop(node, request, stop)
 
 
 def entry() -> None:

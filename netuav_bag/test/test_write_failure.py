@@ -18,13 +18,7 @@ import yaml
 from mcap.exceptions import EndOfFile
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
-from test_rosbag2 import (
-    STRING,
-    T0,
-    _add_topics,
-    _encoder,
-    ament_prefix,  # noqa: F401,E402 - autouse fixture
-)
+from sample_bags import STRING, T0, add_topics, encoder
 
 from netuav_bag.rosbag2 import (
     INCOMPLETE_KEY,
@@ -48,10 +42,10 @@ def file_size_limit(limit: int) -> Iterator[None]:
 
 
 def test_write_failure_keeps_complete_chunks(tmp_path: Path) -> None:
-    enc = _encoder(STRING)
+    enc = encoder(STRING)
     bag = tmp_path / "full"
     w = Rosbag2McapWriter(bag, chunk_size=4096, compression="none")
-    _add_topics(w)
+    add_topics(w)
     payloads = [f"message {i} " + "x" * 200 for i in range(2000)]
     written = 0
     with file_size_limit(64 * 1024), pytest.raises(BagWriteError) as failed:
@@ -89,7 +83,7 @@ def test_write_failure_keeps_complete_chunks(tmp_path: Path) -> None:
 def test_complete_bag_is_not_incomplete(tmp_path: Path) -> None:
     bag = tmp_path / "ok"
     with Rosbag2McapWriter(bag) as w:
-        _add_topics(w)
+        add_topics(w)
     assert incomplete_reason(bag) is None
     (bag / "metadata.yaml").unlink()
     assert "no metadata.yaml" in (incomplete_reason(bag) or "")
