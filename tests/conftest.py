@@ -73,7 +73,3 @@ def recorded_graph_run(tmp_path_factory: pytest.TempPathFactory) -> GraphRun:
     with claim_domain() as domain:
         proc = run_script(cmd, env=ros_env(domain), timeout=150)
     return GraphRun(out, proc.returncode, proc.stdout, proc.stderr)
-
-
-def pytest_configure(config):
-    config.addinivalue_line("markers", "root: needs root (mounts a filesystem); skipped with the reason otherwise")

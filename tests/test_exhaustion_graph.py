@@ -34,7 +34,7 @@ from support.processes import REPO, ProcessGroup, ros2_run_command, ros_env, wai
 from support.procstat import RssSampler
 from support.tmpfs import small_tmpfs
 
-pytestmark = pytest.mark.root
+pytestmark = pytest.mark.needs_root
 
 FLOOD = REPO / "tests" / "support" / "flood.py"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
