@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 import yaml
 from support.domains import claim_domain
+from support.params import ParameterServices
 from support.processes import REPO, ProcessGroup, node_command, ros2_run_command, ros_env, wait_until
 
 from netuav_sim.graph import graph_description
@@ -58,6 +59,7 @@ class _Client:
 
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self.params = ParameterServices(self.node, self.executor)
         self.msgs: dict[str, list] = {}
 
     def listen(self, topic: str, msg_type: type) -> list:
@@ -77,36 +79,14 @@ class _Client:
     def spin_until(self, predicate, timeout: float) -> bool:
         return wait_until(lambda: (self.spin(0.05) or True) and predicate(), timeout, interval=0.0)
 
-    def call(self, service: str, srv_type: type, request):
-        client = self.node.create_client(srv_type, service)
-        try:
-            assert client.wait_for_service(timeout_sec=20.0), f"no service {service}"
-            future = client.call_async(request)
-            self.executor.spin_until_future_complete(future, timeout_sec=20.0)
-            assert future.done(), f"{service}: no answer"
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
-
     def set_parameter(self, node: str, name: str, value):
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-
-        request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-        return self.call(f"{node}/set_parameters", SetParameters, request).results[0]
+        return self.params.set(node, name, value)
 
     def get_parameter(self, node: str, name: str):
-        from rcl_interfaces.srv import GetParameters
-        from rclpy.parameter import parameter_value_to_python
-
-        values = self.call(f"{node}/get_parameters", GetParameters, GetParameters.Request(names=[name])).values
-        return parameter_value_to_python(values[0])
+        return self.params.get(node, name)
 
     def describe(self, node: str, names: list[str]):
-        from rcl_interfaces.srv import DescribeParameters
-
-        return self.call(f"{node}/describe_parameters", DescribeParameters,
-                         DescribeParameters.Request(names=names)).descriptors
+        return self.params.describe(node, names)
 
     def close(self) -> None:
         self.executor.shutdown()

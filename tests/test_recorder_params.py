@@ -8,48 +8,23 @@ import sys
 import time
 from pathlib import Path
 
+from support.params import ParameterServices
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
 
 PUBLISHER = REPO / "tests" / "support" / "publisher.py"
 
 
-class ParamClient:
-    """SetParameters / GetParameters calls on one node, from the test's own rclpy context."""
+class ParamClient(ParameterServices):
+    """Parameter service calls from a node of the test's own rclpy context."""
 
     def __init__(self, context) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
-        self.node = rclpy.create_node("param_probe", context=context)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
-
-    def call(self, service: str, srv_type: type, request):
-        client = self.node.create_client(srv_type, service)
-        try:
-            assert client.wait_for_service(timeout_sec=20.0), f"no service {service}"
-            future = client.call_async(request)
-            self.executor.spin_until_future_complete(future, timeout_sec=20.0)
-            assert future.done(), f"{service}: no answer"
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
-
-    def set(self, node: str, name: str, value):
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-
-        kind = Parameter.Type.STRING_ARRAY if isinstance(value, list) else None
-        param = Parameter(name, kind, value) if kind else Parameter(name, value=value)
-        request = SetParameters.Request(parameters=[param.to_parameter_msg()])
-        return self.call(f"{node}/set_parameters", SetParameters, request).results[0]
-
-    def get(self, node: str, name: str):
-        from rcl_interfaces.srv import GetParameters
-        from rclpy.parameter import parameter_value_to_python
-
-        values = self.call(f"{node}/get_parameters", GetParameters, GetParameters.Request(names=[name])).values
-        return parameter_value_to_python(values[0])
+        node = rclpy.create_node("param_probe", context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        super().__init__(node, executor)
 
     def close(self) -> None:
         self.executor.shutdown()
