@@ -106,7 +106,10 @@ def dask_client(scheduler: str | None = None, local: int = 2, quiet: bool = True
             yield client
         return
     env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": {**env, **WORKER_ENV}}):
+    # Dask's statistical profiler samples every worker thread's stack every 10 ms: on these
+    # pure-Python tasks it cost 5-17 % (a map task: 12.75 s without it, 13.1-13.4 s with it).
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": {**env, **WORKER_ENV},
+                          "distributed.worker.profile.enabled": False}):
         # The workers inherit an ignored SIGINT: Ctrl-C (sent to the whole process group) reaches this
         # process alone, which cancels the tasks and closes the cluster in order.
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
