@@ -53,6 +53,7 @@ order of :func:`netuav_common.rclpy_node.stop_node`).  After a SIGKILL run
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -63,6 +64,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.subscription import Subscription
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
@@ -82,7 +84,6 @@ from netuav_common.validation import strict_bool
 
 NODE_NAME = "recorder"
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
-DRAIN_MAX = 5000  # messages taken per callback before yielding to the executor
 PARAMETERS: dict[str, Any] = {
     "output": "",
     "topics": [],
@@ -253,9 +254,10 @@ class Recorder:
         self.writer.add_topic(name, topic.type_name, topic.definition, topic.type_hash,
                               offered_qos_string(topic.publishers))
         self.counts[name] = 0
-        holder: list[Any] = []
-        sub = self.node.create_subscription(topic.msg_class, name, self._callback(name, holder), topic.qos, raw=True)
-        holder.append(sub)
+        sub = self.node.create_subscription(topic.msg_class, name, self._callback(name), topic.qos, raw=True)
+        # rclpy's EventsExecutor (7.1) hands a with-info callback one (message, info) tuple instead
+        # of two arguments (the other executors: two), so the callback takes the tuple and says so.
+        sub._callback_type = Subscription.CallbackType.WithMessageInfo
         self.subscriptions[name] = sub
         n = len(topic.publishers)
         self.log.info(
@@ -265,38 +267,21 @@ class Recorder:
 
     # -- messages --------------------------------------------------------------
 
-    def _callback(self, topic: str, holder: list[Any]):
+    def _callback(self, topic: str):
         write = self.writer.write
         now_ns = self._now_ns
 
-        def on_message(data: bytes, info: dict[str, Any]) -> None:
+        def on_message(message_and_info: tuple[bytes, dict[str, Any]]) -> None:
             if self._stopped or self.failure is not None:
                 return
-            n = 0
+            data, info = message_and_info
+            t = now_ns()
             try:
-                t = now_ns()
-                n = 1
                 write(topic, data, t, info.get("source_timestamp") or t)
-                # Drain what else is queued without a round trip through the executor.
-                sub = holder[0]
-                try:
-                    with sub.handle:
-                        take = sub.handle.take_message
-                        msg_type = sub.msg_type
-                        while n < DRAIN_MAX:
-                            taken = take(msg_type, True)
-                            if taken is None:
-                                break
-                            t = now_ns()
-                            n += 1
-                            write(topic, taken[0], t, taken[1].get("source_timestamp") or t)
-                except BagWriteError:
-                    raise
-                except Exception:  # handle destroyed or an rclpy without take_message: the executor goes on
-                    pass
             except BagWriteError as exc:
                 self._write_failed(exc)
-            self.counts[topic] += n
+                return
+            self.counts[topic] += 1
             self._unflushed = True
 
         return on_message
@@ -406,14 +391,14 @@ def main(args: list[str] | None = None) -> int:
         rclpy.try_shutdown()
         return 2
     what = ", ".join([*(f"topic {t}" for t in config.topics), *(f"prefix {p}" for p in config.topic_prefixes)])
-    node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what})")
+    node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what}; nice {os.nice(0)})")
 
     def stop() -> str:
         recorder.stop()
         kept = "" if recorder.failure is None else f"; bag incomplete, {recorder.writer.kept_message_count} kept"
         return f"{sum(recorder.counts.values())} messages on {len(recorder.counts)} topics{kept}"
 
-    return spin_and_stop(node, request, stop)
+    return spin_and_stop(node, request, stop, events_executor=True)
 
 
 def entry() -> None:

@@ -28,6 +28,7 @@ decision), and optionally ``|Delta u| <= increment_bound``.
 
 from __future__ import annotations
 
+import signal
 import time
 from dataclasses import dataclass, field
 
@@ -43,6 +44,8 @@ from .planning_model import PlanningModel
 __all__ = ["MPCConfig", "MPCSolveError", "JointMPC", "condensed_blocks"]
 
 _ACCEPTED_STATUS = ("solved", "solved inaccurate")
+#: OSQP's status after a SIGINT during the solve, which its own handler took.
+INTERRUPTED_STATUS = "interrupted"
 
 
 class MPCSolveError(RuntimeError):
@@ -165,6 +168,10 @@ class JointMPC:
       ``used_fallback = True``; with no previous plan it returns ``u_prev``
       clipped to the input bounds and held over the control horizon.
       The returned plan is never NaN.
+    * OSQP handles SIGINT itself while it solves (it stops and reports
+      ``interrupted``), so a Ctrl-C or a node's stop signal arriving then
+      would be lost; :meth:`solve` raises it again once OSQP has put the
+      previous handler back, and the step takes the failure policy.
 
     Attributes
     ----------
@@ -338,6 +345,8 @@ class JointMPC:
 
         res = self._prob.solve(raise_error=False)
         self.status = str(res.info.status)
+        if self.status == INTERRUPTED_STATUS:
+            signal.raise_signal(signal.SIGINT)  # to the handler OSQP has put back (Python's, rclpy's)
         self.iterations = int(res.info.iter)
         z = res.x
         if self.status in _ACCEPTED_STATUS and z is not None and np.isfinite(z).all():

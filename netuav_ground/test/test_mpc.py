@@ -265,3 +265,30 @@ def test_warm_start_needs_fewer_iterations():
         cold_total += fresh.iterations
         u_prev = plan[0]
     assert warm_total < cold_total
+
+
+def test_sigint_during_a_solve_reaches_the_process_handler():
+    """OSQP takes a SIGINT that arrives while it solves; the MPC raises it again (a node's stop is not lost).
+
+    The problem cannot converge (tolerance 1e-15), so the solve is still
+    running when the signal is sent 0.3 s in; the handler installed here, not
+    OSQP's, must have run once by the time ``solve`` returns.
+    """
+    import os
+    import signal
+    import threading
+
+    mpc = JointMPC(MPCConfig(n_uav=50, eps_abs=1e-15, eps_rel=1e-15, max_iter=20_000, check_termination=1))
+    received: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, _frame: received.append(signum))
+    try:
+        sender = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+        sender.start()
+        rng = np.random.default_rng(3)
+        plan = mpc.solve(rng.normal(size=(50, 2)), rng.normal(size=(20, 50, 2)), np.zeros((50, 2)))
+        sender.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert mpc.status == "interrupted"
+    assert received == [signal.SIGINT]
+    assert mpc.used_fallback and np.all(np.isfinite(plan))
