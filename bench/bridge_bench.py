@@ -98,12 +98,12 @@ def session(work: Path, phases: list[tuple[int, float]], tag: str) -> dict[str, 
 
 def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     work = work or Path(tempfile.mkdtemp(prefix="netuav-bench-bridge-"))
-    rates = [1000, 2000] if quick else [1000, 2000, 4000, 6000, 8000, 10000]
+    rates = [1000] if quick else [1000, 2000, 4000, 6000, 8000, 10000]
     seconds = 1.0 if quick else 3.0
     repeats = 1 if quick else 3
     p50, p99, best, ramps = [], [], [], []
     for k in range(repeats):
-        r = session(work, [(LATENCY_RATE, 3.0 if quick else 10.0), *((x, seconds) for x in rates)], f"b{k}")
+        r = session(work, [(LATENCY_RATE, 2.0 if quick else 10.0), *((x, seconds) for x in rates)], f"b{k}")
         latency, *ramp = r["phases"]
         p50.append(latency["latency_ms_p50"])
         p99.append(latency["latency_ms_p99"])

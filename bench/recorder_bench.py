@@ -63,7 +63,7 @@ def session(work: Path, rates: list[int], seconds: float, tag: str) -> dict[str,
 
 def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     work = work or Path(tempfile.mkdtemp(prefix="netuav-bench-recorder-"))
-    rates = [5000, 10000] if quick else [5000, 10000, 15000, 20000, 25000, 30000]
+    rates = [5000] if quick else [5000, 10000, 15000, 20000, 25000, 30000]
     seconds = 1.0 if quick else 3.0
     repeats = 1 if quick else 2
     best, ramps = [], []

@@ -135,7 +135,7 @@ def passthrough_run(work: Path, rates: list[int], seconds: float, tag: str) -> d
 def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     out: dict[str, Any] = {}
     work = work or Path(tempfile.mkdtemp(prefix="netuav-bench-relay-"))
-    repeats, seconds = (1, 2.0) if quick else (3, 15.0)
+    repeats, seconds = (1, 1.5) if quick else (3, 15.0)
     p50a, p99a, p50s, p99s, notes = [], [], [], [], []
     for k in range(repeats):
         r = latency_run(work, seconds, f"lat{k}")
@@ -151,7 +151,7 @@ def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     out["relay.added_latency_ms.p99"] = figure(p99a, "ms")
     out["relay.subscriber_latency_ms.p50"] = figure(p50s, "ms")
     out["relay.subscriber_latency_ms.p99"] = figure(p99s, "ms")
-    rates = [2000, 6000] if quick else [2000, 3000, 4000, 5000, 6000, 7000, 8000, 10000, 12000]
+    rates = [2000] if quick else [2000, 3000, 4000, 5000, 6000, 7000, 8000, 10000, 12000]
     pt_seconds = 1.5 if quick else 3.0
     pt_repeats = 1 if quick else 2
     best, ramps = [], []

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 import sys
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,13 +16,41 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).parent))
 
+from support.cpu_share import cpu_share  # noqa: E402
 from support.domains import claim_domain  # noqa: E402
-from support.processes import REPO, ProcessGroup, ros_env, run_script  # noqa: E402
+from support.foxglove_live import LiveRun, choreography, free_port  # noqa: E402
+from support.processes import REPO, ProcessGroup, ros_env, wait_until  # noqa: E402
 
 pytest_plugins = ["netuav_common.pytest_environment"]
 
 # Never let discovery leave this machine, whatever the caller's shell had.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "exclusive: the module runs alone on the machine (support/cpu_share.py)")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """With ``--dist loadgroup``: a module's tests on one worker, and the shared graph run's readers on one."""
+    for item in items:
+        group = "recorded_graph_run" if "recorded_graph_run" in getattr(item, "fixturenames", ()) else \
+            item.nodeid.split("::", 1)[0]
+        item.add_marker(pytest.mark.xdist_group(group))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _module_alone(request: pytest.FixtureRequest):
+    """An ``exclusive`` module holds the machine alone, its module fixtures included."""
+    with cpu_share(exclusive=True) if request.node.get_closest_marker("exclusive") else nullcontext():
+        yield
+
+
+@pytest.fixture(autouse=True)
+def _test_beside_others(request: pytest.FixtureRequest):
+    """Any other test shares the machine with at most the other worker's shared tests."""
+    with nullcontext() if request.node.get_closest_marker("exclusive") else cpu_share(exclusive=False):
+        yield
 
 
 @pytest.fixture
@@ -58,6 +89,7 @@ class GraphRun:
     returncode: int
     stdout: str
     stderr: str
+    live: LiveRun  # what the Foxglove clients saw during it
 
     @property
     def bag(self) -> Path:
@@ -66,10 +98,32 @@ class GraphRun:
 
 @pytest.fixture(scope="session")
 def recorded_graph_run(tmp_path_factory: pytest.TempPathFactory) -> GraphRun:
-    """``scripts/run_graph.sh`` on step.yaml (online LS-SVR, learning pair by pair) for 40 s, once per session."""
+    """``scripts/run_graph.sh`` on step.yaml (online LS-SVR, learning pair by pair) for 40 s, once per session.
+
+    With the Foxglove bridge: Foxglove clients connect, crowd, stall and vanish
+    while it runs (:func:`support.foxglove_live.choreography`), one graph run
+    for both sets of tests. A failed choreography is kept in ``live.error``
+    for the bridge's tests; the others read the run as before.
+    """
     out = tmp_path_factory.mktemp("graph") / "run"
+    live = LiveRun(out=out, port=free_port())
     cmd = [str(REPO / "scripts" / "run_graph.sh"), "--config", str(REPO / "netuav_sim" / "config" / "step.yaml"),
-           "--duration", "40", "--out", str(out), "--mode", "online"]
-    with claim_domain() as domain:
-        proc = run_script(cmd, env=ros_env(domain), timeout=150)
-    return GraphRun(out, proc.returncode, proc.stdout, proc.stderr)
+           "--duration", "40", "--out", str(out), "--mode", "online", "--foxglove", str(live.port)]
+    with cpu_share(exclusive=True), claim_domain() as domain:
+        proc = subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, start_new_session=True)
+        try:
+            log = out / "logs" / "foxglove_bridge.log"
+            if wait_until(lambda: log.exists() and "listening on" in log.read_text(), 60.0):
+                try:
+                    choreography(live)
+                except Exception as exc:  # noqa: BLE001 - the bridge's tests report it; the run goes on
+                    live.error = f"{type(exc).__name__}: {exc}"
+            else:
+                live.error = f"the bridge never listened (see {log})"
+            stdout, stderr = proc.communicate(timeout=150)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGINT)
+                stdout, stderr = proc.communicate(timeout=60)
+    return GraphRun(out, proc.returncode, stdout, stderr, live)

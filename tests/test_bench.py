@@ -8,6 +8,10 @@ import os
 import subprocess
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.exclusive  # support/cpu_share.py: CPU-bound on every core
+
 REPO = Path(__file__).resolve().parents[1]
 
 

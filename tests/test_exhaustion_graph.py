@@ -34,7 +34,8 @@ from support.processes import REPO, ProcessGroup, ros2_run_command, ros_env, wai
 from support.procstat import RssSampler
 from support.tmpfs import small_tmpfs
 
-pytestmark = pytest.mark.needs_root
+# exclusive (support/cpu_share.py): a flood; checks control deadlines and release lateness
+pytestmark = [pytest.mark.needs_root, pytest.mark.exclusive]
 
 FLOOD = REPO / "tests" / "support" / "flood.py"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"

@@ -1,144 +1,42 @@
 """The Foxglove bridge beside a running graph (scripts/run_graph.sh --foxglove), seen by protocol clients.
 
-One 30 s run of the default scenario is shared by the tests below. While it
-runs, clients written from the protocol spec (support/foxglove_client.py, no
-SDK code) connect: one subscribes to a vehicle's state and the ground
-station's diagnostics and later unsubscribes from the state; one subscribes to
+The suite's shared 40 s run of the default scenario (``recorded_graph_run``
+in tests/conftest.py) runs with the bridge; while it runs, clients written
+from the protocol spec (support/foxglove_client.py, no SDK code) connect:
+one subscribes to a vehicle's state and the ground station's diagnostics
+and later unsubscribes from the state; one subscribes to
 everything and vanishes mid-stream; one subscribes to everything and never
 reads, with a tiny receive buffer (a slow client); ten subscribe at once.
-What they decoded is compared with what the recorder wrote to the bag of the
-same run, read with mcap and mcap_ros2 only.
+What they decoded (support/foxglove_live.py) is compared with what the
+recorder wrote to the bag of the same run, read with mcap and mcap_ros2 only.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import signal
-import socket
 import struct
-import subprocess
 import sys
-import threading
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import pytest
-from support.domains import claim_domain
 from support.foxglove_client import FoxgloveClient, layout_references
+from support.foxglove_live import BRIDGE_DIAG, GROUND_DIAG, STATE, LiveRun, free_port, small_buffer_socket
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
+
+pytestmark = pytest.mark.exclusive  # support/cpu_share.py: 2,000 msg/s through the bridge
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 LAYOUT = REPO / "netuav_bag" / "config" / "foxglove_layout.json"
-STATE, GROUND_DIAG, BRIDGE_DIAG = "/uav1/state", "/ground/diagnostics", "/diagnostics"
-RUN_S = 30
 PHASE_BASE = 1_000_000_000  # relay_load.py: seq = phase * PHASE_BASE + index, phases from 1
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _small_buffer_socket(port: int) -> socket.socket:
-    """A connected TCP socket with a 4 KiB receive buffer (a slow client's, once it stops reading)."""
-    raw = socket.socket()
-    raw.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-    raw.connect(("127.0.0.1", port))
-    return raw
-
-
-def _listening_addresses(port: int) -> set[str]:
-    """Local addresses of the LISTEN sockets on ``port`` (from /proc/net/tcp and tcp6)."""
-    found = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        for line in Path(table).read_text().splitlines()[1:]:
-            local, state = line.split()[1], line.split()[3]
-            addr, hex_port = local.rsplit(":", 1)
-            if state == "0A" and int(hex_port, 16) == port:
-                found.add(addr)
-    return found
-
-
-@dataclass
-class LiveRun:
-    out: Path
-    port: int
-    returncode: int = -1
-    output: str = ""
-    listening: set[str] = field(default_factory=set)
-    main: FoxgloveClient | None = None
-    unsubscribed_ns: int = 0
-    vanished_ns: int = 0
-    vanished_frames: int = 0
-    crowd: list[FoxgloveClient] = field(default_factory=list)
-    crowd_window_s: float = 0.0
-    slow_subscribed: int = 0
-
-
-def _choreography(run: LiveRun) -> None:
-    url = f"ws://127.0.0.1:{run.port}"
-    run.listening = _listening_addresses(run.port)
-    main = run.main = FoxgloveClient(url).connect()
-    assert main.wait_for_channels([STATE, GROUND_DIAG, BRIDGE_DIAG, "/uav2/state"], 60.0), sorted(main.channels)
-    # A slow client: everything subscribed, a 4 KiB receive buffer, never read.
-    slow = FoxgloveClient(url).connect(_small_buffer_socket(run.port))
-    slow.wait_for_channels(list(main.channels), 10.0)
-    run.slow_subscribed = len(slow.subscribe(list(slow.channels)))
-    # A client that subscribes to everything and vanishes mid-stream.
-    gone = FoxgloveClient(url).connect()
-    gone.wait_for_channels(list(main.channels), 10.0)
-    gone.subscribe(list(gone.channels))
-    gone.pump(1.0)
-    run.vanished_frames = len(gone.frames)
-    gone.vanish()
-    run.vanished_ns = time.time_ns()
-    ids = main.subscribe([STATE, GROUND_DIAG, BRIDGE_DIAG])
-    main.pump(6.0)
-    # Ten clients at once, each on two topics, read in threads of their own.
-    run.crowd = [FoxgloveClient(url).connect() for _ in range(10)]
-    for c in run.crowd:
-        assert c.wait_for_channels([STATE, "/ground/uav1/state"], 10.0)
-        c.subscribe([STATE, "/ground/uav1/state"])
-    t0 = time.monotonic()
-    threads = [threading.Thread(target=c.pump, args=(5.0,)) for c in [*run.crowd, main]]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    run.crowd_window_s = time.monotonic() - t0
-    main.unsubscribe([ids[STATE]])
-    run.unsubscribed_ns = time.time_ns()
-    main.pump(4.0)
-    closers = [threading.Thread(target=c.close) for c in [*run.crowd, main]]
-    for t in closers:
-        t.start()
-    for t in closers:
-        t.join()
-    # The slow client stays connected until the graph stops: the bridge must stop all the same.
-
-
 @pytest.fixture(scope="module")
-def live_run(tmp_path_factory) -> LiveRun:
-    run = LiveRun(out=tmp_path_factory.mktemp("foxglove") / "run", port=_free_port())
-    with claim_domain() as domain:
-        proc = subprocess.Popen([str(RUN_GRAPH), "--duration", str(RUN_S), "--out", str(run.out),
-                                 "--foxglove", str(run.port)], env=ros_env(domain), stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, start_new_session=True)
-        try:
-            log = run.out / "logs" / "foxglove_bridge.log"
-            assert wait_until(lambda: log.exists() and "listening on" in log.read_text(), 60.0), run.out
-            _choreography(run)
-            run.output, _ = proc.communicate(timeout=RUN_S + 90)
-        finally:
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGINT)
-                run.output, _ = proc.communicate(timeout=60)
-        run.returncode = proc.returncode
-    return run
+def live_run(recorded_graph_run) -> LiveRun:
+    """The clients' view of the shared graph run (it runs with the bridge: tests/conftest.py)."""
+    live = recorded_graph_run.live
+    assert live.error is None, live.error
+    return live
 
 
 def _bag(run: LiveRun) -> tuple[dict[str, Any], dict[str, list[tuple[int, bytes, Any]]]]:
@@ -166,9 +64,9 @@ def _diag_values(m: Any) -> tuple:
             tuple(m.uav_ids), tuple(m.estimate_x), tuple(m.estimate_y), tuple(m.observation_age), tuple(m.active))
 
 
-def test_server_binds_loopback(live_run):
+def test_server_binds_loopback(live_run, recorded_graph_run):
     """Run ends cleanly and server binds loopback with the sdk subprotocol."""
-    assert live_run.returncode == 0, live_run.output[-2000:]
+    assert recorded_graph_run.returncode == 0, recorded_graph_run.stderr[-2000:]
     assert live_run.listening == {"0100007F"}, live_run.listening  # 127.0.0.1 only
     main = live_run.main
     assert main.subprotocol == "foxglove.sdk.v1"  # offered with foxglove.websocket.v1, as the app does
@@ -195,8 +93,12 @@ def test_decoded_messages_match_the_bag(live_run):
     states = [f for f in main.frames if f.topic == STATE]
     diags = [f for f in main.frames if f.topic == GROUND_DIAG]
     assert len(states) >= 60 and len(diags) >= 60, (len(states), len(diags))
+    # Compared where both saw the topic: the recorder subscribes when DDS discovery tells it of the
+    # publisher, at times a Fast DDS announcement period (about 3 s) after the bridge did.
     bag_states = {m.seq: (data, _state_values(m)) for _t, data, m in bag[STATE]}
-    for frame in states:
+    in_both = [f for f in states if main.decode(f).seq >= min(bag_states)]
+    assert len(in_both) >= 60, (len(in_both), min(bag_states))
+    for frame in in_both:
         decoded = main.decode(frame)
         data, values = bag_states[decoded.seq]
         assert frame.payload == data  # forwarded as serialized, not re-encoded
@@ -204,7 +106,8 @@ def test_decoded_messages_match_the_bag(live_run):
     bag_diags = {m.step: _diag_values(m) for _t, _d, m in bag[GROUND_DIAG]}
     for frame in diags:
         decoded = main.decode(frame)
-        assert _diag_values(decoded) == bag_diags[decoded.step]
+        if decoded.step >= min(bag_diags):
+            assert _diag_values(decoded) == bag_diags[decoded.step]
     # Consecutive: the live client lost none of the state messages of its window.
     seqs = sorted(main.decode(f).seq for f in states)
     assert seqs == list(range(seqs[0], seqs[-1] + 1)), seqs
@@ -284,7 +187,7 @@ def test_stalled_client_holds_up_nothing(tmp_path, ros_domain, processes,
     import rclpy
 
     observer = rclpy.create_node("bridge_test_observer", context=rclpy_context)
-    port = _free_port()
+    port = free_port()
     env = ros_env(ros_domain)
     bridge = processes.start(ros2_run_command("netuav_bag", "foxglove_bridge", [
         "--ros-args", "-p", f"port:={port}", "-p", "topic_prefixes:=['/bench']", "-p", "diagnostics_period:=0.5"]),
@@ -293,10 +196,10 @@ def test_stalled_client_holds_up_nothing(tmp_path, ros_domain, processes,
     assert wait_until(lambda: log.exists() and "listening on" in log.read_text(), 60.0)
     url = f"ws://127.0.0.1:{port}"
     reader = FoxgloveClient(url).connect()
-    stalled = FoxgloveClient(url).connect(_small_buffer_socket(port))
+    stalled = FoxgloveClient(url).connect(small_buffer_socket(port))
     pub_out = tmp_path / "pub.json"
     pub = processes.start([sys.executable, str(REPO / "bench" / "relay_load.py"), "pub", "--topics", "flat:4",
-                           "--phases", "20:3,2000:10", "--pause", "2", "--depth", "1000", "--out", str(pub_out)],
+                           "--phases", "20:2,2000:10", "--pause", "1", "--depth", "1000", "--out", str(pub_out)],
                           env, tmp_path / "pub.log")
     topics = [f"/bench/t{k}" for k in range(4)]
     assert reader.wait_for_channels([*topics, BRIDGE_DIAG], 30.0), sorted(reader.channels)

@@ -51,8 +51,6 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
     assert f"bag: {out / 'bag'}" in run.stdout
     bag = out / "bag"
     assert (bag / "metadata.yaml").is_file()
-    # The recorder yields the CPU to the control loop (graph_description's niceness).
-    assert "; nice 10)" in (out / "logs" / "recorder.log").read_text()
     counts, schemas, truth, log_times = _independent_counts(bag / "bag_0.mcap")
     expected = {"/uav1/state": "netuav_msgs/msg/UavState", "/ground/uav1/state": "netuav_msgs/msg/UavState",
                 "/ground/uav2/control": "netuav_msgs/msg/ControlSequence",

@@ -12,6 +12,8 @@ import pytest
 from support.processes import ros2_run_command, ros_env, wait_until
 from support.stamps import stamp_seconds
 
+pytestmark = pytest.mark.exclusive  # support/cpu_share.py: checks release lateness; imports ns-3
+
 DATA_QOS_DEPTH = 10
 
 

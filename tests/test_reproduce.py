@@ -7,7 +7,10 @@ import math
 import subprocess
 import sys
 
+import pytest
 from support.processes import REPO
+
+pytestmark = pytest.mark.exclusive  # support/cpu_share.py: CPU-bound on every core
 
 REPRODUCE = REPO / "scripts" / "reproduce.sh"
 MODES = ("none", "linear", "batch", "online", "oracle")

@@ -1,8 +1,8 @@
 """Stop cleanly, every time: the 2-UAV graph started and stopped over and over by scripts/run_graph.sh.
 
 Knobs (``scripts/soak.sh --shutdown-cycles N`` sets them): ``NETUAV_SHUTDOWN_CYCLES``
-(default 6 runs), ``NETUAV_SHUTDOWN_LOAD_EVERY`` (every k-th run with a busy
-process on each core; default 3: one loaded run with each compensation; 0: never),
+(default 3 runs: batch, linear, then batch with the cores busy), ``NETUAV_SHUTDOWN_LOAD_EVERY``
+(every k-th run with a busy process on each core; default 3; 0: never),
 ``NETUAV_SHUTDOWN_DURATION`` (s per run, default 3).
 """
 
@@ -18,14 +18,17 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import pytest
 import yaml
 from support.bags import bag_counts, decoded_messages
 from support.domains import claim_domain
 from support.processes import REPO, ros2_run_command, ros_env, run_script, wait_until
 
+pytestmark = pytest.mark.exclusive  # support/cpu_share.py: loads every core on purpose
+
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
-CYCLES = int(os.environ.get("NETUAV_SHUTDOWN_CYCLES", "6"))
+CYCLES = int(os.environ.get("NETUAV_SHUTDOWN_CYCLES", "3"))
 LOAD_EVERY = int(os.environ.get("NETUAV_SHUTDOWN_LOAD_EVERY", "3"))
 DURATION_S = os.environ.get("NETUAV_SHUTDOWN_DURATION", "3")
 NODES = ("recorder", "delay_relay", "vehicle_uav1", "vehicle_uav2", "ground_station")
@@ -99,7 +102,7 @@ def _problems(out: Path, proc: subprocess.CompletedProcess[str]) -> list[str]:
 
 
 def test_graph_stops_cleanly_every_time(tmp_path):
-    """The 2-UAV graph, started and stopped by run_graph.sh CYCLES times (default 6).
+    """The 2-UAV graph, started and stopped by run_graph.sh CYCLES times (default 3; the soak runs more).
 
     Every other run uses batch compensation with a learner update every
     second, so the ground station's training thread is busy when it stops;

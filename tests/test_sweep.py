@@ -22,6 +22,8 @@ import pytest
 from support.domains import claim_domain
 from support.processes import REPO, ros_env, run_script, wait_until
 
+pytestmark = pytest.mark.exclusive  # support/cpu_share.py: CPU-bound on every core
+
 SWEEP = REPO / "scripts" / "sweep.sh"
 SMOKE = REPO / "studies" / "smoke.yaml"
 TIMING = {"wall_s"}

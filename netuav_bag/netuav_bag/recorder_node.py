@@ -53,7 +53,6 @@ order of :func:`netuav_common.rclpy_node.stop_node`).  After a SIGKILL run
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from dataclasses import dataclass
@@ -391,7 +390,7 @@ def main(args: list[str] | None = None) -> int:
         rclpy.try_shutdown()
         return 2
     what = ", ".join([*(f"topic {t}" for t in config.topics), *(f"prefix {p}" for p in config.topic_prefixes)])
-    node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what}; nice {os.nice(0)})")
+    node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what})")
 
     def stop() -> str:
         recorder.stop()

@@ -33,8 +33,7 @@ def _nodes(context, *_args, **_kwargs):
     # line's node prefix ("ground_station:compensation") is not needed here.
     return [Node(package=n.package, executable=n.executable, name=n.executable, namespace=n.namespace,
                  parameters=[*n.params_files, {k.rsplit(":", 1)[-1]: v for k, v in n.overrides}],
-                 remappings=list(n.remaps), output="screen",
-                 prefix=f"nice -n {n.niceness}" if n.niceness else None)
+                 remappings=list(n.remaps), output="screen")
             for n in nodes]
 
 

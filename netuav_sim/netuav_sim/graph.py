@@ -18,10 +18,7 @@ from typing import Any
 
 import yaml
 
-__all__ = ["NodeLaunch", "OBSERVER_NICENESS", "graph_description", "fleet_size", "join_namespace"]
-
-#: ``nice`` of the nodes that only observe the run (recorder, Foxglove bridge).
-OBSERVER_NICENESS = 10
+__all__ = ["NodeLaunch", "graph_description", "fleet_size", "join_namespace"]
 
 
 def join_namespace(*parts: str) -> str:
@@ -53,8 +50,6 @@ class NodeLaunch:
     ready_log: str | None = None  # a log line that says the node is ready for the next one
     arguments: tuple[str, ...] = ()  # the executable's own, before --ros-args
     env: dict[str, str] = field(default_factory=dict)
-    #: CPU priority offset (``nice``; 0: as started). Only raised, which needs no privilege.
-    niceness: int = 0
 
     def ros_args(self) -> list[str]:
         """``--ros-args`` and this node's namespace, parameter files, overrides and remaps."""
@@ -107,14 +102,12 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
         raise ValueError(f"n_uav must be >= 1, got {n}")
     ns = join_namespace(namespace)
     shared = ((config,), (("n_uav", n),))
-    # The recorder and the bridge yield the CPU to the control loop: their work can wait a few
-    # milliseconds in their queues, a control period cannot.
     nodes = [NodeLaunch("recorder", "netuav_bag", "recorder", ns,
                         overrides=(("output", str(Path(out) / "bag")), *recorder_params),
-                        ready_log="recorder ready", niceness=OBSERVER_NICENESS)]
+                        ready_log="recorder ready")]
     if foxglove_port is not None:
         nodes.append(NodeLaunch("foxglove_bridge", "netuav_bag", "foxglove_bridge", ns,
-                                overrides=(("port", int(foxglove_port)),), niceness=OBSERVER_NICENESS))
+                                overrides=(("port", int(foxglove_port)),)))
     # An ns3 link first imports ns-3 (10-30 s): the vehicles wait for the relay's "relaying".
     nodes.append(NodeLaunch("delay_relay", "netuav_netem", "delay_relay", ns, *shared, ready_log="relaying"))
     if fleet:  # its nodes are <ns>/uav<i>/vehicle; a process-wide __ns would put them all in one

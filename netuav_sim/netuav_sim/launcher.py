@@ -45,9 +45,8 @@ def ros2_run_command(package: str, executable: str, args: Sequence[str] = ()) ->
 
 
 def node_command(node: NodeLaunch) -> list[str]:
-    """The command line that starts ``node`` (under ``nice`` when it has a niceness)."""
-    command = ros2_run_command(node.package, node.executable, [*node.arguments, *node.ros_args()])
-    return ["nice", "-n", str(node.niceness), *command] if node.niceness else command
+    """The command line that starts ``node``."""
+    return ros2_run_command(node.package, node.executable, [*node.arguments, *node.ros_args()])
 
 
 class ProcessGroup:

@@ -72,16 +72,3 @@ def test_the_fleet_variant_is_one_process_for_every_vehicle(tmp_path):
     assert fleet.arguments == ("--n-uav", "50", "--namespace", "/fleet_a")
     assert fleet.namespace == "/" and not any(a.startswith("__ns") for a in fleet.ros_args())
     assert "n_uav:=50" in fleet.ros_args()
-
-
-def test_observers_run_niced_and_the_control_loop_does_not(tmp_path):
-    """The recorder and the bridge start under ``nice -n 10``; relay, vehicles and ground station as started."""
-    from netuav_sim.launcher import node_command
-
-    nodes = graph_description(STEP, tmp_path, foxglove_port=8765)
-    niced = {n.name: n.niceness for n in nodes}
-    assert niced == {"recorder": 10, "foxglove_bridge": 10, "delay_relay": 0, "vehicle_uav1": 0,
-                     "vehicle_uav2": 0, "ground_station": 0}
-    commands = {n.name: node_command(n) for n in nodes}
-    assert commands["recorder"][:3] == ["nice", "-n", "10"]
-    assert "nice" not in commands["ground_station"]

@@ -1,0 +1,56 @@
+"""Who may run beside whom when the suite runs on several pytest-xdist workers.
+
+Most system tests wait on real time (a graph run at 10 Hz) and use a fraction
+of a core, so two of them can run at once. Others need the machine to
+themselves: they are CPU-bound on every core (the benchmarks, the
+reproduction, the sweeps) or check timing that a neighbour would disturb
+(floods, release lateness, the shutdown loop under load). A module marked
+``exclusive`` holds the room alone; every other test holds it shared.
+
+The room is a reader-writer lock on a file (``flock``), with a turnstile so a
+waiting exclusive holder is not starved by a stream of shared ones. The files
+belong to one run of the suite (xdist's ``PYTEST_XDIST_TESTRUNUID``): two
+suites in two worktrees do not wait for each other. Without xdist the lock
+is not taken at all.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+__all__ = ["cpu_share", "sharing"]
+
+
+def sharing() -> bool:
+    """Whether this process is one of several xdist workers of a run."""
+    return bool(os.environ.get("PYTEST_XDIST_TESTRUNUID")) and int(os.environ.get("PYTEST_XDIST_WORKER_COUNT",
+                                                                                  "1")) > 1
+
+
+def _lock_files() -> tuple[Path, Path]:
+    base = Path(tempfile.gettempdir()) / f"netuav-cpu-share-{os.environ['PYTEST_XDIST_TESTRUNUID']}"
+    return base.with_suffix(".turnstile"), base.with_suffix(".room")
+
+
+@contextmanager
+def cpu_share(exclusive: bool) -> Iterator[None]:
+    """Hold the room alone (``exclusive``) or with the other shared holders, for the block."""
+    if not sharing():
+        yield
+        return
+    turnstile_path, room_path = _lock_files()
+    with open(turnstile_path, "a") as turnstile, open(room_path, "a") as room:
+        fcntl.flock(turnstile, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(room, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        finally:
+            fcntl.flock(turnstile, fcntl.LOCK_UN)
+        try:
+            yield
+        finally:
+            fcntl.flock(room, fcntl.LOCK_UN)
