@@ -24,9 +24,8 @@ results="$NETUAV_WS/build"
 rm -rf "$results/netuav_integration" "$results/netuav_examples"  # netuav_integration: an older test.sh's tests/ results
 
 netuav_log "colcon test (the packages' own tests, then tests/: real processes over DDS)"
-# Two pytest-xdist workers (NETUAV_TEST_WORKERS): the system tests that wait on real time run two at a
-# time, the CPU-bound and timing-critical ones alone (tests/support/cpu_share.py); a module stays on one worker.
-pytest_args=(--pytest-args -n "${NETUAV_TEST_WORKERS:-2}" --dist loadgroup "$@")
+pytest_args=()
+[ $# -gt 0 ] && pytest_args=(--pytest-args "$@")
 (cd "$NETUAV_WS" && colcon --log-base log test --event-handlers console_cohesion+ summary+ "${pytest_args[@]}") \
   || { netuav_error "colcon test reported failures"; status=1; }
 

@@ -109,7 +109,7 @@ def recorded_graph_run(tmp_path_factory: pytest.TempPathFactory) -> GraphRun:
     live = LiveRun(out=out, port=free_port())
     cmd = [str(REPO / "scripts" / "run_graph.sh"), "--config", str(REPO / "netuav_sim" / "config" / "step.yaml"),
            "--duration", "40", "--out", str(out), "--mode", "online", "--foxglove", str(live.port)]
-    with cpu_share(exclusive=True), claim_domain() as domain:
+    with claim_domain() as domain:
         proc = subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True, start_new_session=True)
         try:

@@ -32,11 +32,8 @@ import subprocess
 import time
 from pathlib import Path
 
-import pytest
 import yaml
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
-
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: bounds the loss by the flush period
 
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 RECOVER = REPO / "scripts" / "recover_bag.sh"

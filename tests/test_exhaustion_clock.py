@@ -19,13 +19,10 @@ import signal
 import time
 from pathlib import Path
 
-import pytest
 import yaml
 from support.processes import REPO, node_command, ros2_run_command, ros_env, wait_until
 
 from netuav_sim.graph import graph_description
-
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: checks resets within one control period
 
 BAG_START_S = 1000.0
 BAG_LENGTH_S = 8.0

@@ -21,8 +21,6 @@ import pytest
 from support.processes import REPO, ros_env, run_script
 from support.stamps import stamp_seconds
 
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: checks failsafe timing
-
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 PERIOD = 0.1
 NU = 20

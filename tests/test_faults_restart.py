@@ -21,8 +21,11 @@ import subprocess
 import time
 from pathlib import Path
 
+import pytest
 from support.processes import ros2_run_command, ros_env, wait_until
 from support.stamps import stamp_seconds
+
+pytestmark = pytest.mark.exclusive  # support/cpu_share.py: which callback runs first after SIGCONT
 
 PERIOD = 0.1
 NU = 10

@@ -22,8 +22,6 @@ from support.processes import REPO, ProcessGroup, node_command, ros2_run_command
 
 from netuav_sim.graph import graph_description
 
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: checks realized delays
-
 FLEETS = {"fleet_a": (1.5, -1.5), "fleet_b": (-1.5, 1.5)}  # each fleet's step target
 #: tf2_msgs/msg/TFMessage's RIHS01 hash: what rosidl computes from upstream's definitions (ros2/geometry2
 #: jazzy, vendored byte for byte in ros2_ws/vendor/tf2_msgs); a changed definition would change it.

@@ -24,8 +24,6 @@ from support.foxglove_client import FoxgloveClient, layout_references
 from support.foxglove_live import BRIDGE_DIAG, GROUND_DIAG, STATE, LiveRun, free_port, small_buffer_socket
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
 
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: 2,000 msg/s through the bridge
-
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 LAYOUT = REPO / "netuav_bag" / "config" / "foxglove_layout.json"
 PHASE_BASE = 1_000_000_000  # relay_load.py: seq = phase * PHASE_BASE + index, phases from 1

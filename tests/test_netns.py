@@ -141,8 +141,7 @@ def _controls(events: list[dict], since: float, until: float = float("inf")) -> 
     return sum(1 for e in events if e.get("kind") == "control" and since <= e["t"] < until)
 
 
-# exclusive (support/cpu_share.py): checks failsafe timing
-pytestmark = [pytest.mark.needs_root, pytest.mark.needs_netns, pytest.mark.exclusive]
+pytestmark = [pytest.mark.needs_root, pytest.mark.needs_netns]
 
 
 @pytest.fixture

@@ -219,8 +219,6 @@ class GroundStationCore:
         # live and back finds what it had learned.
         self._estimator_sets: dict[tuple[str, tuple[tuple[str, Any], ...]], list[StateEstimator]] = {}
         self.estimators = self._estimators_for(config)
-        #: The method needs the true current state at every step (the oracle).
-        self.needs_truth = bool(self.estimators and self.estimators[0].needs_truth)
         self.collectors = self._new_collectors()
         self._obs_stamp = np.full(n, -np.inf)
         self._obs_pos = np.zeros((n, 2))
@@ -259,8 +257,12 @@ class GroundStationCore:
         if config.mpc != self.config.mpc:
             self.mpc = JointMPC(config.mpc)
         self.estimators = estimators
-        self.needs_truth = bool(estimators and estimators[0].needs_truth)
         self.config = config
+
+    @property
+    def needs_truth(self) -> bool:
+        """The method needs the true current state at every step (the oracle)."""
+        return bool(self.estimators and self.estimators[0].needs_truth)
 
     def _estimators_for(self, config: GroundConfig) -> list[StateEstimator]:
         key = (config.compensation, tuple(sorted((k, repr(v)) for k, v in config.estimator_params.items())))

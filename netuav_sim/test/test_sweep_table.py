@@ -63,6 +63,15 @@ def test_progress_bar_counts_failed_running_and_eta():
     assert "4/4 y | 1 failed, 0 running, done" in stream.getvalue().splitlines()[-1]
 
 
+def test_progress_eta_weighs_the_tasks_by_cost():
+    """Heaviest first: half the cost done in 10 s leaves 10 s, not 3 tasks x 10 s."""
+    stream = io.StringIO()
+    bar = ProgressBar(4, stream, width=8, total_cost=10.0)
+    bar.start -= 10.0  # as if 10 s had passed
+    bar.update("heavy", cost=5.0)
+    assert "ETA 10 s" in stream.getvalue(), stream.getvalue()
+
+
 def test_report_tables_means_intervals_and_gap_closed(tmp_path):
     doc = {"name": "r", "base": {"paper": "step"}, "grid": {"relay.downlink.delay.mean": [0.5, 1.5]},
            "modes": ["linear", "online", "oracle"], "seeds": 2, "protocol": {"episodes": 0, "duration": 1.0},

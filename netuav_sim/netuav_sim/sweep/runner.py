@@ -44,10 +44,17 @@ class ProgressBar:
         Where to write (stderr); on a terminal the line is redrawn in place.
     width : int
         Bar width in characters.
+    total_cost : float, optional
+        The tasks' summed relative costs (:attr:`SweepTask.cost`; default one
+        per task). The ETA is the elapsed time per unit of cost done times
+        the cost left: the heaviest tasks go first, so a count of tasks alone
+        would read high early on.
     """
 
-    def __init__(self, total: int, stream: TextIO, width: int = 20) -> None:
+    def __init__(self, total: int, stream: TextIO, width: int = 20, total_cost: float | None = None) -> None:
         self.total, self.stream, self.width = total, stream, width
+        self.total_cost = float(total if total_cost is None else total_cost)
+        self.done_cost = 0.0
         self.done = 0
         self.failed = 0
         self.running = 0
@@ -59,13 +66,16 @@ class ProgressBar:
         filled = self.width * self.done // self.total if self.total else self.width
         elapsed = time.perf_counter() - self.start
         left = self.total - self.done
-        eta = f"ETA {elapsed / self.done * left:.0f} s" if self.done and left else "ETA -" if left else "done"
+        cost_left = max(self.total_cost - self.done_cost, 0.0)
+        eta = f"ETA {elapsed / self.done_cost * cost_left:.0f} s" if self.done_cost > 0 and left else \
+            "ETA -" if left else "done"
         return (f"[{'#' * filled}{'-' * (self.width - filled)}] {self.done}/{self.total} {label} | "
                 f"{self.failed} failed, {self.running} running, {eta} ({elapsed:.0f} s)")
 
-    def update(self, label: str, failed: bool = False, running: int = 0) -> None:
-        """Count one more finished task (``failed`` if it raised) and print the line."""
+    def update(self, label: str, failed: bool = False, running: int = 0, cost: float = 1.0) -> None:
+        """Count one more finished task of ``cost`` (``failed`` if it raised) and print the line."""
         self.done += 1
+        self.done_cost += cost
         self.failed += int(failed)
         self.running = running
         line = self.render(label)
@@ -141,7 +151,7 @@ def run_on_dask(client: Any, tasks: Sequence[SweepTask], on_done: OnDone, stream
     from distributed import as_completed
 
     outcome = RunOutcome()
-    bar = bar or ProgressBar(len(tasks), stream)
+    bar = bar or ProgressBar(len(tasks), stream, total_cost=sum(task.cost for task in tasks))
     t0 = time.perf_counter()
     futures = {}
     for i, task in enumerate(tasks):
@@ -172,7 +182,7 @@ def run_on_dask(client: Any, tasks: Sequence[SweepTask], on_done: OnDone, stream
                 stream.write(f"sweep: task {task.label} failed: {error}\n")
             outcome.finished += 1
             fut.release()
-            bar.update(task.label, failed=bool(error), running=min(pending, threads))
+            bar.update(task.label, failed=bool(error), running=min(pending, threads), cost=task.cost)
     except KeyboardInterrupt:
         outcome.interrupted = True
         client.cancel([f for f, _ in futures.values()], force=True)

@@ -56,6 +56,7 @@ class SweepTask:
     label: str
     params: Mapping[str, Any]
     payload: Task | GridRun
+    cost: float = 1.0  # rough relative run time (the progress bar's ETA)
 
 
 def task_key(resolved: Mapping[str, Any], code_digest: str) -> str:
@@ -70,7 +71,7 @@ def experiment_task(task: Task, code_digest: str) -> SweepTask:
                 "config": task.config.to_dict()}
     return SweepTask(key=task_key(resolved, code_digest), label=task.label,
                      params={"experiment": task.experiment, "variant": task.variant, "seed": task.seed},
-                     payload=task)
+                     payload=task, cost=task.cost())
 
 
 def grid_task(run: GridRun, params: Mapping[str, Any], code_digest: str) -> SweepTask:
@@ -78,7 +79,8 @@ def grid_task(run: GridRun, params: Mapping[str, Any], code_digest: str) -> Swee
     shown = " ".join(f"{k.split('.')[-1]}={_short(v)}" for k, v in params.items()
                      if k not in ("mode", "seed") and v is not None)
     label = f"{params['mode']} seed {params['seed']} {shown}".strip()
-    return SweepTask(key=task_key(run.resolved(), code_digest), label=label, params=dict(params), payload=run)
+    return SweepTask(key=task_key(run.resolved(), code_digest), label=label, params=dict(params), payload=run,
+                     cost=(run.episodes + 1) * run.duration_s)  # the training episodes and the test one
 
 
 def _short(value: Any) -> str:
