@@ -144,11 +144,15 @@ def test_explicit_topic_list(tmp_path, ros_domain, processes):
 @pytest.mark.parametrize("params,expect", [
     (["bogus:=1"], "unknown parameter"),
     ([], "not empty"),
+    (["write_queue_messages:=0"], "write_queue_messages"),
+    (["write_queue_bytes:=10"], "write_queue_bytes"),
+    (["drain_timeout:=61.0"], "drain_timeout"),
 ])
 def test_bad_parameters_exit_2(tmp_path, ros_domain, params, expect):
     bag = tmp_path / "bag"
     bag.mkdir()
-    (bag / "x").write_text("x")
+    if not params:
+        (bag / "x").write_text("x")
     args = ["--ros-args", "-p", f"output:={bag}", *[x for p in params for x in ("-p", p)]]
     res = subprocess.run(ros2_run_command("netuav_bag", "recorder", args), env=ros_env(ros_domain),
                          capture_output=True, text=True, timeout=60)

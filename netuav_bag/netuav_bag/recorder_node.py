@@ -26,6 +26,19 @@ Parameters (declared; read-only except the topic filter; anything else is an err
   nothing is dropped on the recorder's side even when it falls behind for a
   moment (a reliable publisher is back-pressured instead); docs/faults.md
   has what each loses under load.
+* ``write_queue_messages`` (int, default 20000, [1, 10000000]) and
+  ``write_queue_bytes`` (int, default 33554432 = 32 MiB, [1024, 2**40]):
+  the bounds of the write backlog between the subscriptions and the writer
+  thread (messages, and bytes of serialized payload).
+* ``drain_timeout`` (float s, default 4.0, [0, 60]): how long a clean stop
+  keeps writing the backlog before it counts the rest as dropped.
+
+Writing happens on one writer thread (:mod:`netuav_bag.write_backlog`): the
+callbacks only queue, so a slow disk never blocks the executor.  When the
+backlog is full the arriving message is dropped (tail drop) and counted per
+topic: ``dropped_write_backlog`` on ``/diagnostics`` (WARN while it grows),
+``custom_data`` ``netuav.dropped_write_backlog`` (and ``..._topics``) in
+metadata.yaml, and the final ``stopping:`` line.
 
 The topic filter may change while recording (``ros2 param set``): the new
 value is validated as at start-up (a bad one is refused with its reason and
@@ -68,6 +81,7 @@ from rclpy.subscription import Subscription
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
 from netuav_bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriteError, Rosbag2McapWriter
+from netuav_bag.write_backlog import BacklogWriter, WriteBacklog, dropped_text
 from netuav_common.param_specs import ParamSpec
 from netuav_common.rclpy_node import (
     DATA_QOS,
@@ -93,6 +107,15 @@ PARAMETERS: dict[str, Any] = {
     "flush_period": 1.0,
     "qos_depth": 1000,
     "keep_all": False,
+    "write_queue_messages": 20000,
+    "write_queue_bytes": 32 * 1024 * 1024,
+    "drain_timeout": 4.0,
+}
+#: Inclusive ranges of the numeric parameters (also declared in their descriptors).
+_RANGES: dict[str, tuple[float, float]] = {
+    "write_queue_messages": (1, 10_000_000),
+    "write_queue_bytes": (1024, 2**40),
+    "drain_timeout": (0.0, 60.0),
 }
 _ALWAYS_ALLOWED = {"use_sim_time", "start_type_description_service"}
 _DOCS = {
@@ -105,9 +128,13 @@ _DOCS = {
     "flush_period": "also end the open chunk this often, s (0: never)",
     "qos_depth": "subscription history depth (keep last)",
     "keep_all": "keep-all subscription history instead of keep-last qos_depth",
+    "write_queue_messages": "write backlog bound, messages (tail drop beyond, counted)",
+    "write_queue_bytes": "write backlog bound, bytes of serialized messages (tail drop beyond, counted)",
+    "drain_timeout": "a clean stop writes the backlog for at most this long, s",
 }
 LIVE_PARAMETERS = frozenset({"topics", "topic_prefixes"})
-RECORDER_PARAMETERS = tuple(ParamSpec(name, default, _DOCS[name], live=name in LIVE_PARAMETERS)
+RECORDER_PARAMETERS = tuple(ParamSpec(name, default, _DOCS[name], lo=_RANGES[name][0] if name in _RANGES else None,
+                                      hi=_RANGES[name][1] if name in _RANGES else None, live=name in LIVE_PARAMETERS)
                             for name, default in PARAMETERS.items())
 
 
@@ -126,6 +153,9 @@ class RecorderConfig:
     flush_period: float
     qos_depth: int
     keep_all: bool
+    write_queue_messages: int = PARAMETERS["write_queue_messages"]
+    write_queue_bytes: int = PARAMETERS["write_queue_bytes"]
+    drain_timeout: float = PARAMETERS["drain_timeout"]
 
 
 def _string_list(name: str, value: Any) -> list[str]:
@@ -185,6 +215,13 @@ def read_config(overrides: dict[str, Any]) -> RecorderConfig:
             raise ConfigError(f"parameter {name} must be {'>' if strict else '>='} {minimum}, not {value!r}")
         return kind(value)
 
+    def ranged(name: str, kind: type) -> Any:
+        lo, hi = _RANGES[name]
+        value = number(name, kind, lo, False)
+        if value > hi:
+            raise ConfigError(f"parameter {name} must be <= {hi:g}, not {value!r}")
+        return value
+
     compression = overrides.get("compression", PARAMETERS["compression"])
     if not isinstance(compression, str) or compression.lower() not in {"zstd", "lz4", "none", ""}:
         raise ConfigError(f"parameter compression must be one of zstd, lz4, none, not {compression!r}")
@@ -198,29 +235,33 @@ def read_config(overrides: dict[str, Any]) -> RecorderConfig:
         flush_period=number("flush_period", float, 0.0, False),
         qos_depth=number("qos_depth", int, 0, True),
         keep_all=strict_bool(overrides.get("keep_all", PARAMETERS["keep_all"]), "parameter keep_all"),
+        write_queue_messages=ranged("write_queue_messages", int),
+        write_queue_bytes=ranged("write_queue_bytes", int),
+        drain_timeout=ranged("drain_timeout", float),
     )
 
 
 class Recorder:
-    """The recorder's subscriptions and writer; everything runs on the executor thread."""
+    """The recorder's subscriptions (executor thread) and its writer thread (the bag)."""
 
     def __init__(self, node: Node, config: RecorderConfig) -> None:
         self.node = node
         self.config = config
         self.log = node.get_logger()
         self.writer = Rosbag2McapWriter(config.output, chunk_size=config.chunk_size, compression=config.compression)
+        self.backlog = WriteBacklog(config.write_queue_messages, config.write_queue_bytes)
+        self._reported_dropped = 0  # backlog drops as of the last /diagnostics
         self.subscriptions: dict[str, Any] = {}
         self._discovery = TopicDiscovery(node, config.topics, config.topic_prefixes, config.qos_depth,
                                          config.keep_all, self._subscribe)
-        self.counts: dict[str, int] = {}
+        self.counts: dict[str, int] = {}  # messages taken from DDS, per topic (written + dropped)
         self._stopped = False
-        self._unflushed = False
         self.failure: str | None = None  # why writing stopped (a failed write), once it did
         use_sim_time = node.get_parameter("use_sim_time").value if node.has_parameter("use_sim_time") else False
         self._clock = node.get_clock()
         self._now_ns = (lambda: self._clock.now().nanoseconds) if use_sim_time else time.time_ns
         self._discovery_timer = node.create_timer(config.discovery_period, self.discover)
-        self._flush_timer = node.create_timer(config.flush_period, self._flush) if config.flush_period > 0 else None
+        self._bag = BacklogWriter(self.writer, self.backlog, config.flush_period, self._write_failed)
         self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         self._diagnostics_timer = node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
         self.discover()
@@ -250,8 +291,9 @@ class Recorder:
 
     def _subscribe(self, topic: DiscoveredTopic) -> None:
         name = topic.name
-        self.writer.add_topic(name, topic.type_name, topic.definition, topic.type_hash,
-                              offered_qos_string(topic.publishers))
+        add = self.writer.add_topic
+        args = (name, topic.type_name, topic.definition, topic.type_hash, offered_qos_string(topic.publishers))
+        self.backlog.put_control(lambda: add(*args))  # on the writer thread, before the topic's messages
         self.counts[name] = 0
         sub = self.node.create_subscription(topic.msg_class, name, self._callback(name), topic.qos, raw=True)
         # rclpy's EventsExecutor (7.1) hands a with-info callback one (message, info) tuple instead
@@ -267,7 +309,7 @@ class Recorder:
     # -- messages --------------------------------------------------------------
 
     def _callback(self, topic: str):
-        write = self.writer.write
+        put = self.backlog.put
         now_ns = self._now_ns
 
         def on_message(message_and_info: tuple[bytes, dict[str, Any]]) -> None:
@@ -275,13 +317,8 @@ class Recorder:
                 return
             data, info = message_and_info
             t = now_ns()
-            try:
-                write(topic, data, t, info.get("source_timestamp") or t)
-            except BagWriteError as exc:
-                self._write_failed(exc)
-                return
+            put(topic, data, t, info.get("source_timestamp") or t)  # refused (counted) when the backlog is full
             self.counts[topic] += 1
-            self._unflushed = True
 
         return on_message
 
@@ -299,23 +336,14 @@ class Recorder:
                             break
                         t = self._now_ns()
                         n += 1
-                        self.writer.write(topic, taken[0], t, taken[1].get("source_timestamp") or t)
-            except BagWriteError as exc:
-                self._write_failed(exc)
+                        self.backlog.put(topic, taken[0], t, taken[1].get("source_timestamp") or t)
             except Exception:
                 pass
             self.counts[topic] += n
 
-    def _flush(self) -> None:
-        if self._unflushed and not self._stopped and not self.writer.closed:
-            try:
-                self.writer.flush()
-            except BagWriteError as exc:
-                self._write_failed(exc)
-            self._unflushed = False
-
     def _write_failed(self, exc: BagWriteError) -> None:
-        """Report a failed write once; from now on nothing is written (the writer kept the complete chunks)."""
+        """(Writer thread) Report a failed write once; nothing is written from now on (the writer kept the
+        complete chunks)."""
         if self.failure is not None:
             return
         self.failure = str(exc)
@@ -324,15 +352,19 @@ class Recorder:
 
     @property
     def dropped(self) -> int:
-        """Messages taken from DDS but not in the bag (after a failed write)."""
-        return sum(self.counts.values()) - self.writer.kept_message_count if self.failure is not None else 0
+        """Messages taken from DDS but not in the bag: after a failed write all of those, else the backlog's."""
+        if self.failure is not None:
+            return sum(self.counts.values()) - self.writer.kept_message_count
+        return self.backlog.dropped_total
 
     def publish_diagnostics(self) -> None:
         """/diagnostics: messages written and flushed, topics, bytes on disk (hardware_id ``recorder``).
 
-        The recorder writes every message it takes, so ``dropped`` counts
-        what a failed write cost: the messages taken but not kept (level
-        ERROR from then on).
+        ``dropped`` counts the messages taken but not kept: those the full
+        write backlog refused (``dropped_write_backlog``; level WARN while
+        that grows), and after a failed write everything not in the bag
+        (level ERROR from then on).  ``queued`` / ``queued_bytes``: the
+        backlog now.
         """
         if self._stopped:
             return
@@ -341,12 +373,23 @@ class Recorder:
         except OSError:
             size = 0
         failed = self.failure is not None
+        backlog = self.backlog
+        dropping = backlog.dropped_total > self._reported_dropped
+        self._reported_dropped = backlog.dropped_total
+        if failed:
+            level, message = DiagnosticStatus.ERROR, f"stopped writing: {self.failure}"
+        elif dropping:
+            level, message = DiagnosticStatus.WARN, (f"write backlog full ({backlog.max_messages} messages / "
+                                                     f"{backlog.max_bytes} bytes): dropping arriving messages")
+        else:
+            level, message = DiagnosticStatus.OK, "recording"
         status = DiagnosticStatus(name=self.node.get_fully_qualified_name().lstrip("/"), hardware_id="recorder",
-                                  level=DiagnosticStatus.ERROR if failed else DiagnosticStatus.OK,
-                                  message=f"stopped writing: {self.failure}" if failed else "recording")
+                                  level=level, message=message)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in (
             ("messages_written", self.writer.message_count), ("messages_flushed", self.writer.flushed_message_count),
-            ("dropped", self.dropped), ("topics", len(self.counts)), ("bytes", size))]
+            ("dropped", self.dropped), ("dropped_write_backlog", backlog.dropped_total),
+            ("queued", backlog.queued_messages), ("queued_bytes", backlog.queued_bytes),
+            ("topics", len(self.counts)), ("bytes", size))]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._clock.now().to_msg()
         self._diagnostics.publish(array)
@@ -360,17 +403,23 @@ class Recorder:
         self._stopped = True
         self._discovery_timer.cancel()
         self._diagnostics_timer.cancel()
-        if self._flush_timer is not None:
-            self._flush_timer.cancel()
         for sub in self.subscriptions.values():
             self.node.destroy_subscription(sub)
-        self.writer.close()
-        total = sum(self.counts.values())
+        if not self._bag.stop(self.config.drain_timeout):
+            self.log.warning(f"stop: the write backlog was not written within drain_timeout "
+                             f"{self.config.drain_timeout:g} s; the rest is counted as dropped")
+        written = self.writer.topic_counts()
+        total = sum(written.values()) if self.failure is None else self.writer.kept_message_count
         if self.failure is not None:
             self.log.error(f"bag incomplete: {self.failure}; {self.dropped} messages not kept")
+        elif self.backlog.dropped_total:
+            self.log.warning(f"{self.backlog.dropped_total} messages dropped, the write backlog full "
+                             f"({dropped_text(self.backlog.dropped)})")
         self.log.info(f"bag {self.writer.bag_dir.resolve()}: {total} messages on {len(self.counts)} topics")
         for topic in sorted(self.counts):
-            self.log.info(f"  {topic}: {self.counts[topic]} messages")
+            n_dropped = self.backlog.dropped.get(topic, 0)
+            self.log.info(f"  {topic}: {written.get(topic, 0)} messages"
+                          + (f" ({n_dropped} dropped: write backlog full)" if n_dropped else ""))
 
 
 def main(args: list[str] | None = None) -> int:
@@ -395,7 +444,10 @@ def main(args: list[str] | None = None) -> int:
     def stop() -> str:
         recorder.stop()
         kept = "" if recorder.failure is None else f"; bag incomplete, {recorder.writer.kept_message_count} kept"
-        return f"{sum(recorder.counts.values())} messages on {len(recorder.counts)} topics{kept}"
+        dropped = recorder.backlog.dropped_total
+        backlog = f"; {dropped} dropped (write backlog full)" if dropped else ""
+        n = sum(recorder.counts.values()) if recorder.failure is not None else recorder.writer.message_count
+        return f"{n} messages on {len(recorder.counts)} topics{kept}{backlog}"
 
     return spin_and_stop(node, request, stop, events_executor=True)
 
