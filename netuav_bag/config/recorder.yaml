@@ -10,3 +10,6 @@
     flush_period: 1.0  # also end the open chunk this often, s (0: never)
     qos_depth: 1000  # subscription history depth (keep last)
     keep_all: false  # keep-all subscription history instead of keep-last qos_depth
+    write_queue_messages: 20000  # write backlog bound, messages (tail drop beyond, counted) [1, 1e+07]
+    write_queue_bytes: 33554432  # write backlog bound, bytes of serialized messages (tail drop beyond, counted) [1024, 1.09951e+12]
+    drain_timeout: 4.0  # a clean stop writes the backlog for at most this long, s [0, 60]
