@@ -1,8 +1,9 @@
-"""The recorder's executor loop (``spin_and_stop`` on a SingleThreadedExecutor) keeps no state per wake-up.
+"""``spin_and_stop``'s default loop (SingleThreadedExecutor) keeps no state per wake-up.
 
 rclpy's ``spin_until_future_complete`` (Jazzy) adds one done callback to the
 awaited future on every wake-up (ros2/rclpy#1371); waiting for a stop future
-that way grew the recorder by 5.7 MiB/min in the soak (docs/faults.md).  Here
+that way grew the recorder, then on that loop, by 5.7 MiB/min in the soak
+(docs/faults.md; the recorder has since moved to the EventsExecutor).  Here
 a node process on ``spin_and_stop``'s default executor takes ~1,000 timer
 wake-ups, then counts the callbacks its stop future holds (the list that
 grew): at most the one ``spin_and_stop`` adds.  The same script with
