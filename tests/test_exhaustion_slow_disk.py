@@ -40,6 +40,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from support.bags import bag_counts, decoded_messages
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
@@ -47,6 +48,9 @@ from support.procstat import rss_kib
 from support.slow_disk import slow_disk
 
 from netuav_bag.write_backlog import DROPPED_KEY, DROPPED_TOPICS_KEY
+
+# Alone on the machine (support/cpu_share.py): it checks the control period and a throttled write rate.
+pytestmark = [pytest.mark.needs_root, pytest.mark.exclusive]
 
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 PUBLISHER = Path(__file__).parent / "support" / "publisher.py"
