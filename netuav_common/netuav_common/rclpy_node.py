@@ -228,7 +228,7 @@ def spin_and_stop(node: Node | Sequence[Node], request: StopRequest, stop: Calla
                 executor.spin_once(timeout_sec=EVENTS_POLL_S)
         else:
             # Not spin_until_future_complete: Jazzy's adds a done callback to the future on every wake-up,
-            # which a stop future never run grows by ~0.3 KiB per callback (ros2/rclpy#1371, #1374).
+            # which a stop future never run grows by ~170 B per wake-up (ros2/rclpy#1371, #1374).
             request.future.add_done_callback(lambda _future: executor.wake())
             while not request.future.done() and executor.context.ok():
                 executor.spin_once()
