@@ -34,6 +34,9 @@ DROPPED_TOPICS_KEY = "netuav.dropped_write_backlog_topics"
 
 #: How long :meth:`BacklogWriter.stop` waits for the close after the drain, s.
 CLOSE_WAIT_S = 3.0
+#: The writer takes the queue at most this often: batches, not a thread hand-off per message
+#: (at 5,000 msg/s the hand-offs cost the recorder more than the writes).
+BATCH_PERIOD_S = 0.02
 
 _Message = tuple[str, bytes, int, int]  # topic, serialized data, log time ns, publish time ns
 
@@ -154,9 +157,13 @@ class BacklogWriter:
     def _run(self) -> None:
         unflushed = False
         next_flush = time.monotonic() + self.flush_period
+        last_take = 0.0
         while True:
+            if (pause := last_take + BATCH_PERIOD_S - time.monotonic()) > 0 and self._deadline is None:
+                time.sleep(pause)
             timeout = max(0.0, next_flush - time.monotonic()) if unflushed and self.flush_period > 0 else 0.5
             items = self.backlog.take(timeout)
+            last_take = time.monotonic()
             if items is None:
                 break
             for i, item in enumerate(items):
