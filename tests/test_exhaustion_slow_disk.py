@@ -49,8 +49,9 @@ from support.slow_disk import slow_disk
 
 from netuav_bag.write_backlog import DROPPED_KEY, DROPPED_TOPICS_KEY
 
-# Alone on the machine (support/cpu_share.py): it checks the control period and a throttled write rate.
-pytestmark = [pytest.mark.needs_root, pytest.mark.exclusive]
+# Beside other shared tests (support/cpu_share.py): the throttle is the recorder's cgroup's alone, and
+# the control-period check (< 2 % misses at 2 UAVs) has room for a neighbour.
+pytestmark = [pytest.mark.needs_root]
 
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 PUBLISHER = Path(__file__).parent / "support" / "publisher.py"

@@ -16,6 +16,7 @@ def test_one_process_hosts_every_vehicle(ros_domain, processes,
     from rcl_interfaces.srv import SetParameters
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
+    from tf2_msgs.msg import TFMessage
 
     from netuav_msgs.msg import UavState
 
@@ -28,11 +29,16 @@ def test_one_process_hosts_every_vehicle(ros_domain, processes,
     states: dict[str, list] = {f"/uav{i}/state": [] for i in (1, 2, 3)}
     for topic, got in states.items():
         node.create_subscription(UavState, topic, got.append, 10)
+    transforms: list = []
+    node.create_subscription(TFMessage, "/tf", transforms.append, 100)
     try:
         assert wait_until(lambda: (executor.spin_once(timeout_sec=0.05) or True)
                           and all(len(v) >= 5 for v in states.values()), 60.0), log.read_text()
         assert {topic: {m.uav_id for m in got} for topic, got in states.items()} == {
             "/uav1/state": {1}, "/uav2/state": {2}, "/uav3/state": {3}}
+        # One /tf message a period with every vehicle's transform (the fleet's batch), not one per vehicle.
+        frames = [sorted(t.child_frame_id for t in m.transforms) for m in transforms[-5:]]
+        assert frames and all(f == ["uav1/base_link", "uav2/base_link", "uav3/base_link"] for f in frames), frames
         names = set(node.get_node_names_and_namespaces())
         assert {("vehicle", f"/uav{i}") for i in (1, 2, 3)} <= names, names
         client = node.create_client(SetParameters, "/uav3/vehicle/set_parameters")

@@ -10,8 +10,10 @@ node ``vehicle`` in namespace ``<namespace>/uav<i>`` with ``uav_id`` ``i``
 parameters and services are each node's own, exactly as N ``vehicle``
 processes would have them. What is shared: the process, one executor
 (rclpy's EventsExecutor: with 50 nodes the SingleThreadedExecutor's wait-set
-rebuilds alone took most of a core), and the stop order (every vehicle's timers and
-worlds, then the nodes, then the context).
+rebuilds alone took most of a core), one ``/tf`` publisher whose TFMessage carries
+every vehicle's transform once a period (:class:`~netuav_vehicle.vehicle_messages.TransformBatch`:
+one publish instead of N, for every ``/tf`` subscriber too), and the stop order (every
+vehicle's timers and worlds, then the nodes, then the context).
 
 Options come before ``--ros-args`` (a ``-r __ns:=`` there would move every
 node of the process to one namespace). An invalid configuration of any UAV
@@ -26,11 +28,14 @@ from collections.abc import Sequence
 
 import rclpy
 from rclpy.parameter import Parameter
+from tf2_msgs.msg import TFMessage
 
 from netuav_common.rclpy_node import declare_specs, init_node_process, make_node, spin_and_stop, watch_parameters
+from netuav_common.topics import TF_TOPIC
 
 from .parameters import VEHICLE_PARAMETERS, vehicle_config_from_parameters
-from .vehicle_node import VehicleNode
+from .vehicle_messages import TransformBatch
+from .vehicle_node import TF_QOS, VehicleNode
 
 __all__ = ["main"]
 
@@ -53,13 +58,16 @@ def main(args: Sequence[str] | None = None) -> int:
     base = "/" + opts.namespace.strip("/") if opts.namespace.strip("/") else ""
     vehicles: list[VehicleNode] = []
     nodes = []
+    transforms: TransformBatch | None = None
     try:
         for i in range(1, opts.n_uav + 1):
             node = make_node("vehicle", namespace=f"{base}/uav{i}", parameter_overrides=[Parameter("uav_id", value=i)])
             nodes.append(node)
             config = vehicle_config_from_parameters(
                 declare_specs(node, VEHICLE_PARAMETERS, validate=vehicle_config_from_parameters))
-            vehicles.append(VehicleNode(node, config))
+            if transforms is None:  # one /tf publisher for the process, on the first vehicle's node
+                transforms = TransformBatch(opts.n_uav, node.create_publisher(TFMessage, TF_TOPIC, TF_QOS).publish)
+            vehicles.append(VehicleNode(node, config, tf_out=transforms.add))
             watch_parameters(node, vehicle_config_from_parameters, vehicles[-1].retune)
     except (ValueError, TypeError, KeyError) as exc:
         print(f"fleet: invalid configuration (uav{len(nodes)}): {exc}", file=sys.stderr, flush=True)

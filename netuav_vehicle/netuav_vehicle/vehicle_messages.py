@@ -7,7 +7,7 @@ Frames (REP-105): ``world`` (ENU, REP-103) and the vehicle's
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TransformStamped
@@ -19,8 +19,8 @@ from netuav_msgs.msg import UavState  # type: ignore[attr-defined]  # generated 
 
 from .vehicle_core import Measurement
 
-__all__ = ["FRAME_ID", "quaternion_from_rpy", "base_link_frame", "body_velocity", "measurement_messages",
-           "diagnostics"]
+__all__ = ["FRAME_ID", "TransformBatch", "quaternion_from_rpy", "base_link_frame", "body_velocity",
+           "measurement_messages", "diagnostics"]
 
 FRAME_ID = "world"
 
@@ -106,3 +106,34 @@ def diagnostics(now_ns: int, node_name: str, uav_id: int, values: Mapping[str, i
     array = DiagnosticArray(status=[status])
     set_stamp(array.header.stamp, now_ns)
     return array
+
+
+class TransformBatch:
+    """One ``/tf`` message per control period for the vehicles of one process (the fleet).
+
+    Each vehicle hands its TFMessage to :meth:`add`; the batch sends one
+    TFMessage with every vehicle's transform as soon as it holds one from each
+    of the ``size`` vehicles, or earlier when a vehicle's frame comes again
+    before the others' (a vehicle ahead of the rest), so no transform waits more
+    than a period. Fifty publishes a period become one, for the fleet and for
+    every ``/tf`` subscriber (the recorder among them).
+    """
+
+    def __init__(self, size: int, publish: Callable[[TFMessage], None]) -> None:
+        self.size = size
+        self._publish = publish
+        self._pending: dict[str, TransformStamped] = {}
+
+    def add(self, message: TFMessage) -> None:
+        for transform in message.transforms:
+            if transform.child_frame_id in self._pending:
+                self.flush()
+            self._pending[transform.child_frame_id] = transform
+        if len(self._pending) >= self.size:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send what is held (nothing if empty)."""
+        if self._pending:
+            self._publish(TFMessage(transforms=list(self._pending.values())))
+            self._pending.clear()

@@ -46,7 +46,7 @@ from __future__ import annotations
 import math
 import sys
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -85,7 +85,8 @@ INPUT_QOS = reliable_qos(50)
 class VehicleNode:
     """Topics, timer, pybullet world and :class:`VehicleCore` of one UAV, on ``node``."""
 
-    def __init__(self, node: Node, config: VehicleConfig) -> None:
+    def __init__(self, node: Node, config: VehicleConfig,
+                 tf_out: Callable[[TFMessage], None] | None = None) -> None:
         self.node = node
         self.config = config
         self._clock = node.get_clock()
@@ -110,7 +111,8 @@ class VehicleNode:
         self._truth_pub = node.create_publisher(UavState, "ground_truth", DATA_QOS)
         self._pose_pub = node.create_publisher(PoseStamped, "pose", DATA_QOS)
         self._odom_pub = node.create_publisher(Odometry, "odom", DATA_QOS)
-        self._tf_pub = node.create_publisher(TFMessage, TF_TOPIC, TF_QOS)
+        # ``tf_out``: where the transform goes instead of this node's own /tf publisher (the fleet's batch).
+        self._tf_out = tf_out or node.create_publisher(TFMessage, TF_TOPIC, TF_QOS).publish
         self.base_frame = vm.base_link_frame(node.get_namespace())
         node.create_subscription(ControlSequence, "control", self.on_sequence, INPUT_QOS)
         if node.get_namespace().rsplit("/", 1)[-1] != f"uav{i}":
@@ -170,7 +172,7 @@ class VehicleNode:
         self._truth_pub.publish(state)
         self._pose_pub.publish(pose)
         self._odom_pub.publish(odom)
-        self._tf_pub.publish(tf)
+        self._tf_out(tf)
 
     # ------------------------------------------------------------ uplink
     def on_sequence(self, msg: ControlSequence) -> None:

@@ -31,3 +31,28 @@ def test_measurement_messages_share_one_stamp_and_pose():
     assert odom.child_frame_id == tf.transforms[0].child_frame_id == "uav2/base_link"
     assert tf.transforms[0].transform.translation.y == pose.pose.position.y == -2.0
     assert odom.twist.twist.linear.x == pytest.approx(0.5 * math.cos(0.3))
+
+
+def test_transform_batch_sends_one_message_per_round_of_vehicles():
+    """Three vehicles: one TFMessage once each has a transform; a frame that comes again first flushes early."""
+    from geometry_msgs.msg import TransformStamped
+    from tf2_msgs.msg import TFMessage
+
+    from netuav_vehicle.vehicle_messages import TransformBatch
+
+    sent: list[list[str]] = []
+    batch = TransformBatch(3, lambda m: sent.append([t.child_frame_id for t in m.transforms]))
+
+    def tf(frame: str) -> TFMessage:
+        return TFMessage(transforms=[TransformStamped(child_frame_id=frame)])
+
+    for frame in ("uav1/base_link", "uav2/base_link", "uav3/base_link"):
+        batch.add(tf(frame))
+    assert sent == [["uav1/base_link", "uav2/base_link", "uav3/base_link"]]
+    batch.add(tf("uav2/base_link"))
+    batch.add(tf("uav2/base_link"))  # uav2 ticked again before uav1 and uav3: what is held goes first
+    assert sent[1:] == [["uav2/base_link"]]
+    batch.flush()
+    assert sent[2:] == [["uav2/base_link"]]
+    batch.flush()  # nothing held: nothing sent
+    assert len(sent) == 3
