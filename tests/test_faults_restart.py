@@ -176,17 +176,27 @@ def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, proce
 
 def test_paused_ground_station_resumes(tmp_path, ros_domain, processes,
                                        rclpy_context):
-    """Paused ground station resumes without holding every uav out."""
+    """Paused ground station resumes without holding every uav out.
+
+    The relay is paused with it and resumed 0.3 s after it: otherwise the
+    states the relay sent meanwhile may reach the station before its first
+    step after SIGCONT (which callback runs first is the executor's choice),
+    and that step would not see the old observations this test is about.
+    """
     g, ground, probe = _start(tmp_path, ros_domain, processes, rclpy_context)
+    relay = g.procs["relay"]
     pause = STALE + 1.0
     try:
         assert probe.until(lambda: _both_active(probe) and len(probe.diags) >= 10, 45.0), g.log("ground")
         os.killpg(ground.pid, signal.SIGSTOP)
+        os.killpg(relay.pid, signal.SIGSTOP)
         paused = time.monotonic()
         probe.until(lambda: False, pause)
         resumed_stamp = time.time()  # steps computed after SIGCONT carry later stamps (ROS time)
         os.killpg(ground.pid, signal.SIGCONT)
         resumed = time.monotonic()
+        probe.until(lambda: False, 0.3)  # the station's first steps, on the observations it held
+        os.killpg(relay.pid, signal.SIGCONT)
         assert probe.until(lambda: any(t > resumed + 1.5 for t, _d in probe.diags), 10.0), g.log("ground")
         after = [d for _t, d in probe.diags if stamp_seconds(d.header.stamp) > resumed_stamp]
         # The first step after the pause judged observations older than the timeout ...
