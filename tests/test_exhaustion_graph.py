@@ -19,6 +19,7 @@ compensation), made the way a user would meet it:
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -121,9 +122,11 @@ def test_disk_full_keeps_the_graph_running_and_the_bag(exhausted: Run):
     assert run.returncode == 0, run.stderr[-3000:]
     assert "bag incomplete" in run.stderr and "write failed" in run.stderr, run.stderr[-2000:]
     assert "exited early" not in run.stderr
-    for exit_file in sorted(logs.glob("*.exit")):
-        assert exit_file.read_text().strip() == "0", exit_file.name
-    assert len(list(logs.glob("*.exit"))) == 5  # recorder, relay, two vehicles, ground station
+    # Each node's exit code: its <node>.exit, or the launcher's warning when the full disk took that too.
+    exits = {f.stem: f.read_text().strip() for f in logs.glob("*.exit")}
+    exits.update(re.findall(r"could not write (\S+)\.exit \(.*?\); exit (-?\d+)", run.stderr))
+    assert exits == {name: "0" for name in ("recorder", "delay_relay", "vehicle_uav1", "vehicle_uav2",
+                                            "ground_station")}, exits
     recorder_log = (logs / "recorder.log").read_text(errors="replace")
     assert recorder_log.count("stopped writing") == 1, recorder_log[-2000:]
     assert "Traceback" not in recorder_log

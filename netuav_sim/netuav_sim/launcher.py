@@ -169,7 +169,10 @@ def run_graph(nodes: Sequence[NodeLaunch], out: Path, duration: float, env: dict
             signal.signal(sig, handler)
     failed = []
     for node, rc in zip(nodes, codes):
-        (logs / f"{node.name}.exit").write_text(f"{rc}\n")
+        try:
+            (logs / f"{node.name}.exit").write_text(f"{rc}\n")
+        except OSError as exc:  # the logs may share a full disk with the bag: the stop must still report
+            print(f"netuav: warning: could not write {node.name}.exit ({exc}); exit {rc}", file=sys.stderr, flush=True)
         if rc != 0:
             failed.append(f"{node.name} (exit {rc})")
     print(f"bag: {out / 'bag'}", flush=True)
