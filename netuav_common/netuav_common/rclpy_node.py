@@ -9,7 +9,8 @@ The one module of netuav_common that imports rclpy (the others are ROS-free).
   rclpy's own SIGINT handler shuts the context down from a thread of its
   own, while a timer callback or a node's worker thread may be publishing
   (``publisher's context is invalid``); here SIGINT and SIGTERM only set a
-  :class:`StopRequest` and wake the executor.
+  :class:`StopRequest` and wake the executor. It also makes the node's
+  stderr one that a full disk cannot make raise.
 * :func:`spin_and_stop` / :func:`stop_node`: the one stop order of every
   node (see :func:`stop_node`).
 * :func:`make_node` / :func:`declare_specs` / :func:`watch_parameters`:
@@ -42,6 +43,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from netuav_common.log_stream import tolerate_stderr_loss
 from netuav_common.param_specs import ParamSpec
 from netuav_common.ros_params import ROS_BUILTIN_PARAMETERS, flat_parameters
 
@@ -129,6 +131,9 @@ class StopRequest:
 def init_node_process(args: Sequence[str] | None) -> StopRequest:
     """Catch SIGINT/SIGTERM, then ``rclpy.init`` without rclpy's own signal handlers.
 
+    Also makes ``sys.stderr`` (the node's log) one that a full disk cannot make
+    raise (:mod:`netuav_common.log_stream`).
+
     Parameters
     ----------
     args : sequence of str or None
@@ -139,6 +144,7 @@ def init_node_process(args: Sequence[str] | None) -> StopRequest:
     StopRequest
         Set by the first SIGINT or SIGTERM.
     """
+    tolerate_stderr_loss()
     request = StopRequest().install()
     rclpy.init(args=None if args is None else list(args), signal_handler_options=SignalHandlerOptions.NO)
     return request
