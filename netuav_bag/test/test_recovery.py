@@ -159,10 +159,12 @@ def test_sigkill_leaves_readable_bag(tmp_path: Path) -> None:
     flushed = int(count_file.read_text())
     assert 0 < flushed < 5000
     assert not (bag / "metadata.yaml").exists()
+    assert [p.name for p in bag.glob(".*")] == [".metadata.reserve"]  # the killed writer's space for metadata.yaml
     r = Rosbag2McapReader(bag)
     assert [d[1].data for d in r.decoded()] == [f"m{i}" for i in range(flushed)]
     report = recover_bag(bag)
     assert report.messages_per_topic == {"/chatter": flushed}
+    assert not list(bag.glob(".*"))
     with open(bag / "killed_0.mcap", "rb") as fh:
         summary = make_reader(fh).get_summary()
     assert summary is not None and summary.statistics is not None

@@ -7,8 +7,10 @@ with ``ENOSPC``; the tmpfs test in tests/test_exhaustion_graph.py does the latte
 
 from __future__ import annotations
 
+import os
 import resource
 import signal
+import subprocess
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -18,15 +20,18 @@ import yaml
 from mcap.exceptions import EndOfFile
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
-from sample_bags import STRING, T0, add_topics, encoder
+from sample_bags import POSE, STRING, T0, add_topics, encoder
 
+from netuav_bag import msg_definitions as md
 from netuav_bag.rosbag2 import (
     INCOMPLETE_KEY,
     BagWriteError,
     Rosbag2McapReader,
     Rosbag2McapWriter,
     incomplete_reason,
+    offered_qos_yaml,
 )
+from netuav_bag.rosbag2.space_reserve import RESERVE_FILE, SpaceReserve
 
 
 @contextmanager
@@ -87,3 +92,67 @@ def test_complete_bag_is_not_incomplete(tmp_path: Path) -> None:
     assert incomplete_reason(bag) is None
     (bag / "metadata.yaml").unlink()
     assert "no metadata.yaml" in (incomplete_reason(bag) or "")
+
+
+def test_the_space_reserve_covers_metadata_yaml(tmp_path: Path) -> None:
+    """The reserve is a bound on metadata.yaml: checked against the file itself, up to 400 topics."""
+    for n_topics in (0, 1, 40, 400):
+        bag = tmp_path / f"topics{n_topics}"
+        w = Rosbag2McapWriter(bag, custom_data={"netuav.scenario": "s" * 300})
+        qos = "\n".join(offered_qos_yaml("best_effort", "transient_local", "keep_last", d) for d in (1, 10, 1000))
+        for i in range(n_topics):
+            w.add_topic(f"/fleet_{i:03d}/uav{i}/a_rather_long_topic_name_{i}", POSE, md.message_definition(POSE),
+                        md.type_hash(POSE), qos)
+        reserved = w.reserved_bytes
+        assert (bag / RESERVE_FILE).stat().st_size == reserved
+        w.close()
+        written = (bag / "metadata.yaml").stat().st_size
+        assert written <= reserved, (n_topics, written, reserved)
+        assert reserved < 8 * written + 8192  # and not wastefully more
+        assert w.reserved_bytes == 0 and not list(bag.glob(".*"))
+
+
+def _fill(path: Path) -> None:
+    """Take every byte the file system has left (what the other processes' logs do on a shared disk)."""
+    with open(path, "ab", buffering=0) as fh:
+        for block in (65536, 4096, 512, 64, 1):
+            try:
+                while True:
+                    fh.write(bytes(block))
+            except OSError:
+                continue
+
+
+@pytest.mark.parametrize("reserve", [True, False], ids=["with_reserve", "control_without_reserve"])
+def test_a_full_disk_still_gets_metadata_yaml(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, reserve: bool) -> None:
+    """A real full disk (a tmpfs this test mounts, root only), filled after every message by another file."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=128k", "tmpfs", str(disk)]).returncode != 0:
+        pytest.skip("this machine does not allow mounting a tmpfs")
+    try:
+        if not reserve:
+            monkeypatch.setattr(SpaceReserve, "ensure", lambda self, size: None)
+        enc = encoder(STRING)
+        bag = disk / "bag"
+        w = Rosbag2McapWriter(bag, chunk_size=4096, compression="none")
+        add_topics(w)
+        with pytest.raises(BagWriteError):
+            for i in range(100_000):
+                w.write("/chatter", enc({"data": f"message {i} " + "x" * 100}), T0 + i)
+                if i >= 300:  # ~9 chunks complete by then
+                    _fill(disk / "logs")
+        if not reserve:  # the condition is real: without the reserve, no room for metadata.yaml
+            assert not (bag / "metadata.yaml").exists()
+            return
+        assert w.kept_message_count > 0
+        reason = incomplete_reason(bag)
+        assert reason is not None and "write failed" in reason
+        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        assert info["message_count"] == w.kept_message_count
+        assert len(list(Rosbag2McapReader(bag).messages())) == w.kept_message_count
+        assert not list(bag.glob(".*"))
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)

@@ -15,6 +15,7 @@ from .mcap_file import McapFile
 from .metadata import FileSummary, TopicState, bag_metadata, write_metadata_yaml
 from .reader import mcap_files
 from .scan import Scan, has_summary, scan_records
+from .space_reserve import RESERVE_FILE, SpaceReserve
 from .yaml_text import yaml_dump
 
 
@@ -49,11 +50,13 @@ def recover_bag(
     file is rewritten as a complete indexed MCAP (temp file, then
     ``os.replace``) with the same schemas, channels (metadata included),
     messages and user metadata records, and metadata.yaml is (re)written.
+    The writer's space reserve (:mod:`.space_reserve`) is deleted.
     """
     bag = Path(bag_dir)
     paths = mcap_files(bag)
     if not paths:
         raise FileNotFoundError(f"no .mcap file in {bag}")
+    SpaceReserve(bag / RESERVE_FILE).release()  # what a killed writer held for metadata.yaml: room to rewrite
     old_meta: dict[str, Any] = {}
     meta_path = bag / METADATA_FILE
     if meta_path.is_file():

@@ -9,6 +9,7 @@ from typing import Any
 from .layout import DEFAULT_CHUNK_SIZE, MESSAGE_ENCODING, ROS_DISTRO, SCHEMA_ENCODING
 from .mcap_file import CompleteState, McapFile
 from .metadata import INCOMPLETE_KEY, FileSummary, TopicState, bag_metadata, write_metadata_yaml
+from .space_reserve import RESERVE_FILE, SpaceReserve, metadata_size_bound
 from .yaml_text import yaml_dump
 
 
@@ -23,7 +24,9 @@ class Rosbag2McapWriter:
     Each chunk is handed to the OS as soon as it is complete (``chunk_size``
     bytes of uncompressed records), so a killed process leaves a file that
     ``Rosbag2McapReader`` / ``recover_bag`` read up to its last chunk; call
-    ``flush()`` to bound the loss in time as well.
+    ``flush()`` to bound the loss in time as well. While it writes, it holds
+    the space metadata.yaml will need (:mod:`.space_reserve`), so a full disk
+    still gets one.
     """
 
     def __init__(
@@ -49,6 +52,8 @@ class Rosbag2McapWriter:
         self.ros_distro = ros_distro
         self._file = McapFile(self.bag_dir / self.relative_file_path, chunk_size, compression, fsync)
         self._topics: dict[str, TopicState] = {}
+        self._reserve = SpaceReserve(self.bag_dir / RESERVE_FILE)
+        self._reserve.ensure(self._metadata_size_bound())
         self._closed = False
         self.failure: str | None = None
         self._salvaged: CompleteState | None = None
@@ -70,6 +75,11 @@ class Rosbag2McapWriter:
     def kept_message_count(self) -> int:
         """Messages in the bag as it stands: all of them, or after a failure those of the complete chunks."""
         return self._salvaged.count if self._salvaged is not None else self._file.count
+
+    @property
+    def reserved_bytes(self) -> int:
+        """Space held for metadata.yaml now (0 once it is written)."""
+        return self._reserve.size
 
     @property
     def closed(self) -> bool:
@@ -111,7 +121,16 @@ class Rosbag2McapWriter:
             {"offered_qos_profiles": offered_qos, "topic_type_hash": type_hash},
         )
         self._topics[name] = TopicState(name, type_name, channel_id, offered_qos, type_hash, serialization_format)
+        try:
+            self._reserve.ensure(self._metadata_size_bound())
+        except OSError as exc:
+            raise self._fail(exc) from exc
         return channel_id
+
+    def _metadata_size_bound(self) -> int:
+        custom = sum(len(k) + len(v) for k, v in self.custom_data.items())
+        return metadata_size_bound([(t.name, t.type_name, t.offered_qos, t.type_hash, t.serialization_format)
+                                    for t in self._topics.values()], custom)
 
     def write(
         self,
@@ -168,10 +187,11 @@ class Rosbag2McapWriter:
                   f"{state.count} messages of the complete chunks"}
         meta = bag_metadata([FileSummary(self.relative_file_path, state.start_ns, state.end_ns, state.count)],
                             topics, custom, self.ros_distro)
+        self._reserve.release()
         try:
             write_metadata_yaml(self.bag_dir, meta)
         except OSError:
-            pass  # no space even for metadata.yaml: recover_bag rebuilds it
+            pass  # no space even so (the reserve is an estimate): recover_bag rebuilds it
         return BagWriteError(exc.errno, f"bag {self.bag_dir}: write failed ({self.failure}); "
                              f"kept {state.count} messages up to the last complete chunk")
 
@@ -198,6 +218,7 @@ class Rosbag2McapWriter:
         except BaseException:
             self._file.abort()
             raise
+        self._reserve.release()
         write_metadata_yaml(self.bag_dir, meta)
 
     def _check_open(self) -> None:
