@@ -3,6 +3,10 @@
 Usage: python flood.py TOPIC PKG/msg/TYPE JSON_FIELDS DURATION_S [--rate HZ]
 
 Without ``--rate``: as fast as it can; with it, paced to HZ (in batches of 50).
+With ``--settle=S``: first waits until a reader matched, then S seconds more
+(the graph's DDS discovery of this process is over), so the flood's effect
+is measured apart from the join's (see docs/faults.md). The start line then
+says when the flood began: ``flood: started on <topic> at <time_ns>``.
 
 Reliable keep-last 10 (the fleet's data QoS).  Fields as in publisher.py
 ("$seq", "$now" included).  At the end prints one line on stdout:
@@ -22,8 +26,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 
 def main() -> int:
-    argv = [a for a in sys.argv[1:] if not a.startswith("--rate=")]
+    argv = [a for a in sys.argv[1:] if not a.startswith(("--rate=", "--settle="))]
     rate = next((float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--rate=")), 0.0)
+    settle = next((float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--settle=")), None)
     topic, type_name, fields, duration = argv[0], argv[1], json.loads(argv[2]), float(argv[3])
     rclpy.init()
     node = rclpy.create_node("netuav_flood")
@@ -33,7 +38,12 @@ def main() -> int:
     msg = msg_type()
     dynamic = {k: v for k, v in fields.items() if v in ("$seq", "$now")}
     fill(msg, {k: v for k, v in fields.items() if k not in dynamic})
-    print(f"flood: started on {topic}", flush=True)
+    if settle is not None:
+        deadline = time.monotonic() + 30.0
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(settle)
+    print(f"flood: started on {topic} at {time.time_ns()}", flush=True)
     sent = 0
     t0 = time.monotonic()
     end = t0 + duration
