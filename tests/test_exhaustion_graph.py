@@ -34,7 +34,8 @@ from support.bags import decoded_messages
 from support.domains import claim_domain
 from support.processes import REPO, ProcessGroup, ros2_run_command, ros_env, wait_until
 from support.procstat import RssSampler
-from support.tmpfs import small_tmpfs
+
+from netuav_common.tmpfs import small_tmpfs
 
 # exclusive (support/cpu_share.py): a flood; checks control deadlines and release lateness
 pytestmark = [pytest.mark.needs_root, pytest.mark.exclusive]

@@ -7,10 +7,8 @@ with ``ENOSPC``; the tmpfs test in tests/test_exhaustion_graph.py does the latte
 
 from __future__ import annotations
 
-import os
 import resource
 import signal
-import subprocess
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -32,6 +30,7 @@ from netuav_bag.rosbag2 import (
     offered_qos_yaml,
 )
 from netuav_bag.rosbag2.space_reserve import RESERVE_FILE, SpaceReserve
+from netuav_common.tmpfs import small_tmpfs
 
 
 @contextmanager
@@ -126,13 +125,7 @@ def _fill(path: Path) -> None:
 @pytest.mark.parametrize("reserve", [True, False], ids=["with_reserve", "control_without_reserve"])
 def test_a_full_disk_still_gets_metadata_yaml(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, reserve: bool) -> None:
     """A real full disk (a tmpfs this test mounts, root only), filled after every message by another file."""
-    if os.geteuid() != 0:
-        pytest.skip("mounting a tmpfs needs root")
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=128k", "tmpfs", str(disk)]).returncode != 0:
-        pytest.skip("this machine does not allow mounting a tmpfs")
-    try:
+    with small_tmpfs(tmp_path / "disk", "128k") as disk:
         if not reserve:
             monkeypatch.setattr(SpaceReserve, "ensure", lambda self, size: None)
         enc = encoder(STRING)
@@ -154,5 +147,3 @@ def test_a_full_disk_still_gets_metadata_yaml(tmp_path: Path, monkeypatch: pytes
         assert info["message_count"] == w.kept_message_count
         assert len(list(Rosbag2McapReader(bag).messages())) == w.kept_message_count
         assert not list(bag.glob(".*"))
-    finally:
-        subprocess.run(["umount", str(disk)], check=False)

@@ -13,8 +13,8 @@ synchronous send path, ``RTPSWriter::send_nts`` waiting in
 participant is set up. rclpy does not release the GIL in ``publish()``, so
 every Python thread of that process waits with it.
 
-Usage: python join_stall.py [--joins N]  (sets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST;
-use a ROS_DOMAIN_ID of your own).
+Usage: python join_stall.py [--joins N]  (localhost discovery, on a ROS_DOMAIN_ID it claims
+the way the tests do, ``domains.claim_domain``).
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ import os
 import subprocess
 import sys
 import time
+
+from domains import claim_domain  # tests/support, this script's directory
 
 _SUBSCRIBER = """
 import rclpy
@@ -47,7 +49,12 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--joins", type=int, default=24)
     args = parser.parse_args()
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    with claim_domain() as domain:
+        os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain))
+        return _measure(args.joins)
+
+
+def _measure(n_joins: int) -> int:
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String
@@ -64,9 +71,9 @@ def main() -> int:
         durations: list[float] = []
         next_join = time.monotonic() + 2.0
         joins = 0
-        end = next_join + 0.5 * args.joins + 3.0
+        end = next_join + 0.5 * n_joins + 3.0
         while time.monotonic() < end:
-            if joins < args.joins and time.monotonic() >= next_join:
+            if joins < n_joins and time.monotonic() >= next_join:
                 started.append(subprocess.Popen([sys.executable, "-c", _JOINER]))
                 joins += 1
                 next_join += 0.5

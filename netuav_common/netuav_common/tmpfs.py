@@ -1,4 +1,4 @@
-"""A small tmpfs the test mounts (a disk that really fills up) and always unmounts."""
+"""A small tmpfs a test mounts (a disk that really fills up) and always unmounts; for the tests of every package."""
 
 from __future__ import annotations
 
