@@ -19,10 +19,12 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from support.cpu_share import background
 from support.domains import claim_domain
 from support.processes import REPO, ros_env, run_script, wait_until
 
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: CPU-bound on every core
+# CPU-bound, but it checks no timing: not exclusive. The scheduler, the workers and every sweep.sh run
+# beside the other tests at nice 19 (support/cpu_share.background).
 
 SWEEP = REPO / "scripts" / "sweep.sh"
 SMOKE = REPO / "studies" / "smoke.yaml"
@@ -74,12 +76,12 @@ def cluster(tmp_path_factory):
         procs = []
         try:
             procs.append(subprocess.Popen(
-                [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], env=env,
+                background([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"]), env=env,
                 stdout=subprocess.DEVNULL, stderr=(logs / "scheduler.log").open("w"), start_new_session=True))
             for name in ("w1", "w2"):
                 procs.append(subprocess.Popen(
-                    [dask, "worker", address, "--nthreads", "1", "--nworkers", "1", "--host", "127.0.0.1",
-                     "--no-dashboard", "--name", name], env=env, stdout=subprocess.DEVNULL,
+                    background([dask, "worker", address, "--nthreads", "1", "--nworkers", "1", "--host", "127.0.0.1",
+                     "--no-dashboard", "--name", name]), env=env, stdout=subprocess.DEVNULL,
                     stderr=(logs / f"{name}.log").open("w"), start_new_session=True))
             from distributed import Client
 
@@ -96,9 +98,10 @@ def test_smoke_study_local_equals_scheduler(cluster, tmp_path):
     address, client, env = cluster
     # The workers run one BLAS thread (the nanny's environment), as the local cluster's do.
     assert set(client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS")).values()) == {"1"}
-    local = run_script([str(SWEEP), str(SMOKE), "--local", "2", "--out", str(tmp_path / "local")], env, 180)
+    local = run_script(background([str(SWEEP), str(SMOKE), "--local", "2", "--out", str(tmp_path / "local")]), env, 180)
     assert local.returncode == 0, local.stderr[-3000:]
-    remote = run_script([str(SWEEP), str(SMOKE), "--scheduler", address, "--out", str(tmp_path / "remote")], env, 180)
+    remote = run_script(background([str(SWEEP), str(SMOKE), "--scheduler", address, "--out", str(tmp_path / "remote")]),
+                        env, 180)
     assert remote.returncode == 0, remote.stderr[-3000:]
     a, b = _table(tmp_path / "local"), _table(tmp_path / "remote")
     assert len(a) == 36 and all(r["error"] == "" for r in a)
@@ -112,7 +115,8 @@ def test_smoke_study_local_equals_scheduler(cluster, tmp_path):
         assert (out / "tracking_error_m.png").read_bytes()[:4] == b"\x89PNG"
     assert "] 36/36" in local.stderr and "0 failed" in local.stderr
     # Resuming a finished study runs nothing.
-    again = run_script([str(SWEEP), str(SMOKE), "--local", "1", "--out", str(tmp_path / "local"), "--resume"], env, 120)
+    resume = [str(SWEEP), str(SMOKE), "--local", "1", "--out", str(tmp_path / "local"), "--resume"]
+    again = run_script(background(resume), env, 120)
     assert again.returncode == 0 and "36 of 36 tasks done, 0 to run" in again.stderr, again.stderr[-2000:]
     assert _table(tmp_path / "local") == a
 
@@ -123,7 +127,7 @@ def test_worker_kill_and_resume_complete(cluster, tmp_path):
     study = tmp_path / "longer.yaml"
     study.write_text(LONGER)
     killed = tmp_path / "killed"
-    proc = subprocess.Popen([str(SWEEP), str(study), "--scheduler", address, "--out", str(killed)], env=env,
+    proc = subprocess.Popen(background([str(SWEEP), str(study), "--scheduler", address, "--out", str(killed)]), env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     victim = None
     try:
@@ -151,7 +155,7 @@ def test_worker_kill_and_resume_complete(cluster, tmp_path):
 
     # Ctrl-C (SIGINT to the whole process group, as a terminal sends it) on a local cluster, then --resume.
     resumed = tmp_path / "resumed"
-    cmd = [str(SWEEP), str(study), "--local", "2", "--out", str(resumed)]
+    cmd = background([str(SWEEP), str(study), "--local", "2", "--out", str(resumed)])
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:

@@ -1,11 +1,14 @@
 """Who may run beside whom when the suite runs on several pytest-xdist workers.
 
 Most system tests wait on real time (a graph run at 10 Hz) and use a fraction
-of a core, so two of them can run at once. Others need the machine to
-themselves: they are CPU-bound on every core (the benchmarks, the
-reproduction, the sweeps) or check timing that a neighbour would disturb
-(floods, release lateness, the shutdown loop under load). A module marked
-``exclusive`` holds the room alone; every other test holds it shared.
+of a core, so two of them can run at once. Others check timing that a
+neighbour would disturb (floods, release lateness, the shutdown loop under
+load): a module marked ``exclusive`` holds the room alone; every other test
+holds it shared. The CPU-bound modules that check no timing (the benchmarks'
+harness, the reproduction, the sweeps) hold it shared too, but start their
+work through :func:`background`: at the lowest CPU priority they take only
+the CPU the tests beside them leave, instead of a room of their own (which
+left the other worker idle for 3 of the suite's 9 minutes).
 
 The room is a reader-writer lock on a file (``flock``), with a turnstile so a
 waiting exclusive holder is not starved by a stream of shared ones. The files
@@ -19,11 +22,18 @@ from __future__ import annotations
 import fcntl
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["cpu_share", "sharing"]
+__all__ = ["background", "cpu_share", "sharing"]
+
+BACKGROUND_NICE = 19
+
+
+def background(cmd: Sequence[str]) -> list[str]:
+    """``cmd`` at nice 19 (``nice`` execs it: same PID, children inherit the priority)."""
+    return ["nice", "-n", str(BACKGROUND_NICE), *cmd]
 
 
 def sharing() -> bool:
