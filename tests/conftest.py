@@ -29,6 +29,8 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "exclusive: the module runs alone on the machine (support/cpu_share.py)")
+    config.addinivalue_line("markers", "background: the module's processes run at nice 19 beside any other test, "
+                                       "exclusive ones included (support/cpu_share.py)")
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -48,8 +50,9 @@ def _module_alone(request: pytest.FixtureRequest):
 
 @pytest.fixture(autouse=True)
 def _test_beside_others(request: pytest.FixtureRequest):
-    """Any other test shares the machine with at most the other worker's shared tests."""
-    with nullcontext() if request.node.get_closest_marker("exclusive") else cpu_share(exclusive=False):
+    """Any other test shares the machine with the other worker's shared tests; a background one takes no share."""
+    alone_or_background = request.node.get_closest_marker("exclusive") or request.node.get_closest_marker("background")
+    with nullcontext() if alone_or_background else cpu_share(exclusive=False):
         yield
 
 

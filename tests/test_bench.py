@@ -8,10 +8,11 @@ import os
 import subprocess
 from pathlib import Path
 
+import pytest
 from support.cpu_share import background
 
-# CPU-bound, but it checks no timing: not exclusive; it runs beside the other tests at nice 19
-# (support/cpu_share.background).
+# CPU-bound, but it checks no timing: it runs beside the other tests at nice 19 (support/cpu_share.py).
+pytestmark = pytest.mark.background
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -7,11 +7,12 @@ import math
 import subprocess
 import sys
 
+import pytest
 from support.cpu_share import background
 from support.processes import REPO
 
-# CPU-bound, but it checks no timing: not exclusive; it runs beside the other tests at nice 19
-# (support/cpu_share.background).
+# CPU-bound, but it checks no timing: it runs beside the other tests at nice 19 (support/cpu_share.py).
+pytestmark = pytest.mark.background
 
 REPRODUCE = REPO / "scripts" / "reproduce.sh"
 MODES = ("none", "linear", "batch", "online", "oracle")

@@ -23,8 +23,9 @@ from support.cpu_share import background
 from support.domains import claim_domain
 from support.processes import REPO, ros_env, run_script, wait_until
 
-# CPU-bound, but it checks no timing: not exclusive. The scheduler, the workers and every sweep.sh run
-# beside the other tests at nice 19 (support/cpu_share.background).
+# CPU-bound, but it checks no timing: the scheduler, the workers and every sweep.sh run beside the other
+# tests at nice 19 (support/cpu_share.py).
+pytestmark = pytest.mark.background
 
 SWEEP = REPO / "scripts" / "sweep.sh"
 SMOKE = REPO / "studies" / "smoke.yaml"

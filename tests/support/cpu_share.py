@@ -5,10 +5,12 @@ of a core, so two of them can run at once. Others check timing that a
 neighbour would disturb (floods, release lateness, the shutdown loop under
 load): a module marked ``exclusive`` holds the room alone; every other test
 holds it shared. The CPU-bound modules that check no timing (the benchmarks'
-harness, the reproduction, the sweeps) hold it shared too, but start their
-work through :func:`background`: at the lowest CPU priority they take only
-the CPU the tests beside them leave, instead of a room of their own (which
-left the other worker idle for 3 of the suite's 9 minutes).
+harness, the reproduction, the sweeps) are marked ``background``: they take
+no part of the room and start their work through :func:`background`, at the
+lowest CPU priority, so they take only the CPU the tests beside them leave,
+an exclusive one's included. When they held the room alone, the other worker
+was idle for 3 of the system tests' 9 minutes; when they held it shared, an
+exclusive module still left the other worker idle while it ran.
 
 The room is a reader-writer lock on a file (``flock``), with a turnstile so a
 waiting exclusive holder is not starved by a stream of shared ones. The files
