@@ -31,6 +31,7 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "exclusive: the module runs alone on the machine (support/cpu_share.py)")
     config.addinivalue_line("markers", "background: the module's processes run at nice 19 beside any other test, "
                                        "exclusive ones included (support/cpu_share.py)")
+    config.addinivalue_line("markers", "quiet: an exclusive module with no background test beside it either")
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -43,16 +44,22 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 @pytest.fixture(scope="module", autouse=True)
 def _module_alone(request: pytest.FixtureRequest):
-    """An ``exclusive`` module holds the machine alone, its module fixtures included."""
-    with cpu_share(exclusive=True) if request.node.get_closest_marker("exclusive") else nullcontext():
+    """An ``exclusive`` module holds the machine alone, its module fixtures included; a quiet one without background."""
+    with cpu_share(exclusive=True) if request.node.get_closest_marker("exclusive") else nullcontext(), \
+            cpu_share(exclusive=True, room="background") if request.node.get_closest_marker("quiet") else nullcontext():
         yield
 
 
 @pytest.fixture(autouse=True)
 def _test_beside_others(request: pytest.FixtureRequest):
-    """Any other test shares the machine with the other worker's shared tests; a background one takes no share."""
-    alone_or_background = request.node.get_closest_marker("exclusive") or request.node.get_closest_marker("background")
-    with nullcontext() if alone_or_background else cpu_share(exclusive=False):
+    """Any other test shares the machine with the other worker's; a background one shares only the background room."""
+    if request.node.get_closest_marker("exclusive"):
+        share = nullcontext()
+    elif request.node.get_closest_marker("background"):
+        share = cpu_share(exclusive=False, room="background")
+    else:
+        share = cpu_share(exclusive=False)
+    with share:
         yield
 
 

@@ -37,8 +37,8 @@ from support.procstat import RssSampler
 
 from netuav_common.tmpfs import small_tmpfs
 
-# exclusive (support/cpu_share.py): a flood; checks control deadlines and release lateness
-pytestmark = [pytest.mark.needs_root, pytest.mark.exclusive]
+# exclusive and quiet (support/cpu_share.py): a flood; checks control deadlines and release lateness
+pytestmark = [pytest.mark.needs_root, pytest.mark.exclusive, pytest.mark.quiet]
 
 FLOOD = REPO / "tests" / "support" / "flood.py"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"

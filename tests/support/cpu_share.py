@@ -10,7 +10,11 @@ no part of the room and start their work through :func:`background`, at the
 lowest CPU priority, so they take only the CPU the tests beside them leave,
 an exclusive one's included. When they held the room alone, the other worker
 was idle for 3 of the system tests' 9 minutes; when they held it shared, an
-exclusive module still left the other worker idle while it ran.
+exclusive module still left the other worker idle while it ran. A module
+marked ``quiet`` as well as ``exclusive`` (the flood, which counts the ground
+station's deadlines: 2 of 101 missed with a background module beside it, in
+one suite) also waits until no background test runs, through a second room
+of the same kind that only background tests share.
 
 The room is a reader-writer lock on a file (``flock``), with a turnstile so a
 waiting exclusive holder is not starved by a stream of shared ones. The files
@@ -44,18 +48,22 @@ def sharing() -> bool:
                                                                                   "1")) > 1
 
 
-def _lock_files() -> tuple[Path, Path]:
-    base = Path(tempfile.gettempdir()) / f"netuav-cpu-share-{os.environ['PYTEST_XDIST_TESTRUNUID']}"
+def _lock_files(room: str) -> tuple[Path, Path]:
+    base = Path(tempfile.gettempdir()) / f"netuav-cpu-share-{os.environ['PYTEST_XDIST_TESTRUNUID']}-{room}"
     return base.with_suffix(".turnstile"), base.with_suffix(".room")
 
 
 @contextmanager
-def cpu_share(exclusive: bool) -> Iterator[None]:
-    """Hold the room alone (``exclusive``) or with the other shared holders, for the block."""
+def cpu_share(exclusive: bool, room: str = "machine") -> Iterator[None]:
+    """Hold ``room`` alone (``exclusive``) or with its other shared holders, for the block.
+
+    Rooms: ``machine`` (every test but the background ones) and ``background`` (the background tests
+    share it; a quiet module holds it alone, after ``machine``).
+    """
     if not sharing():
         yield
         return
-    turnstile_path, room_path = _lock_files()
+    turnstile_path, room_path = _lock_files(room)
     with open(turnstile_path, "a") as turnstile, open(room_path, "a") as room:
         fcntl.flock(turnstile, fcntl.LOCK_EX)
         try:
