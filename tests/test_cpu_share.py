@@ -1,4 +1,4 @@
-"""The suite's reader-writer lock (support/cpu_share.py), with real processes: an exclusive holder is alone."""
+"""The suite's reader-writer locks (support/cpu_share.py), with real processes: an exclusive holder is alone."""
 
 from __future__ import annotations
 
@@ -13,15 +13,17 @@ HOLD = """
 import sys, time
 sys.path.insert(0, {support!r})
 from support.cpu_share import cpu_share
-with cpu_share(exclusive={exclusive}):
+with {locks}:
     print(f"in {{time.monotonic():.3f}}", flush=True)
     time.sleep({hold})
     print(f"out {{time.monotonic():.3f}}", flush=True)
 """
 
 
-def _holder(exclusive: bool, hold: float, env: dict[str, str]) -> subprocess.Popen:
-    code = HOLD.format(support=str(Path(__file__).parent), exclusive=exclusive, hold=hold)
+def _holder(exclusive: bool, hold: float, env: dict[str, str], room: str = "machine",
+            locks: str | None = None) -> subprocess.Popen:
+    locks = locks or f"cpu_share(exclusive={exclusive}, room={room!r})"
+    code = HOLD.format(support=str(Path(__file__).parent), locks=locks, hold=hold)
     return subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True)
 
 
@@ -31,8 +33,12 @@ def _window(proc: subprocess.Popen) -> tuple[float, float]:
     return float(times["in"]), float(times["out"])
 
 
+def _env() -> dict[str, str]:
+    return {**os.environ, "PYTEST_XDIST_TESTRUNUID": f"test-{uuid.uuid4().hex}", "PYTEST_XDIST_WORKER_COUNT": "2"}
+
+
 def test_shared_holders_overlap_and_an_exclusive_one_is_alone():
-    env = {**os.environ, "PYTEST_XDIST_TESTRUNUID": f"test-{uuid.uuid4().hex}", "PYTEST_XDIST_WORKER_COUNT": "2"}
+    env = _env()
     a = _holder(False, 1.0, env)
     time.sleep(0.3)
     b = _holder(False, 1.0, env)  # shared: enters while a is inside
@@ -44,3 +50,17 @@ def test_shared_holders_overlap_and_an_exclusive_one_is_alone():
     assert wb[0] < wa[1]  # a and b overlapped
     assert wx[0] >= max(wa[1], wb[1])  # x entered once both had left
     assert wc[0] >= wx[1]  # c, though shared, came after x
+
+
+def test_a_background_holder_runs_beside_an_exclusive_one_and_a_quiet_one_waits_for_it():
+    """conftest's order: exclusive = machine alone; background = background room shared; quiet = both rooms alone."""
+    env = _env()
+    x = _holder(True, 1.0, env)  # an exclusive module
+    time.sleep(0.3)
+    g = _holder(False, 1.0, env, room="background")  # a background test: enters while x is inside
+    time.sleep(0.3)
+    quiet = "cpu_share(exclusive=True), cpu_share(exclusive=True, room='background')"  # a quiet module
+    q = _holder(True, 0.3, env, locks=quiet)
+    wx, wg, wq = (_window(p) for p in (x, g, q))
+    assert wg[0] < wx[1]  # the background holder ran beside the exclusive one
+    assert wq[0] >= max(wx[1], wg[1])  # the quiet one waited for both
