@@ -16,7 +16,7 @@ import errno
 import os
 from pathlib import Path
 
-__all__ = ["RESERVE_FILE", "SpaceReserve", "metadata_size_bound"]
+__all__ = ["RESERVE_FILE", "SpaceReserve", "metadata_size_bound", "topic_entry_bound"]
 
 RESERVE_FILE = ".metadata.reserve"
 #: metadata.yaml without topics (bag fields, the file entry, custom_data), bytes; about 1 KiB in practice.
@@ -25,10 +25,14 @@ _BASE_BYTES = 4096
 _TOPIC_OVERHEAD_BYTES = 512
 
 
-def metadata_size_bound(topic_fields: list[tuple[str, ...]], custom_bytes: int = 0) -> int:
-    """An upper bound on metadata.yaml's size for topics given by their string fields, bytes."""
-    return _BASE_BYTES + custom_bytes + sum(_TOPIC_OVERHEAD_BYTES + 2 * sum(map(len, fields))
-                                            for fields in topic_fields)
+def topic_entry_bound(fields: tuple[str, ...]) -> int:
+    """An upper bound on one topic's entry in metadata.yaml, from its string fields, bytes."""
+    return _TOPIC_OVERHEAD_BYTES + 2 * sum(map(len, fields))
+
+
+def metadata_size_bound(topic_entries_bytes: int, custom_bytes: int = 0) -> int:
+    """An upper bound on metadata.yaml's size, from the sum of :func:`topic_entry_bound` over its topics, bytes."""
+    return _BASE_BYTES + custom_bytes + topic_entries_bytes
 
 
 class SpaceReserve:

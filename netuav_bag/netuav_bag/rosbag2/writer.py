@@ -9,7 +9,7 @@ from typing import Any
 from .layout import DEFAULT_CHUNK_SIZE, MESSAGE_ENCODING, ROS_DISTRO, SCHEMA_ENCODING
 from .mcap_file import CompleteState, McapFile
 from .metadata import INCOMPLETE_KEY, FileSummary, TopicState, bag_metadata, write_metadata_yaml
-from .space_reserve import RESERVE_FILE, SpaceReserve, metadata_size_bound
+from .space_reserve import RESERVE_FILE, SpaceReserve, metadata_size_bound, topic_entry_bound
 from .yaml_text import yaml_dump
 
 
@@ -52,6 +52,7 @@ class Rosbag2McapWriter:
         self.ros_distro = ros_distro
         self._file = McapFile(self.bag_dir / self.relative_file_path, chunk_size, compression, fsync)
         self._topics: dict[str, TopicState] = {}
+        self._topic_entries_bytes = 0  # running sum of topic_entry_bound: no walk over every topic per add_topic
         self._reserve = SpaceReserve(self.bag_dir / RESERVE_FILE)
         self._reserve.ensure(self._metadata_size_bound())
         self._closed = False
@@ -121,6 +122,7 @@ class Rosbag2McapWriter:
             {"offered_qos_profiles": offered_qos, "topic_type_hash": type_hash},
         )
         self._topics[name] = TopicState(name, type_name, channel_id, offered_qos, type_hash, serialization_format)
+        self._topic_entries_bytes += topic_entry_bound((name, type_name, offered_qos, type_hash, serialization_format))
         try:
             self._reserve.ensure(self._metadata_size_bound())
         except OSError as exc:
@@ -129,8 +131,7 @@ class Rosbag2McapWriter:
 
     def _metadata_size_bound(self) -> int:
         custom = sum(len(k) + len(v) for k, v in self.custom_data.items())
-        return metadata_size_bound([(t.name, t.type_name, t.offered_qos, t.type_hash, t.serialization_format)
-                                    for t in self._topics.values()], custom)
+        return metadata_size_bound(self._topic_entries_bytes, custom)
 
     def write(
         self,
