@@ -114,7 +114,9 @@ def exhausted(tmp_path_factory: pytest.TempPathFactory):
         assert judge.wait(30) == 0
         flood_text = flood_log.read_text()
         flood_line = next((line for line in flood_text.splitlines() if " msg/s" in line), "")
-        t0_ns = int(re.search(r"flood: started on \S+ at (\d+)", flood_text).group(1))  # same host clock
+        started_at = re.search(r"flood: started on \S+ at (\d+)", flood_text)
+        assert started_at, f"the flooder never said when it started:\n{flood_text[-2000:]}"
+        t0_ns = int(started_at.group(1))  # same host clock
         run = Run(out, judge_bag, graph.returncode, stdout, stderr, flood_line, (t0_ns, t1_ns), (join_ns, t0_ns),
                   sampler, (t0, t1))
         print(f"\nexhaustion run: {flood_line}")
