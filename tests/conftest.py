@@ -28,7 +28,8 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "exclusive: the module runs alone on the machine (support/cpu_share.py)")
+    config.addinivalue_line("markers", "exclusive: the module (or the test so marked) runs alone on the machine "
+                                       "(support/cpu_share.py)")
     config.addinivalue_line("markers", "background: the module's processes run at nice 19 beside any other test, "
                                        "exclusive ones included (support/cpu_share.py)")
     config.addinivalue_line("markers", "quiet: an exclusive module with no background test beside it either")
@@ -52,9 +53,12 @@ def _module_alone(request: pytest.FixtureRequest):
 
 @pytest.fixture(autouse=True)
 def _test_beside_others(request: pytest.FixtureRequest):
-    """Any other test shares the machine with the other worker's; a background one shares only the background room."""
-    if request.node.get_closest_marker("exclusive"):
-        share = nullcontext()
+    """A test marked exclusive in a module that is not holds the machine alone; any other test shares it
+    with the other worker's; a background one shares only the background room."""
+    if request.node.getparent(pytest.Module).get_closest_marker("exclusive"):
+        share = nullcontext()  # the module holds it (_module_alone)
+    elif request.node.get_closest_marker("exclusive"):
+        share = cpu_share(exclusive=True)
     elif request.node.get_closest_marker("background"):
         share = cpu_share(exclusive=False, room="background")
     else:

@@ -25,8 +25,6 @@ import pytest
 from support.processes import ros2_run_command, ros_env, wait_until
 from support.stamps import stamp_seconds
 
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: which callback runs first after SIGCONT
-
 PERIOD = 0.1
 NU = 10
 STALE = 1.5  # s: well above the 0.2 s an observation normally ages, so only the kill makes a UAV stale
@@ -174,6 +172,7 @@ def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, proce
     assert processes.stop(ground, signal.SIGINT) == 0, g.log("ground")
 
 
+@pytest.mark.exclusive  # support/cpu_share.py: which callback runs first after SIGCONT
 def test_paused_ground_station_resumes(tmp_path, ros_domain, processes,
                                        rclpy_context):
     """Paused ground station resumes without holding every uav out.

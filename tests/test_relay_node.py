@@ -12,8 +12,6 @@ import pytest
 from support.processes import ros2_run_command, ros_env, wait_until
 from support.stamps import stamp_seconds
 
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: checks release lateness; imports ns-3
-
 DATA_QOS_DEPTH = 10
 
 
@@ -168,6 +166,7 @@ def _realized(received: list[tuple[float, bytes]], msg_type) -> dict[int, tuple[
     return out
 
 
+@pytest.mark.exclusive  # support/cpu_share.py: checks release lateness
 def test_relay_delays_and_records(tmp_path, ros_domain, processes, rclpy_context):
     from rclpy.serialization import deserialize_message
 

@@ -3,7 +3,8 @@
 Knobs (``scripts/soak.sh --shutdown-cycles N`` sets them): ``NETUAV_SHUTDOWN_CYCLES``
 (default 3 runs: batch, linear, then batch with the cores busy), ``NETUAV_SHUTDOWN_LOAD_EVERY``
 (every k-th run with a busy process on each core; default 3; 0: never),
-``NETUAV_SHUTDOWN_DURATION`` (s per run, default 3).
+``NETUAV_SHUTDOWN_DURATION`` (s per run, default 3). The runs with busy cores are a test of
+their own, the only one here that holds the machine alone.
 """
 
 from __future__ import annotations
@@ -23,8 +24,6 @@ import yaml
 from support.bags import bag_counts, decoded_messages
 from support.domains import claim_domain
 from support.processes import REPO, ros2_run_command, ros_env, run_script, wait_until
-
-pytestmark = pytest.mark.exclusive  # support/cpu_share.py: loads every core on purpose
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
@@ -101,12 +100,16 @@ def _problems(out: Path, proc: subprocess.CompletedProcess[str]) -> list[str]:
     return problems
 
 
-def test_graph_stops_cleanly_every_time(tmp_path):
-    """The 2-UAV graph, started and stopped by run_graph.sh CYCLES times (default 3; the soak runs more).
+def _loaded(cycle: int) -> bool:
+    return LOAD_EVERY > 0 and cycle % LOAD_EVERY == 0
 
-    Every other run uses batch compensation with a learner update every
-    second, so the ground station's training thread is busy when it stops;
-    every LOAD_EVERY-th run has a busy process on each core. A run is clean
+
+def _stop_cycles(tmp_path: Path, cycles: list[int]) -> None:
+    """The 2-UAV graph, started and stopped by run_graph.sh once per cycle number.
+
+    Odd cycles use batch compensation with a learner update every second, so
+    the ground station's training thread is busy when it stops; loaded ones
+    (every LOAD_EVERY-th) have a busy process on each core. A run is clean
     when run_graph.sh and every node exit 0 (no SIGKILL), every node's log
     has its ``stopping:`` line and no traceback, ``context is invalid`` or
     ERROR line, the bag's counts agree (mcap's reader, its summary,
@@ -118,9 +121,9 @@ def test_graph_stops_cleanly_every_time(tmp_path):
     failures: dict[int, list[str]] = {}
     held_total = 0
     started = time.monotonic()
-    for cycle in range(1, CYCLES + 1):
+    for cycle in cycles:
         out = tmp_path / f"run{cycle}"
-        loaded = LOAD_EVERY > 0 and cycle % LOAD_EVERY == 0
+        loaded = _loaded(cycle)
         cmd = [str(RUN_GRAPH), "--duration", DURATION_S, "--out", str(out)]
         cmd += ["--config", str(short), "--mode", "batch"] if cycle % 2 else ["--config", str(STEP)]
         with claim_domain() as domain, busy_cores(loaded):
@@ -132,11 +135,28 @@ def test_graph_stops_cleanly_every_time(tmp_path):
         held_total += int(held.group(1)) if held else 0
         print(f"run {cycle}/{CYCLES}{' (loaded)' if loaded else ''}: "
               f"{'clean' if not problems else f'{len(problems)} problems'}", flush=True)
-    print(f"{CYCLES - len(failures)} of {CYCLES} runs clean in {time.monotonic() - started:.0f} s; "
+    print(f"{len(cycles) - len(failures)} of {len(cycles)} runs clean in {time.monotonic() - started:.0f} s; "
           f"{held_total} packets held by the relay at shutdown, all recorded", flush=True)
     assert not failures, "\n".join(f"run {c}: {p}" for c, ps in failures.items() for p in ps)
     # The discard check above was exercised: the relay held packets at some stop.
     assert held_total > 0
+
+
+def test_graph_stops_cleanly_every_time(tmp_path):
+    """The runs of the CYCLES (default 3; the soak runs more) without busy cores."""
+    cycles = [c for c in range(1, CYCLES + 1) if not _loaded(c)]
+    if not cycles:
+        pytest.skip("every run has busy cores (NETUAV_SHUTDOWN_LOAD_EVERY=1)")
+    _stop_cycles(tmp_path, cycles)
+
+
+@pytest.mark.exclusive  # support/cpu_share.py: loads every core on purpose
+def test_graph_stops_cleanly_with_the_cores_busy(tmp_path):
+    """The runs of the CYCLES with a busy process on each core (every LOAD_EVERY-th; default the 3rd)."""
+    cycles = [c for c in range(1, CYCLES + 1) if _loaded(c)]
+    if not cycles:
+        pytest.skip(f"no run with busy cores in {CYCLES} (NETUAV_SHUTDOWN_LOAD_EVERY={LOAD_EVERY})")
+    _stop_cycles(tmp_path, cycles)
 
 
 def test_idle_node_stops_at_once_on_sigint(tmp_path, ros_domain, processes):
