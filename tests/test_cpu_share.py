@@ -9,6 +9,9 @@ import time
 import uuid
 from pathlib import Path
 
+import pytest
+from support.cpu_share import sharing
+
 HOLD = """
 import sys, time
 sys.path.insert(0, {support!r})
@@ -64,3 +67,37 @@ def test_a_background_holder_runs_beside_an_exclusive_one_and_a_quiet_one_waits_
     wx, wg, wq = (_window(p) for p in (x, g, q))
     assert wg[0] < wx[1]  # the background holder ran beside the exclusive one
     assert wq[0] >= max(wx[1], wg[1])  # the quiet one waited for both
+
+
+def _can_lock(mode: int, room: str = "machine") -> bool:
+    """Whether a new holder could take ``room`` in ``mode`` right now (a fresh open file: flock is per open file)."""
+    import fcntl
+
+    from support.cpu_share import _lock_files
+
+    with open(_lock_files(room)[1], "a") as handle:
+        try:
+            fcntl.flock(handle, mode | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return False
+        fcntl.flock(handle, fcntl.LOCK_UN)
+        return True
+
+
+@pytest.mark.exclusive
+def test_a_test_marked_exclusive_in_a_shared_module_holds_the_machine_alone():
+    """conftest's wiring for a test-level mark (this module is not exclusive): not even a shared holder may enter."""
+    import fcntl
+
+    if not sharing():
+        pytest.skip("one pytest worker: the suite takes no lock")
+    assert not _can_lock(fcntl.LOCK_SH)
+
+
+def test_an_unmarked_test_shares_the_machine():
+    import fcntl
+
+    if not sharing():
+        pytest.skip("one pytest worker: the suite takes no lock")
+    assert not _can_lock(fcntl.LOCK_EX)  # this test holds it, shared
+    assert _can_lock(fcntl.LOCK_SH)
