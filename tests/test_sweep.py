@@ -155,17 +155,22 @@ def test_worker_kill_and_resume_complete(cluster, tmp_path):
     assert {str(k).removeprefix("netuav-") for k in victim[1]} <= {r["task_key"] for r in rows}
 
     # Ctrl-C (SIGINT to the whole process group, as a terminal sends it) on a local cluster, then --resume.
+    # A terminal's foreground job takes SIGINT; a job started in the background of a non-interactive shell
+    # inherits it ignored (and Python then never raises KeyboardInterrupt), so the sweep starts with the
+    # terminal's disposition whatever started this suite.
     resumed = tmp_path / "resumed"
     cmd = background([str(SWEEP), str(study), "--local", "2", "--out", str(resumed)])
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert wait_until(lambda: (resumed / "results.csv").exists() and len(_table(resumed)) >= 3, 120)
+        done_at_sigint = len(_table(resumed))
+        assert proc.poll() is None, f"the sweep ended before the SIGINT ({done_at_sigint} rows seen)"
         os.killpg(proc.pid, signal.SIGINT)
         _, stderr = proc.communicate(timeout=60)
     finally:
         _stop(proc)
-    assert proc.returncode == 130, stderr[-3000:]
+    assert proc.returncode == 130, f"SIGINT after {done_at_sigint} of 12 tasks:\n{stderr[-3000:]}"
     assert "--resume" in stderr
     partial = _table(resumed)
     assert 3 <= len(partial) < 12 and all(r["error"] == "" for r in partial)
