@@ -14,10 +14,15 @@ status=0
 netuav_log "ruff"
 ruff check --quiet --output-format concise . || { netuav_error "ruff found problems"; status=1; }
 
-netuav_log "mypy (ROS-free core modules)"
+# mypy (14 s of one core from a fresh clone) runs beside the tests at the lowest CPU priority, on the CPU
+# they leave; its report comes after theirs.
+netuav_log "mypy (ROS-free core modules), beside the tests at nice 19"
 mapfile -t core_modules < <(find netuav_common/netuav_common netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
     netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim -name '*.py' -not -name '*_node.py' | sort)
-mypy "${core_modules[@]}" || { netuav_error "mypy found problems"; status=1; }
+mypy_report="$(mktemp)"
+nice -n 19 mypy "${core_modules[@]}" >"$mypy_report" 2>&1 &
+mypy_pid=$!
+trap 'kill "$mypy_pid" 2>/dev/null || true; rm -f "$mypy_report"' EXIT
 
 results="$NETUAV_WS/build"
 (cd "$NETUAV_WS" && colcon test-result --test-result-base build --delete-yes >/dev/null 2>&1 || true)
@@ -33,6 +38,12 @@ netuav_log "examples/ (the example estimator plugin's own tests, as installed by
 mkdir -p "$results/netuav_examples"
 pytest examples/netuav_estimator_example/tests -p no:cacheprovider \
     --junit-xml="$results/netuav_examples/pytest.xml" || { netuav_error "examples/ reported failures"; status=1; }
+
+netuav_log "mypy (ROS-free core modules)"
+mypy_status=0
+wait "$mypy_pid" || mypy_status=$?
+cat "$mypy_report"
+[ "$mypy_status" = 0 ] || { netuav_error "mypy found problems"; status=1; }
 
 netuav_log "colcon test-result"
 (cd "$NETUAV_WS" && colcon test-result --test-result-base build --verbose) || status=1
