@@ -33,12 +33,18 @@ def test_one_process_hosts_every_vehicle(ros_domain, processes,
     node.create_subscription(TFMessage, "/tf", transforms.append, 100)
     try:
         assert wait_until(lambda: (executor.spin_once(timeout_sec=0.05) or True)
-                          and all(len(v) >= 5 for v in states.values()), 60.0), log.read_text()
+                          and all(len(v) >= 5 for v in states.values()) and len(transforms) >= 10, 60.0), \
+            log.read_text()
         assert {topic: {m.uav_id for m in got} for topic, got in states.items()} == {
             "/uav1/state": {1}, "/uav2/state": {2}, "/uav3/state": {3}}
-        # One /tf message a period with every vehicle's transform (the fleet's batch), not one per vehicle.
-        frames = [sorted(t.child_frame_id for t in m.transforms) for m in transforms[-5:]]
-        assert frames and all(f == ["uav1/base_link", "uav2/base_link", "uav3/base_link"] for f in frames), frames
+        # One /tf message a period with every vehicle's transform (the fleet's batch), not one per vehicle:
+        # one per vehicle would carry 1 transform each. A vehicle whose tick comes twice before the
+        # others' (a late period caught up, under load) sends the batch early, so a few carry fewer
+        # (one suite: [uav1] then four with all three).
+        frames = [sorted(t.child_frame_id for t in m.transforms) for m in transforms[-10:]]
+        assert len(frames) == 10 and all(len(f) == len(set(f)) for f in frames), frames
+        assert {f for batch in frames for f in batch} == {"uav1/base_link", "uav2/base_link", "uav3/base_link"}
+        assert sum(map(len, frames)) / len(frames) >= 2.0, frames
         names = set(node.get_node_names_and_namespaces())
         assert {("vehicle", f"/uav{i}") for i in (1, 2, 3)} <= names, names
         client = node.create_client(SetParameters, "/uav3/vehicle/set_parameters")

@@ -1,10 +1,10 @@
 """Who may run beside whom when the suite runs on several pytest-xdist workers.
 
 Most system tests wait on real time (a graph run at 10 Hz) and use a fraction
-of a core, so two of them can run at once. Others check timing that a
+of a core, so several of them can run at once. Others check timing that a
 neighbour would disturb (floods, release lateness, the shutdown loop under
-load): a module marked ``exclusive`` holds the room alone; every other test
-holds it shared. The CPU-bound modules that check no timing (the benchmarks'
+load): a module marked ``exclusive`` holds the room alone, and so does a test
+marked ``exclusive`` in a module that is not; every other test holds it shared. The CPU-bound modules that check no timing (the benchmarks'
 harness, the reproduction, the sweeps) are marked ``background``: they take
 no part of the room and start their work through :func:`background`, at the
 lowest CPU priority, so they take only the CPU the tests beside them leave,
