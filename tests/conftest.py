@@ -45,9 +45,13 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 @pytest.fixture(scope="module", autouse=True)
 def _module_alone(request: pytest.FixtureRequest):
-    """An ``exclusive`` module holds the machine alone, its module fixtures included; a quiet one without background."""
-    with cpu_share(exclusive=True) if request.node.get_closest_marker("exclusive") else nullcontext(), \
-            cpu_share(exclusive=True, room="background") if request.node.get_closest_marker("quiet") else nullcontext():
+    """An ``exclusive`` module holds the machine alone, its module fixtures included; a quiet one without background.
+
+    A quiet module takes the background room first: waiting for a background test to end (the
+    reproduction takes a minute) while it held the machine left every other worker idle.
+    """
+    with cpu_share(exclusive=True, room="background") if request.node.get_closest_marker("quiet") else nullcontext(), \
+            cpu_share(exclusive=True) if request.node.get_closest_marker("exclusive") else nullcontext():
         yield
 
 

@@ -62,11 +62,26 @@ def test_a_background_holder_runs_beside_an_exclusive_one_and_a_quiet_one_waits_
     time.sleep(0.3)
     g = _holder(False, 1.0, env, room="background")  # a background test: enters while x is inside
     time.sleep(0.3)
-    quiet = "cpu_share(exclusive=True), cpu_share(exclusive=True, room='background')"  # a quiet module
+    quiet = "cpu_share(exclusive=True, room='background'), cpu_share(exclusive=True)"  # a quiet module, as conftest
     q = _holder(True, 0.3, env, locks=quiet)
     wx, wg, wq = (_window(p) for p in (x, g, q))
     assert wg[0] < wx[1]  # the background holder ran beside the exclusive one
     assert wq[0] >= max(wx[1], wg[1])  # the quiet one waited for both
+
+
+
+def test_a_quiet_holder_waiting_for_the_background_leaves_the_machine_shared():
+    """While a quiet module waits for a background test to end, the others still run: it takes background first."""
+    env = _env()
+    g = _holder(False, 1.5, env, room="background")  # a long background test
+    time.sleep(0.3)
+    quiet = "cpu_share(exclusive=True, room='background'), cpu_share(exclusive=True)"  # as conftest
+    q = _holder(True, 0.3, env, locks=quiet)
+    time.sleep(0.3)
+    s = _holder(False, 0.3, env)  # an ordinary test, asking while q waits for g
+    wg, wq, ws = (_window(p) for p in (g, q, s))
+    assert ws[1] < wg[1]  # s ran (and left) while g still held the background room
+    assert wq[0] >= wg[1]  # q waited for g
 
 
 def _can_lock(mode: int, room: str = "machine") -> bool:

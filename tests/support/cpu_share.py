@@ -4,7 +4,8 @@ Most system tests wait on real time (a graph run at 10 Hz) and use a fraction
 of a core, so several of them can run at once. Others check timing that a
 neighbour would disturb (floods, release lateness, the shutdown loop under
 load): a module marked ``exclusive`` holds the room alone, and so does a test
-marked ``exclusive`` in a module that is not; every other test holds it shared. The CPU-bound modules that check no timing (the benchmarks'
+marked ``exclusive`` in a module that is not; every other test holds it
+shared. The CPU-bound modules that check no timing (the benchmarks'
 harness, the reproduction, the sweeps) are marked ``background``: they take
 no part of the room and start their work through :func:`background`, at the
 lowest CPU priority, so they take only the CPU the tests beside them leave,
@@ -58,7 +59,7 @@ def cpu_share(exclusive: bool, room: str = "machine") -> Iterator[None]:
     """Hold ``room`` alone (``exclusive``) or with its other shared holders, for the block.
 
     Rooms: ``machine`` (every test but the background ones) and ``background`` (the background tests
-    share it; a quiet module holds it alone, after ``machine``).
+    share it; a quiet module holds it alone, and takes it before ``machine``).
     """
     if not sharing():
         yield
