@@ -16,7 +16,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).parent))
 
-from support.cpu_share import cpu_share  # noqa: E402
+from support.cpu_share import cpu_share, module_share  # noqa: E402
 from support.domains import claim_domain  # noqa: E402
 from support.foxglove_live import LiveRun, choreography, free_port  # noqa: E402
 from support.processes import REPO, ProcessGroup, ros_env, wait_until  # noqa: E402
@@ -45,13 +45,9 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 @pytest.fixture(scope="module", autouse=True)
 def _module_alone(request: pytest.FixtureRequest):
-    """An ``exclusive`` module holds the machine alone, its module fixtures included; a quiet one without background.
-
-    A quiet module takes the background room first: waiting for a background test to end (the
-    reproduction takes a minute) while it held the machine left every other worker idle.
-    """
-    with cpu_share(exclusive=True, room="background") if request.node.get_closest_marker("quiet") else nullcontext(), \
-            cpu_share(exclusive=True) if request.node.get_closest_marker("exclusive") else nullcontext():
+    """An ``exclusive`` module holds the machine alone, its module fixtures included; a quiet one without background."""
+    with module_share(exclusive=bool(request.node.get_closest_marker("exclusive")),
+                      quiet=bool(request.node.get_closest_marker("quiet"))):
         yield
 
 

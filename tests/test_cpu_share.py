@@ -15,12 +15,13 @@ from support.cpu_share import sharing
 HOLD = """
 import sys, time
 sys.path.insert(0, {support!r})
-from support.cpu_share import cpu_share
+from support.cpu_share import cpu_share, module_share
 with {locks}:
     print(f"in {{time.monotonic():.3f}}", flush=True)
     time.sleep({hold})
     print(f"out {{time.monotonic():.3f}}", flush=True)
 """
+QUIET_MODULE = "module_share(exclusive=True, quiet=True)"  # what conftest holds for the flood module
 
 
 def _holder(exclusive: bool, hold: float, env: dict[str, str], room: str = "machine",
@@ -62,12 +63,10 @@ def test_a_background_holder_runs_beside_an_exclusive_one_and_a_quiet_one_waits_
     time.sleep(0.3)
     g = _holder(False, 1.0, env, room="background")  # a background test: enters while x is inside
     time.sleep(0.3)
-    quiet = "cpu_share(exclusive=True, room='background'), cpu_share(exclusive=True)"  # a quiet module, as conftest
-    q = _holder(True, 0.3, env, locks=quiet)
+    q = _holder(True, 0.3, env, locks=QUIET_MODULE)  # a quiet module
     wx, wg, wq = (_window(p) for p in (x, g, q))
     assert wg[0] < wx[1]  # the background holder ran beside the exclusive one
     assert wq[0] >= max(wx[1], wg[1])  # the quiet one waited for both
-
 
 
 def test_a_quiet_holder_waiting_for_the_background_leaves_the_machine_shared():
@@ -75,8 +74,7 @@ def test_a_quiet_holder_waiting_for_the_background_leaves_the_machine_shared():
     env = _env()
     g = _holder(False, 1.5, env, room="background")  # a long background test
     time.sleep(0.3)
-    quiet = "cpu_share(exclusive=True, room='background'), cpu_share(exclusive=True)"  # as conftest
-    q = _holder(True, 0.3, env, locks=quiet)
+    q = _holder(True, 0.3, env, locks=QUIET_MODULE)
     time.sleep(0.3)
     s = _holder(False, 0.3, env)  # an ordinary test, asking while q waits for g
     wg, wq, ws = (_window(p) for p in (g, q, s))

@@ -30,10 +30,10 @@ import fcntl
 import os
 import tempfile
 from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
-__all__ = ["background", "cpu_share", "sharing"]
+__all__ = ["background", "cpu_share", "module_share", "sharing"]
 
 BACKGROUND_NICE = 19
 
@@ -75,3 +75,15 @@ def cpu_share(exclusive: bool, room: str = "machine") -> Iterator[None]:
             yield
         finally:
             fcntl.flock(room, fcntl.LOCK_UN)
+
+
+@contextmanager
+def module_share(exclusive: bool, quiet: bool) -> Iterator[None]:
+    """What a module marked ``exclusive`` and/or ``quiet`` holds for its whole run (conftest's ``_module_alone``).
+
+    A quiet one takes the background room before the machine: waiting for a background test to end
+    (the reproduction takes a minute) while it held the machine left every other worker idle.
+    """
+    with cpu_share(exclusive=True, room="background") if quiet else nullcontext(), \
+            cpu_share(exclusive=True) if exclusive else nullcontext():
+        yield
