@@ -100,12 +100,8 @@ def _problems(out: Path, proc: subprocess.CompletedProcess[str]) -> list[str]:
     return problems
 
 
-def _loaded(cycle: int) -> bool:
-    return LOAD_EVERY > 0 and cycle % LOAD_EVERY == 0
-
-
-def _stop_cycles(tmp_path: Path, cycles: list[int]) -> None:
-    """The 2-UAV graph, started and stopped by run_graph.sh once per cycle number.
+def _stop_cycles(tmp_path: Path, loaded: bool) -> None:
+    """The 2-UAV graph, started and stopped by run_graph.sh once per cycle of CYCLES that is (not) ``loaded``.
 
     Odd cycles use batch compensation with a learner update every second, so
     the ground station's training thread is busy when it stops; loaded ones
@@ -117,13 +113,16 @@ def _stop_cycles(tmp_path: Path, cycles: list[int]) -> None:
     shutdown are in the bag as records with reason ``shutdown``, which the
     evaluation counts apart from link drops.
     """
+    cycles = [c for c in range(1, CYCLES + 1) if (LOAD_EVERY > 0 and c % LOAD_EVERY == 0) == loaded]
+    if not cycles:
+        pytest.skip(f"no run {'with' if loaded else 'without'} busy cores in {CYCLES} "
+                    f"(NETUAV_SHUTDOWN_LOAD_EVERY={LOAD_EVERY})")
     short = _short_episode_scenario(tmp_path)
     failures: dict[int, list[str]] = {}
     held_total = 0
     started = time.monotonic()
     for cycle in cycles:
         out = tmp_path / f"run{cycle}"
-        loaded = _loaded(cycle)
         cmd = [str(RUN_GRAPH), "--duration", DURATION_S, "--out", str(out)]
         cmd += ["--config", str(short), "--mode", "batch"] if cycle % 2 else ["--config", str(STEP)]
         with claim_domain() as domain, busy_cores(loaded):
@@ -144,19 +143,13 @@ def _stop_cycles(tmp_path: Path, cycles: list[int]) -> None:
 
 def test_graph_stops_cleanly_every_time(tmp_path):
     """The runs of the CYCLES (default 3; the soak runs more) without busy cores."""
-    cycles = [c for c in range(1, CYCLES + 1) if not _loaded(c)]
-    if not cycles:
-        pytest.skip("every run has busy cores (NETUAV_SHUTDOWN_LOAD_EVERY=1)")
-    _stop_cycles(tmp_path, cycles)
+    _stop_cycles(tmp_path, loaded=False)
 
 
 @pytest.mark.exclusive  # support/cpu_share.py: loads every core on purpose
 def test_graph_stops_cleanly_with_the_cores_busy(tmp_path):
     """The runs of the CYCLES with a busy process on each core (every LOAD_EVERY-th; default the 3rd)."""
-    cycles = [c for c in range(1, CYCLES + 1) if _loaded(c)]
-    if not cycles:
-        pytest.skip(f"no run with busy cores in {CYCLES} (NETUAV_SHUTDOWN_LOAD_EVERY={LOAD_EVERY})")
-    _stop_cycles(tmp_path, cycles)
+    _stop_cycles(tmp_path, loaded=True)
 
 
 def test_idle_node_stops_at_once_on_sigint(tmp_path, ros_domain, processes):
