@@ -4,7 +4,7 @@ Knobs (``scripts/soak.sh --shutdown-cycles N`` sets them): ``NETUAV_SHUTDOWN_CYC
 (default 3 runs: batch, linear, then batch with the cores busy), ``NETUAV_SHUTDOWN_LOAD_EVERY``
 (every k-th run with a busy process on each core; default 3; 0: never),
 ``NETUAV_SHUTDOWN_DURATION`` (s per run, default 3). The runs with busy cores are a test of
-their own, the only one here that holds the machine alone.
+their own.
 """
 
 from __future__ import annotations
@@ -24,6 +24,10 @@ import yaml
 from support.bags import bag_counts, decoded_messages
 from support.domains import claim_domain
 from support.processes import REPO, ros2_run_command, ros_env, run_script, wait_until
+
+# support/cpu_share.py: the busy runs load every core on purpose; beside two neighbours, a ground station
+# still importing 3 s after its start took the SIGINT there (exit -2) in one suite.
+pytestmark = pytest.mark.exclusive
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
@@ -146,7 +150,6 @@ def test_graph_stops_cleanly_every_time(tmp_path):
     _stop_cycles(tmp_path, loaded=False)
 
 
-@pytest.mark.exclusive  # support/cpu_share.py: loads every core on purpose
 def test_graph_stops_cleanly_with_the_cores_busy(tmp_path):
     """The runs of the CYCLES with a busy process on each core (every LOAD_EVERY-th; default the 3rd)."""
     _stop_cycles(tmp_path, loaded=True)

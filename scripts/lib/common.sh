@@ -95,9 +95,10 @@ netuav_bootstrap_venv() {
     netuav_error "could not create a virtual environment with $python (see $log); on Debian: apt-get install python3.11-venv"
     return 1
   fi
-  # --no-compile: Python compiles what is imported on first use; pip compiling all of it took 12 s of 62.
-  if ! "$NETUAV_VENV/bin/python" -m pip install --disable-pip-version-check --no-compile \
-      -r "$NETUAV_WS/requirements.txt" >>"$log" 2>&1; then
+  # Not --no-compile: it saved 12 s of 62, but the first imports then compile, and a ground station
+  # still importing osqp 3 s after its start took the graph's SIGINT there (exit -2, in one suite).
+  if ! "$NETUAV_VENV/bin/python" -m pip install --disable-pip-version-check -r "$NETUAV_WS/requirements.txt" \
+      >>"$log" 2>&1; then
     if grep -qiE 'connection|network|resolve|No matching distribution|Could not find a version' "$log"; then
       netuav_error "could not install the pinned packages of ros2_ws/requirements.txt: this route needs PyPI (or a mirror set with PIP_INDEX_URL) to be reachable; the full pip output is in $log"
     else
