@@ -11,8 +11,9 @@ fraction is < 1 % and there is no growing backlog, else 0.  The ``n10_bridge``
 variant runs the same 10-UAV graph with ``--foxglove`` and a WebSocket client
 subscribed to the topics of the shipped layout (netuav_bag/config/
 foxglove_layout.json), as the Foxglove app would be, to show what the bridge
-costs the graph.  ``n50`` runs 50 UAVs with ``--fleet``: every vehicle a node of
-one ``netuav_vehicle fleet`` process on one executor.
+costs the graph.  ``n30`` and ``n50`` run 30 and 50 UAVs with ``--fleet``: every
+vehicle a node of one ``netuav_vehicle fleet`` process on one executor; side by
+side they show where real time ends on a 2-core machine (README, "Fleet process").
 """
 
 from __future__ import annotations
@@ -140,7 +141,8 @@ def _graph_run(n: int, run_dir: Path, duration: float, bridge: bool,
 
 def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    variants = [(n, f"n{n}", False, False) for n in NS] + [(10, "n10_bridge", True, False), (50, "n50", False, True)]
+    variants = [(n, f"n{n}", False, False) for n in NS] + [(10, "n10_bridge", True, False),
+                                                     (30, "n30", False, True), (50, "n50", False, True)]
     if quick:
         for _n, tag, _bridge, _fleet in variants:
             for key in (f"graph.realtime_ok.{tag}", f"graph.deadline_miss_fraction.{tag}"):

@@ -53,6 +53,8 @@ Keys
     highest offered rate with every message at one WebSocket client.
 ``graph.realtime_ok.n10_bridge``, ``graph.deadline_miss_fraction.n10_bridge``
     as ``.n10``, with ``--foxglove`` and a WebSocket client on the shipped layout's topics.
+``graph.realtime_ok.n30`` / ``.n50``, ``graph.deadline_miss_fraction.n30`` / ``.n50``
+    30 and 50 UAVs in one fleet process (``--fleet``); n30 target: holds, n50 (issue 11): < 1 %.
 ``ns3.sim_realtime_factor.n<N>`` (N = 2, 10), ``ns3.relay_late_fraction.n10``
     the in-process simulator and the graph with ns-3 802.11 links (ns3_step.yaml); null in --quick.
 ``flood.rate_msgs_per_s``, ``flood.rss_growth_mib.delay_relay`` / ``.ground_station``
@@ -99,6 +101,8 @@ TARGETS: dict[str, tuple[str, float, str]] = {
     "sweep.overhead_fraction": ("<=", 0.05, "<= 0.05"),
     "graph.realtime_ok.n10": (">=", 1.0, "1 (holds)"),
     "graph.realtime_ok.n10_bridge": (">=", 1.0, "1 (holds)"),
+    "graph.realtime_ok.n30": (">=", 1.0, "1 (holds)"),
+    "graph.realtime_ok.n50": (">=", 1.0, "1 (holds)"),
     "recorder.max_msgs_per_s": (">=", 20000.0, ">= 20000"),
 }
 
