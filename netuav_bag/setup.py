@@ -24,10 +24,10 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "recorder = netuav_bag.recorder_node:main",
-            "player = netuav_bag.player_node:main",
+            "recorder = netuav_bag.console:recorder",
+            "player = netuav_bag.console:player",
             "recover_bag = netuav_bag.recover:main",
-            "foxglove_bridge = netuav_bag.foxglove_bridge_node:main",
+            "foxglove_bridge = netuav_bag.console:foxglove_bridge",
         ],
     },
 )

@@ -27,7 +27,7 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "ground_station = netuav_ground.ground_station_node:main",
+            "ground_station = netuav_ground.console:ground_station",
         ],
     },
 )

@@ -27,7 +27,7 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "delay_relay = netuav_netem.relay_node:main",
+            "delay_relay = netuav_netem.console:delay_relay",
         ],
     },
 )

@@ -27,8 +27,8 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "vehicle = netuav_vehicle.vehicle_node:main",
-            "fleet = netuav_vehicle.fleet_node:main",
+            "vehicle = netuav_vehicle.console:vehicle",
+            "fleet = netuav_vehicle.console:fleet",
         ],
     },
 )

@@ -3,8 +3,8 @@
 Knobs (``scripts/soak.sh --shutdown-cycles N`` sets them): ``NETUAV_SHUTDOWN_CYCLES``
 (default 3 runs: batch, linear, then batch with the cores busy), ``NETUAV_SHUTDOWN_LOAD_EVERY``
 (every k-th run with a busy process on each core; default 3; 0: never),
-``NETUAV_SHUTDOWN_DURATION`` (s per run, default 3). The runs with busy cores are a test of
-their own.
+``NETUAV_SHUTDOWN_DURATION`` (s per run, default 3; twice that with busy cores). The runs with busy
+cores are a test of their own.
 """
 
 from __future__ import annotations
@@ -127,7 +127,10 @@ def _stop_cycles(tmp_path: Path, loaded: bool) -> None:
     started = time.monotonic()
     for cycle in cycles:
         out = tmp_path / f"run{cycle}"
-        cmd = [str(RUN_GRAPH), "--duration", DURATION_S, "--out", str(out)]
+        # Busy cores can cost a participant its first discovery announcements (the next come 3 s later):
+        # twice the time, so that the relay still gets traffic to hold at the stop.
+        duration = str(2 * float(DURATION_S)) if loaded else DURATION_S
+        cmd = [str(RUN_GRAPH), "--duration", duration, "--out", str(out)]
         cmd += ["--config", str(short), "--mode", "batch"] if cycle % 2 else ["--config", str(STEP)]
         with claim_domain() as domain, busy_cores(loaded):
             proc = run_script(cmd, env=ros_env(domain), timeout=120)
