@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from support.graph_rates import rate_problems
 from support.processes import REPO, ros_env, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
@@ -61,12 +62,11 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
                 "/ground/uav1/estimated_path": "nav_msgs/msg/Path"}
     for topic, type_name in expected.items():
         assert schemas.get(topic) == type_name, topic
-    # 10 Hz on every per-UAV topic for most of the 40 s (how much depends on
-    # start-up); the relay records every packet in both directions.
+    # 10 Hz for most of the 40 s (how much depends on start-up; support/graph_rates.py says how
+    # close); the relay records every packet in both directions.
     bag_end = max(times[-1] for times in log_times.values())
+    assert not rate_problems(log_times, min_span_s=15.0)
     for topic in ("/uav1/state", "/uav2/state", "/ground/uav1/control"):
-        span_s = (log_times[topic][-1] - log_times[topic][0]) * 1e-9
-        assert span_s >= 15.0 and abs((counts[topic] - 1) / span_s - 10.0) < 0.5, (topic, counts[topic], span_s)
         # ... until the graph stops (the ground station first, the recorder last).
         assert (bag_end - log_times[topic][-1]) * 1e-9 < 5.0, (topic, (bag_end - log_times[topic][-1]) * 1e-9)
     assert counts["/netem/records"] >= counts["/ground/uav1/state"] + counts["/uav1/control"]
