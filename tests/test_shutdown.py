@@ -3,7 +3,7 @@
 Knobs (``scripts/soak.sh --shutdown-cycles N`` sets them): ``NETUAV_SHUTDOWN_CYCLES``
 (default 3 runs: batch, linear, then batch with the cores busy), ``NETUAV_SHUTDOWN_LOAD_EVERY``
 (every k-th run with a busy process on each core; default 3; 0: never),
-``NETUAV_SHUTDOWN_DURATION`` (s per run, default 3; twice that with busy cores). The runs with busy
+``NETUAV_SHUTDOWN_DURATION`` (s per run, default 5; twice that with busy cores). The runs with busy
 cores are a test of their own.
 """
 
@@ -33,7 +33,9 @@ RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 CYCLES = int(os.environ.get("NETUAV_SHUTDOWN_CYCLES", "3"))
 LOAD_EVERY = int(os.environ.get("NETUAV_SHUTDOWN_LOAD_EVERY", "3"))
-DURATION_S = os.environ.get("NETUAV_SHUTDOWN_DURATION", "3")
+# 5 s: discovery that misses its first announcements waits for the next (every 3 s); in 3 s runs a
+# relay sometimes got no packet at all to hold at the stop (2 of 2 runs of one suite).
+DURATION_S = os.environ.get("NETUAV_SHUTDOWN_DURATION", "5")
 NODES = ("recorder", "delay_relay", "vehicle_uav1", "vehicle_uav2", "ground_station")
 BAD_LINE = re.compile(r"Traceback|context is invalid|\bERROR\b")
 
@@ -127,8 +129,7 @@ def _stop_cycles(tmp_path: Path, loaded: bool) -> None:
     started = time.monotonic()
     for cycle in cycles:
         out = tmp_path / f"run{cycle}"
-        # Busy cores can cost a participant its first discovery announcements (the next come 3 s later):
-        # twice the time, so that the relay still gets traffic to hold at the stop.
+        # Busy cores slow every start and stop: twice the time, so that the relay still holds traffic at the stop.
         duration = str(2 * float(DURATION_S)) if loaded else DURATION_S
         cmd = [str(RUN_GRAPH), "--duration", duration, "--out", str(out)]
         cmd += ["--config", str(short), "--mode", "batch"] if cycle % 2 else ["--config", str(STEP)]
