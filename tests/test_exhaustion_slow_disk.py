@@ -49,10 +49,8 @@ from support.slow_disk import slow_disk
 
 from netuav_bag.write_backlog import DROPPED_KEY, DROPPED_TOPICS_KEY
 
-# Beside other shared tests (support/cpu_share.py): the throttle is the recorder's cgroup's alone, and
-# the control-period check (< 2 % misses at 2 UAVs) has room for a neighbour.
-# exclusive (support/cpu_share.py): the RSS bound was set running alone; beside two neighbours (three
-# workers) one suite saw +9.0 MiB against the 8 MiB bound, in 1 of 7 runs.
+# exclusive (support/cpu_share.py): the RSS bound was set running alone, and beside two neighbours
+# (three workers) one suite saw +9.0 MiB against the 8 MiB bound, in 1 of 7 runs.
 pytestmark = [pytest.mark.needs_root, pytest.mark.exclusive]
 
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"

@@ -22,7 +22,7 @@ from typing import Any
 import pytest
 from support.foxglove_client import FoxgloveClient, layout_references
 from support.foxglove_live import BRIDGE_DIAG, GROUND_DIAG, STATE, LiveRun, free_port, small_buffer_socket
-from support.graph_rates import rate_problems
+from support.graph_rates import RATE_TOPICS, rate_problems
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
@@ -141,7 +141,7 @@ def test_vanished_and_slow_clients_do_not_slow_the_graph(live_run):
     assert span_s > 8 and abs((len(after) - 1) / span_s - 10.0) < 1.0, (len(after), span_s)
     # The graph itself held 10 Hz all along (the recorder's view).
     _schemas, bag = _bag(live_run)
-    assert not rate_problems({topic: [t for t, _d, _m in messages] for topic, messages in bag.items()},
+    assert not rate_problems({topic: [t for t, _d, _m in bag.get(topic, [])] for topic in RATE_TOPICS},
                              min_span_s=20.0)
     # The bridge's diagnostics, decoded: forwarding grew, the slow client's drops were reported.
     diags = [d for d in (main.decode(f) for f in main.frames if f.topic == BRIDGE_DIAG)

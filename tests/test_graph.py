@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from support.graph_rates import rate_problems
+from support.graph_rates import RATE_TOPICS, rate_problems
 from support.processes import REPO, ros_env, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
@@ -66,7 +66,7 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
     # close); the relay records every packet in both directions.
     bag_end = max(times[-1] for times in log_times.values())
     assert not rate_problems(log_times, min_span_s=15.0)
-    for topic in ("/uav1/state", "/uav2/state", "/ground/uav1/control"):
+    for topic in RATE_TOPICS:
         # ... until the graph stops (the ground station first, the recorder last).
         assert (bag_end - log_times[topic][-1]) * 1e-9 < 5.0, (topic, (bag_end - log_times[topic][-1]) * 1e-9)
     assert counts["/netem/records"] >= counts["/ground/uav1/state"] + counts["/uav1/control"]

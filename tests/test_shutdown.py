@@ -33,8 +33,8 @@ RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 CYCLES = int(os.environ.get("NETUAV_SHUTDOWN_CYCLES", "3"))
 LOAD_EVERY = int(os.environ.get("NETUAV_SHUTDOWN_LOAD_EVERY", "3"))
-# 5 s: discovery that misses its first announcements waits for the next (every 3 s); in 3 s runs a
-# relay sometimes got no packet at all to hold at the stop (2 of 2 runs of one suite).
+# 5 s: in 3 s runs the relay sometimes got no packet at all to hold at the stop (2 of 2 runs of one
+# suite): the vehicles ticked, but discovery between them and the relay ended late (cause not found).
 DURATION_S = os.environ.get("NETUAV_SHUTDOWN_DURATION", "5")
 NODES = ("recorder", "delay_relay", "vehicle_uav1", "vehicle_uav2", "ground_station")
 BAD_LINE = re.compile(r"Traceback|context is invalid|\bERROR\b")

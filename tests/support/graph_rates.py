@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-__all__ = ["rate_problems"]
+__all__ = ["RATE_TOPICS", "rate_problems"]
 
 VEHICLE_TOPICS = ("/uav1/state", "/uav2/state")
 GROUND_TOPIC = "/ground/uav1/control"
+RATE_TOPICS = (*VEHICLE_TOPICS, GROUND_TOPIC)
 RATE_HZ = 10.0
 # The vehicles' timers only publish: within 0.5 Hz. The ground station's timer skips a period whose
 # step (MPC, online learning) ran late, as it does when the suite's other workers share the two
@@ -19,7 +20,7 @@ GROUND_MIN_HZ = 8.5
 def rate_problems(log_times: Mapping[str, Sequence[int]], min_span_s: float) -> list[str]:
     """What is wrong with the rates in ``log_times`` (topic -> receive times, ns); empty when nothing is."""
     problems = []
-    for topic in (*VEHICLE_TOPICS, GROUND_TOPIC):
+    for topic in RATE_TOPICS:
         times = log_times.get(topic, ())
         span_s = (times[-1] - times[0]) * 1e-9 if len(times) > 1 else 0.0
         rate = (len(times) - 1) / span_s if span_s > 0 else 0.0
