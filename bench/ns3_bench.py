@@ -32,8 +32,8 @@ def scenario(n: int):
 
     base = Scenario.from_file(CONFIG)
     grid = step_scenario(n)
-    return base.with_overrides(shared={"n_uav": n}, ground={"compensation": "linear"},
-                               vehicle={"initial_positions": grid.vehicle["initial_positions"]})
+    return base.with_overrides(shared={"n_uav": n, "initial_positions": grid.shared["initial_positions"]},
+                               ground={"compensation": "linear"})
 
 
 def _relay_late(quick: bool, work: Path) -> dict[str, Any]:

@@ -24,8 +24,7 @@ def scenario(n: int) -> Scenario:
     positions: list[float] = []
     for i in range(n):
         positions += [float(i % 6), float(i // 6)]
-    return base.with_overrides(shared={"n_uav": n}, ground={"compensation": "linear"},
-                               vehicle={"initial_positions": positions})
+    return base.with_overrides(shared={"n_uav": n, "initial_positions": positions}, ground={"compensation": "linear"})
 
 
 def realtime_factor(scenario_of: Callable[[int], Scenario], n: int, duration_s: float, repeats: int) -> dict[str, Any]:

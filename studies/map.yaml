@@ -3,7 +3,7 @@
 # writes summary.json with reproduce.sh's keys for map, results.csv, report.md and plots.
 name: map
 description: >
-  The learning map: gap closed per vehicle profile, feed-forward and downlink delay mean, every method.
+  The learning map: gap closed per planner state, vehicles (each profile, or the mismatched pair) and downlink delay mean, every method (the first 3 seeds).
 experiment: map
 config: full
 seeds: 5

@@ -65,7 +65,7 @@ def test_ground_station_unreadable_checkpoint(tmp_path, ros_domain):
     ("bogus_parameter:=1", "bogus_parameter", "allowed:"),
     ("profile:=no_such_quadrotor", "no_such_quadrotor", ""),
     ("wind.gust_time_constant:=0.0", "wind.gust_time_constant", "> 0"),
-    ("velocity_feedforward:=1", "velocity_feedforward", "true or false"),
+    ("tracking:=feedforward", "tracking", "smoothed, mismatched"),
 ])
 def test_vehicle_bad_configuration(override, named, allowed, ros_domain):
     proc = _run(ros2_run_command("netuav_vehicle", "vehicle", [

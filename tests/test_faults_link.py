@@ -35,15 +35,13 @@ def _scenario_text(cut_up: list[float] | None = None, cut_down: list[float] | No
         return f"      cut_windows: [{', '.join(f'{v:.3f}' for v in w)}]\n" if w else ""
     return (
         "/**:\n  ros__parameters:\n    n_uav: 2\n    control_period: 0.1\n    planning_gain: 0.05\n    seed: 3\n"
+        "    initial_positions: [0.0, 0.0, 0.0, 0.0]\n"
         "/ground_station:\n  ros__parameters:\n    compensation: linear\n"
         f"    mpc:\n      horizon: 20\n      control_horizon: {NU}\n"
         "    learner:\n      episode_length: 0.0\n"
         "    reference:\n      type: step\n      target: [2.0, -2.0]\n"
         "/**/vehicle:\n  ros__parameters:\n    profiles: [crazyflie_agile, crazyflie_sluggish]\n"
-        "    initial_positions: [0.0, 0.0, 0.0, 0.0]\n    altitude: 1.0\n"
-        # Fault handling is checked on vehicles that track the plan without lag; the
-        # position-only loop (the default) is measured in netuav_vehicle's tests.
-        "    velocity_feedforward: true\n"
+        "    altitude: 1.0\n"
         f"/delay_relay:\n  ros__parameters:\n    uplink:\n      delay: {{type: constant, value: {UP}}}\n"
         + windows(cut_up)
         + f"    downlink:\n      delay: {{type: constant, value: {DOWN}}}\n"
@@ -93,11 +91,10 @@ def test_simulator_uplink_cut_failsafe_and_recovery(tmp_path):
         k0, k1 = np.searchsorted(t, start + 0.5), np.searchsorted(t, last)
         drift = np.linalg.norm(result.positions[k1, q, :2] - result.positions[k0, q, :2])
         assert drift < 0.05, drift
-    # The ground station planned at every tick, and both UAVs still arrive.
-    assert np.isfinite(result.estimates[5:]).all()
-    # (It waits only for the first observations: downlink delay 0.3 s.)
-    assert result.mpc_status[:3] == ["waiting"] * 3
-    assert all(s in ("solved", "solved inaccurate") for s in result.mpc_status[3:])
+    # The ground station planned at every tick, from the known start before the first
+    # observation arrived (downlink delay 0.3 s), and both UAVs still arrive.
+    assert np.isfinite(result.estimates).all()
+    assert all(s in ("solved", "solved inaccurate") for s in result.mpc_status)
     assert np.all(result.final_distance() < 0.3), result.final_distance()
 
 

@@ -20,6 +20,7 @@ REQUIRED = (
     [f"fig1.settling_time_s.{d}" for d in ("0.0", "1.0")]
     + [f"fig1.overshoot_m.{d}" for d in ("0.0", "1.0")]
     + [f"fig2.tracking_error_m.{m}" for m in MODES]
+    + [f"fig2.planner_tracking_error_m.{m}" for m in (*MODES, "nodelay")]
     + [f"fig2.input_chattering.{m}" for m in MODES]
     + [f"fig2.estimation_error_m.{m}" for m in MODES]
     + ["fig3.test_tracking_error_m.online", "fig3.test_tracking_error_m.batch", "fig3.test_tracking_error_m.oracle",
@@ -34,8 +35,10 @@ WITH_INTERVAL = (
     [f"fig2.gap_closed.{m}" for m in ("linear", "batch", "online", "online_extended")]
     + ["fig3.gap_closed.online", "fig3.gap_closed.batch", "fig2.chattering_paired_minus_linear.online",
        "fig4.paired_online_minus_linear_m.iter_01", "fig4.paired_online_minus_linear_m.iter_06"]
-    + [f"map.gap_closed.{m}.{p}.1" for m in ("online", "batch") for p in ("crazyflie_agile", "crazyflie_sluggish")]
-    + ["map_ff.gap_closed.online.crazyflie_agile.1"]
+    + [f"map.gap_closed.{m}.{s}.{v}.1" for m in ("online", "batch") for s in ("reference", "position")
+       for v in ("crazyflie_agile", "crazyflie_sluggish", "mismatched")]
+    + ["fig2.linear_minus_oracle_m", "fig2.oracle_minus_nodelay_m", "fig2.none_minus_linear_m",
+       "fig2.mode_minus_oracle_m.online", "map.reference.mismatched.1.linear_minus_oracle_m"]
 )
 PLOTS = ("fig1_uplink.png", "fig2_compensation.png", "fig2_bars.png", "fig3_batch_online.png", "fig4_adaptation.png",
          "map_gap_closed.png")
@@ -77,6 +80,13 @@ def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     assert summary["observation_age_s.downlink.mean"]["mean"] < summary["downlink_delay_s.mean"]["mean"]
     assert summary["ages.fifo.observation_age_mean_s"]["mean"] > summary["observation_age_s.downlink.mean"]["mean"]
     assert summary["fig2.estimation_error_m.oracle"]["mean"] == 0.0  # the oracle's estimate is the true state
+    # The instrument's validity checks (netuav_sim.validity) hold on the quick protocol: none fails, and the
+    # zero-delay step and the oracle bound are judged.
+    checks = json.loads((out / "validity.json").read_text())
+    failed = [c for c in checks if c["passed"] is False]
+    assert not failed, failed
+    judged = {c["check"] for c in checks if c["passed"] is True}
+    assert judged >= {"a", "b", "c"}, checks
     assert summary["fig2.estimation_error_m.linear"]["mean"] < summary["fig2.estimation_error_m.none"]["mean"]
     assert summary["source_digest"] == _current_digest()
     for name in PLOTS:
@@ -84,7 +94,8 @@ def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
         assert path.is_file() and path.stat().st_size > 10_000, name
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     report = (out / "report.md").read_text()
-    for needle in ("The paper's claims", "What bounds the gain", "Fig. 1", "Fig. 2", "Fig. 3", "Fig. 4",
+    for needle in ("Validity of the instrument", "The paper's claims", "What bounds the gain", "Fig. 1", "Fig. 2",
+                   "Fig. 3", "Fig. 4",
                    "gap closed", "95 %", "seeds [1, 2]", "reproduced", *PLOTS):
         assert needle in report, needle
     run = json.loads((out / "run.json").read_text())

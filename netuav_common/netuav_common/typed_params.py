@@ -6,12 +6,13 @@ name; these helpers say which parameter and what is allowed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
 from .validation import finite_float, strict_bool
 
-__all__ = ["as_bool", "as_float", "as_int", "as_list", "as_str", "with_defaults"]
+__all__ = ["as_bool", "as_float", "as_int", "as_list", "as_str", "as_xy_pairs", "with_defaults"]
 
 
 def with_defaults(params: Mapping[str, Any], defaults: Mapping[str, Any], prefix: str = "",
@@ -61,3 +62,19 @@ def as_list(params: Mapping[str, Any], key: str) -> list[Any]:
     if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
         raise ValueError(f"{key} must be a list, got {value!r}")
     return list(value)
+
+
+def as_xy_pairs(params: Mapping[str, Any], key: str, count: int) -> tuple[tuple[float, float], ...]:
+    """``count`` (x, y) pairs from the flat list ``[x1, y1, x2, y2, ...]`` at ``key``; pairs past its end are (0, 0).
+
+    Raises
+    ------
+    ValueError
+        For an odd length or a non-finite value, naming ``key``.
+    """
+    flat = as_list(params, key)
+    values = [as_float({key: v}, key) for v in flat]
+    if len(values) % 2 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{key} must be finite [x1, y1, x2, y2, ...], got {flat!r}")
+    pairs = list(zip(values[0::2], values[1::2], strict=True))
+    return tuple(pairs[i] if i < len(pairs) else (0.0, 0.0) for i in range(count))

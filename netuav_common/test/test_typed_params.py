@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
+from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, as_xy_pairs, with_defaults
 
 
 def test_with_defaults_names_unknown_keys():
@@ -32,3 +32,16 @@ def test_accepted_values(read, value, expected):
 def test_refused_values_name_the_key(read, value):
     with pytest.raises(ValueError, match="^k "):
         read({"k": value}, "k")
+
+
+def test_xy_pairs_pair_the_flat_list_and_pad_with_the_origin():
+    """[x1, y1, x2, y2] -> ((x1, y1), (x2, y2)); pairs past the end are (0, 0), extra pairs are not read."""
+    assert as_xy_pairs({"p": [1, -2, 3.5, 4]}, "p", 3) == ((1.0, -2.0), (3.5, 4.0), (0.0, 0.0))
+    assert as_xy_pairs({"p": [1, -2, 3.5, 4]}, "p", 1) == ((1.0, -2.0),)
+    assert as_xy_pairs({"p": []}, "p", 2) == ((0.0, 0.0), (0.0, 0.0))
+
+
+@pytest.mark.parametrize("value", [[1.0, 2.0, 3.0], [1.0, float("inf")], [1.0, True], "12", 3])
+def test_xy_pairs_refuse_bad_lists_naming_the_key(value):
+    with pytest.raises(ValueError, match="^p "):
+        as_xy_pairs({"p": value}, "p", 2)

@@ -22,6 +22,8 @@
     learner.episode_length: 30.0  # s between learner updates in a live run (0: never) [0, inf]
     learner.checkpoint: ''  # .npz the learner is restored from and saved to ('': none)
     stale_timeout: 5.0  # live; s without observations before a UAV is held out of the MPC [0, inf]
+    planner_state: reference  # the state the planner feeds back: reference (the UAVs' trajectory reference x*, what the planning model describes) | position (the measured position)
+    initial_positions: [0.0, 0.0]  # flat [x1, y1, x2, y2, ...] start positions per UAV, m (world frame); the planner starts from them, before any observation arrives
     reference.type: step  # step | waypoints | file
     reference.target: [2.0, -2.0]  # [x, y] of a step, m
     reference.times: [0.0]  # waypoint start times, s

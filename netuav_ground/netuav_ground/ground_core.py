@@ -1,10 +1,15 @@
 """The ground station's control step, shared by the ROS node and the simulator.
 
-Once an observation of every active UAV has arrived (paper Sec. III), each
-control step k
+The planner feeds back the state its model describes (``planner_state``,
+default ``reference``: each UAV's trajectory reference x*, which the planning
+model x(k+1) = x(k) + v u(k) is a model of; ``position``: the measured
+position). Every control step k, from the first one on,
 
-1. takes each UAV's newest delayed observation y(k | k - tau_d), with tau_d
-   the age of its measurement stamp;
+1. takes each UAV's newest delayed observation y(k | k - tau_d) of that
+   state, with tau_d the age of its measurement stamp; until a UAV's first
+   observation arrives, its known start state (``initial_positions``,
+   stamped at the first step) stands in, the same for every method, so no
+   method waits for the first delayed packet;
 2. forms the linear compensation gamma_k (eq. 4) from the station's own input
    history and the estimate x_hat = g(y) (eq. 11) in the configured mode;
 3. solves the joint MPC (eq. 5) from x_hat towards the reference;
@@ -62,7 +67,11 @@ from .mpc import JointMPC, MPCConfig
 from .reference import Reference
 
 __all__ = ["GroundConfig", "GroundStationCore", "GroundStep", "COMPENSATION_MODES", "OBSERVATION_REJECT_REASONS",
-           "check_observation"]
+           "PLANNER_STATES", "check_observation"]
+
+#: What the planner feeds back: each UAV's trajectory reference x* (what the
+#: planning model describes) or its measured position.
+PLANNER_STATES = ("reference", "position")
 
 #: The shipped compensation methods; plugins add to them
 #: (:func:`~netuav_ground.estimators.installed_estimators`).
@@ -148,6 +157,12 @@ class GroundConfig:
         the station's own lateness since that UAV's last observation).
     reference : Reference
         The reference every UAV tracks.
+    planner_state : str
+        One of :data:`PLANNER_STATES`: what the caller hands over as each
+        observation (and the oracle's truth).
+    initial_positions : tuple of (x, y)
+        Each UAV's known start state, m: the observation until its first one
+        arrives. Default: every UAV at (0, 0).
     """
 
     mpc: MPCConfig
@@ -161,9 +176,18 @@ class GroundConfig:
     stale_timeout_s: float
     reference: Reference
     estimator_params: Mapping[str, Any] = field(default_factory=dict)
+    planner_state: str = "reference"
+    initial_positions: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         validate_estimator_parameters(self.compensation, self.estimator_params)
+        if self.planner_state not in PLANNER_STATES:
+            raise ValueError(f"planner_state must be one of {', '.join(PLANNER_STATES)}; got {self.planner_state!r}")
+        start = np.asarray(self.initial_positions, dtype=float).reshape(-1, 2) if self.initial_positions else \
+            np.zeros((self.n_uav, 2))
+        if start.shape != (self.n_uav, 2) or not np.all(np.isfinite(start)):
+            raise ValueError(f"initial_positions must give a finite (x, y) for each of the {self.n_uav} UAVs, "
+                             f"got {self.initial_positions!r}")
         if self.learner_features not in FEATURE_SETS:
             raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}; "
                              f"got {self.learner_features!r}")
@@ -175,6 +199,13 @@ class GroundConfig:
     @property
     def n_uav(self) -> int:
         return self.mpc.n_uav
+
+    @property
+    def start_state(self) -> np.ndarray:
+        """Each UAV's known start state (N, 2), m."""
+        if not self.initial_positions:
+            return np.zeros((self.n_uav, 2))
+        return np.asarray(self.initial_positions, dtype=float).reshape(self.n_uav, 2)
 
     @property
     def control_period(self) -> float:
@@ -221,7 +252,10 @@ class GroundStationCore:
         self.estimators = self._estimators_for(config)
         self.collectors = self._new_collectors()
         self._obs_stamp = np.full(n, -np.inf)
-        self._obs_pos = np.zeros((n, 2))
+        self._obs_pos = config.start_state.copy()
+        # Until its first observation, a UAV's start state stands in, stamped at the first step.
+        self._start_known = np.ones(n, dtype=bool)
+        self._first_step_s = -math.inf
         self._obs_extra = np.zeros((n, EXTRA_DIM))  # observed velocity and applied input
         self._u_prev = np.zeros((n, 2))
         self._last_step_s = -math.inf
@@ -248,7 +282,7 @@ class GroundStationCore:
         def fixed(c: GroundConfig) -> tuple[Any, ...]:
             return (c.mpc.n_uav, c.mpc.horizon, c.mpc.control_horizon, c.mpc.model, c.learner_c,
                     c.learner_length_scale, c.learner_budget, c.train_every_step, c.learner_features,
-                    c.learner_standardize, c.reference)
+                    c.learner_standardize, c.reference, c.planner_state, c.initial_positions)
 
         if fixed(config) != fixed(self.config):
             raise ValueError("only the MPC weights and bounds, stale_timeout, compensation and its estimator.* "
@@ -333,17 +367,27 @@ class GroundStationCore:
         advance = stamp_s - self._obs_stamp[uav_index]  # inf for the first observation
         self._stall_discount_s[uav_index] = max(0.0, self._stall_discount_s[uav_index] - advance)
         self._obs_stamp[uav_index] = stamp_s
+        self._start_known[uav_index] = False
         self._obs_pos[uav_index] = pos
         self._obs_extra[uav_index] = ext
         return "accepted"
 
     def ready(self) -> bool:
-        """True once an observation of every UAV has arrived."""
-        return bool(np.all(np.isfinite(self._obs_stamp)))
+        """True once every UAV has an observation or its known start state."""
+        return bool(np.all(np.isfinite(self._obs_stamp) | self._start_known))
 
-    def reset_observations(self) -> None:
-        """Forget observations and plans (a new episode), keep what was learned."""
+    def reset_observations(self, from_start: bool = False) -> None:
+        """Forget observations and plans, keep what was learned.
+
+        ``from_start``: a new episode from the known start states (they stand
+        in until the first observations); otherwise (a clock jump mid-flight)
+        planning resumes once every UAV is observed again.
+        """
         self._obs_stamp[:] = -np.inf
+        self._start_known[:] = from_start
+        self._first_step_s = -math.inf
+        if from_start:
+            self._obs_pos[:] = self.config.start_state
         self._last_step_s = -math.inf
         self._stall_discount_s[:] = 0.0
         self._u_prev[:] = 0.0
@@ -378,10 +422,11 @@ class GroundStationCore:
         return since_last - period if math.isfinite(since_last) and since_last > 2 * period else 0.0
 
     def step(self, now_s: float, true_positions: np.ndarray | None = None) -> GroundStep | None:
-        """Run control step k at ``now_s``; None until every UAV was observed.
+        """Run control step k at ``now_s``; None while a UAV has neither an observation nor a known start.
 
-        ``true_positions`` (N, 2), the UAVs' true x-y now, is needed by a
-        method with ``needs_truth`` only, the ``oracle`` (elsewhere ignored).
+        ``true_positions`` (N, 2), the UAVs' true planner state now (see
+        ``planner_state``), is needed by a method with ``needs_truth`` only,
+        the ``oracle`` (elsewhere ignored).
         """
         if not self.ready():
             return None
@@ -394,7 +439,11 @@ class GroundStationCore:
             if truth.shape != (cfg.n_uav, 2) or not np.all(np.isfinite(truth)):
                 raise ValueError(f"true_positions must be finite of shape ({cfg.n_uav}, 2), got {truth.shape}")
         n = cfg.n_uav
-        ages = now_s - self._obs_stamp
+        if not math.isfinite(self._first_step_s):
+            self._first_step_s = now_s
+        # A UAV not observed yet is known to be at its start since the first step.
+        stamps = np.where(np.isfinite(self._obs_stamp), self._obs_stamp, self._first_step_s)
+        ages = now_s - stamps
         self._stall_discount_s += self._own_lateness(now_s)
         active = ages - self._stall_discount_s <= cfg.stale_timeout_s
         history = self.history.as_array()
@@ -414,7 +463,7 @@ class GroundStationCore:
             extra.flags.writeable = False
             # The method's estimate, or y + gamma if it fails: nothing non-finite reaches OSQP.
             estimates[q] = self.estimators[q].estimate_observation(Observation(
-                y=y, stamp_s=float(self._obs_stamp[q]), age_s=age, now_s=now_s, gamma=gamma, extra=extra,
+                y=y, stamp_s=float(stamps[q]), age_s=age, now_s=now_s, gamma=gamma, extra=extra,
                 inputs=history[:, q, :], input_times_s=input_times, control_period=cfg.control_period,
                 plans=plans_sent[:, :, q, :], truth=None if truth is None else truth[q]))
             if active[q]:

@@ -3,8 +3,11 @@
 Topic names are relative to the node's namespace (the fleet's: ``/`` or
 e.g. ``/fleet_a``). Subscribes to every UAV's delayed state
 (``ground/uav<i>/state``; in the ``oracle`` mode also to its undelayed
-``uav<i>/ground_truth``, the bound no compensation can beat), runs the joint
-MPC at f_l on the ROS clock once all UAVs were observed, and publishes one
+``uav<i>/ground_truth``, the bound no compensation can beat), feeds the core
+the field ``planner_state`` names (``reference``: the UAV's trajectory
+reference x*; ``position``: its measured position), runs the joint MPC at f_l
+on the ROS clock from the first tick (from ``initial_positions`` until a UAV
+is observed; the oracle waits for its ground truth), and publishes one
 ControlSequence per UAV (``ground/uav<i>/control``), GroundDiagnostics
 (``ground/diagnostics``) and, in frame ``world``, each UAV's estimated path
 (``ground/uav<i>/estimated_path``, once per ``PATH_EVERY`` steps with the last
@@ -171,19 +174,24 @@ class GroundStation:
         self.rejects.reject(reason, self._now(), lambda: f"dropped a state message ({reason}): {detail} "
                                                          f"({self.rejects.counts[reason]} {reason} so far)")
 
+    def _planner_state(self, msg: UavState) -> np.ndarray:
+        """The x-y of the state the planner feeds back (``planner_state``): the reference x* or the position."""
+        point = msg.reference if self.config.planner_state == "reference" else msg.position
+        return np.array((point.x, point.y), dtype=float)
+
     def _on_state(self, q: int, msg: UavState) -> None:
         try:
             stamp = stamp_seconds(msg.header.stamp)
-            p, a, v = msg.position, msg.attitude, msg.velocity
+            p, r, a, v = msg.position, msg.reference, msg.attitude, msg.velocity
             problem = check_observation(
                 uav_id=msg.uav_id, expected_uav_id=q + 1, stamp_s=stamp, now_s=self._now(),
-                position=(p.x, p.y, p.z), other_fields=(a.x, a.y, a.z, v.x, v.y, v.z, *msg.applied_input,
-                                                         msg.uplink_delay),
+                position=(p.x, p.y, p.z), other_fields=(r.x, r.y, r.z, a.x, a.y, a.z, v.x, v.y, v.z,
+                                                         *msg.applied_input, msg.uplink_delay),
                 max_future_s=MAX_FUTURE_S, max_age_s=MAX_AGE_S)
             if problem is not None:
                 return self._reject(*problem)
-            outcome = self.core.offer_observation(q, stamp, np.array((p.x, p.y)), np.array((v.x, v.y,
-                                                                                             *msg.applied_input)))
+            outcome = self.core.offer_observation(q, stamp, self._planner_state(msg),
+                                                  np.array((v.x, v.y, *msg.applied_input)))
             if outcome == "duplicate":
                 self._reject("duplicate", f"UAV {q + 1}: stamp {stamp:.3f} (seq {msg.seq}) was received already")
             elif outcome == "reordered":
@@ -194,7 +202,7 @@ class GroundStation:
             self._reject("error", f"UAV {q + 1}: {type(exc).__name__}: {exc}")
 
     def _on_truth(self, q: int, msg: UavState) -> None:
-        xy = np.array((msg.position.x, msg.position.y), dtype=float)
+        xy = self._planner_state(msg)
         if np.all(np.isfinite(xy)):  # a NaN must not reach the MPC through the oracle either
             self._truth[q] = xy
 

@@ -36,6 +36,12 @@ the same way. Keys (dotted, as ROS flattens nested YAML):
 ``learner.checkpoint``         .npz to restore from and save to ("" none)
 ``stale_timeout``              s without observations before a UAV is
                                held out of the MPC (default 5)
+``planner_state``              what the planner feeds back: reference (the
+                               UAVs' trajectory reference x*, what eqs. 2-3
+                               model; default) | position (measured)
+``initial_positions``          flat [x1, y1, x2, y2, ...] start positions,
+                               m: the state every UAV is known to start
+                               in, used until its first observation arrives
 ``reference.type``             step | waypoints | file
 ``reference.target``           [x, y] of a step, m
 ``reference.times``            waypoint start times, s
@@ -51,7 +57,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from netuav_common.param_specs import ParamDoc, ParamSpec, specs_from
-from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
+from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, as_xy_pairs, with_defaults
 
 from .compensation import StateEstimator
 from .estimators import PARAMETER_PREFIX as ESTIMATOR_PREFIX
@@ -86,6 +92,8 @@ GROUND_DEFAULTS: dict[str, Any] = {
     "learner.episode_length": 30.0,
     "learner.checkpoint": "",
     "stale_timeout": 5.0,
+    "planner_state": "reference",
+    "initial_positions": [0.0, 0.0],
     "reference.type": "step",
     "reference.target": [2.0, -2.0],
     "reference.times": [0.0],
@@ -118,6 +126,10 @@ GROUND_DOCS: dict[str, ParamDoc] = {
     "learner.episode_length": ParamDoc("s between learner updates in a live run (0: never)", 0.0),
     "learner.checkpoint": ParamDoc(".npz the learner is restored from and saved to ('': none)"),
     "stale_timeout": ParamDoc("s without observations before a UAV is held out of the MPC", 0.0, None, live=True),
+    "planner_state": ParamDoc("the state the planner feeds back: reference (the UAVs' trajectory reference x*, "
+                              "what the planning model describes) | position (the measured position)"),
+    "initial_positions": ParamDoc("flat [x1, y1, x2, y2, ...] start positions per UAV, m (world frame); "
+                                  "the planner starts from them, before any observation arrives"),
     "reference.type": ParamDoc("step | waypoints | file"),
     "reference.target": ParamDoc("[x, y] of a step, m"),
     "reference.times": ParamDoc("waypoint start times, s"),
@@ -184,7 +196,8 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
         learner_length_scale=as_float(p, "learner.length_scale"), learner_budget=as_int(p, "learner.budget"),
         train_every_step=as_bool(p, "learner.train_every_step"), learner_features=as_str(p, "learner.features"),
         learner_standardize=as_bool(p, "learner.standardize"), stale_timeout_s=as_float(p, "stale_timeout"),
-        reference=reference, estimator_params=estimator_params)
+        reference=reference, estimator_params=estimator_params, planner_state=as_str(p, "planner_state"),
+        initial_positions=as_xy_pairs(p, "initial_positions", as_int(p, "n_uav")))
     settings = GroundNodeSettings(as_float(p, "learner.episode_length"), as_str(p, "learner.checkpoint"),
                                   as_int(p, "seed"))
     return config, settings
@@ -202,8 +215,11 @@ def learner_arguments(params: Mapping[str, Any] | None = None) -> dict[str, Any]
 
 
 def default_ground_config(**changes: Any) -> GroundConfig:
-    """The ground configuration at the declared defaults, with ``changes`` to its fields."""
-    return replace(ground_config_from_parameters({})[0], **changes)
+    """The ground configuration at the declared defaults, with ``changes`` to its fields.
+
+    The default start, every UAV at (0, 0), is written ``()`` so that it fits any ``mpc.n_uav`` changed to.
+    """
+    return replace(ground_config_from_parameters({})[0], **{"initial_positions": (), **changes})
 
 
 def default_state_estimator(mode: str, model: PlanningModel, learner_factory: Any = None,

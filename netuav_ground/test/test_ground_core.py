@@ -63,10 +63,10 @@ def test_online_learns_every_pair_as_it_arrives():
     """Pairs are matched once the state of their own step arrives, and learned at once."""
     core = _core("online", learner_budget=50)
     samples = _run_steps(core, 80, delay_steps=5, learn=True)
-    # The first step runs when the first observation is in (k = 5); its pair
-    # waits for the state measured at that step, 5 periods later still.
+    # The first step runs at k = 0, from the known start states; its pair waits
+    # for the state measured at that step, which arrives 5 periods late.
     first = next(i for i, s in enumerate(samples) if s > 0)
-    assert first == 10
+    assert first == 5
     # From then on the learner grows by one pair per UAV per step until the budget.
     assert samples[first + 10] - samples[first] == 20
     assert samples[-1] == 100  # 2 UAVs at the budget of 50

@@ -15,6 +15,12 @@ uint64 seq
 # Position of the body origin in the world frame, m.
 geometry_msgs/Point position
 
+# The trajectory reference x*(k) the UAV's position controller tracks at this
+# stamp (its smoother's output from the planned inputs), world frame, m: the
+# state the planner's model x(k+1) = x(k) + v u(k) describes
+# (ground_station planner_state: reference).
+geometry_msgs/Point reference
+
 # Attitude as roll, pitch, yaw (x, y, z fields), rad, body frame w.r.t. world.
 geometry_msgs/Vector3 attitude
 

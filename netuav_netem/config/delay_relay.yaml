@@ -3,6 +3,7 @@
   ros__parameters:
     n_uav: 2  # fleet size: one uplink and one downlink per UAV [1, 1000]
     seed: 0  # seed of every link's random stream (each drawn from [seed, uav, direction]) [0, inf]
+    initial_positions: [0.0, 0.0]  # the fleet's start positions (the vehicles' and the ground station's; the relay does not use it)
     routes.uplink.input: ground/uav{i}/control  # uplink input topic, {i}: the UAV id; relative to the namespace
     routes.uplink.output: uav{i}/control  # uplink output topic, {i}: the UAV id; relative to the namespace
     routes.downlink.input: uav{i}/state  # downlink input topic, {i}: the UAV id; relative to the namespace

@@ -54,7 +54,7 @@ __all__ = ["ROUTE_DEFAULTS", "RelayConfig", "relay_config_from_parameters", "lin
 _UAV_KEY = re.compile(r"^uav(\d+)\.(uplink|downlink)\.(.+)$")
 _LINK_KEY = re.compile(r"^(uplink|downlink)\.(.+)$")
 _TOP_LEVEL = {"n_uav", "seed", "control_period", "planning_gain", "use_sim_time", "overload.max_rate",
-              "overload.max_held"}
+              "overload.max_held", "initial_positions"}
 _NS3_PREFIX = "ns3."
 #: Default routes: direction -> (input topic pattern, output topic pattern), relative names.
 ROUTE_DEFAULTS: dict[str, tuple[str, str]] = {
@@ -68,6 +68,8 @@ _ROUTE_KEY = re.compile(r"^routes\.(uplink|downlink)\.(input|output)$")
 RELAY_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("n_uav", 2, "fleet size: one uplink and one downlink per UAV", 1, 1000),
     ParamSpec("seed", 0, "seed of every link's random stream (each drawn from [seed, uav, direction])", 0),
+    ParamSpec("initial_positions", [0.0, 0.0], "the fleet's start positions (the vehicles' and the ground "
+              "station's; the relay does not use it)"),
     *(ParamSpec(f"routes.{d}.{end}", pattern, f"{d} {end} topic, {{i}}: the UAV id; relative to the namespace")
       for d, pair in ROUTE_DEFAULTS.items() for end, pattern in zip(("input", "output"), pair)),
     ParamSpec("overload.max_rate", OverloadLimits.max_rate, "per link: packets/s taken in (token bucket, burst "

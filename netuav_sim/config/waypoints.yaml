@@ -7,9 +7,11 @@
     control_period: 0.1
     planning_gain: 0.05
     seed: 1
+    initial_positions: [0.0, 0.0, 0.0, 0.0]  # every UAV's start (x, y), m: the vehicles' and the ground station's
 /**/ground_station:
   ros__parameters:
     compensation: online
+    planner_state: reference  # feed back each UAV's trajectory reference x* (the default), or its position
     mpc:
       horizon: 20
       control_horizon: 20
@@ -30,10 +32,10 @@
 /**/vehicle:
   ros__parameters:
     profiles: [crazyflie_agile, crazyflie_sluggish]
-    initial_positions: [0.0, 0.0, 0.0, 0.0]
     altitude: 1.0
-    # velocity_feedforward: false (the default): the paper's vehicles track a
-    # position reference only (Sec. II-A); true also hands them the planned velocity.
+    # tracking: smoothed (the default): a jerk-limited smoother shapes the planned
+    # velocity into the reference the position controller tracks; mismatched: the
+    # planning model's setpoint, handed over as a fixed position.
 /**/delay_relay:
   ros__parameters:
     uplink:

@@ -11,13 +11,23 @@ Definitions
 -----------
 Tracking / training error
     The paper's error, per time step: mean over ticks and UAVs of the x-y
-    distance to the reference (:meth:`EpisodeResult.tracking_error`), m.
+    distance of the UAVs' positions to the reference
+    (:meth:`EpisodeResult.tracking_error`), m: what a user sees.
+Planner-state tracking error
+    The same of the planner state (the trajectory reference x* with
+    ``planner_state: reference``, :meth:`EpisodeResult.planner_tracking_error`):
+    what delay compensation acts on, and what the oracle bounds.
 Gap closed
-    Per seed, on the same test episode: ``(e_linear - e_mode) / (e_linear -
-    e_oracle)``, where ``oracle`` is handed the true current state (the
-    bound of any compensation). 0 is linear compensation, 1 the bound;
-    summarised as the mean with a 95 % Student-t interval over seeds
-    (:mod:`netuav_sim.statistics`).
+    Per seed, on the same test episode, of the planner-state tracking error:
+    ``(e_linear - e_mode) / (e_linear - e_oracle)``, where ``oracle`` is
+    handed the true current planner state (the bound of any compensation).
+    0 is linear compensation, 1 the bound; summarised as the mean with a
+    95 % Student-t interval over seeds (:mod:`netuav_sim.statistics`), its
+    denominator beside it.
+No delay
+    The same test episode with zero delay both ways (linear compensation,
+    which then adds nothing): the bound of the oracle, which still has the
+    uplink delay.
 Settling time (Fig. 1)
     First time after which the fleet-mean distance to the reference stays
     within ``settling_fraction`` (5 %) of its initial value (0.1414 m for
@@ -60,7 +70,7 @@ from netuav_ground.estimators import installed_estimators
 from netuav_ground.parameters import GROUND_DEFAULTS
 from netuav_netem.relay_config import relay_config_from_parameters
 from netuav_vehicle.profiles import get_profile
-from netuav_vehicle.step_response import ramp_lag, step_response
+from netuav_vehicle.step_response import PLANNED_INPUTS, planned_input_response, ramp_lag, step_response
 
 from .scenario import Scenario
 from .simulator import EpisodeResult, Simulator
@@ -90,10 +100,16 @@ __all__ = [
 
 EXPERIMENTS = ("profiles", "fig1", "fig2", "fig3", "fig4", "map", "ages", "ns3")
 FIG2_MODES = ("none", "linear", "batch", "online", "oracle")
+NO_DELAY = "nodelay"  # the variant with zero delay both ways (linear compensation)
 #: Beyond the paper: the online learner with other features (learner.features, learner.standardize).
 FIG2_FEATURE_VARIANTS = {"online_extended": ("extended", False), "online_extended_standardized": ("extended", True)}
 FIG3_MODES = ("batch", "online", "linear", "oracle")
 MAP_MODES = ("linear", "oracle", "batch", "online")
+#: The map's vehicles: each shipped profile flown by both UAVs with the default (smoothed) tracking, and
+#: the two profiles with the mismatched tracking (a fixed position setpoint from the planning model).
+MISMATCHED = "mismatched"
+MAP_VEHICLES = ("crazyflie_agile", "crazyflie_sluggish", MISMATCHED)
+PLANNER_STATES = ("reference", "position")
 FIG4_REFERENCE = "online_2.5"  # Fig. 4's learner trained at the post-switch delay only: Fig. 3's online run
 LEARNING_MODES = ("batch", "online")
 REFERENCE_MODES = ("linear", "oracle")  # gap closed is measured between them
@@ -143,15 +159,19 @@ class ExperimentConfig:
         Gaussian one, and ns-3 is imported once per worker process).
     map_duration_s, map_train_episodes : float, int
         Waypoint episode length and training iterations of each map cell.
+    map_seeds : int
+        Seeds of the map cells (1..map_seeds).
     budget : int
         Online LS-SVR budget, per UAV (one learner per UAV).
     learner_c, learner_length_scale : float
         LS-SVR regularisation and RBF length scale.
     train_every_step : bool
         Online learner updated at every pair (the paper) instead of once per iteration.
-    velocity_feedforward : bool
-        Vehicles also get the planned velocity (not the paper's setup, which
-        hands them a position reference only).
+    tracking : str
+        How the vehicles turn planned inputs into the reference they track
+        (``smoothed``: the default vehicles; ``mismatched``).
+    planner_state : str
+        What the ground station feeds back (``reference`` or ``position``).
     wind_mean_xy, wind_gust_std : tuple of float, float
         Seeded wind (m/s): constant part and gust standard deviation.
     delay_variance : float
@@ -185,11 +205,13 @@ class ExperimentConfig:
     map_train_episodes: int = 3
     ns3_cells: tuple[str, ...] = ("gaussian/2", "10/2", "55/2", "10/4")
     ns3_seeds: int = 3
+    map_seeds: int = 3
     budget: int = GROUND_DEFAULTS["learner.budget"]
     learner_c: float = GROUND_DEFAULTS["learner.c"]
     learner_length_scale: float = GROUND_DEFAULTS["learner.length_scale"]
     train_every_step: bool = GROUND_DEFAULTS["learner.train_every_step"]
-    velocity_feedforward: bool = False
+    tracking: str = "smoothed"
+    planner_state: str = "reference"
     wind_mean_xy: tuple[float, float] = (0.0, 0.0)
     wind_gust_std: float = 0.0
     delay_variance: float = 0.2
@@ -211,7 +233,7 @@ class ExperimentConfig:
         return cls(seeds=tuple(range(1, seeds + 1)), fig1_duration_s=15.0, fig1_delays=(0.0, 1.0),
                    fig2_duration_s=20.0, fig2_train_episodes=2, fig3_duration_s=12.0, fig3_iterations=6,
                    fig4_duration_s=12.0, fig4_iterations_before=3, fig4_iterations_after=3, map_delays=(1.0,),
-                   map_duration_s=15.0, map_train_episodes=1, budget=60, recovery_window=2,
+                   map_duration_s=15.0, map_train_episodes=1, map_seeds=2, budget=60, recovery_window=2,
                    ns3_cells=())  # ns-3's import (11-17 s per process) would dominate a quick run
 
     def to_dict(self) -> dict[str, Any]:
@@ -298,7 +320,7 @@ def base_scenario(seed: int, reference: str = "step", compensation: str = "linea
         "mpc.r_weight": 10.0, "mpc.state_bound": 10.0, "mpc.input_bound": 1.0,
         "learner.c": cfg.learner_c, "learner.length_scale": cfg.learner_length_scale,
         "learner.budget": cfg.budget, "learner.train_every_step": cfg.train_every_step,
-        "learner.features": features, "learner.standardize": standardize}
+        "learner.features": features, "learner.standardize": standardize, "planner_state": cfg.planner_state}
     if reference == "step":
         ground.update({"reference.type": "step", "reference.target": list(STEP_TARGET)})
     elif reference == "waypoints":
@@ -310,11 +332,10 @@ def base_scenario(seed: int, reference: str = "step", compensation: str = "linea
              **gaussian_delay("downlink", cfg.downlink_mean_s, cfg.delay_variance),
              "uplink.order": cfg.link_order, "downlink.order": cfg.link_order}
     return Scenario(
-        shared={"n_uav": 2, "control_period": 0.1, "planning_gain": 0.05, "seed": int(seed)},
+        shared={"n_uav": 2, "control_period": 0.1, "planning_gain": 0.05, "seed": int(seed),
+                "initial_positions": [STEP_START[0], STEP_START[1], STEP_START[0], STEP_START[1]]},
         ground=ground,
-        vehicle={"profiles": list(profiles),
-                 "initial_positions": [STEP_START[0], STEP_START[1], STEP_START[0], STEP_START[1]],
-                 "altitude": 1.0, "velocity_feedforward": cfg.velocity_feedforward,
+        vehicle={"profiles": list(profiles), "altitude": 1.0, "tracking": cfg.tracking,
                  "wind.mean": list(cfg.wind_mean_xy), "wind.gust_std": cfg.wind_gust_std},
         relay=relay, simulation={"duration": 60.0, "episodes": 1})
 
@@ -440,7 +461,8 @@ def _delays_seen(result: EpisodeResult) -> dict[str, float]:
 
 
 def _test_metrics(result: EpisodeResult) -> dict[str, Any]:
-    return {"tracking_error_m": result.tracking_error(), "input_chattering": result.input_chattering(),
+    return {"tracking_error_m": result.tracking_error(), "planner_tracking_error_m": result.planner_tracking_error(),
+            "input_chattering": result.input_chattering(),
             "estimation_error_m": result.estimation_error(), **_delays_seen(result)}
 
 
@@ -511,11 +533,11 @@ def learned_then_tested_metrics(scenario: Scenario, episodes: int, duration_s: f
 def run_fig1(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any]:
     """Fig. 1: step with uplink N(mean, variance), no downlink delay, no downlink compensation.
 
-    ``variant`` is the delay mean, prefixed ``ff`` for vehicles with velocity feed-forward.
+    ``variant`` is the delay mean, prefixed ``mismatched`` for the mismatched vehicles.
     """
-    feedforward = variant.startswith("ff")
-    cfg = replace(config, uplink_mean_s=float(variant.removeprefix("ff")), downlink_mean_s=0.0,
-                  velocity_feedforward=feedforward or config.velocity_feedforward)
+    tracking = MISMATCHED if variant.startswith(MISMATCHED) else config.tracking
+    cfg = replace(config, uplink_mean_s=float(variant.removeprefix(MISMATCHED)), downlink_mean_s=0.0,
+                  tracking=tracking)
     sim = Simulator(base_scenario(seed, "step", "none", cfg))
     result = _test(sim, cfg.fig1_duration_s, cfg)
     distance = result.tracking_error_per_step()
@@ -524,7 +546,8 @@ def run_fig1(seed: int, variant: str, config: ExperimentConfig) -> dict[str, Any
     settled = math.isfinite(settle)
     return {"settling_time_s": settle if settled else float(result.duration_s), "settled": settled,
             "overshoot_m": overshoot(result.positions[:, :, :2], STEP_START, STEP_TARGET),
-            "tracking_error_m": result.tracking_error(), "series": _series(result, 2)}
+            "tracking_error_m": result.tracking_error(), "planner_tracking_error_m": result.planner_tracking_error(),
+            "series": _series(result, 2)}
 
 
 def run_fig2(seed: int, variant: str, config: ExperimentConfig,
@@ -535,7 +558,9 @@ def run_fig2(seed: int, variant: str, config: ExperimentConfig,
     without the prefix; default: the method's defaults).
     """
     features, standardize = FIG2_FEATURE_VARIANTS.get(variant, ("paper", False))
-    mode = "online" if variant in FIG2_FEATURE_VARIANTS else variant
+    mode = "online" if variant in FIG2_FEATURE_VARIANTS else "linear" if variant == NO_DELAY else variant
+    if variant == NO_DELAY:
+        config = replace(config, uplink_mean_s=0.0, downlink_mean_s=0.0)
     scenario = base_scenario(seed, "waypoints", mode, config, features=features, standardize=standardize)
     if estimator_params:
         scenario = scenario.with_overrides(ground={f"estimator.{k}": v for k, v in estimator_params.items()})
@@ -556,7 +581,8 @@ def run_fig3(seed: int, mode: str, config: ExperimentConfig) -> dict[str, Any]:
     train_wall = time.perf_counter() - t0
     result = _test(sim, config.fig3_duration_s, config)
     samples = training["train_samples"]
-    out = {"test_tracking_error_m": result.tracking_error(), **training, **_delays_seen(result),
+    out = {"test_tracking_error_m": result.tracking_error(),
+           "test_planner_tracking_error_m": result.planner_tracking_error(), **training, **_delays_seen(result),
            "final_train_samples": max(samples[-1]) if samples else 0, "train_wall_s": train_wall,
            "series": _series(result, 2)}
     if mode == "online" and fig4_reference_is_fig3(config):
@@ -623,21 +649,29 @@ def fig4_reference_is_fig3(config: ExperimentConfig) -> bool:
 
 
 def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, Any]:
-    """One cell of the learning map: ``<profile>/<feedforward 0|1>/<downlink mean>``, every MAP_MODES mode.
+    """One cell of the learning map: ``<planner state>/<vehicles>/<downlink mean>``, every MAP_MODES mode.
 
-    Both UAVs fly the cell's profile on the waypoint task; linear and oracle
-    are tested once, the learning modes after ``map_train_episodes``.
+    ``vehicles`` is a profile both UAVs fly with the default tracking, or
+    ``mismatched``: the two profiles with the mismatched tracking. Linear,
+    oracle and the run without delay are tested once, the learning modes
+    after ``map_train_episodes``.
     """
-    profile, ff, delay = cell.split("/")
-    cfg = replace(config, velocity_feedforward=ff == "1", downlink_mean_s=float(delay))
-    errors = {}
-    for mode in (*MAP_MODES, *extra_methods()):
-        scenario = base_scenario(seed, "waypoints", mode, cfg, profiles=(profile, profile))
+    planner_state, vehicles, delay = cell.split("/")
+    mismatched = vehicles == MISMATCHED
+    cfg = replace(config, planner_state=planner_state, downlink_mean_s=float(delay),
+                  tracking=MISMATCHED if mismatched else config.tracking)
+    profiles = PROFILES if mismatched else (vehicles, vehicles)
+    errors, planner = {}, {}
+    for mode in (*MAP_MODES, *extra_methods(), NO_DELAY):
+        run_cfg = replace(cfg, uplink_mean_s=0.0, downlink_mean_s=0.0) if mode == NO_DELAY else cfg
+        scenario = base_scenario(seed, "waypoints", "linear" if mode == NO_DELAY else mode, run_cfg,
+                                 profiles=profiles)
         result, _ = _learned_then_tested(scenario, cfg.map_train_episodes, cfg.map_duration_s, cfg)
-        errors[mode] = result.tracking_error()
-    return {"tracking_error_m": errors, "profile": profile, "feedforward": ff == "1", "delay_s": float(delay),
-            "gap_closed": {m: gap_closed(errors["linear"], e, errors["oracle"]) for m, e in errors.items()
-                           if m not in REFERENCE_MODES}}
+        errors[mode], planner[mode] = result.tracking_error(), result.planner_tracking_error()
+    return {"tracking_error_m": errors, "planner_tracking_error_m": planner, "planner_state": planner_state,
+            "vehicles": vehicles, "delay_s": float(delay),
+            "gap_closed": {m: gap_closed(planner["linear"], e, planner["oracle"]) for m, e in planner.items()
+                           if m not in (*REFERENCE_MODES, NO_DELAY)}}
 
 
 def ns3_scenario(seed: int, mode: str, cell: str, config: ExperimentConfig) -> Scenario:
@@ -651,7 +685,7 @@ def ns3_scenario(seed: int, mode: str, cell: str, config: ExperimentConfig) -> S
     n = int(fleet)
     positions = [float(v) for i in range(n) for v in (i % 5 * 0.5, i // 5 * 0.5)]
     scenario = base_scenario(seed, "waypoints", mode, config).with_overrides(
-        shared={"n_uav": n}, vehicle={"initial_positions": positions})
+        shared={"n_uav": n, "initial_positions": positions})
     if where != "gaussian":  # ns-3 decides delays, losses and order: the link takes no other keys
         scenario.relay.clear()
         scenario.relay.update({"uplink.delay.type": "ns3", "downlink.delay.type": "ns3",
@@ -666,25 +700,29 @@ def run_ns3_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
     mean and 99th-percentile delay, its delivered fraction, and the
     observation age at use.
     """
-    errors, links = {}, {}
+    errors, planner, links = {}, {}, {}
     for mode in MAP_MODES:
         scenario = ns3_scenario(seed, mode, cell, config)
         result, _ = _learned_then_tested(scenario, config.map_train_episodes, config.map_duration_s, config)
-        errors[mode] = result.tracking_error()
+        errors[mode], planner[mode] = result.tracking_error(), result.planner_tracking_error()
         if mode == "linear":
             delays = np.concatenate([np.asarray(d, dtype=float) for d in result.downlink_delays])
             links = {"downlink_delay_p99_s": float(np.percentile(delays, 99)) if delays.size else math.nan,
                      "downlink_delivered": delays.size / (len(result.times) * result.positions.shape[1]),
                      **(_delays_seen(result) if delays.size else {})}
-    return {"tracking_error_m": errors, **links,
-            "gap_closed": {m: gap_closed(errors["linear"], errors[m], errors["oracle"]) for m in LEARNING_MODES}}
+    return {"tracking_error_m": errors, "planner_tracking_error_m": planner, **links,
+            "gap_closed": {m: gap_closed(planner["linear"], planner[m], planner["oracle"]) for m in LEARNING_MODES}}
 
 
 def run_profile(seed: int, profile: str, config: ExperimentConfig) -> dict[str, Any]:
-    """The vehicle profile alone: a 1 m position step, and the lag behind a 0.5 m/s ramp (no seed: no noise)."""
+    """The vehicle profile alone (no seed: no noise): a 1 m position step, the lag behind a 0.5 m/s ramp,
+    and the whole vehicle's response to a planned input step and ramp, per tracking."""
     params = get_profile(profile)
+    planned = {f"planned_{kind}.{tracking}.{key}": value for kind in PLANNED_INPUTS
+               for tracking in (config.tracking, MISMATCHED)
+               for key, value in planned_input_response(params, kind, tracking).items()}
     return {**step_response(params), "ramp_lag_m": ramp_lag(params, 0.5, False),
-            "ramp_lag_ff_m": ramp_lag(params, 0.5, True)}
+            "ramp_lag_ff_m": ramp_lag(params, 0.5, True), **planned}
 
 
 def run_ages(seed: int, order: str, config: ExperimentConfig) -> dict[str, Any]:
@@ -695,16 +733,16 @@ def run_ages(seed: int, order: str, config: ExperimentConfig) -> dict[str, Any]:
 
 
 def map_cells(config: ExperimentConfig) -> list[str]:
-    """Every map cell name, ``<profile>/<feedforward 0|1>/<downlink mean>``."""
-    return [f"{p}/{ff}/{d:g}" for p in PROFILES for ff in (0, 1) for d in config.map_delays]
+    """Every map cell name, ``<planner state>/<vehicles>/<downlink mean>``."""
+    return [f"{ps}/{v}/{d:g}" for ps in PLANNER_STATES for v in MAP_VEHICLES for d in config.map_delays]
 
 
 def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENTS) -> list[Task]:
     """Every (experiment, seed, variant) of ``config``, longest first."""
     variants: dict[str, list[str]] = {
         "profiles": list(PROFILES),
-        "fig1": [f"{ff}{d:g}" for ff in ("", "ff") for d in config.fig1_delays],
-        "fig2": [*FIG2_MODES, *FIG2_FEATURE_VARIANTS, *extra_methods()],
+        "fig1": [f"{v}{d:g}" for v in ("", MISMATCHED) for d in config.fig1_delays],
+        "fig2": [*FIG2_MODES, *FIG2_FEATURE_VARIANTS, *extra_methods(), NO_DELAY],
         "fig3": [*FIG3_MODES, *extra_methods()],
         "fig4": ["online", "linear"],
         "map": map_cells(config),
@@ -714,6 +752,7 @@ def make_tasks(config: ExperimentConfig, experiments: Sequence[str] = EXPERIMENT
     seeds = {e: config.seeds for e in EXPERIMENTS}
     seeds["profiles"] = config.seeds[:1]  # deterministic
     seeds["ns3"] = tuple(s for s in config.seeds if s <= config.ns3_seeds)
+    seeds["map"] = tuple(s for s in config.seeds if s <= config.map_seeds)
     tasks = [Task(e, seed, v, config) for e in EXPERIMENTS if e in experiments for seed in seeds[e]
              for v in variants[e]]
     return sorted(tasks, key=lambda t: -t.cost())
@@ -759,22 +798,48 @@ def _gaps(rows: Sequence[dict[str, Any]], linear: Sequence[dict[str, Any]], orac
     return [gap_closed(lin[r["seed"]], r[key], orc[r["seed"]]) for r in rows if r["seed"] in lin and r["seed"] in orc]
 
 
+def _headroom(prefix: str, rows: Mapping[str, Sequence[dict[str, Any]]], key: str, out: dict[str, Any]) -> None:
+    """Paired differences on the planner-state error ``key`` that say what the instrument can resolve.
+
+    ``<prefix>.mode_minus_oracle_m.<mode>`` (below 0 beyond noise: the oracle
+    is no bound), ``<prefix>.none_minus_mode_m.<mode>`` (below 0: worse than
+    no compensation), ``<prefix>.none_minus_linear_m``, ``<prefix>.linear_minus_oracle_m``
+    (the headroom of compensation) and ``<prefix>.oracle_minus_nodelay_m``
+    (what the uplink delay costs even with the true state).
+    """
+    oracle, none = rows.get("oracle", []), rows.get("none", [])
+    for mode, mode_rows in rows.items():
+        if mode != "oracle" and oracle and mode != NO_DELAY:
+            out[f"{prefix}.mode_minus_oracle_m.{mode}"] = mean_ci(_paired(mode_rows, oracle, key))
+        if mode not in ("none", NO_DELAY) and none:
+            out[f"{prefix}.none_minus_mode_m.{mode}"] = mean_ci(_paired(none, mode_rows, key))
+    pairs = (("none", "linear", "none_minus_linear_m"), ("linear", "oracle", "linear_minus_oracle_m"),
+             ("oracle", NO_DELAY, "oracle_minus_nodelay_m"))
+    for a, b, name in pairs:
+        if rows.get(a) and rows.get(b):
+            out[f"{prefix}.{name}"] = mean_ci(_paired(rows[a], rows[b], key))
+
+
 def _summarize_fig2(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> None:
     linear, oracle = _by(results, "fig2", "linear"), _by(results, "fig2", "oracle")
     for mode in _variants(results, "fig2"):
         rows = _by(results, "fig2", mode)
         out[f"fig2.tracking_error_m.{mode}"] = mean_ci([r["tracking_error_m"] for r in rows])
+        out[f"fig2.planner_tracking_error_m.{mode}"] = mean_ci([r["planner_tracking_error_m"] for r in rows])
         out[f"fig2.input_chattering.{mode}"] = mean_std([r["input_chattering"] for r in rows])
         out[f"fig2.estimation_error_m.{mode}"] = mean_std([r["estimation_error_m"] for r in rows])
         for key in ("step_ms", "samples_kept", "fallbacks"):
             out[f"fig2.{key}.{mode}"] = mean_std([r.get(key, math.nan) for r in rows])
-        if mode not in ("none", "oracle") and linear and oracle:
-            out[f"fig2.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "tracking_error_m"))
+        if mode not in ("none", "oracle", NO_DELAY) and linear and oracle:
+            out[f"fig2.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "planner_tracking_error_m"))
         if mode in ("batch", "online") and linear:
             out[f"fig2.chattering_paired_minus_linear.{mode}"] = mean_ci(_paired(rows, linear, "input_chattering"))
             out[f"fig2.tracking_paired_minus_linear_m.{mode}"] = mean_ci(_paired(rows, linear, "tracking_error_m"))
+            out[f"fig2.planner_paired_minus_linear_m.{mode}"] = mean_ci(
+                _paired(rows, linear, "planner_tracking_error_m"))
+    _headroom("fig2", {m: _by(results, "fig2", m) for m in _variants(results, "fig2")}, "planner_tracking_error_m",
+              out)
     if linear and oracle:
-        out["fig2.linear_minus_oracle_m"] = mean_ci(_paired(linear, oracle, "tracking_error_m"))
         out["observation_age_s.downlink.mean"] = mean_std([r["observation_age_mean_s"] for r in linear])
         out["observation_age_s.downlink.std"] = mean_std([r["observation_age_std_s"] for r in linear])
         out["downlink_delay_s.mean"] = mean_std([r["downlink_delay_mean_s"] for r in linear])
@@ -786,17 +851,18 @@ def _summarize_fig3(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> N
     for mode in _variants(results, "fig3"):
         rows = _by(results, "fig3", mode)
         out[f"fig3.test_tracking_error_m.{mode}"] = mean_std([r["test_tracking_error_m"] for r in rows])
+        out[f"fig3.test_planner_tracking_error_m.{mode}"] = mean_ci([r["test_planner_tracking_error_m"] for r in rows])
         out[f"fig3.final_train_samples.{mode}"] = mean_std([r["final_train_samples"] for r in rows])
         if mode not in REFERENCE_MODES and linear and oracle:
-            out[f"fig3.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "test_tracking_error_m"))
+            out[f"fig3.gap_closed.{mode}"] = mean_ci(_gaps(rows, linear, oracle, "test_planner_tracking_error_m"))
         for i in range(len(rows[0]["train_error_m"])):
             out[f"fig3.train_error_m.{mode}.iter_{i + 1:02d}"] = mean_std([r["train_error_m"][i] for r in rows])
             out[f"fig3.train_samples.{mode}.iter_{i + 1:02d}"] = mean_std([max(r["train_samples"][i]) for r in rows])
         if mode == "online":
             for key in ("pruned_fraction", "iterations_at_budget", "fill_iteration"):
                 out[f"fig3.{key}.online"] = mean_std([r[key] for r in rows])
-    if linear and oracle:
-        out["fig3.linear_minus_oracle_m"] = mean_ci(_paired(linear, oracle, "test_tracking_error_m"))
+    _headroom("fig3", {m: _by(results, "fig3", m) for m in _variants(results, "fig3")},
+              "test_planner_tracking_error_m", out)
     online, batch = _by(results, "fig3", "online"), _by(results, "fig3", "batch")
     if online and batch:
         out["fig3.test_paired_online_minus_batch_m"] = mean_ci(_paired(online, batch, "test_tracking_error_m"))
@@ -837,16 +903,19 @@ def _summarize_map(results: Sequence[dict[str, Any]], config: ExperimentConfig, 
         rows = _by(results, "map", cell)
         if not rows:
             continue
-        profile, ff, delay = cell.split("/")
-        prefix = "map_ff" if ff == "1" else "map"
+        key = cell.replace("/", ".")  # <planner state>.<vehicles>.<delay>
         for mode in rows[0]["gap_closed"]:
             gap: dict[str, Any] = mean_ci([r["gap_closed"][mode] for r in rows])
-            out[f"{prefix}.gap_closed.{mode}.{profile}.{delay}"] = gap
+            out[f"map.gap_closed.{mode}.{key}"] = gap
             if math.isfinite(gap["mean"]):
                 helped.setdefault(mode, []).append(1.0 if gap["ci95"][0] > 0 else 0.0)
         for mode in rows[0]["tracking_error_m"]:
-            out[f"{prefix}.tracking_error_m.{mode}.{profile}.{delay}"] = mean_std(
-                [r["tracking_error_m"][mode] for r in rows])
+            out[f"map.tracking_error_m.{mode}.{key}"] = mean_std([r["tracking_error_m"][mode] for r in rows])
+            out[f"map.planner_tracking_error_m.{mode}.{key}"] = mean_std(
+                [r["planner_tracking_error_m"][mode] for r in rows])
+        per_mode = {m: [{"seed": r["seed"], "e": r["planner_tracking_error_m"][m]} for r in rows]
+                    for m in rows[0]["planner_tracking_error_m"]}
+        _headroom(f"map.{key}", per_mode, "e", out)
     # The leaderboard's map column: in how many cells (of those with a gap) the interval is above 0.
     for mode, cells in helped.items():
         out[f"map.cells_helped.{mode}"] = {"mean": float(sum(cells)), "std": 0.0, "n": len(cells)}
@@ -862,11 +931,13 @@ def _summarize_ns3(results: Sequence[dict[str, Any]], config: ExperimentConfig, 
             out[f"ns3.gap_closed.{mode}.{key}"] = mean_ci([r["gap_closed"][mode] for r in rows])
         for mode in MAP_MODES:
             out[f"ns3.tracking_error_m.{mode}.{key}"] = mean_std([r["tracking_error_m"][mode] for r in rows])
-        out[f"ns3.linear_minus_oracle_m.{key}"] = mean_ci(
-            [r["tracking_error_m"]["linear"] - r["tracking_error_m"]["oracle"] for r in rows])
+            out[f"ns3.planner_tracking_error_m.{mode}.{key}"] = mean_std(
+                [r["planner_tracking_error_m"][mode] for r in rows])
+        per_mode = {m: [{"seed": r["seed"], "e": r["planner_tracking_error_m"][m]} for r in rows] for m in MAP_MODES}
+        _headroom(f"ns3.{key}", per_mode, "e", out)
         for mode in LEARNING_MODES:
             out[f"ns3.paired_minus_linear_m.{mode}.{key}"] = mean_ci(
-                [r["tracking_error_m"][mode] - r["tracking_error_m"]["linear"] for r in rows])
+                [r["planner_tracking_error_m"][mode] - r["planner_tracking_error_m"]["linear"] for r in rows])
         for name in ("downlink_delay_mean_s", "downlink_delay_p99_s", "downlink_delivered", "observation_age_mean_s"):
             out[f"ns3.{name}.{key}"] = mean_std([r.get(name, math.nan) for r in rows])
 
@@ -890,11 +961,12 @@ def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> di
     out: dict[str, Any] = {}
     for profile in PROFILES:
         for r in _by(results, "profiles", profile):
-            for key in ("rise_time_s", "overshoot_m", "settling_time_s", "ramp_lag_m", "ramp_lag_ff_m"):
+            for key in (k for k in r if k.startswith(("rise_time_s", "overshoot_m", "settling_time_s", "ramp_lag",
+                                                          "planned_"))):
                 out[f"profiles.{profile}.{key}"] = mean_std([r[key]])
-    for ff, prefix in (("", "fig1"), ("ff", "fig1_ff")):
+    for vehicles, prefix in (("", "fig1"), (MISMATCHED, "fig1_mismatched")):
         for d in config.fig1_delays:
-            rows = _by(results, "fig1", f"{ff}{d:g}")
+            rows = _by(results, "fig1", f"{vehicles}{d:g}")
             if rows:
                 key = str(float(d))  # "0.0", "0.5", "1.0", "1.5"
                 out[f"{prefix}.settling_time_s.{key}"] = mean_std([r["settling_time_s"] for r in rows])

@@ -15,7 +15,17 @@ from typing import Any
 
 import numpy as np
 
-from .experiments import FIG2_FEATURE_VARIANTS, FIG2_MODES, FIG3_MODES, FIG4_REFERENCE, PROFILES
+from .experiments import (
+    FIG2_FEATURE_VARIANTS,
+    FIG2_MODES,
+    FIG3_MODES,
+    FIG4_REFERENCE,
+    MAP_VEHICLES,
+    MISMATCHED,
+    NO_DELAY,
+    PLANNER_STATES,
+    PROFILES,
+)
 
 __all__ = ["write_report", "fmt", "fmt_ci", "comparison", "analysis"]
 
@@ -66,7 +76,7 @@ def _save(fig: Any, out: Path, name: str, plt: Any) -> str:
 
 def _plot_fig1(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str | None:
     every = _rows(results, "fig1")
-    rows = [r for r in every if not r["variant"].startswith("ff")]  # the paper's vehicles
+    rows = [r for r in every if not r["variant"].startswith(MISMATCHED)]  # the default vehicles
     if not rows:
         return None
     seed = rows[0]["seed"]
@@ -83,19 +93,19 @@ def _plot_fig1(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     axes[1].set(xlabel="x (m)", ylabel="y (m)", title="(b) x-y paths")
     delays = sorted({float(r["variant"]) for r in rows})
     overshoot_axis = axes[2].twinx()
-    for ff, style in (("", "-"), ("ff", "--")):
+    for vehicles, style in (("", "-"), (MISMATCHED, "--")):
         for key, marker, label in (("settling_time_s", "o", "settling time (s)"),
                                    ("overshoot_m", "s", "overshoot (m)")):
-            vals = np.array([[r[key] for r in every if r["variant"] == f"{ff}{d:g}"] for d in delays])
+            vals = np.array([[r[key] for r in every if r["variant"] == f"{vehicles}{d:g}"] for d in delays])
             if vals.size == 0:
                 continue
             ax = axes[2] if key == "settling_time_s" else overshoot_axis
             ax.errorbar(delays, vals.mean(axis=1), yerr=vals.std(axis=1, ddof=1) if vals.shape[1] > 1 else None,
                         marker=marker, ls=style, capsize=3, color="C0" if marker == "o" else "C3",
-                        label=f"{label}{', feed-forward' if ff else ''}")
+                        label=f"{label}{', mismatched' if vehicles else ''}")
             ax.set_ylabel(label)
     overshoot_axis.legend(fontsize=6)
-    axes[2].set(xlabel="uplink delay mean (s)", title="(c) settling (o), overshoot (s); dashed: feed-forward")
+    axes[2].set(xlabel="uplink delay mean (s)", title="(c) settling (o), overshoot (s); dashed: mismatched vehicles")
     for ax in axes[:2]:
         ax.legend(fontsize=6)
     return _save(fig, out, "fig1_uplink.png", plt)
@@ -124,13 +134,13 @@ def _plot_fig2(out: Path, results: Sequence[Mapping[str, Any]], plt: Any) -> str
     # error/chattering bars
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
     modes = [m for m in FIG2_MODES if any(r["variant"] == m for r in rows)]
-    for ax, key, label in ((axes[0], "tracking_error_m", "tracking error (m)"),
+    for ax, key, label in ((axes[0], "planner_tracking_error_m", "planner-state tracking error (m)"),
                            (axes[1], "input_chattering", "mean |delta u|")):
         vals = [np.array([r[key] for r in rows if r["variant"] == m]) for m in modes]
         ax.bar(modes, [v.mean() for v in vals], yerr=[v.std(ddof=1) if v.size > 1 else 0 for v in vals],
                color=[_COLORS[m] for m in modes], capsize=4)
         ax.set_ylabel(label)
-    axes[0].set_title("test tracking error, mean +- std over seeds", fontsize=9)
+    axes[0].set_title("test error of the planner state, mean +- std over seeds", fontsize=9)
     axes[1].set_title("input chattering", fontsize=9)
     _save(fig, out, "fig2_bars.png", plt)
     return name
@@ -209,13 +219,26 @@ def _mean(summary: Summary, key: str) -> float | None:
     return None if stat is None or stat.get("mean") is None else float(stat["mean"])
 
 
+def _gap_text(summary: Summary, gap_key: str, denominator_key: str) -> str:
+    """Gap closed with its denominator; n/a where the denominator's interval reaches 0 (no resolved gap)."""
+    denominator = summary.get(denominator_key)
+    if not denominator:
+        return "n/a"
+    low = denominator.get("ci95", [denominator["mean"]])[0]
+    where = f"of a linear-to-oracle gap of {fmt_ci(denominator, 4)} m"
+    if not low > 0:
+        return f"n/a ({where}: not resolved from 0)"
+    return f"{fmt_ci(summary.get(gap_key), 2)} {where}"
+
+
 def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     """The paper's claims next to this run's numbers: criterion, numbers, interval, verdict."""
     s = summary
     lines: list[str] = []
     delays = [str(float(x)) for x in config.get("fig1_delays", [])]
-    for prefix, vehicles in (("fig1", "the paper's vehicles (position reference only)"),
-                             ("fig1_ff", "beyond the paper, vehicles with velocity feed-forward")):
+    for prefix, vehicles in (("fig1", "the default vehicles (a jerk-limited reference, tracked with feed-forward)"),
+                             ("fig1_mismatched", "the mismatched vehicles (the planning model's setpoint as a fixed "
+                                                 "position)")):
         st = [_mean(s, f"{prefix}.settling_time_s.{d}") for d in delays]
         ov = [_mean(s, f"{prefix}.overshoot_m.{d}") for d in delays]
         un = [_mean(s, f"{prefix}.unsettled.{d}") for d in delays]
@@ -233,16 +256,18 @@ def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             f"overshoot {' / '.join(f'{v:.3f}' for v in ov)} m for uplink means {' / '.join(delays)} s. Overshoot "
             f"{'grows' if mono_o else 'does not grow monotonically'} -> {_verdict(mono_o)}; settling time {settle} "
             f"-> {_verdict(mono_s and not censored)}.")
-    lin = s.get("fig2.tracking_error_m.linear")
+    lin, lin_pos = s.get("fig2.planner_tracking_error_m.linear"), s.get("fig2.tracking_error_m.linear")
     for mode in ("batch", "online"):
-        paired, gap = s.get(f"fig2.tracking_paired_minus_linear_m.{mode}"), s.get(f"fig2.gap_closed.{mode}")
-        if lin and paired and gap:
+        paired, position = s.get(f"fig2.planner_paired_minus_linear_m.{mode}"), \
+            s.get(f"fig2.tracking_paired_minus_linear_m.{mode}")
+        if lin and paired:
             lines.append(
                 f"- **Fig. 2: {mode} learning beats linear compensation** (waypoints, downlink N(2.5, 0.2)). "
-                f"Criterion: the 95 % interval of the per-seed difference {mode} - linear on the same test episode "
-                f"lies below 0. Difference {fmt_ci(paired, 4)} m (linear {fmt(lin, 3)} m); gap closed "
-                f"{fmt_ci(gap, 2)} of the linear-to-oracle gap of {fmt_ci(s.get('fig2.linear_minus_oracle_m'), 4)} m "
-                f"-> {_verdict(_below_zero(paired))}.")
+                f"Criterion: the 95 % interval of the per-seed difference {mode} - linear of the planner-state "
+                f"tracking error on the same test episode lies below 0. Difference {fmt_ci(paired, 4)} m (linear "
+                f"{fmt(lin, 3)} m); of the positions {fmt_ci(position, 4)} m (linear {fmt(lin_pos, 3)} m); gap "
+                f"closed {_gap_text(s, f'fig2.gap_closed.{mode}', 'fig2.linear_minus_oracle_m')} -> "
+                f"{_verdict(_below_zero(paired))}.")
     for mode in ("batch", "online"):
         ch = s.get(f"fig2.chattering_paired_minus_linear.{mode}")
         if ch:
@@ -257,16 +282,16 @@ def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
         low, high = pair["ci95"]
         ok = -tol <= low and high <= tol
         lines.append(
-            f"- **Fig. 3: online as accurate as batch with far fewer samples** (paper 0.3982 vs 0.3975 m). "
-            f"Criterion: the 95 % interval of the per-seed difference online - batch lies within +-5 % of batch's "
-            f"error (+-{tol:.4f} m). Online {fmt(ton)} m with {fmt(s.get('fig3.final_train_samples.online'), 0)} "
-            f"samples per UAV, batch {fmt(tba)} m with {fmt(s.get('fig3.final_train_samples.batch'), 0)}; difference "
-            f"{fmt_ci(pair, 4)} m; the online learner pruned {fmt(s.get('fig3.pruned_fraction.online'), 3)} of the "
-            f"pairs it saw and was at its budget for {fmt(s.get('fig3.iterations_at_budget.online'), 1)} iterations "
-            f"after filling it in {fmt(s.get('fig3.fill_iteration.online'), 1)} -> {_verdict(ok)}. Gap closed: "
-            f"online {fmt_ci(s.get('fig3.gap_closed.online'), 2)}, batch {fmt_ci(s.get('fig3.gap_closed.batch'), 2)} "
-            f"(linear - oracle on this test episode {fmt_ci(s.get('fig3.linear_minus_oracle_m'), 4)} m; n/a where "
-            "the oracle does not track better than linear, so there is no gap to close).")
+            f"- **Fig. 3: online as accurate as batch with far fewer samples** (paper 0.3982 vs 0.3975 m, tracking "
+            f"error of the positions). Criterion: the 95 % interval of the per-seed difference online - batch of "
+            f"the test tracking error lies within +-5 % of batch's error (+-{tol:.4f} m). Online {fmt(ton)} m with "
+            f"{fmt(s.get('fig3.final_train_samples.online'), 0)} samples per UAV, batch {fmt(tba)} m with "
+            f"{fmt(s.get('fig3.final_train_samples.batch'), 0)}; difference {fmt_ci(pair, 4)} m; the online learner "
+            f"pruned {fmt(s.get('fig3.pruned_fraction.online'), 3)} of the pairs it saw and was at its budget for "
+            f"{fmt(s.get('fig3.iterations_at_budget.online'), 1)} iterations after filling it in "
+            f"{fmt(s.get('fig3.fill_iteration.online'), 1)} -> {_verdict(ok)}. Gap closed (planner state): online "
+            f"{_gap_text(s, 'fig3.gap_closed.online', 'fig3.linear_minus_oracle_m')}, batch "
+            f"{fmt_ci(s.get('fig3.gap_closed.batch'), 2)}.")
     back, frac = s.get("fig4.back_under_0p4_m.iteration"), s.get("fig4.back_under_0p4_m.fraction")
     paired_keys = sorted(k for k in s if k.startswith("fig4.paired_online_minus_linear_m.iter_"))
     last_paired = paired_keys[-1] if paired_keys else None
@@ -289,32 +314,27 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     """What bounds the learning gain, from this run's numbers."""
     s = summary
     lines: list[str] = []
-    lin, orc = s.get("fig2.tracking_error_m.linear"), s.get("fig2.tracking_error_m.oracle")
-    gap = s.get("fig2.linear_minus_oracle_m")
-    if lin and orc and gap:
+    lin, orc = s.get("fig2.planner_tracking_error_m.linear"), s.get("fig2.planner_tracking_error_m.oracle")
+    gap, cost = s.get("fig2.linear_minus_oracle_m"), s.get("fig2.oracle_minus_nodelay_m")
+    nodelay = s.get(f"fig2.planner_tracking_error_m.{NO_DELAY}")
+    if lin and orc and gap and cost and nodelay:
         share = 100 * gap["mean"] / lin["mean"] if lin["mean"] else float("nan")
-        if gap["ci95"][1] < 0:
-            size = (f"the oracle tracks *worse* than linear compensation: {fmt(orc, 3)} m against {fmt(lin, 3)} m, "
-                    f"difference {fmt_ci(gap, 4)} m. The gap-closed ratio then has no meaning as a share of a bound")
-        else:
-            size = (f"the oracle tracks with {fmt(orc, 3)} m against linear compensation's {fmt(lin, 3)} m: the whole "
-                    f"gap any estimator can close is {fmt_ci(gap, 4)} m ({share:.1f} % of the error)")
+        uplink = 100 * cost["mean"] / lin["mean"] if lin["mean"] else float("nan")
         lines.append(
-            f"- **The bound is small.** On the Fig. 2 waypoints {size}. Most of the tracking error is the "
-            "planner's: its integrator model (A = I, B = vI) describes the vehicles' *setpoints* exactly, while "
-            "their positions lag the moving setpoint (the ramp lags below), and the transients towards each new "
-            "waypoint are the MPC's own. Linear compensation, y + gamma, estimates a point biased towards the "
-            "setpoint, which is what the planner's model needs; the true position is not, so a more accurate "
-            "position estimate need not track better.")
+            f"- **The headroom.** On the Fig. 2 waypoints the planner state tracks with {fmt(lin, 4)} m under linear "
+            f"compensation, {fmt(orc, 4)} m with the oracle (the true current planner state) and "
+            f"{fmt(nodelay, 4)} m with no delay at all. Everything any downlink compensation can win is linear - "
+            f"oracle = {fmt_ci(gap, 4)} m ({share:.1f} % of linear's error); the uplink delay costs "
+            f"oracle - no delay = {fmt_ci(cost, 4)} m ({uplink:.1f} %) even with the true state. Linear "
+            "compensation (eq. 4) integrates the planner's own model over the observation's age; what it misses "
+            "is what the vehicles do differently from the model over that age: their smoothing of the planned "
+            "velocities, and the inputs they applied from older plans (the uplink buffer's element "
+            "round(f_l tau_u) + 1) instead of the newest.")
     est = [(m, s.get(f"fig2.estimation_error_m.{m}")) for m in FIG2_MODES]
     if all(e for _, e in est):
         lines.append(
-            "- **Estimation against tracking.** The oracle bounds the *estimation* error (it is 0 there), not the "
-            "tracking error: mean |x_hat - x| on the Fig. 2 test episode is "
-            + ", ".join(f"{m} {fmt(e, 4)} m" for m, e in est)
-            + ". A learner that biases its estimate towards where the lagging vehicle is going can track better "
-            "than the true state does, because the planner's model is wrong; a gap closed above 1 means exactly "
-            "that.")
+            "- **Estimation error.** Mean |x_hat - x*| of the planner state on the Fig. 2 test episode: "
+            + ", ".join(f"{m} {fmt(e, 4)} m" for m, e in est) + ".")
     ages, delay = s.get("observation_age_s.downlink.mean"), s.get("downlink_delay_s.mean")
     if ages and delay:
         lines.append(
@@ -329,15 +349,20 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             f"{fmt(s.get('ages.independent.tracking_error_m'), 3)} m. "
             "The paper's figures use independent delays: its buffer compares time stamps to keep the newest "
             "sequence (Sec. II-B), which only matters if packets can overtake each other.")
-    agile = [s.get(f"profiles.crazyflie_agile.{k}") for k in ("settling_time_s", "ramp_lag_m")]
-    slug = [s.get(f"profiles.crazyflie_sluggish.{k}") for k in ("settling_time_s", "ramp_lag_m")]
-    if None not in agile + slug:
+    tracking = config.get("tracking", "smoothed")
+    keys = [f"profiles.{p}.planned_step.{tracking}.{k}" for p in PROFILES
+            for k in ("reference_lag_m", "position_error_m")]
+    got = [s.get(k) for k in keys]
+    if all(got):
+        means = [g["mean"] for g in got]  # type: ignore[index]
         lines.append(
-            f"- **The two vehicles differ.** A 1 m position step settles (5 %) in {agile[0]['mean']:.2f} s "  # type: ignore[index]
-            f"(agile) and {slug[0]['mean']:.2f} s (sluggish); behind a setpoint moving at 0.5 m/s they lag "  # type: ignore[index]
-            f"{agile[1]['mean']:.3f} m and {slug[1]['mean']:.3f} m without velocity feed-forward, and about 0 with it "  # type: ignore[index]
-            "(`profiles.*`). This lag is what the learner can learn: it is the part of x - (y + gamma) that the "
-            "integrator model misses.")
+            f"- **The vehicles differ, and the planner does not know how.** Handed a planned input step (0.5 m/s), "
+            f"the agile vehicle's trajectory reference departs up to {means[0]:.3f} m from the planning model and "
+            f"its position up to {means[1]:.3f} m from the reference; the sluggish one's {means[2]:.3f} m and "
+            f"{means[3]:.3f} m (`profiles.*.planned_*`). The mismatched vehicles follow the model's setpoint "
+            "exactly, but their positions lag it by the ramp lag below: with `planner_state: position` the planner "
+            "feeds back a state its model does not describe.")
+    lines += _planner_state_choice(s, config)
     feats = [(m, s.get(f"fig2.gap_closed.{m}")) for m in ("online", *FIG2_FEATURE_VARIANTS)]
     if all(g for _, g in feats):
         lines.append(
@@ -347,9 +372,50 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     lines.append(
         f"- **Settings.** The learner was not tuned: c = {config.get('learner_c')}, RBF length scale "
         f"{config.get('learner_length_scale')} (in metres for the paper's features), budget {config.get('budget')}; "
-        f"vehicles {'with' if config.get('velocity_feedforward') else 'without'} velocity feed-forward (the paper's "
-        "vehicles track a position reference with fixed position and attitude controllers, Sec. II-A; the map "
-        "below has both).")
+        f"vehicles `tracking: {tracking}`, ground station `planner_state: {config.get('planner_state', 'reference')}`"
+        " (the map below has both planner states and the mismatched vehicles).")
+    return lines
+
+
+def _planner_state_choice(summary: Summary, config: Mapping[str, Any]) -> list[str]:
+    """Why the default planner state is what it is: linear compensation's position error for each, from the map."""
+    delays = [f"{d:g}" for d in config.get("map_delays", [])]
+    parts = []
+    for vehicles in MAP_VEHICLES:
+        errors = {ps: [_mean(summary, f"map.tracking_error_m.linear.{ps}.{vehicles}.{d}") for d in delays]
+                  for ps in PLANNER_STATES}
+        if any(v is None for values in errors.values() for v in values):
+            return []
+        parts.append(f"{vehicles}: " + ", ".join(
+            f"{ps} {' / '.join(f'{v:.3f}' for v in errors[ps])} m" for ps in PLANNER_STATES))
+    return [
+        "- **Which state the planner feeds back** (`planner_state`). The position tracking error under linear "
+        f"compensation on the map's waypoints, for downlink means {' / '.join(delays)} s, fed back the reference "
+        "x* or the measured position: " + "; ".join(parts) + ". The planning model x(k+1) = x(k) + v u(k) is a "
+        "model of the vehicles' trajectory reference, not of their positions; where the positions lag the "
+        "reference (the mismatched vehicles), feeding them back drives the loop with a state the model does not "
+        "describe. `reference` is the default for that reason; where the vehicles track their reference closely "
+        "the two differ little."]
+
+
+def validity_section(checks: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The instrument's validity checks (:mod:`netuav_sim.validity`) as a list: held, failed or not judged."""
+    if not checks:
+        return []
+    mark = {True: "holds", False: "**FAILS**", None: "n/a"}
+    failed = [c for c in checks if c["passed"] is False]
+    lines = [f"{len(checks)} checks, {sum(c['passed'] is True for c in checks)} hold, {len(failed)} fail, "
+             f"{sum(c['passed'] is None for c in checks)} not judged (figures, or one seed). (a) the zero-delay "
+             "step settles within 5 % in at most 10 s with at most 5 % overshoot; (b) no method's planner-state "
+             "error lies below the oracle's beyond noise (95 % interval of the paired difference entirely below "
+             "0); (c) on every seed no compensation is no better than linear, and the oracle no better than no "
+             "delay; (d) the headroom.", ""]
+    lines += [f"- ({c['check']}) {c['where']}: {mark[c['passed']]}. {c['detail']}" for c in checks
+              if c["check"] != "b" or c["passed"] is False]
+    for state, label in ((True, "holds"), (None, "not judged (one seed: no interval)")):
+        places = [c["where"] for c in checks if c["check"] == "b" and c["passed"] is state]
+        if places:
+            lines.append(f"- (b) {label} for {len(places)} method-places: " + ", ".join(places) + ".")
     return lines
 
 
@@ -357,20 +423,24 @@ def _map_table(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     delays = [f"{d:g}" for d in config.get("map_delays", [])]
     if not delays:
         return []
-    lines = ["| vehicles | velocity feed-forward | mode | " + " | ".join(f"{d} s" for d in delays) + " |",
+    lines = ["| planner state | vehicles | row | " + " | ".join(f"{d} s" for d in delays) + " |",
              "|---|---|---|" + "---|" * len(delays)]
-    for prefix, ff in (("map", "no"), ("map_ff", "yes")):
-        for profile in PROFILES:
+    for planner_state in PLANNER_STATES:
+        for vehicles in MAP_VEHICLES:
+            cell = f"{planner_state}.{vehicles}"
             for mode in ("online", "batch"):
-                cells = [fmt_ci(summary.get(f"{prefix}.gap_closed.{mode}.{profile}.{d}"), 2) for d in delays]
+                cells = [fmt_ci(summary.get(f"map.gap_closed.{mode}.{cell}.{d}"), 2) for d in delays]
                 if any(c != "n/a" for c in cells):
-                    lines.append(f"| {profile} | {ff} | {mode} | " + " | ".join(cells) + " |")
-            denominators = []
-            for d in delays:
-                lin = summary.get(f"{prefix}.tracking_error_m.linear.{profile}.{d}")
-                orc = summary.get(f"{prefix}.tracking_error_m.oracle.{profile}.{d}")
-                denominators.append(f"{lin['mean'] - orc['mean']:.4f}" if lin and orc else "n/a")
-            lines.append(f"| {profile} | {ff} | linear - oracle (m) | " + " | ".join(denominators) + " |")
+                    lines.append(f"| {planner_state} | {vehicles} | gap closed, {mode} | " + " | ".join(cells) + " |")
+            for key, label in (("linear_minus_oracle_m", "linear - oracle (m)"),
+                               ("oracle_minus_nodelay_m", "oracle - no delay (m)")):
+                row = [fmt_ci(summary.get(f"map.{cell}.{d}.{key}"), 4) for d in delays]
+                if any(c != "n/a" for c in row):
+                    lines.append(f"| {planner_state} | {vehicles} | {label} | " + " | ".join(row) + " |")
+            row = [fmt(summary.get(f"map.tracking_error_m.linear.{cell}.{d}"), 3) for d in delays]
+            if any(c != "n/a" for c in row):
+                lines.append(f"| {planner_state} | {vehicles} | linear, position error (m) | " + " | ".join(row)
+                             + " |")
     return lines
 
 
@@ -399,7 +469,7 @@ def _ns3_table(summary: Summary, config: Mapping[str, Any]) -> list[str]:
             f"| {label} | {ms['downlink_delay_mean_s']:.1f} / {ms['downlink_delay_p99_s']:.1f} | "
             f"{got['downlink_delivered']:.3f} | {got['observation_age_mean_s']:.3f} | "
             f"{fmt(summary.get(f'ns3.tracking_error_m.linear.{key}'), 3)} | "
-            f"{fmt_ci(summary.get(f'ns3.linear_minus_oracle_m.{key}'), 4)} | "
+            f"{fmt_ci(summary.get(f'ns3.{key}.linear_minus_oracle_m'), 4)} | "
             f"{fmt_ci(summary.get(f'ns3.paired_minus_linear_m.online.{key}'), 4)} | "
             f"{fmt_ci(summary.get(f'ns3.gap_closed.online.{key}'), 2)} | "
             f"{fmt_ci(summary.get(f'ns3.paired_minus_linear_m.batch.{key}'), 4)} | "
@@ -412,7 +482,7 @@ def ns3_findings(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     lines = []
     for cell in config.get("ns3_cells", []):
         key, label = _ns3_label(cell)
-        gap = summary.get(f"ns3.linear_minus_oracle_m.{key}")
+        gap = summary.get(f"ns3.{key}.linear_minus_oracle_m")
         diff = summary.get(f"ns3.paired_minus_linear_m.online.{key}")
         if not gap or not diff:
             continue
@@ -433,16 +503,29 @@ def ns3_findings(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _bounded(summary: Summary, method: str) -> str:
+    """Whether ``method`` lies between no compensation and the oracle on Fig. 2 (95 % intervals), and if not, how."""
+    if method in ("none", "oracle", NO_DELAY):
+        return "-"
+    below = _below_zero(summary.get(f"fig2.mode_minus_oracle_m.{method}"))
+    worse = _below_zero(summary.get(f"fig2.none_minus_mode_m.{method}"))
+    if below:
+        return "**below the oracle**"
+    return "**worse than none**" if worse else "yes"
+
+
 def leaderboard_table(summary: Summary) -> list[str]:
     """Every method of Fig. 2 (the paper's modes, feature variants, baselines, plugins) by the same numbers."""
     found = [k.removeprefix("fig2.tracking_error_m.") for k in summary if k.startswith("fig2.tracking_error_m.")]
     if not found:
         return []
     first = [m for m in (*FIG2_MODES, *FIG2_FEATURE_VARIANTS) if m in found]  # the paper's, then the rest
-    methods = first + [m for m in found if m not in first]
-    lines = ["| method | Fig. 2 tracking error (m) | Fig. 2 gap closed | Fig. 3 test error (m) | Fig. 3 gap closed | "
-             "map: cells helped / with a gap | cost per step (ms) | samples kept | fallbacks |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    methods = first + [m for m in found if m not in first and m != NO_DELAY] + \
+        [m for m in found if m == NO_DELAY]
+    lines = ["| method | Fig. 2 planner-state error (m) | Fig. 2 tracking error (m) | Fig. 2 gap closed | "
+             "between none and oracle | Fig. 3 test error (m) | Fig. 3 gap closed | map: cells helped / with a gap | "
+             "cost per step (ms) | samples kept | fallbacks |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in methods:
         reference = m in ("linear", "oracle")
         fig2_gap = "0 / 1 by definition" if reference else fmt_ci(summary.get(f"fig2.gap_closed.{m}"), 2)
@@ -450,8 +533,10 @@ def leaderboard_table(summary: Summary) -> list[str]:
         fig3_gap = summary.get(f"fig3.gap_closed.{m}")
         cells = summary.get(f"map.cells_helped.{m}")
         map_cells = f"{cells['mean']:.0f} / {cells['n']}" if cells else "-"
+        name = f"{m} (zero delay both ways: not a method)" if m == NO_DELAY else m
         lines.append(
-            f"| {m} | {fmt_ci(summary.get(f'fig2.tracking_error_m.{m}'), 3)} | {fig2_gap} | "
+            f"| {name} | {fmt_ci(summary.get(f'fig2.planner_tracking_error_m.{m}'), 3)} | "
+            f"{fmt_ci(summary.get(f'fig2.tracking_error_m.{m}'), 3)} | {fig2_gap} | {_bounded(summary, m)} | "
             f"{fmt(fig3_error, 3) if fig3_error else '-'} | {fmt_ci(fig3_gap, 2) if fig3_gap else '-'} | {map_cells} | "
             f"{fmt(summary.get(f'fig2.step_ms.{m}'), 3)} | {fmt(summary.get(f'fig2.samples_kept.{m}'), 0)} | "
             f"{fmt(summary.get(f'fig2.fallbacks.{m}'), 0)} |")
@@ -460,23 +545,23 @@ def leaderboard_table(summary: Summary) -> list[str]:
 
 def _plot_ns3(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) -> str | None:
     """Per ns-3 cell: online - linear and batch - linear (mean, 95 % CI) beside linear - oracle, mm."""
-    cells = [c for c in config.get("ns3_cells", []) if f"ns3.linear_minus_oracle_m.{_ns3_label(c)[0]}" in summary]
+    cells = [c for c in config.get("ns3_cells", []) if f"ns3.{_ns3_label(c)[0]}.linear_minus_oracle_m" in summary]
     if not cells:
         return None
     fig, ax = plt.subplots(figsize=(9, 4))
     x = np.arange(len(cells))
     for offset, (name, key, color) in zip((-0.25, 0.0, 0.25), (
-            ("linear - oracle", "ns3.linear_minus_oracle_m", "k"),
-            ("online - linear", "ns3.paired_minus_linear_m.online", _COLORS["online"]),
-            ("batch - linear", "ns3.paired_minus_linear_m.batch", _COLORS["batch"]))):
-        stats = [summary[f"{key}.{_ns3_label(c)[0]}"] for c in cells]
+            ("linear - oracle", "ns3.{}.linear_minus_oracle_m", "k"),
+            ("online - linear", "ns3.paired_minus_linear_m.online.{}", _COLORS["online"]),
+            ("batch - linear", "ns3.paired_minus_linear_m.batch.{}", _COLORS["batch"]))):
+        stats = [summary[key.format(_ns3_label(c)[0])] for c in cells]
         mean = np.array([1e3 * st["mean"] for st in stats])
         err = np.array([[1e3 * (st["mean"] - st["ci95"][0]), 1e3 * (st["ci95"][1] - st["mean"])] for st in stats]).T
         ax.bar(x + offset, mean, 0.25, yerr=err, color=color, alpha=0.7, capsize=3, label=name)
     ax.axhline(0, color="k", lw=0.6)
     ax.set_xticks(x, [_ns3_label(c)[1].replace(", ground station", "\n").replace(" away", "") for c in cells],
                   fontsize=7)
-    ax.set(ylabel="tracking error difference (mm), 95 % CI",
+    ax.set(ylabel="planner-state tracking error difference (mm), 95 % CI",
            title="learning under the ns-3 channel (negative: better than linear)")
     ax.legend(fontsize=7)
     return _save(fig, out, "ns3_cells.png", plt)
@@ -487,22 +572,22 @@ def _plot_map(out: Path, summary: Summary, config: Mapping[str, Any], plt: Any) 
     if not delays or not any(k.startswith("map.gap_closed.") for k in summary):
         return None
     fig, axes = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
-    panels = (("map", "position reference only"), ("map_ff", "with velocity feed-forward"))
-    for ax, (prefix, title) in zip(axes, panels):
-        for profile, style in zip(PROFILES, ("-", "--")):
+    for ax, planner_state in zip(axes, PLANNER_STATES):
+        for vehicles, style in zip(MAP_VEHICLES, ("-", "--", ":")):
             for mode in ("online", "batch"):
-                stats = [summary.get(f"{prefix}.gap_closed.{mode}.{profile}.{d:g}") for d in delays]
+                stats = [summary.get(f"map.gap_closed.{mode}.{planner_state}.{vehicles}.{d:g}") for d in delays]
                 mean = np.array([st["mean"] if st else np.nan for st in stats], dtype=float)
                 low = np.array([st["ci95"][0] if st and st.get("ci95") else np.nan for st in stats], dtype=float)
                 high = np.array([st["ci95"][1] if st and st.get("ci95") else np.nan for st in stats], dtype=float)
-                ax.plot(delays, mean, style, marker="o", color=_COLORS[mode], label=f"{mode}, {profile}")
+                ax.plot(delays, mean, style, marker="o", color=_COLORS[mode], label=f"{mode}, {vehicles}")
                 ax.fill_between(delays, low, high, color=_COLORS[mode], alpha=0.1)
         ax.axhline(0, color="tab:red", lw=0.8, label="linear (0)")
         ax.axhline(1, color="k", lw=0.8, ls=":", label="oracle (1)")
-        ax.set(xlabel="downlink delay mean (s)", title=title)
+        ax.set(xlabel="downlink delay mean (s)", title=f"planner state: {planner_state}")
     axes[0].set_ylabel("gap closed (mean, 95 % CI)")
     axes[0].legend(fontsize=6)
     return _save(fig, out, "map_gap_closed.png", plt)
+
 
 def _table(summary: Summary, keys: Sequence[tuple[str, str]], digits: int = 4) -> list[str]:
     lines = ["| quantity | mean +- std | 95 % CI | n |", "|---|---|---|---|"]
@@ -529,8 +614,11 @@ def _iteration_table(summary: Summary, prefix: str, columns: Sequence[tuple[str,
 
 
 def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any]], run: Mapping[str, Any],
-                 plots: bool = True, notes: str = "") -> Path:
-    """Write the plots and ``report.md`` into ``out``; returns the report's path."""
+                 plots: bool = True, notes: str = "", checks: Sequence[Mapping[str, Any]] = ()) -> Path:
+    """Write the plots and ``report.md`` into ``out``; returns the report's path.
+
+    ``checks`` are the instrument's validity checks (:func:`netuav_sim.validity.validity_checks`, as dicts).
+    """
     out = Path(out)
     images: list[str] = []
     config = run.get("config", {})
@@ -557,12 +645,21 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
         f"{run.get('cpu_count')} cores, wall time {run.get('wall_time_s', 0):.0f} s, sources "
         f"`{run.get('source_digest', 'n/a')}`. Numbers are mean +- sample std (ddof 1) over the seeds; "
         "where an interval is given it is the 95 % Student-t interval of the mean over seeds, of a quantity "
-        "formed per seed on the same test episode (common random numbers). **Gap closed** = (e_linear - e_mode) / "
-        "(e_linear - e_oracle): 0 is linear compensation (eq. 4), 1 the oracle, which is handed each UAV's true "
-        "current state and so bounds what any compensation can win. `n` is the number of seeds "
-        "(`n_undefined` counts seeds whose linear-to-oracle gap was under 1 mm, where the ratio is undefined). "
-        "Machine-readable: `summary.json` (flat dotted keys), per-task series in `results.json`, configuration "
-        "in `run.json`.", "",
+        "formed per seed on the same test episode (common random numbers). The **planner state** is what the "
+        "ground station feeds back (`planner_state`): each UAV's trajectory reference x*, the state its model "
+        "x(k+1) = x(k) + v u(k) describes, unless a row says `position`. **Tracking error** is the paper's "
+        "(mean distance to the reference over ticks and UAVs) of the UAVs' positions, what a user sees; the "
+        "**planner-state tracking error** is the same of x*, what compensation acts on. **Gap closed** = "
+        "(e_linear - e_mode) / (e_linear - e_oracle) of the planner-state error: 0 is linear compensation "
+        "(eq. 4), 1 the oracle, which is handed each UAV's true current planner state and so bounds what any "
+        "compensation can win; it is given with its denominator, and n/a where the denominator's interval "
+        "reaches 0. `n` is the number of seeds (`n_undefined` counts seeds whose linear-to-oracle gap was "
+        "under 1 mm, where the ratio is undefined). Every mode starts from the UAVs' known start state, so none "
+        "waits for the first delayed packet. Machine-readable: `summary.json` (flat dotted keys), `validity.json`, "
+        "per-task series in `results.json`, configuration in `run.json`. The instrument is described in "
+        "docs/instrument.md.", "",
+        "## Validity of the instrument", "",
+        *validity_section(checks), "",
         "## The paper's claims", "",
         *comparison(summary, config), "",
         "## What bounds the gain", "",
@@ -577,19 +674,33 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
                "shipped baselines `model_predictor` and `gp_residual`, and any plugin of the `netuav.estimators` "
                "entry point group) through Fig. 2's protocol (training, then the common test episode), Fig. 3's "
                "(a method that does not learn is only tested) and every cell of the learning map, with the same "
-               "seeds, delays, vehicles and oracle. Tracking error and gap closed are mean [95 % CI] over seeds; "
+               "seeds, delays, vehicles and oracle. Errors and gap closed are mean [95 % CI] over seeds; 'between "
+               "none and oracle' says whether the method's planner-state error lies between no compensation's and "
+               "the oracle's (no paired 95 % interval beyond either), and flags it where not; "
                "'cells helped' counts the map cells whose gap-closed interval lies above 0, of the cells where the "
                "oracle beats linear; cost per step is the median wall time of the method's estimates and learning "
                "per control step over every Fig. 2 tick (both UAVs, this machine); samples kept is the total over "
                "UAVs after training; fallbacks counts steps where the method failed and linear compensation "
                "stood in.", "", *board, ""]
+    tracking = config.get("tracking", "smoothed")
     md += ["## The vehicles", "",
            "Each profile alone in pybullet: a 1 m position-setpoint step from hover, and the steady lag behind a "
-           "setpoint moving at 0.5 m/s, with and without velocity feed-forward.", ""]
+           "setpoint moving at 0.5 m/s, with and without velocity feed-forward. Then the whole vehicle (input "
+           "buffer, trajectory reference, controller) handed a planned input step (u_x = 1, 0.5 m/s, for 6 s) and "
+           "a planned ramp (u_x from 0 to 1 over 3 s, held to 6 s), then u = 0: how far its reference x* departs "
+           "from the planning model s(k) = s(0) + v sum u (what the planner does not know), how far its position "
+           "departs from x*, and where it comes to rest. Default tracking (`smoothed`): the profile's jerk-limited "
+           "smoother (agile: PX4's manual-mode limits MPC_ACC_HOR_MAX 5 m/s^2, MPC_JERK_MAX 8 m/s^3; sluggish: "
+           "its auto-mode limits MPC_ACC_HOR 3 m/s^2, MPC_JERK_AUTO 4 m/s^3), tracked with position, velocity and "
+           "acceleration feed-forward; `mismatched`: the model's setpoint as a fixed position.", ""]
     keys = [(f"profiles.{p}.{k}", f"{p}: {label}") for p in PROFILES for k, label in
             (("rise_time_s", "rise time 10-90 % (s)"), ("settling_time_s", "settling time 5 % (s)"),
              ("overshoot_m", "overshoot (m)"), ("ramp_lag_m", "ramp lag (m)"),
              ("ramp_lag_ff_m", "ramp lag with feed-forward (m)"))]
+    keys += [(f"profiles.{p}.planned_{kind}.{t}.{k}", f"{p}, planned {kind}, {t}: {label}") for p in PROFILES
+             for kind in ("step", "ramp") for t in (tracking, MISMATCHED) for k, label in
+             (("reference_lag_m", "largest |x* - s| (m)"), ("position_error_m", "largest |p - x*| (m)"),
+              ("final_offset_m", "|p - s| at rest (m)"))]
     md += _table(summary, keys) + [""]
     delays = [str(float(x)) for x in config.get("fig1_delays", [])]
     md += ["## Fig. 1: uplink delay compensation", "",
@@ -600,7 +711,7 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
            "2.828 m; an episode that never settles is censored at its length (`fig1.unsettled.*` = fraction). "
            "Overshoot: max over time and UAVs of the projection past the target along the step.", ""]
     keys = []
-    for prefix, label in (("fig1", ""), ("fig1_ff", ", feed-forward")):
+    for prefix, label in (("fig1", ""), ("fig1_mismatched", ", mismatched vehicles")):
         for d in delays:
             keys += [(f"{prefix}.settling_time_s.{d}", f"settling time (s), mean {d} s{label}"),
                      (f"{prefix}.overshoot_m.{d}", f"overshoot (m), mean {d} s{label}"),
@@ -613,17 +724,22 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
            f"{config.get('fig2_duration_s')} s "
            f"(online: every pair as it arrives); every mode is then measured on the same test episode, without "
            "learning during it. The `online_*` rows go beyond the paper: standardised features, and the observed "
-           "velocity and applied input added to {y, gamma}.", ""]
+           f"velocity and applied input added to {{y, gamma}}. `{NO_DELAY}`: the same test episode with zero delay "
+           "both ways.", ""]
     keys = []
-    for m in (*FIG2_MODES, *FIG2_FEATURE_VARIANTS):
-        keys += [(f"fig2.tracking_error_m.{m}", f"tracking error (m), {m}"),
+    for m in (*FIG2_MODES, *FIG2_FEATURE_VARIANTS, NO_DELAY):
+        keys += [(f"fig2.planner_tracking_error_m.{m}", f"planner-state tracking error (m), {m}"),
+                 (f"fig2.tracking_error_m.{m}", f"tracking error (m), {m}"),
                  (f"fig2.input_chattering.{m}", f"input chattering, {m}")]
-        keys.append((f"fig2.estimation_error_m.{m}", f"estimation error |x_hat - x| (m), {m}"))
-        if m not in ("none", "oracle"):
+        keys.append((f"fig2.estimation_error_m.{m}", f"estimation error |x_hat - x*| (m), {m}"))
+        if m not in ("none", "oracle", NO_DELAY):
             keys.append((f"fig2.gap_closed.{m}", f"gap closed, {m}"))
-    keys += [("fig2.linear_minus_oracle_m", "linear - oracle (m)")]
+    keys += [(f"fig2.{k}", label) for k, label in (("none_minus_linear_m", "none - linear (m)"),
+                                                    ("linear_minus_oracle_m", "linear - oracle (m)"),
+                                                    ("oracle_minus_nodelay_m", "oracle - no delay (m)"))]
     keys += [(f"fig2.{q}.{m}", f"{label}, {m} - linear") for m in ("batch", "online") for q, label in
-             (("tracking_paired_minus_linear_m", "tracking error difference (m)"),
+             (("planner_paired_minus_linear_m", "planner-state tracking error difference (m)"),
+              ("tracking_paired_minus_linear_m", "tracking error difference (m)"),
               ("chattering_paired_minus_linear", "chattering difference"))]
     md += _table(summary, keys) + [""]
     md += ["## Fig. 3: batch vs online LS-SVR", "",
@@ -632,6 +748,9 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
            "of the smallest |alpha|, eqs. 9-10, at every pair), batch refitted on every pair after each iteration; "
            "linear and oracle fly the same iterations for reference. Samples are per UAV (the larger learner).", ""]
     keys = [(f"fig3.test_tracking_error_m.{m}", f"test tracking error (m), {m}") for m in FIG3_MODES]
+    keys += [(f"fig3.test_planner_tracking_error_m.{m}", f"test planner-state tracking error (m), {m}")
+             for m in FIG3_MODES]
+    keys += [("fig3.linear_minus_oracle_m", "linear - oracle, planner state (m)")]
     keys += [(f"fig3.gap_closed.{m}", f"gap closed, {m}") for m in ("online", "batch")]
     keys += [("fig3.test_paired_online_minus_batch_m", "online - batch (m)")]
     keys += [(f"fig3.{k}.online", label) for k, label in (("fill_iteration", "iteration the budget filled"),
@@ -660,11 +779,13 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
         ("fig4.paired_online_minus_linear_m", "online - linear (m), 95 % CI"),
         (f"fig4.train_error_m.{FIG4_REFERENCE}", f"learner trained at {means[1]} s only (m)")])
     md += ["## When learning helps: a map", "",
-           f"Gap closed (mean [95 % CI] over {len(run.get('seeds', []))} seeds) on the waypoint task, both UAVs of "
-           f"one profile, downlink means {list(config.get('map_delays', []))} s (variance 0.2), uplink N(0.7, 0.2), "
+           f"Gap closed (mean [95 % CI] over {config.get('map_seeds')} seeds) on the waypoint task for each planner "
+           "state and vehicles: both UAVs of one profile with the default tracking, or `mismatched` (the two "
+           "profiles with the mismatched tracking); downlink means "
+           f"{list(config.get('map_delays', []))} s (variance 0.2), uplink N(0.7, 0.2), "
            f"{config.get('map_train_episodes')} training iterations of {config.get('map_duration_s')} s, then one test "
-           "episode for every mode. The linear - oracle rows give the gap in metres: where it is a few millimetres, "
-           "the ratio is noise.", ""]
+           "episode for every mode and one without delay. The linear - oracle rows are the denominators in "
+           "metres, oracle - no delay what the uplink delay costs with the true state.", ""]
     md += _map_table(summary, config) + [""]
     ns3 = _ns3_table(summary, config)
     if ns3:

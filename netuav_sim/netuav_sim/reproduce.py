@@ -35,6 +35,7 @@ from .source_digest import source_digest  # noqa: E402
 from .sweep.runner import ProgressBar, dask_client, run_on_dask  # noqa: E402
 from .sweep.table import finite_json  # noqa: E402
 from .sweep.tasks import SweepTask, experiment_task  # noqa: E402
+from .validity import validity_checks  # noqa: E402
 
 __all__ = ["main", "parse_args", "run_tasks", "ProgressBar"]
 
@@ -109,11 +110,19 @@ def _rebuild(out: Path, plots: bool) -> int:
     summary = summarize(results, config)
     summary["source_digest"] = run.get("source_digest", "")
     (out / "summary.json").write_text(json.dumps(finite_json(summary), indent=2, sort_keys=True) + "\n")
-    from .report import write_report
-
-    write_report(out, summary, results, run, plots=plots)
+    _write_report(out, summary, results, run, config, plots)
     print(f"reproduce: rebuilt {out / 'summary.json'} and {out / 'report.md'}", file=sys.stderr)
     return 0
+
+
+def _write_report(out: Path, summary: dict[str, Any], results: list[dict[str, Any]], run: dict[str, Any],
+                  config: ExperimentConfig, plots: bool) -> None:
+    """``validity.json`` (:mod:`netuav_sim.validity`), the plots and ``report.md``."""
+    from .report import write_report  # matplotlib only once the runs are done
+
+    checks = [c.to_dict() for c in validity_checks(results, summary, config)]
+    (out / "validity.json").write_text(json.dumps(finite_json(checks), indent=2) + "\n")
+    write_report(out, summary, results, run, plots=plots, checks=checks)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,9 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "summary.json").write_text(json.dumps(finite_json(summary), indent=2, sort_keys=True) + "\n")
     (out / "results.json").write_text(json.dumps(finite_json(results)) + "\n")
     (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
-    from .report import write_report  # matplotlib only once the runs are done
-
-    write_report(out, summary, results, run, plots=not args.no_plots)
+    _write_report(out, summary, results, run, config, not args.no_plots)
     print(f"reproduce: done in {wall:.0f} s; wrote {out / 'summary.json'}, {out / 'report.md'}", file=sys.stderr)
     return 0
 

@@ -6,7 +6,8 @@ sections for the in-process simulator, so a live graph and a simulated run
 of one file are configured identically:
 
 ``/**``            parameters every node shares (n_uav, control_period,
-                   seed, planning_gain)
+                   seed, planning_gain, initial_positions: the ground
+                   station starts from the vehicles' start positions)
 ``/ground_station`` the ground station (:mod:`netuav_ground.parameters`)
 ``/**/vehicle``    every vehicle (:mod:`netuav_vehicle.parameters`)
 ``/delay_relay``   the links (:mod:`netuav_netem.relay_config`)
@@ -28,7 +29,7 @@ from netuav_common.param_tree import flatten_parameters, nest_parameters
 
 __all__ = ["Scenario", "SIMULATION_DEFAULTS", "SHARED_KEYS"]
 
-SHARED_KEYS = ("n_uav", "control_period", "seed", "planning_gain")
+SHARED_KEYS = ("n_uav", "control_period", "seed", "planning_gain", "initial_positions")
 SIMULATION_DEFAULTS: dict[str, Any] = {"duration": 60.0, "episodes": 1}
 # The first name of each is what files are written with: ``/**/<node>`` matches the node in any
 # namespace (a fleet under ``-r __ns:=/fleet_a``); ``/<node>`` only at the root.

@@ -10,11 +10,13 @@ real time.
 Order within control tick k (t = k T), chosen so that zero delay means the
 same tick:
 
-1. every vehicle measures its state at t and sends it down its downlink;
-2. observations whose release time is <= t reach the ground station;
+1. every vehicle measures its state at t (its position and its trajectory
+   reference x*) and sends it down its downlink;
+2. observations whose release time is <= t reach the ground station, as the
+   planner state it is configured for (``planner_state``);
 3. the ground station runs its control step at t (the ``oracle`` mode is
-   handed the true positions of step 1) and sends each UAV its sequence up
-   its uplink; then the online learner learns the pairs matched in step 2
+   handed the true planner states of step 1) and sends each UAV its sequence
+   up its uplink; then the online learner learns the pairs matched in step 2
    (after the plans are out, as in the node);
 4. sequences whose release time is <= t reach the vehicles' buffers;
 5. every vehicle picks its input for t from its buffer (its setpoint moves);
@@ -71,7 +73,7 @@ class EpisodeResult:
     times: np.ndarray  # (K,) s
     reference: np.ndarray  # (K, 2) r(t), m
     positions: np.ndarray  # (K, N, 3) true positions, m
-    estimates: np.ndarray  # (K, N, 2) ground station's x_hat; NaN before it started
+    estimates: np.ndarray  # (K, N, 2) ground station's x_hat of the planner state; NaN before it started
     applied_inputs: np.ndarray  # (K, N, 2) input each UAV applied
     buffer_index: np.ndarray  # (K, N) 1-based element used, 0 in failsafe
     failsafe: np.ndarray  # (K, N) bool
@@ -86,6 +88,14 @@ class EpisodeResult:
     # (K,) wall time of the compensation per tick, s: every UAV's estimate plus the
     # learning after the step (train_pending); NaN when the station did not step
     estimator_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # (K, N, 2) each UAV's trajectory reference x*, m (what its position controller tracked)
+    references: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))
+    planner_state: str = "reference"  # what the ground station fed back: reference or position
+
+    @property
+    def planner_states(self) -> np.ndarray:
+        """The true planner state (K, N, 2): the quantity the estimates estimate and the oracle is handed, m."""
+        return self.references if self.planner_state == "reference" else self.positions[:, :, :2]
 
     @property
     def duration_s(self) -> float:
@@ -98,21 +108,29 @@ class EpisodeResult:
         return self.duration_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
 
     def tracking_error_per_step(self) -> np.ndarray:
-        """Mean over UAVs of the x-y distance to the reference, per tick (K,)."""
+        """Mean over UAVs of the x-y distance of the position to the reference, per tick (K,)."""
         return np.linalg.norm(self.positions[:, :, :2] - self.reference[:, None, :], axis=2).mean(axis=1)
 
     def tracking_error(self) -> float:
-        """The paper's tracking/training error, per time step: mean over ticks and UAVs, m."""
+        """The paper's tracking/training error of the positions, per time step: mean over ticks and UAVs, m."""
         return float(self.tracking_error_per_step().mean())
+
+    def planner_tracking_error(self) -> float:
+        """The same error of the planner state ``||x* - r||`` (the position's with ``planner_state: position``), m.
+
+        This is what delay compensation acts on: the oracle, handed the true
+        planner state, bounds it.
+        """
+        return float(np.linalg.norm(self.planner_states - self.reference[:, None, :], axis=2).mean())
 
     def input_chattering(self) -> float:
         """Mean |delta u| of the applied inputs over ticks, axes and UAVs."""
         return float(np.abs(np.diff(self.applied_inputs, axis=0)).mean())
 
     def estimation_error(self) -> float:
-        """Mean over the steps that ran and the UAVs of ``|x_hat - x|`` (x-y), m."""
+        """Mean over the steps that ran and the UAVs of ``|x_hat - x|`` (x-y, x the planner state), m."""
         ran = np.isfinite(self.estimates[:, 0, 0])
-        return float(np.linalg.norm(self.estimates[ran] - self.positions[ran, :, :2], axis=2).mean())
+        return float(np.linalg.norm(self.estimates[ran] - self.planner_states[ran], axis=2).mean())
 
     def observation_ages(self) -> np.ndarray:
         """Ages of the observations the estimator used, every step and UAV (1-D), s."""
@@ -174,11 +192,13 @@ class Simulator:
         downlinks = [None if relay.uses_ns3(q + 1, "downlink") else relay.link(q + 1, "downlink") for q in range(n)]
         to_ground: ReleaseScheduler[tuple[int, float, np.ndarray, np.ndarray]] = ReleaseScheduler()
         to_vehicles: ReleaseScheduler[tuple[int, float, np.ndarray, int]] = ReleaseScheduler()
-        self.ground.reset_observations()
+        self.ground.reset_observations(from_start=True)
 
         times = np.arange(ticks) * period
         reference = np.array([cfg.reference.at(t) for t in times])
         positions = np.zeros((ticks, n, 3))
+        references = np.zeros((ticks, n, 2))
+        use_reference = cfg.planner_state == "reference"
         estimates = np.full((ticks, n, 2), np.nan)
         applied = np.zeros((ticks, n, 2))
         index = np.zeros((ticks, n), dtype=int)
@@ -200,7 +220,7 @@ class Simulator:
             vehicles = [
                 VehicleCore(vc.uav_id, world.add_vehicle(vc.params, vc.initial_position), vc.control_period,
                             vc.planning_gain, vc.altitude, vc.expected_length,
-                            velocity_feedforward=vc.velocity_feedforward,
+                            tracking=vc.tracking,
                             wind=WindModel(vc.wind, [relay.seed, vc.uav_id]) if vc.wind.enabled else None)
                 for vc in self.vehicle_configs]
             for k, t in enumerate(times):
@@ -209,14 +229,16 @@ class Simulator:
                 for q, vehicle in enumerate(vehicles):
                     m = vehicle.measure(t)
                     positions[k, q] = m.position
+                    references[k, q] = m.setpoint[:2]
                     if net is not None:
                         net.move(q + 1, m.position)
                     extra = np.array((*m.velocity[:2], *m.applied_input))
+                    observed = references[k, q] if use_reference else positions[k, q, :2]
                     send_packet(downlinks[q], net, t, q + 1, "downlink", state_bytes,
-                                _deliver(to_ground, down_delays[q], (q, m.stamp, np.asarray(m.position[:2]), extra)))
+                                _deliver(to_ground, down_delays[q], (q, m.stamp, observed.copy(), extra)))
                 for q, stamp, xy, extra in to_ground.pop_due(t + _CLOCK_EPS):
                     self.ground.on_observation(q, stamp, xy, extra)
-                step = self.ground.step(t, positions[k, :, :2])
+                step = self.ground.step(t, references[k] if use_reference else positions[k, :, :2])
                 if step is not None:
                     estimates[k] = step.estimates
                     ages[k] = step.observation_age_s
@@ -242,7 +264,7 @@ class Simulator:
         wall = time.perf_counter() - start
         result = EpisodeResult(times, reference, positions, estimates, applied, index, failsafe, solve, status,
                                samples, ages, up_delays, down_delays, wall_time_s=wall, episode=self.episode,
-                               estimator_time_s=est_time)
+                               estimator_time_s=est_time, references=references, planner_state=cfg.planner_state)
         self.episode += 1
         return result
 

@@ -83,17 +83,20 @@ def test_scenarios_follow_the_paper():
 def test_tasks_cover_every_experiment_seed_and_variant():
     config = ExperimentConfig.quick(3)
     tasks = make_tasks(config)
-    # per seed: fig1 2 delays x 2 (with and without feed-forward), fig2 5 modes + 2 feature variants, fig3 4
-    # modes, both also every other installed method; fig4 2 variants, map 2 profiles x 2 feed-forward x 1
-    # delay, ages 2 link orders; profiles once; no ns-3 cells in a quick run.
+    # per seed: fig1 2 delays x 2 (default and mismatched vehicles), fig2 5 modes + 2 feature variants + the
+    # run without delay, fig3 4 modes, both also every other installed method; fig4 2 variants, ages 2 link
+    # orders; map 2 planner states x 3 vehicles x 1 delay on the first map_seeds (2) seeds; profiles once; no
+    # ns-3 cells in a quick run.
     extra = extra_methods()
     assert {"model_predictor", "gp_residual"} <= set(extra) and not set(extra) & {"linear", "online", "oracle"}
-    assert len(tasks) == 3 * (4 + 7 + len(extra) + 4 + len(extra) + 2 + 4 + 2) + 2
+    assert len(tasks) == 3 * (4 + 8 + len(extra) + 4 + len(extra) + 2 + 2) + 2 * 6 + 2
     assert {(t.experiment, t.variant) for t in tasks} >= {
-        ("fig1", "0"), ("fig1", "1"), ("fig1", "ff1"), ("fig2", "online"), ("fig2", "oracle"),
+        ("fig1", "0"), ("fig1", "1"), ("fig1", "mismatched1"), ("fig2", "online"), ("fig2", "oracle"),
+        ("fig2", "nodelay"),
         ("fig2", "online_extended"), ("fig2", "gp_residual"), ("fig3", "model_predictor"),
         ("fig3", "batch"), ("fig3", "oracle"), ("fig4", "online"), ("fig4", "linear"),
-        ("map", "crazyflie_sluggish/1/1"), ("ages", "fifo"), ("profiles", "crazyflie_agile")}
+        ("map", "reference/crazyflie_sluggish/1"), ("map", "position/mismatched/1"), ("ages", "fifo"),
+        ("profiles", "crazyflie_agile")}
     assert tasks[0].cost() >= tasks[-1].cost()
 
 
@@ -161,7 +164,8 @@ def test_online_pair_by_pair_and_the_map_are_deterministic():
 
     config = replace(ExperimentConfig.quick(1), fig2_duration_s=8.0, fig2_train_episodes=1, map_duration_s=6.0,
                      budget=20)
-    tasks = [t for t in make_tasks(config, ("fig2", "map")) if t.variant in ("online", "crazyflie_agile/0/1")]
+    tasks = [t for t in make_tasks(config, ("fig2", "map")) if t.variant in ("online", "reference/crazyflie_agile/1")
+             and t.seed == 1]
     assert len(tasks) == 2
     first, second = [run_task(t) for t in tasks], [run_task(t) for t in tasks]
     for a, b in zip(first, second, strict=True):

@@ -24,11 +24,12 @@ def test_tasks_cover_the_reference_methods():
 def test_rows_follow_fig2_and_measure_cost_and_samples():
     """The numbers are run_fig2's for the same seeds; gap closed is formed per seed from them."""
     s = leaderboard(["online", "gp_residual", "model_predictor"], CONFIG, params={"gp_residual": {"budget": 30}})
-    runs = {m: [run_fig2(seed, m, CONFIG)["tracking_error_m"] for seed in CONFIG.seeds]
-            for m in ("linear", "online", "oracle")}
+    fig2 = {m: [run_fig2(seed, m, CONFIG) for seed in CONFIG.seeds] for m in ("linear", "online", "oracle")}
     for method in ("linear", "online"):
-        assert math.isclose(s[f"fig2.tracking_error_m.{method}"]["mean"], float(np.mean(runs[method])),
-                            rel_tol=1e-12)
+        assert math.isclose(s[f"fig2.tracking_error_m.{method}"]["mean"],
+                            float(np.mean([r["tracking_error_m"] for r in fig2[method]])), rel_tol=1e-12)
+    # Gap closed is formed on the planner-state error, the quantity the oracle bounds.
+    runs = {m: [r["planner_tracking_error_m"] for r in rows] for m, rows in fig2.items()}
     gaps = [gap_closed(lin, onl, orc) for lin, onl, orc in zip(runs["linear"], runs["online"], runs["oracle"])]
     assert math.isclose(s["fig2.gap_closed.online"]["mean"], float(np.nanmean(gaps)), rel_tol=1e-9)
     assert s["fig2.samples_kept.gp_residual"]["mean"] == 2 * 30  # its budget per UAV, filled by one 12 s episode

@@ -20,13 +20,8 @@ def _scenario(**overrides) -> Scenario:
 
 
 def test_no_delay_closed_loop_reaches_step_reference():
-    """With the velocity feed-forward the vehicles follow the planner's integrator model: both reach the step.
-
-    (Without it the sluggish profile keeps oscillating around the target at
-    zero delay; the reproduction report shows that.)
-    """
-    sim = Simulator(_scenario(relay=NO_DELAY, ground={"compensation": "none"},
-                              vehicle={"velocity_feedforward": True}))
+    """Tracking their smoothed references (the default), both profiles reach the step at zero delay."""
+    sim = Simulator(_scenario(relay=NO_DELAY, ground={"compensation": "none"}))
     result = sim.run_episode(30.0)
     # The reference (2, -2) is in the stored series, independent of the MPC.
     assert np.allclose(result.reference[-1], [2.0, -2.0])
@@ -83,21 +78,22 @@ def test_invalid_scenario_is_rejected_before_running(tmp_path):
 
 
 def test_oracle_estimates_and_ages():
-    """Oracle estimates are the true positions and ages are recorded."""
+    """Oracle estimates are the true planner states (the references, by default) from the first tick; ages recorded."""
     result = Simulator(_scenario(ground={"compensation": "oracle"})).run_episode(20.0)
     started = np.isfinite(result.estimates[:, 0, 0])
-    assert started.sum() > 150
-    np.testing.assert_allclose(result.estimates[started], result.positions[started, :, :2], atol=1e-12)
+    assert started.all()  # the station plans from the known start, before the first delayed observation
+    np.testing.assert_allclose(result.estimates, result.references, atol=1e-12)
+    assert np.abs(result.references - result.positions[:, :, :2]).max() > 0.01  # not the positions
     ages = result.observation_ages()
     # Keep-newest under N(2.5, 0.2) per packet: the observation used is younger than the packets' mean delay.
     assert ages.size == 2 * started.sum() and 1.5 < ages.mean() < np.concatenate(result.downlink_delays).mean()
 
 
-def test_velocity_feedforward_and_wind_reach_the_vehicles():
-    """The same seed without feed-forward lags more; a gusty wind moves the fleet, the same way for the same seed."""
-    plain = Simulator(_scenario(relay=NO_DELAY)).run_episode(10.0)
-    ff = Simulator(_scenario(relay=NO_DELAY, vehicle={"velocity_feedforward": True})).run_episode(10.0)
-    assert plain.tracking_error() > ff.tracking_error() + 0.01
+def test_tracking_and_wind_reach_the_vehicles():
+    """Mismatched vehicles lag more than smoothed ones; a gusty wind moves the fleet, the same way for the same seed."""
+    smoothed = Simulator(_scenario(relay=NO_DELAY)).run_episode(10.0)
+    mismatched = Simulator(_scenario(relay=NO_DELAY, vehicle={"tracking": "mismatched"})).run_episode(10.0)
+    assert mismatched.tracking_error() > smoothed.tracking_error() + 0.01
     hold = {"compensation": "none", "reference.type": "step", "reference.target": [0.0, 0.0]}
     calm = Simulator(_scenario(relay=NO_DELAY, ground=hold)).run_episode(5.0)
     wind = {"wind.mean": [1.0, 0.0], "wind.gust_std": 1.0}
@@ -105,3 +101,10 @@ def test_velocity_feedforward_and_wind_reach_the_vehicles():
     again = Simulator(_scenario(relay=NO_DELAY, ground=hold, vehicle=wind)).run_episode(5.0)
     assert np.abs(windy.positions - calm.positions).max() > 0.01  # the hold point is disturbed
     np.testing.assert_array_equal(windy.positions, again.positions)  # gusts seeded from the scenario
+
+
+def test_planner_state_position_feeds_back_the_positions():
+    """With ``planner_state: position`` the oracle is handed, and estimates, the measured positions."""
+    result = Simulator(_scenario(ground={"compensation": "oracle", "planner_state": "position"})).run_episode(3.0)
+    np.testing.assert_allclose(result.estimates, result.positions[:, :, :2], atol=1e-12)
+    assert result.planner_tracking_error() == pytest.approx(result.tracking_error(), abs=1e-12)

@@ -82,12 +82,14 @@ def test_map_cell_under_ns3_runs_every_mode_and_reports():
     assert a == b
     assert set(a["tracking_error_m"]) == {"linear", "oracle", "batch", "online"}
     assert 0.9 < a["downlink_delivered"] <= 1.0 and 0.0 < a["downlink_delay_mean_s"] < 0.05
-    # The observation of a tick arrives after that tick's step: it is used one control period old, or older.
-    assert a["observation_age_mean_s"] >= 0.1 - 1e-9
+    # The observation of a tick arrives after that tick's step: it is used one control period old, or older,
+    # except at the first step, where the known start state stands in at age 0.
+    ticks = round(config.map_duration_s / 0.1)
+    assert a["observation_age_mean_s"] >= 0.1 * (ticks - 1) / ticks - 1e-9
     summary = summarize([{**a, "experiment": "ns3", "seed": 1, "variant": "20/2"}], config)
     assert summary["ns3.downlink_delivered.20.n2"]["mean"] == a["downlink_delivered"]
     assert summary["ns3.paired_minus_linear_m.online.20.n2"]["mean"] == pytest.approx(
-        a["tracking_error_m"]["online"] - a["tracking_error_m"]["linear"])
+        a["planner_tracking_error_m"]["online"] - a["planner_tracking_error_m"]["linear"])
     table = _ns3_table(summary, config.to_dict())
     assert len(table) == 3 and "20 m away, 2 UAVs" in table[2]
     assert len(ns3_findings(summary, config.to_dict())) == 1

@@ -12,7 +12,7 @@
     altitude: 1.0  # flight altitude, m [0.05, 100]
     physics_hz: 240  # pybullet physics rate, Hz [10, 10000]
     expected_length: 0  # Nu a ControlSequence must have (0: any length) [0, inf]
-    velocity_feedforward: false  # live; also pass the setpoint's ramp velocity to the position controller
+    tracking: smoothed  # how planned inputs become the tracked reference: smoothed (jerk-limited smoother and feed-forward) or mismatched (the planning model's setpoint as a fixed position)
     wind.mean: [0.0, 0.0]  # constant wind [wx, wy], m/s
     wind.gust_std: 0.0  # gust standard deviation per axis, m/s [0, 50]
     wind.gust_time_constant: 2.0  # gust correlation time, s [0.001, inf]

@@ -14,9 +14,10 @@ Shared by the vehicle node and the in-process simulator. Keys:
 ``altitude``                 flight altitude, m (default 1)
 ``physics_hz``               physics rate, Hz (default 240)
 ``expected_length``          Nu a ControlSequence must have (0: any length)
-``velocity_feedforward``     also pass the setpoint's ramp velocity to the position
-                             controller (default false: the paper's vehicles track
-                             a position reference only, Sec. II-A)
+``tracking``                 how planned inputs become the tracked reference:
+                             ``smoothed`` (default: the profile's jerk-limited
+                             smoother, tracked with feed-forward) or ``mismatched``
+                             (the planning model's setpoint as a fixed position)
 ``wind.mean``                constant wind [wx, wy], m/s (default [0, 0])
 ``wind.gust_std``            gust standard deviation per axis, m/s (default 0)
 ``wind.gust_time_constant``  gust correlation time, s (default 2)
@@ -25,15 +26,15 @@ Shared by the vehicle node and the in-process simulator. Keys:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from netuav_common.param_specs import ParamDoc, specs_from
-from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, with_defaults
+from netuav_common.typed_params import as_float, as_int, as_list, as_str, as_xy_pairs, with_defaults
 
 from .profiles import QuadrotorParams, get_profile
+from .vehicle_core import TRACKING_MODES
 from .wind import WindConfig
 
 __all__ = ["VEHICLE_DEFAULTS", "VEHICLE_PARAMETERS", "VehicleConfig", "vehicle_config_from_parameters"]
@@ -50,7 +51,7 @@ VEHICLE_DEFAULTS: dict[str, Any] = {
     "altitude": 1.0,
     "physics_hz": 240,
     "expected_length": 0,
-    "velocity_feedforward": False,
+    "tracking": "smoothed",
     "wind.mean": [0.0, 0.0],
     "wind.gust_std": 0.0,
     "wind.gust_time_constant": 2.0,
@@ -69,8 +70,8 @@ VEHICLE_PARAMETERS = specs_from(VEHICLE_DEFAULTS, {
     "altitude": ParamDoc("flight altitude, m", 0.05, 100.0),
     "physics_hz": ParamDoc("pybullet physics rate, Hz", 10, 10000),
     "expected_length": ParamDoc("Nu a ControlSequence must have (0: any length)", 0),
-    "velocity_feedforward": ParamDoc("also pass the setpoint's ramp velocity to the position controller",
-                                     live=True),
+    "tracking": ParamDoc("how planned inputs become the tracked reference: smoothed (jerk-limited smoother "
+                         "and feed-forward) or mismatched (the planning model's setpoint as a fixed position)"),
     "wind.mean": ParamDoc("constant wind [wx, wy], m/s"),
     "wind.gust_std": ParamDoc("gust standard deviation per axis, m/s", 0.0, 50.0),
     "wind.gust_time_constant": ParamDoc("gust correlation time, s", 1e-3),
@@ -90,7 +91,7 @@ class VehicleConfig:
     physics_hz: int
     expected_length: int | None
     seed: int = 0
-    velocity_feedforward: bool = False
+    tracking: str = "smoothed"
     wind: WindConfig = WindConfig()
 
 
@@ -117,14 +118,13 @@ def vehicle_config_from_parameters(params: Mapping[str, Any]) -> VehicleConfig:
     name = as_str(p, "profile") or (profiles[(uav_id - 1) % len(profiles)] if profiles else "")
     if not name:
         raise ValueError("profiles must name at least one profile (or set profile)")
-    positions = [as_float({"initial_positions": v}, "initial_positions") for v in as_list(p, "initial_positions")]
-    if len(positions) % 2 or not all(math.isfinite(v) for v in positions):
-        raise ValueError(f"initial_positions must be finite [x1, y1, x2, y2, ...], got {positions}")
-    index = 2 * (uav_id - 1)
-    xy = (positions[index], positions[index + 1]) if index + 1 < len(positions) else (0.0, 0.0)
+    xy = as_xy_pairs(p, "initial_positions", uav_id)[uav_id - 1]
     expected = as_int(p, "expected_length")
     if expected < 0:
         raise ValueError(f"expected_length must be >= 0 (0: any), got {expected}")
+    tracking = as_str(p, "tracking")
+    if tracking not in TRACKING_MODES:
+        raise ValueError(f"tracking must be one of {', '.join(TRACKING_MODES)}, got {tracking!r}")
     seed = as_int(p, "seed")
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
@@ -139,4 +139,4 @@ def vehicle_config_from_parameters(params: Mapping[str, Any]) -> VehicleConfig:
         uav_id=uav_id, params=get_profile(name), initial_position=(xy[0], xy[1], as_float(p, "altitude")),
         control_period=as_float(p, "control_period"), planning_gain=as_float(p, "planning_gain"),
         altitude=as_float(p, "altitude"), physics_hz=as_int(p, "physics_hz"), expected_length=expected or None,
-        seed=seed, velocity_feedforward=as_bool(p, "velocity_feedforward"), wind=wind)
+        seed=seed, tracking=tracking, wind=wind)

@@ -15,9 +15,12 @@ import math
 from dataclasses import dataclass, field
 
 from netuav_common.validation import finite_float, nonneg_float, positive_float
+from netuav_vehicle.reference_smoother import SmootherLimits
 
 __all__ = [
     "GRAVITY",
+    "PX4_MANUAL_LIMITS",
+    "PX4_AUTO_LIMITS",
     "PIDGains",
     "QuadrotorParams",
     "PROFILES",
@@ -27,6 +30,13 @@ __all__ = [
 
 #: Magnitude of the gravitational acceleration [m/s^2] (world -z in ENU).
 GRAVITY = 9.81
+
+#: PX4's default horizontal limits of its jerk-limited trajectory in manual
+#: position mode: MPC_ACC_HOR_MAX = 5 m/s^2, MPC_JERK_MAX = 8 m/s^3.
+PX4_MANUAL_LIMITS = SmootherLimits(max_acceleration=5.0, max_jerk=8.0)
+#: PX4's default horizontal limits in auto (mission) mode: MPC_ACC_HOR = 3 m/s^2,
+#: MPC_JERK_AUTO = 4 m/s^3.
+PX4_AUTO_LIMITS = SmootherLimits(max_acceleration=3.0, max_jerk=4.0)
 
 
 @dataclass(frozen=True)
@@ -96,6 +106,10 @@ class QuadrotorParams:
         Inner attitude loop gains (output: angular acceleration [rad/s^2]).
     max_tilt : float
         Largest commanded roll/pitch [rad], in (0, pi/2).
+    smoother : SmootherLimits
+        Per-axis acceleration and jerk limits of the vehicle's trajectory
+        smoother (:mod:`~netuav_vehicle.reference_smoother`); the acceleration
+        limit may not exceed what the tilt limit allows, ``g tan(max_tilt)``.
     """
 
     name: str
@@ -114,6 +128,7 @@ class QuadrotorParams:
     att_rp: PIDGains = field(default_factory=lambda: PIDGains(400.0, 0.0, 32.0, 0.0))
     att_yaw: PIDGains = field(default_factory=lambda: PIDGains(100.0, 0.0, 16.0, 0.0))
     max_tilt: float = 0.5
+    smoother: SmootherLimits = field(default_factory=lambda: PX4_MANUAL_LIMITS)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -134,6 +149,11 @@ class QuadrotorParams:
         finite_float(self.max_tilt, "max_tilt")
         if not 0.0 < self.max_tilt < 0.5 * math.pi:
             raise ValueError(f"max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}")
+        if not isinstance(self.smoother, SmootherLimits):
+            raise ValueError("smoother must be a SmootherLimits instance")
+        if self.smoother.max_acceleration > GRAVITY * math.tan(self.max_tilt):
+            raise ValueError(f"smoother.max_acceleration {self.smoother.max_acceleration} m/s^2 exceeds what the "
+                             f"tilt limit allows, g tan(max_tilt) = {GRAVITY * math.tan(self.max_tilt):.2f} m/s^2")
         for attr in ("pos_xy", "pos_z", "att_rp", "att_yaw"):
             if not isinstance(getattr(self, attr), PIDGains):
                 raise ValueError(f"{attr} must be a PIDGains instance")
@@ -174,6 +194,7 @@ PROFILES: dict[str, QuadrotorParams] = {
         att_rp=PIDGains(kp=400.0, ki=0.0, kd=32.0, i_limit=0.0),
         att_yaw=PIDGains(kp=100.0, ki=0.0, kd=16.0, i_limit=0.0),
         max_tilt=0.5,
+        smoother=PX4_MANUAL_LIMITS,  # under g tan(0.5) = 5.36 m/s^2
     ),
     # 20 % payload on the same motors, slower motor response and soft but
     # damped position gains: the same step settles in about 3.5 s rather than
@@ -192,6 +213,7 @@ PROFILES: dict[str, QuadrotorParams] = {
         att_rp=PIDGains(kp=150.0, ki=0.0, kd=18.0, i_limit=0.0),
         att_yaw=PIDGains(kp=50.0, ki=0.0, kd=10.0, i_limit=0.0),
         max_tilt=0.35,
+        smoother=PX4_AUTO_LIMITS,  # under g tan(0.35) = 3.58 m/s^2
     ),
 }
 

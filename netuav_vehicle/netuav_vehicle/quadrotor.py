@@ -136,6 +136,11 @@ class Quadrotor:
         self._sx, self._sy, self._sz = initial_position
         self._svx = self._svy = self._svz = 0.0
         self._fax = self._fay = self._faz = 0.0
+        # Trajectory setpoints move along their velocity and acceleration between
+        # updates (set_trajectory_setpoint); plain position setpoints hold.
+        self._sax = self._say = 0.0
+        self._moving = False
+        self._since_set = 0.0
         self._syaw = 0.0
         self._wind_x = self._wind_y = 0.0
 
@@ -207,6 +212,35 @@ class Quadrotor:
         # at the setpoint velocity, so ramps are tracked without an integrator.
         k = self._cd / self._m
         self._fax, self._fay, self._faz = k * svx, k * svy, k * svz
+        self._sax = self._say = 0.0
+        self._moving = False
+
+    def set_trajectory_setpoint(
+        self,
+        position: tuple[float, float, float],
+        velocity_xy: tuple[float, float],
+        acceleration_xy: tuple[float, float],
+    ) -> None:
+        """Set a moving horizontal setpoint: position, velocity and acceleration now.
+
+        Until the next call the position controller tracks
+        ``p + v tau + a tau^2 / 2`` with velocity ``v + a tau`` and
+        acceleration ``a`` as feed-forward (``tau`` the time since this
+        call), the kinematic trajectory a smoother hands its position
+        controller (PX4's trajectory setpoint: position, velocity and
+        acceleration). Altitude holds.
+
+        Raises
+        ------
+        ValueError
+            If any value is not finite.
+        """
+        vx, vy, _ = _finite_vec3("trajectory velocity (vx, vy)", (*velocity_xy, 0.0))
+        ax, ay, _ = _finite_vec3("trajectory acceleration (ax, ay)", (*acceleration_xy, 0.0))
+        self.set_position_setpoint(*position, vx, vy, 0.0)
+        self._sax, self._say = ax, ay
+        self._moving = True
+        self._since_set = 0.0
 
     def set_wind(self, wx: float, wy: float) -> None:
         """Set the horizontal wind velocity (east, north) [m/s] the drag acts against.
@@ -296,8 +330,20 @@ class Quadrotor:
         if self._count <= 0:
             self._count = self._div
             odt = self._outer_dt
-            ex = self._sx - px
-            ey = self._sy - py
+            svx, svy = self._svx, self._svy
+            fax, fay = self._fax, self._fay
+            if self._moving:  # the trajectory setpoint has moved on since it was set
+                tau = self._since_set
+                sax, say = self._sax, self._say
+                ex = self._sx + (svx + 0.5 * sax * tau) * tau - px
+                ey = self._sy + (svy + 0.5 * say * tau) * tau - py
+                svx += sax * tau
+                svy += say * tau
+                kdrag = self._cd / self._m
+                fax, fay = kdrag * svx + sax, kdrag * svy + say
+            else:
+                ex = self._sx - px
+                ey = self._sy - py
             ez = self._sz - pz
             lim = self._ilim_xy
             ix = self._ix + ex * odt
@@ -311,8 +357,8 @@ class Quadrotor:
             kp = self._kp_xy
             ki = self._ki_xy
             kd = self._kd_xy
-            ax = kp * ex + ki * ix + kd * (self._svx - vx) + self._fax
-            ay = kp * ey + ki * iy + kd * (self._svy - vy) + self._fay
+            ax = kp * ex + ki * ix + kd * (svx - vx) + fax
+            ay = kp * ey + ki * iy + kd * (svy - vy) + fay
             az = self._kp_z * ez + self._ki_z * iz + self._kd_z * (self._svz - vz) + self._faz + GRAVITY
             # Never command "pull down": keep the thrust vector in the upper half space.
             if az < 0.1 * GRAVITY:
@@ -433,6 +479,7 @@ class Quadrotor:
         wf = self._world_frame
         self._apply_force(body, -1, (fx, fy, fz), (px, py, pz), wf, physicsClientId=cid)
         self._apply_torque(body, -1, (twx, twy, twz), wf, physicsClientId=cid)
+        self._since_set += dt
 
 
 def _integral_limit(g: PIDGains) -> float:

@@ -5,6 +5,11 @@ rise time (10-90 %), overshoot and 5 % settling time; :func:`ramp_lag` flies
 a setpoint moving at constant speed along x, moved at every physics step, and
 reports the steady along-track lag.  Both use the vehicle's own cascaded
 controller (:mod:`netuav_vehicle.quadrotor`) in still air.
+:func:`planned_input_response` hands a whole vehicle
+(:class:`~netuav_vehicle.vehicle_core.VehicleCore`, with its tracking) a
+planned input step or ramp, as the ground station would, and reports how far
+its trajectory reference departs from the planning model and its position
+from the reference.
 
 Print both profiles' figures::
 
@@ -19,8 +24,13 @@ import numpy as np
 
 from netuav_vehicle.profiles import PROFILES, QuadrotorParams
 from netuav_vehicle.quadrotor import QuadrotorWorld
+from netuav_vehicle.vehicle_core import VehicleCore
 
-__all__ = ["step_response", "ramp_lag"]
+__all__ = ["step_response", "ramp_lag", "planned_input_response", "PLANNED_INPUTS"]
+
+#: The planned inputs of :func:`planned_input_response`: u_x over 6 s at 10 Hz, then 0 for 4 s.
+#: ``step``: u_x = 1 (0.5 m/s with v = 0.05); ``ramp``: u_x rising from 0 to 1 over 3 s, then held.
+PLANNED_INPUTS = {"step": lambda k: 1.0, "ramp": lambda k: min(1.0, k / 30.0)}
 
 ALTITUDE_M = 1.0
 SETTLING_BAND = 0.05
@@ -96,6 +106,38 @@ def ramp_lag(params: QuadrotorParams, speed_m_s: float = 0.5, velocity_feedforwa
             if k >= tail:
                 lags.append(speed * (k + 1) * dt - quad.state().position[0])  # at the new time
     return float(np.mean(lags))
+
+
+def planned_input_response(params: QuadrotorParams, kind: str = "step", tracking: str = "smoothed",
+                           v: float = 0.05, period_s: float = 0.1) -> dict[str, float]:
+    """One vehicle's response to a planned input ``kind`` (:data:`PLANNED_INPUTS`) sent at t = 0 as one sequence.
+
+    Returns
+    -------
+    dict
+        ``reference_lag_m``: largest distance of the trajectory reference x*
+        from the planning model's s(k) = s(0) + v sum u (what the planner
+        does not know); ``position_error_m``: largest distance of the
+        position from x*; ``final_offset_m``: |p - s| at the end, at rest.
+    """
+    plan = PLANNED_INPUTS[kind]
+    moving, total = 60, 100
+    inputs = np.array([[plan(k) if k < moving else 0.0, 0.0] for k in range(total)])
+    with QuadrotorWorld() as world:
+        core = VehicleCore(1, world.add_vehicle(params, (0.0, 0.0, ALTITUDE_M)), period_s, v, ALTITUDE_M,
+                           tracking=tracking)
+        core.receive_sequence(0.0, inputs)
+        substeps = int(round(world.physics_hz * period_s))
+        model_x, ref_lag, pos_err = 0.0, 0.0, 0.0
+        for k in range(total):
+            report = core.control_tick(k * period_s)
+            model_x += v * report.input[0]
+            world.step(substeps)
+            m = core.measure((k + 1) * period_s)
+            ref_lag = max(ref_lag, abs(model_x - float(m.setpoint[0])))
+            pos_err = max(pos_err, float(np.hypot(*(m.position[:2] - m.setpoint[:2]))))
+        final = float(np.hypot(m.position[0] - model_x, m.position[1]))
+    return {"reference_lag_m": ref_lag, "position_error_m": pos_err, "final_offset_m": final}
 
 
 def main() -> None:

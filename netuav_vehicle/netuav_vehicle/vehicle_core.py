@@ -1,21 +1,28 @@
 """Vehicle-side logic shared by the ROS vehicle node and the in-process simulator.
 
 A :class:`VehicleCore` couples an :class:`~netuav_vehicle.input_buffer.InputBuffer`
-(uplink delay compensation, paper Sec. II-B) with a planar position setpoint
-that follows the planning model of the paper (eqs. 2-3)::
+(uplink delay compensation, paper Sec. II-B) with the vehicle's trajectory
+reference ``x*(k)``, which its position controller tracks (Sec. II-A). At
+every control tick the buffer picks ``u(k)`` from the newest received
+sequence; how the vehicle turns it into a reference is its ``tracking``:
 
-    x(k+1) = x(k) + v * u(k)        (A = I, B = v I)
+``smoothed`` (default)
+    ``v u(k) / T`` is a velocity command; the vehicle's
+    :class:`~netuav_vehicle.reference_smoother.TrajectorySmoother` shapes it
+    into a jerk- and acceleration-limited trajectory (the profile's limits,
+    PX4 defaults), and the position controller tracks its position, velocity
+    and acceleration. The planner's model (eqs. 2-3, ``x(k+1) = x(k) + v
+    u(k)``) does not know the shaping: that is what is left to learn.
+``mismatched``
+    The setpoint integrates the planning model exactly, ``s(k+1) = s(k) + v
+    u(k)``, and is handed to the position controller as a fixed position
+    (no feed-forward): the vehicle lags every ramp of its reference, so its
+    *position* is not the state the planner's model describes.
 
-At every control tick the buffer picks ``u(k)`` from the newest received
-sequence, the setpoint ``x = (x, y)`` advances by ``v * u(k)`` and is handed,
-at the fixed altitude, to the quadrotor's position controller (with the
-setpoint's ramp velocity as feed-forward only if ``velocity_feedforward``; by
-default the fixed controllers track the position reference alone, as the
-paper's vehicles do, Sec. II-A).  An optional :class:`~netuav_vehicle.wind.WindModel`
-sets the quadrotor's wind at every tick.  In failsafe
-the buffer yields ``u = (0, 0)`` so the setpoint holds (hold position).  With
-``|u| <= 1``, ``v = 0.05`` and a 0.1 s period the setpoint moves at most
-0.05 m per tick per axis (0.5 m/s).
+In failsafe the buffer yields ``u = (0, 0)``: the reference comes to rest
+(hold position). An optional :class:`~netuav_vehicle.wind.WindModel` sets the
+quadrotor's wind at every tick. With ``|u| <= 1``, ``v = 0.05`` and a 0.1 s
+period the commanded speed is at most 0.5 m/s per axis.
 
 Physics is *not* stepped here: the caller advances the
 :class:`~netuav_vehicle.quadrotor.QuadrotorWorld` (``physics_hz *
@@ -32,9 +39,13 @@ import numpy as np
 from netuav_common.validation import finite_float, int_at_least, positive_float
 from netuav_vehicle.input_buffer import BufferOutput, InputBuffer
 from netuav_vehicle.quadrotor import Quadrotor
+from netuav_vehicle.reference_smoother import TrajectorySmoother
 from netuav_vehicle.wind import WindModel
 
-__all__ = ["TickReport", "Measurement", "VehicleCore"]
+__all__ = ["TRACKING_MODES", "TickReport", "Measurement", "VehicleCore"]
+
+#: How a vehicle turns its planned inputs into the reference it tracks (see the module docstring).
+TRACKING_MODES = ("smoothed", "mismatched")
 
 
 @dataclass
@@ -52,7 +63,7 @@ class TickReport:
     failsafe : bool
         True if the buffer had no usable element (setpoint held).
     setpoint : numpy.ndarray
-        Position setpoint after the update, ``(x, y, z)`` [m], shape (3,).
+        Trajectory reference after the update (at the next tick), ``(x, y, z)`` [m], shape (3,).
     uplink_delay_s : float
         Age of the held sequence [s] (NaN if none received).
     seq : int
@@ -96,7 +107,9 @@ class Measurement:
     failsafe : bool
         Failsafe flag of the latest tick (True before the first tick).
     setpoint : numpy.ndarray
-        Current position setpoint (x, y, z) [m], shape (3,).
+        The trajectory reference ``x*`` the position controller tracks now,
+        (x, y, z) [m], shape (3,): the planner state of ``planner_state:
+        reference``.
     """
 
     stamp: float
@@ -130,11 +143,9 @@ class VehicleCore:
         Fixed altitude setpoint [m], finite and > 0; default 1.0.
     expected_length : int or None, optional
         Required sequence length ``Nu`` (see :class:`InputBuffer`).
-    velocity_feedforward : bool, optional
-        Also pass the setpoint's ramp velocity ``v u / control_period`` to the
-        position controller so it tracks the moving setpoint without lag.
-        Default False: the paper's vehicles track a position reference with
-        fixed position/attitude controllers (Sec. II-A), so they lag a ramp.
+    tracking : str, optional
+        One of :data:`TRACKING_MODES` (default ``smoothed``; see the module
+        docstring). The smoother takes the quadrotor's profile's limits.
     wind : WindModel or None, optional
         Wind disturbance; at every :meth:`control_tick` the quadrotor's wind
         is set to ``wind.velocity(now_s)``.  None (default): still air.
@@ -148,7 +159,7 @@ class VehicleCore:
         v: float = 0.05,
         altitude: float = 1.0,
         expected_length: int | None = None,
-        velocity_feedforward: bool = False,
+        tracking: str = "smoothed",
         wind: WindModel | None = None,
     ) -> None:
         if not isinstance(quad, Quadrotor):
@@ -160,7 +171,9 @@ class VehicleCore:
         # InputBuffer validates control_period and expected_length.
         self._buffer = InputBuffer(control_period=control_period, expected_length=expected_length)
         self._period = self._buffer.control_period
-        self._ff = bool(velocity_feedforward)
+        if tracking not in TRACKING_MODES:
+            raise ValueError(f"tracking must be one of {', '.join(TRACKING_MODES)}, got {tracking!r}")
+        self._tracking = tracking
         if wind is not None and not isinstance(wind, WindModel):
             raise ValueError(f"wind must be a WindModel or None, got {type(wind).__name__}")
         self._wind = wind
@@ -168,6 +181,8 @@ class VehicleCore:
         pos = quad.state().position
         self._sx = float(pos[0])
         self._sy = float(pos[1])
+        self._smoother = TrajectorySmoother(quad.params.smoother, self._sx, self._sy) \
+            if tracking == "smoothed" else None
         self._last_input: tuple[float, float] = (0.0, 0.0)
         self._last_index = 0
         self._last_failsafe = True
@@ -175,10 +190,9 @@ class VehicleCore:
         self._ticks = 0
         quad.set_position_setpoint(self._sx, self._sy, self._altitude)
 
-    def retune(self, v: float, velocity_feedforward: bool) -> None:
-        """Change the planning gain ``v`` and the feed-forward switch from the next tick on."""
+    def retune(self, v: float) -> None:
+        """Change the planning gain ``v`` from the next tick on (``tracking`` is fixed: the smoother has state)."""
         self._v = positive_float(v, "v")
-        self._ff = bool(velocity_feedforward)
 
     # ------------------------------------------------------------ properties
     @property
@@ -213,7 +227,7 @@ class VehicleCore:
 
     @property
     def setpoint(self) -> np.ndarray:
-        """Current position setpoint ``(x, y, z)`` [m], shape (3,)."""
+        """The trajectory reference ``x*`` now ``(x, y, z)`` [m], shape (3,)."""
         return np.array((self._sx, self._sy, self._altitude))
 
     @property
@@ -279,9 +293,9 @@ class VehicleCore:
     def control_tick(self, now_s: float) -> TickReport:
         """Run one control tick at time ``now_s``.
 
-        Selects ``u(k)`` from the buffer, advances the planar setpoint by
-        ``v * u(k)`` (held in failsafe), sets the quadrotor's position
-        setpoint ``(x, y, altitude)`` and, with a wind model, its wind.
+        Selects ``u(k)`` from the buffer, advances the reference over the
+        period (see ``tracking``; ``u = 0`` in failsafe), hands it to the
+        quadrotor's position controller and, with a wind model, sets its wind.
 
         Parameters
         ----------
@@ -303,15 +317,21 @@ class VehicleCore:
         if not (math.isfinite(u1) and math.isfinite(u2)):  # defence in depth: never move on NaN
             u1 = u2 = 0.0
         v = self._v
-        # Planning model x(k+1) = x(k) + v u(k); failsafe gives u = 0 (hold).
-        self._sx += v * u1
-        self._sy += v * u2
-        if self._ff:
-            k = v / self._period
-            vx, vy = k * u1, k * u2
+        if self._smoother is None:
+            # Planning model x(k+1) = x(k) + v u(k), handed over as a fixed position.
+            self._sx += v * u1
+            self._sy += v * u2
+            self._quad.set_position_setpoint(self._sx, self._sy, self._altitude)
         else:
-            vx = vy = 0.0
-        self._quad.set_position_setpoint(self._sx, self._sy, self._altitude, vx, vy, 0.0)
+            # The planned velocity, shaped over this period; the controller follows the shaped
+            # trajectory from where it is now, with the period's mean acceleration.
+            period = self._period
+            sx, sy = (axis.state for axis in self._smoother.axes)
+            x0, y0, vx0, vy0 = sx.position, sy.position, sx.velocity, sy.velocity
+            ex, ey = self._smoother.step(v * u1 / period, v * u2 / period, period)
+            self._quad.set_trajectory_setpoint((x0, y0, self._altitude), (vx0, vy0),
+                                               ((ex.velocity - vx0) / period, (ey.velocity - vy0) / period))
+            self._sx, self._sy = ex.position, ey.position
         if self._wind is not None:
             self._quad.set_wind(*self._wind.velocity(now_s))
         self._last_input = (u1, u2)

@@ -66,6 +66,7 @@ def measurement_messages(now_ns: int, m: Measurement, uplink_delay_s: float,
     msg.position.x, msg.position.y, msg.position.z = px, py, pz
     msg.attitude.x, msg.attitude.y, msg.attitude.z = roll, pitch, yaw
     msg.velocity.x, msg.velocity.y, msg.velocity.z = (float(v) for v in m.velocity)
+    msg.reference.x, msg.reference.y, msg.reference.z = (float(v) for v in m.setpoint)
     msg.applied_input = [float(m.applied_input[0]), float(m.applied_input[1])]
     msg.buffer_index = int(m.buffer_index)
     msg.uplink_delay = uplink_delay_s

@@ -35,7 +35,7 @@ or when messages were rejected in the last period; values ``ticks``,
 ``errors.<where>``. Entering and leaving failsafe is logged once each time.
 
 Parameters: :data:`~netuav_vehicle.parameters.VEHICLE_PARAMETERS`
-(``planning_gain`` and ``velocity_feedforward`` change live).
+(``planning_gain`` changes live).
 
 An invalid configuration prints one line ``vehicle: invalid configuration:
 ...`` and exits with code 2 before any topic is created.
@@ -96,7 +96,7 @@ class VehicleNode:
         quad = self.world.add_vehicle(config.params, config.initial_position)
         wind = WindModel(config.wind, [config.seed, i]) if config.wind.enabled else None
         self.core = VehicleCore(i, quad, config.control_period, config.planning_gain, config.altitude,
-                                config.expected_length, config.velocity_feedforward, wind)
+                                config.expected_length, config.tracking, wind)
         self.substeps = max(1, int(round(config.physics_hz * config.control_period)))
         self.rejects = RejectLog(node.get_logger().warning, WARN_THROTTLE_S)
         self.rejected = self.rejects.counts
@@ -218,7 +218,7 @@ class VehicleNode:
 
     def retune(self, config: VehicleConfig, _changed: set[str]) -> None:
         """Apply a validated live parameter change."""
-        self.core.retune(config.planning_gain, config.velocity_feedforward)
+        self.core.retune(config.planning_gain)
         self.config = config
 
     # ------------------------------------------------------------ shutdown

@@ -1,4 +1,4 @@
-"""Tests of the vehicle configuration builder: the feed-forward and wind keys."""
+"""Tests of the vehicle configuration builder: the tracking, start and wind keys."""
 
 from __future__ import annotations
 
@@ -10,23 +10,31 @@ from netuav_vehicle.parameters import vehicle_config_from_parameters
 from netuav_vehicle.wind import WindConfig
 
 
-def test_defaults_track_position_only_in_still_air() -> None:
+def test_defaults_track_the_smoothed_reference_in_still_air() -> None:
     cfg = vehicle_config_from_parameters({})
-    assert cfg.velocity_feedforward is False
+    assert cfg.tracking == "smoothed"
     assert cfg.wind == WindConfig((0.0, 0.0), 0.0, 2.0) and not cfg.wind.enabled
     assert cfg.seed == 0
 
 
-def test_wind_and_feedforward_are_read() -> None:
-    cfg = vehicle_config_from_parameters({"velocity_feedforward": True, "wind.mean": [1, -0.5],
+def test_wind_and_tracking_are_read() -> None:
+    cfg = vehicle_config_from_parameters({"tracking": "mismatched", "wind.mean": [1, -0.5],
                                           "wind.gust_std": 0.3, "wind.gust_time_constant": 4, "seed": 7})
-    assert cfg.velocity_feedforward is True and cfg.seed == 7
+    assert cfg.tracking == "mismatched" and cfg.seed == 7
     assert cfg.wind == WindConfig((1.0, -0.5), 0.3, 4.0) and cfg.wind.enabled
 
 
+def test_each_uav_takes_its_pair_of_the_initial_positions() -> None:
+    params = {"n_uav": 3, "initial_positions": [1.0, -2.0, 3.0, 4.0], "altitude": 1.5}
+    assert vehicle_config_from_parameters({**params, "uav_id": 2}).initial_position == (3.0, 4.0, 1.5)
+    assert vehicle_config_from_parameters({**params, "uav_id": 3}).initial_position == (0.0, 0.0, 1.5)
+
+
 @pytest.mark.parametrize(("params", "name"), [
-    ({"velocity_feedforward": 1}, "velocity_feedforward"),
-    ({"velocity_feedforward": "true"}, "velocity_feedforward"),
+    ({"tracking": "feedforward"}, "tracking must be one of smoothed, mismatched"),
+    ({"tracking": True}, "tracking"),
+    ({"velocity_feedforward": True}, "velocity_feedforward"),  # the old key is unknown now
+    ({"initial_positions": [1.0, 2.0, 3.0]}, "initial_positions"),
     ({"wind.mean": [1.0]}, "wind.mean"),
     ({"wind.mean": [1.0, "x"]}, "wind.mean"),
     ({"wind.mean": 1.0}, "wind.mean"),

@@ -1,7 +1,10 @@
-"""Tests of VehicleCore: buffer selection + planning-model setpoint.
+"""Tests of VehicleCore: buffer selection and the trajectory reference it hands the quadrotor.
 
 Planning model (paper eqs. 2-3): x(k+1) = x(k) + v u(k); with v = 0.05 and
-u = (1, 0) the setpoint moves 0.05 m per tick.
+u = (1, 0) the ``mismatched`` setpoint moves 0.05 m per tick, and the
+``smoothed`` reference approaches v / T = 0.5 m/s through the agile profile's
+jerk-limited smoother (5 m/s^2, 8 m/s^3: a 0.5 m/s step takes 2 sqrt(0.5 / 8)
+= 0.5 s and lags 0.5 * 0.5 / 2 = 0.125 m behind the integrator).
 """
 
 from __future__ import annotations
@@ -47,7 +50,8 @@ def test_no_sequence_fails_safe_and_holds(world: QuadrotorWorld) -> None:
 
 
 def test_constant_input_zero_delay_advances_v_per_tick(world: QuadrotorWorld) -> None:
-    core = _core(world)
+    """Mismatched: the setpoint is exactly the integrator s(k) = s(0) + v sum u, handed over as a position."""
+    core = _core(world, tracking="mismatched")
     u = np.tile((1.0, 0.0), (20, 1))
     xs = []
     for k in range(10):
@@ -59,12 +63,11 @@ def test_constant_input_zero_delay_advances_v_per_tick(world: QuadrotorWorld) ->
     # 1.0 + 0.05 k for k = 1..10, by hand.
     np.testing.assert_allclose(xs, [1.05, 1.10, 1.15, 1.20, 1.25, 1.30, 1.35, 1.40, 1.45, 1.50])
     assert core.setpoint[1] == -2.0 and core.setpoint[2] == 1.0
-    # Feed-forward: 0.05 m per 0.1 s = 0.5 m/s along x.
     assert core.quad.position_setpoint == pytest.approx((1.5, -2.0, 1.0))
 
 
 def test_one_sequence_is_walked_then_setpoint_holds(world: QuadrotorWorld) -> None:
-    core = _core(world, (0.0, 0.0, 1.0))
+    core = _core(world, (0.0, 0.0, 1.0), tracking="mismatched")
     # u_j = (0.1 j, -0.2 j), j = 1..4, sent once at t = 2.0.
     seq = np.array([[0.1, -0.2], [0.2, -0.4], [0.3, -0.6], [0.4, -0.8]])
     core.receive_sequence(2.0, seq)
@@ -77,7 +80,7 @@ def test_one_sequence_is_walked_then_setpoint_holds(world: QuadrotorWorld) -> No
 
 
 def test_delayed_stamp_applies_the_matching_element(world: QuadrotorWorld) -> None:
-    core = _core(world, (0.0, 0.0, 1.0))
+    core = _core(world, (0.0, 0.0, 1.0), tracking="mismatched")
     seq = np.array([[0.1 * j, 0.0] for j in range(1, 11)])
     core.receive_sequence(5.0, seq)
     rep = core.control_tick(5.3)  # tau_u = 0.3 s -> 3 periods -> element 4
@@ -88,9 +91,10 @@ def test_delayed_stamp_applies_the_matching_element(world: QuadrotorWorld) -> No
     assert rep.index == 9 and rep.input == pytest.approx((0.9, 0.0))
 
 
-def test_quad_follows_the_setpoint_ramp_with_feedforward(world: QuadrotorWorld) -> None:
-    core = _core(world, (0.0, 0.0, 1.0), velocity_feedforward=True)
-    u = np.tile((1.0, -0.5), (20, 1))  # 0.5 m/s east, 0.25 m/s south
+def test_smoothed_reference_ramps_up_and_the_quad_follows_it(world: QuadrotorWorld) -> None:
+    """Constant u = (1, 0): the reference reaches 0.5 m/s with the smoother's lag; the quadrotor tracks it."""
+    core = _core(world, tracking="smoothed")
+    u = np.tile((1.0, 0.0), (20, 1))
     errors = []
     now = 0.0
     for k in range(40):  # 4 simulated seconds
@@ -99,14 +103,34 @@ def test_quad_follows_the_setpoint_ramp_with_feedforward(world: QuadrotorWorld) 
         world.step(STEPS_PER_TICK)
         now += T
         m = core.measure(now)
-        if k >= 10:  # after the first second of transient
-            errors.append(float(np.linalg.norm(m.position[:2] - rep.setpoint[:2])))
+        np.testing.assert_allclose(m.setpoint, rep.setpoint)  # the reference at the end of the period
+        if now >= 0.5 - 1e-9:  # arrived: the integrator's ramp, 0.125 m behind
+            assert rep.setpoint[0] == pytest.approx(1.0 + 0.5 * now - 0.125, abs=1e-12)
+        else:
+            assert 1.0 < rep.setpoint[0] < 1.0 + 0.5 * now - 0.125 + 0.5 * (0.5 - now)  # behind the ramp
+        assert rep.setpoint[1] == -2.0
+        errors.append(float(np.linalg.norm(m.position[:2] - rep.setpoint[:2])))
         assert abs(m.position[2] - 1.0) < 0.05
-        assert np.all(np.abs(m.attitude[:2]) < 0.3)
-    # The setpoint jumps 0.056 m per tick; the vehicle stays within that step.
-    assert max(errors) < 0.06
-    assert core.setpoint[:2] == pytest.approx((2.0, -1.0))
-    assert core.measure(now).position[:2] == pytest.approx((2.0, -1.0), abs=0.07)
+    assert max(errors) < 0.03  # within a few cm while the reference accelerates
+    assert max(errors[-10:]) < 0.002  # and on it once settled
+    assert m.velocity[0] == pytest.approx(0.5, abs=0.01)
+    # No more sequences: the held one runs out (19 elements left), then failsafe: the
+    # reference comes to rest within 0.5 s, 0.125 m past where the ramp stopped, and holds exactly.
+    reps = [core.control_tick(now + T * k) for k in range(30)]
+    assert [r.failsafe for r in reps] == [False] * 19 + [True] * 11
+    stopped = reps[18].setpoint[0]
+    assert [r.setpoint[0] for r in reps[24:]] == [pytest.approx(stopped + 0.125, abs=1e-12)] * 6
+    assert len({r.setpoint[0] for r in reps[24:]}) == 1
+
+
+def test_retune_changes_the_gain_from_the_next_tick(world: QuadrotorWorld) -> None:
+    core = _core(world, tracking="mismatched")
+    core.receive_sequence(0.0, np.tile((1.0, 0.0), (20, 1)))
+    core.control_tick(0.0)
+    core.retune(0.1)
+    assert core.control_tick(0.1).setpoint[0] == pytest.approx(1.0 + 0.05 + 0.1)
+    with pytest.raises(ValueError, match="v must be"):
+        core.retune(0.0)
 
 
 def test_measure_reports_state_and_latest_tick(world: QuadrotorWorld) -> None:
@@ -140,6 +164,8 @@ def test_rejects_bad_sequences_and_arguments(world: QuadrotorWorld) -> None:
             VehicleCore(0, quad, **kwargs)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="uav_id"):
         VehicleCore(-1, quad)
+    with pytest.raises(ValueError, match="tracking must be one of smoothed, mismatched"):
+        VehicleCore(0, quad, tracking="feedforward")
     with pytest.raises(ValueError, match="expected_length"):
         VehicleCore(0, quad, expected_length=20).receive_sequence(0.0, np.zeros((5, 2)))
 
@@ -156,22 +182,20 @@ def _tick_lags(core: VehicleCore, world: QuadrotorWorld, u: tuple[float, float],
     return np.array(lags)
 
 
-@pytest.mark.parametrize(("feedforward", "ramp_lag"), [(False, (3.2 + 0.01 / 0.027) * 0.5 / 4.0), (True, 0.0)])
-def test_default_tracks_position_only_and_lags_the_ramp(feedforward: bool, ramp_lag: float) -> None:
-    """Steady lag behind the 0.5 m/s setpoint staircase, with and without velocity feed-forward.
+def test_mismatched_tracks_position_only_and_lags_the_ramp() -> None:
+    """Steady lag behind the 0.5 m/s setpoint staircase of the mismatched vehicle (no feed-forward).
 
     Position loop (agile: kp 4, kd 3.2 on setpoint minus measured velocity, drag
     feed-forward c/m on the setpoint velocity): at a steady ramp the commanded
-    acceleration equals the drag c v / m, so the lag is (kd + c/m) v / kp without
-    feed-forward (setpoint velocity 0) and 0 with it.  The setpoint is a 10 Hz
-    staircase sampled by the 60 Hz outer loop: right after a tick it is
-    v (T - T_outer) / 2 further ahead than on average.
+    acceleration equals the drag c v / m, so the lag is (kd + c/m) v / kp with
+    the setpoint velocity 0.  The setpoint is a 10 Hz staircase sampled by the
+    60 Hz outer loop: right after a tick it is v (T - T_outer) / 2 further
+    ahead than on average.
     """
     with QuadrotorWorld(physics_hz=240) as world:
-        kwargs = {"velocity_feedforward": True} if feedforward else {}
-        core = _core(world, (0.0, 0.0, 1.0), **kwargs)
+        core = _core(world, (0.0, 0.0, 1.0), tracking="mismatched")
         lags = _tick_lags(core, world, (1.0, 0.0), 12.0)
-    expected = ramp_lag + 0.5 * (T - 4.0 / 240.0) / 2.0
+    expected = (3.2 + 0.01 / 0.027) * 0.5 / 4.0 + 0.5 * (T - 4.0 / 240.0) / 2.0
     assert lags[-30:].mean() == pytest.approx(expected, abs=0.002)
     assert np.ptp(lags[-30:]) < 0.002  # steady
 

@@ -24,8 +24,11 @@ def test_quaternion_and_body_velocity_of_a_quarter_turn_in_yaw():
 def test_measurement_messages_share_one_stamp_and_pose():
     m = Measurement(uav_id=2, seq=7, stamp=1.5, position=(1.0, -2.0, 1.0), attitude=(0.0, 0.0, 0.3),
                     velocity=(0.5, 0.0, 0.0), applied_input=(0.1, -0.1), buffer_index=3, failsafe=False,
-                    setpoint=np.zeros(3))
+                    setpoint=np.array((1.25, -2.5, 1.0)))
     state, pose, odom, tf = vm.measurement_messages(1_500_000_000, m, 0.7, "uav2/base_link")
+    # The trajectory reference x* travels beside the position: the planner state of planner_state: reference.
+    assert (state.reference.x, state.reference.y, state.reference.z) == (1.25, -2.5, 1.0)
+    assert (state.position.x, state.position.y) == (1.0, -2.0)
     assert (state.header.stamp.sec, state.header.stamp.nanosec) == (1, 500_000_000)
     assert state.header.frame_id == "world" and state.uav_id == 2 and state.uplink_delay == 0.7
     assert odom.child_frame_id == tf.transforms[0].child_frame_id == "uav2/base_link"

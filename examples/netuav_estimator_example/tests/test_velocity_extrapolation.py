@@ -50,9 +50,9 @@ def test_runs_in_the_in_process_simulator():
     from netuav_sim.scenario import Scenario
     from netuav_sim.simulator import Simulator
 
-    scenario = Scenario(shared={"n_uav": 2, "control_period": 0.1, "seed": 3},
+    scenario = Scenario(shared={"n_uav": 2, "control_period": 0.1, "seed": 3,
+                                "initial_positions": [0.0, 0.0, 1.0, 0.0]},
                         ground={"compensation": NAME, "estimator.gain": 0.5},
-                        vehicle={"initial_positions": [0.0, 0.0, 1.0, 0.0]},
                         relay={"uplink.delay.type": "constant", "uplink.delay.value": 0.2,
                                "downlink.delay.type": "constant", "downlink.delay.value": 0.5})
     sim = Simulator(scenario)

@@ -1,0 +1,63 @@
+"""The instrument's bound: the oracle is the run without downlink delay, and delays are paired across links."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from netuav_sim.experiments import ExperimentConfig, base_scenario
+from netuav_sim.simulator import Simulator
+
+CONFIG = replace(ExperimentConfig.quick(1), uplink_mean_s=0.7, downlink_mean_s=2.5)
+DURATION_S = 20.0
+
+
+def _run(mode: str, config: ExperimentConfig):
+    return Simulator(base_scenario(3, "waypoints", mode, config)).run_episode(DURATION_S)
+
+
+@pytest.mark.parametrize("planner_state", ["reference", "position"])
+def test_oracle_equals_the_run_without_downlink_delay(planner_state):
+    """Handed the true planner state, the oracle plans exactly as any method does when the downlink is instant.
+
+    The control is linear compensation with a zero downlink delay on the same seed (its observation is then
+    the state itself, and gamma is empty); the uplink delays are the same draws in both runs.
+    """
+    config = replace(CONFIG, planner_state=planner_state)
+    oracle = _run("oracle", config)
+    instant = _run("linear", replace(config, downlink_mean_s=0.0))
+    assert oracle.uplink_delays == instant.uplink_delays
+    assert max(oracle.downlink_delays[0]) > 1.0  # the oracle's downlink was really delayed
+    for field in ("positions", "references", "applied_inputs", "estimates"):
+        assert np.max(np.abs(getattr(oracle, field) - getattr(instant, field))) <= 1e-9, field
+    # And it is a different run from linear compensation under the same delayed downlink.
+    delayed = _run("linear", config)
+    assert np.max(np.abs(delayed.references - oracle.references)) > 1e-3
+
+
+def test_every_mode_plans_from_the_start():
+    """No mode waits for the first delayed packet: each plans from tick 0, from the known start state."""
+    for mode in ("none", "linear", "oracle"):
+        result = _run(mode, CONFIG)
+        assert np.all(np.isfinite(result.estimates[0])), mode
+        assert result.mpc_status[0] != "waiting", mode
+
+
+def test_uplink_draws_do_not_depend_on_the_downlink():
+    """Common random numbers: a seed's uplink delays are the same whatever the downlink's parameters."""
+    a = _run("linear", replace(CONFIG, downlink_mean_s=1.5))
+    b = _run("linear", replace(CONFIG, downlink_mean_s=3.0))
+    assert a.uplink_delays == b.uplink_delays
+    assert a.downlink_delays != b.downlink_delays
+
+
+def test_planner_state_selects_what_is_estimated():
+    """With planner_state reference the estimates track x*, with position the measured position."""
+    for planner_state in ("reference", "position"):
+        result = _run("oracle", replace(CONFIG, planner_state=planner_state))
+        truth = result.references if planner_state == "reference" else result.positions[:, :, :2]
+        assert np.array_equal(result.estimates, truth), planner_state
+    # The two quantities differ in flight (the vehicles track x* with a small error), so the test can fail.
+    assert np.max(np.abs(result.references - result.positions[:, :, :2])) > 1e-3
