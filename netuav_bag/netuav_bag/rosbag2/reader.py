@@ -10,11 +10,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 
-from .layout import MESSAGE_ENCODING, METADATA_FILE
+from netuav_common.errors import BagError
+
+from .layout import MESSAGE_ENCODING
+from .metadata import read_metadata_yaml
 from .qos import dump_offered_qos
 from .scan import Scan, has_summary, scan_records
 
@@ -36,26 +38,29 @@ class Rosbag2McapReader:
 
     Works on complete bags (indexed read via the summary) and on bags of a
     killed recorder (no metadata.yaml, truncated MCAP without summary: read
-    sequentially up to the last complete record).
+    sequentially up to the last complete record). A file whose summary does
+    not check out (:func:`.scan.check_summary`) is read sequentially too.
+
+    Raises
+    ------
+    BagError
+        No bag there, a metadata.yaml that is not rosbag2's, a file that is not
+        MCAP; while reading, a damaged record of an indexed file (the error says
+        how many messages came before it).
     """
 
     def __init__(self, bag_dir: str | os.PathLike[str]) -> None:
         self.bag_dir = Path(bag_dir)
         if not self.bag_dir.is_dir():
-            raise FileNotFoundError(f"bag directory {self.bag_dir} does not exist")
-        meta_path = self.bag_dir / METADATA_FILE
-        self.metadata: dict[str, Any] | None = None
-        if meta_path.is_file():
-            with open(meta_path, encoding="utf-8") as fh:
-                loaded = yaml.safe_load(fh) or {}
-            self.metadata = loaded.get("rosbag2_bagfile_information")
+            raise BagError("no such directory (expected a bag directory)", self.bag_dir)
+        self.metadata: dict[str, Any] | None = read_metadata_yaml(self.bag_dir)
         paths: list[Path] = []
         if self.metadata and self.metadata.get("relative_file_paths"):
             paths = [self.bag_dir / p for p in self.metadata["relative_file_paths"]]
         if not paths or not all(p.is_file() for p in paths):
             paths = mcap_files(self.bag_dir)
         if not paths:
-            raise FileNotFoundError(f"no .mcap file in {self.bag_dir}")
+            raise BagError("no .mcap file (expected <bag>/<bag>_0.mcap)", self.bag_dir)
         self.mcap_paths = paths
         self.complete = {p: has_summary(p) for p in paths}
 
@@ -113,9 +118,7 @@ class Rosbag2McapReader:
     def _iter_file(self, path: Path, topics: list[str] | None) -> Iterator[_Item]:
         wanted = set(topics) if topics is not None else None
         if self.complete[path]:
-            with open(path, "rb") as fh:
-                reader = make_reader(fh)
-                yield from reader.iter_messages(topics=topics, log_time_order=True)
+            yield from _indexed(path, topics)
             return
         scan = Scan()
         items: list[_Item] = []
@@ -153,12 +156,34 @@ class Rosbag2McapReader:
             if dec is None:
                 dec = factory.decoder_for(ch.message_encoding, schema)
                 if dec is None:
-                    raise ValueError(
+                    raise BagError(
                         f"cannot decode topic {ch.topic!r}: encoding {ch.message_encoding!r}, "
-                        f"schema encoding {schema.encoding if schema else None!r}"
+                        f"schema encoding {schema.encoding if schema else None!r}", self.bag_dir
                     )
                 decoders[key] = dec
             yield ch.topic, dec(msg.data), msg.log_time
+
+
+def _indexed(path: Path, topics: list[str] | None) -> Iterator[_Item]:
+    """The indexed read of a file whose summary checked out; a damaged chunk is a :class:`BagError`.
+
+    The error names where a sequential scan finds the damage and how many
+    messages were read before it.
+    """
+    read = 0
+    with open(path, "rb") as fh:
+        try:
+            for item in make_reader(fh, validate_crcs=True).iter_messages(topics=topics, log_time_order=True):
+                read += 1
+                yield item
+        except Exception as exc:  # noqa: BLE001 - whatever mcap raises on a damaged chunk
+            scan = Scan()
+            for _ in scan_records(path, scan):
+                pass
+            where, _, what = (scan.damage or "").partition(": ")
+            raise BagError(what or f"damaged chunk ({type(exc).__name__}: {exc})", path, where or None,
+                           partial=f"read {read} messages before it; scripts/recover_bag.sh keeps "
+                           f"the {scan.messages} of the complete records") from exc
 
 
 def mcap_files(bag_dir: Path) -> list[Path]:

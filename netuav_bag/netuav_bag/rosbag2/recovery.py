@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 from mcap.records import Channel, Schema
 
+from netuav_common.errors import BagError
+
 from .layout import DEFAULT_CHUNK_SIZE, METADATA_FILE, ROS_DISTRO
 from .mcap_file import McapFile
-from .metadata import FileSummary, TopicState, bag_metadata, write_metadata_yaml
+from .metadata import FileSummary, TopicState, bag_metadata, read_metadata_yaml, write_metadata_yaml
 from .reader import mcap_files
 from .scan import Scan, has_summary, scan_records
 from .space_reserve import RESERVE_FILE, SpaceReserve
@@ -29,6 +31,7 @@ class RecoveryReport:
     discarded_bytes: int
     had_summary: bool
     metadata_path: Path
+    dropped: list[str] = field(default_factory=list)  # what was not kept, and where: one line each
 
     def __str__(self) -> str:
         lines = [
@@ -36,6 +39,7 @@ class RecoveryReport:
             f"({'truncated file, ' if self.truncated else ''}{self.discarded_bytes} bytes discarded)"
         ]
         lines += [f"  {topic}: {n}" for topic, n in sorted(self.messages_per_topic.items())]
+        lines += [f"  dropped: {d}" for d in self.dropped]
         return "\n".join(lines)
 
 
@@ -50,22 +54,29 @@ def recover_bag(
     file is rewritten as a complete indexed MCAP (temp file, then
     ``os.replace``) with the same schemas, channels (metadata included),
     messages and user metadata records, and metadata.yaml is (re)written.
-    The writer's space reserve (:mod:`.space_reserve`) is deleted.
+    The writer's space reserve (:mod:`.space_reserve`) is deleted. Everything
+    before the first damaged record of a file is kept; the report's
+    ``dropped`` says what was not (from which offset, why), and a
+    metadata.yaml that cannot be read is rebuilt and named there too.
+
+    Raises
+    ------
+    BagError
+        No bag directory, no .mcap in it, or a file that is not MCAP at all.
     """
     bag = Path(bag_dir)
+    if not bag.is_dir():
+        raise BagError("no such directory (expected a bag directory)", bag)
     paths = mcap_files(bag)
     if not paths:
-        raise FileNotFoundError(f"no .mcap file in {bag}")
+        raise BagError("no .mcap file (expected <bag>/<bag>_0.mcap)", bag)
     SpaceReserve(bag / RESERVE_FILE).release()  # what a killed writer held for metadata.yaml: room to rewrite
-    old_meta: dict[str, Any] = {}
-    meta_path = bag / METADATA_FILE
-    if meta_path.is_file():
-        try:
-            old_meta = (yaml.safe_load(meta_path.read_text(encoding="utf-8")) or {}).get(
-                "rosbag2_bagfile_information"
-            ) or {}
-        except yaml.YAMLError:
-            old_meta = {}
+    dropped: list[str] = []
+    try:
+        old_meta: dict[str, Any] = read_metadata_yaml(bag) or {}
+    except BagError as exc:
+        old_meta = {}
+        dropped.append(f"{METADATA_FILE}, rebuilt: {exc}")
     custom_data = old_meta.get("custom_data") or None
     ros_distro = old_meta.get("ros_distro") or ROS_DISTRO
 
@@ -83,12 +94,14 @@ def recover_bag(
         try:
             scan = Scan()
             id_map: dict[int, int] = {}
+            untyped = 0
             for msg in scan_records(path, scan):
                 new_id = id_map.get(msg.channel_id)
                 if new_id is None:
                     ch = scan.channels.get(msg.channel_id)
                     if ch is None:
-                        continue  # message before its channel: cannot be typed
+                        untyped += 1  # message before its channel: cannot be typed
+                        continue
                     new_id = _copy_channel(out, ch, scan.schemas.get(ch.schema_id), topics)
                     id_map[msg.channel_id] = new_id
                 out.write(new_id, msg.data, msg.log_time, msg.publish_time, msg.sequence)
@@ -99,16 +112,23 @@ def recover_bag(
             for md in scan.metadata:
                 if md.name == "rosbag2" and "serialized_metadata" in md.metadata:
                     try:
-                        old = yaml.safe_load(md.metadata["serialized_metadata"]) or {}
-                        custom_data = custom_data or old.get("custom_data") or None
-                        ros_distro = old.get("ros_distro") or ros_distro
+                        old = yaml.safe_load(md.metadata["serialized_metadata"])
                     except yaml.YAMLError:
-                        pass
+                        old = None
+                    if isinstance(old, dict):
+                        if isinstance(old.get("custom_data"), dict):
+                            custom_data = custom_data or old["custom_data"] or None
+                        if isinstance(old.get("ros_distro"), str):
+                            ros_distro = old["ros_distro"] or ros_distro
                     continue  # rewritten below with the recovered counts
                 out.flush()
                 out.add_metadata(md.name, dict(md.metadata))
             truncated = truncated or scan.truncated or scan.footer is None
             discarded += scan.file_size - scan.valid_end
+            if untyped:
+                dropped.append(f"{path.name}: {untyped} messages of channels the file does not define")
+            if scan.damage:
+                dropped.append(f"{path.name} from {scan.damage} ({scan.file_size - scan.valid_end} bytes)")
             summaries.append(FileSummary(path.name, out.start_ns, out.end_ns, out.count))
             meta = bag_metadata(summaries, list(topics.values()), custom_data, ros_distro)
             out.flush()
@@ -130,6 +150,7 @@ def recover_bag(
         discarded_bytes=discarded,
         had_summary=had_summary,
         metadata_path=written,
+        dropped=dropped,
     )
 
 
