@@ -49,6 +49,7 @@ from rosgraph_msgs.msg import Clock
 from netuav_bag.playback import Pacer, parse_remaps, playback_qos, remap_topic, select_topics, split_ros_args
 from netuav_bag.recording import load_message_class
 from netuav_bag.rosbag2 import Rosbag2McapReader, parse_offered_qos
+from netuav_common.errors import NetuavError
 from netuav_common.rclpy_node import init_node_process, stop_node
 
 NODE_NAME = "player"
@@ -139,9 +140,9 @@ def main(argv: list[str] | None = None) -> int:
         remaps = parse_remaps(opts.remap)
         reader = Rosbag2McapReader(opts.bag)
         infos = reader.topics()
-    except (ValueError, FileNotFoundError, OSError) as exc:
+    except (ValueError, FileNotFoundError, OSError) as exc:  # BagError (a NetuavError) is a ValueError
         print(f"player: error: {exc}", file=sys.stderr)
-        return 2
+        return exc.exit_code if isinstance(exc, NetuavError) else 2
     selected, missing = select_topics(infos, opts.topics)
 
     request = init_node_process([argv[0], *ros_args])
@@ -192,19 +193,23 @@ def main(argv: list[str] | None = None) -> int:
             base: int | None = None
             offset_ns = int(opts.start_offset * 1e9)
             played = 0
-            for topic, data, log_ns, _pub_ns in reader.messages(wanted):
-                if base is None:
-                    bag_start = int(start_ns) if start_ns else log_ns
-                    base = bag_start + offset_ns
-                    pacer.begin(base)
-                    if clock is not None:
-                        clock.follow(pacer)
-                if log_ns < base:
-                    continue
-                if not pacer.wait_until_due(log_ns, stop_requested):
-                    break
-                publishers[topic].publish(data if isinstance(data, bytes) else bytes(data))
-                played += 1
+            try:
+                for topic, data, log_ns, _pub_ns in reader.messages(wanted):
+                    if base is None:
+                        bag_start = int(start_ns) if start_ns else log_ns
+                        base = bag_start + offset_ns
+                        pacer.begin(base)
+                        if clock is not None:
+                            clock.follow(pacer)
+                    if log_ns < base:
+                        continue
+                    if not pacer.wait_until_due(log_ns, stop_requested):
+                        break
+                    publishers[topic].publish(data if isinstance(data, bytes) else bytes(data))
+                    played += 1
+            except NetuavError as exc:  # a damaged record mid-bag: one line, and what was played
+                log.error(f"{exc}; played {total + played} messages")
+                return exc.exit_code
             total += played
             rounds += 1
             if not opts.loop or played == 0:

@@ -24,23 +24,23 @@ MAX_YAML_BYTES = 16 << 20
 MAX_YAML_NODES = 1_000_000
 
 
-def load_yaml_file(path: str | os.PathLike[str], error: type[NetuavError] = ConfigError,
+def load_yaml_file(path: str | os.PathLike[str], error: type[NetuavError] = ConfigError, kind: str = "YAML file",
                    max_bytes: int = MAX_YAML_BYTES) -> Any:
-    """The document in ``path``; any problem with the file raises ``error`` naming it and the place."""
+    """The document in ``path``; any problem with the file raises ``error`` naming it, the place and ``kind``."""
     p = Path(path)
     try:
         if not p.is_file():
-            raise error("file not found (expected a YAML file)" if not p.exists() else "not a regular file", p)
+            raise error(f"{kind} not found" if not p.exists() else f"not a regular file (expected a {kind})", p)
         size = p.stat().st_size
         if size > max_bytes:
-            raise error(f"{size} bytes; expected a YAML file of at most {max_bytes} bytes", p)
+            raise error(f"{size} bytes; expected a {kind} of at most {max_bytes} bytes", p)
         raw = p.read_bytes()
     except OSError as exc:
         raise error(f"cannot be read ({exc.strerror or exc})", p) from exc
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise error("not UTF-8 text (expected a YAML file)", p, f"offset {exc.start}") from exc
+        raise error(f"not UTF-8 text (expected a {kind})", p, f"offset {exc.start}") from exc
     try:
         doc = yaml.safe_load(text)
     except yaml.MarkedYAMLError as exc:

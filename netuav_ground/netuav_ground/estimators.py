@@ -34,6 +34,7 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from netuav_common.errors import ConfigError
 from netuav_common.typed_params import with_defaults
 
 from .planning_model import PlanningModel
@@ -314,4 +315,4 @@ def validate_estimator_parameters(name: str, params: Mapping[str, Any]) -> Any:
         return factory.validate_parameters(dict(params))
     except Exception as exc:  # noqa: BLE001 - a plugin may raise anything; report it as a configuration error
         detail = str(exc).replace("\n", " ")
-        raise ValueError(f"compensation {name!r}: invalid parameters: {detail}") from exc
+        raise ConfigError(f"compensation {name!r}: invalid parameters: {detail}") from exc

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from netuav_common.errors import TraceError
 from netuav_common.validation import check_keys, finite_float, nonneg_float, require_mapping, strict_bool
 
 __all__ = [
@@ -314,6 +315,29 @@ class ScheduledDelay(DelayModel):
         }
 
 
+#: A trace row is two numbers; a longer line is refused before more of it is read.
+_MAX_TRACE_LINE = 4096
+
+
+def _trace_row(cells: list[str], header: list[str], line: str, p: Path, lineno: int) -> tuple[float | None, float]:
+    """One data row of a trace CSV: ``(time_s or None, delay_s)``, or a :class:`TraceError` naming the line."""
+    if len(cells) != len(header):
+        raise TraceError(f"expected {len(header)} column(s) {header!r}, got {len(cells)}: {line!r}", p,
+                         f"line {lineno}")
+    values: list[float] = []
+    for name, cell in zip(header, cells):
+        try:
+            v = float(cell)
+        except ValueError:
+            raise TraceError(f"{name} {cell!r} is not a number", p, f"line {lineno}") from None
+        if not math.isfinite(v):
+            raise TraceError(f"{name} must be finite, got {cell!r}", p, f"line {lineno}")
+        values.append(v)
+    if values[-1] < 0.0:
+        raise TraceError(f"delay_s must be >= 0, got {values[-1]!r}", p, f"line {lineno}")
+    return (values[0] if len(values) == 2 else None), values[-1]
+
+
 class TraceDelay(DelayModel):
     """Replay of measured one-way delays.
 
@@ -403,55 +427,50 @@ class TraceDelay(DelayModel):
 
         Raises
         ------
-        FileNotFoundError
-            If ``path`` does not exist.
-        ValueError
-            On a bad header, a malformed row, or a negative / non-finite value;
-            the message names the file and line number.
+        TraceError
+            No such file, a bad header, a malformed or overlong row, text that
+            is not UTF-8, or a negative / non-finite value; the message names
+            the file and line number.
         """
         p = Path(path)
         if not p.is_file():
-            raise FileNotFoundError(f"delay trace file not found: {p}")
+            raise TraceError("delay trace file not found (expected a CSV file)", p)
         header: list[str] | None = None
         times: list[float] = []
         delays: list[float] = []
-        with p.open(newline="", encoding="utf-8") as fh:
-            for lineno, raw in enumerate(fh, start=1):
-                line = raw.split("#", 1)[0].strip()
-                if not line:
-                    continue
-                cells = [c.strip() for c in next(csv.reader([line]))]
-                if header is None:
-                    if cells not in (["delay_s"], ["time_s", "delay_s"]):
-                        raise ValueError(f"{p}:{lineno}: bad header {cells!r}; expected 'delay_s' or 'time_s,delay_s'")
-                    header = cells
-                    continue
-                if len(cells) != len(header):
-                    raise ValueError(
-                        f"{p}:{lineno}: expected {len(header)} column(s) {header!r}, got {len(cells)}: {line!r}"
-                    )
-                values: list[float] = []
-                for name, cell in zip(header, cells):
-                    try:
-                        v = float(cell)
-                    except ValueError:
-                        raise ValueError(f"{p}:{lineno}: {name} {cell!r} is not a number") from None
-                    if not math.isfinite(v):
-                        raise ValueError(f"{p}:{lineno}: {name} must be finite, got {cell!r}")
-                    values.append(v)
-                if values[-1] < 0.0:
-                    raise ValueError(f"{p}:{lineno}: delay_s must be >= 0, got {values[-1]!r}")
-                if len(values) == 2:
-                    if times and values[0] <= times[-1]:
-                        raise ValueError(
-                            f"{p}:{lineno}: time_s must be strictly increasing, got {values[0]!r} after {times[-1]!r}"
-                        )
-                    times.append(values[0])
-                delays.append(values[-1])
+        lineno = 0
+        try:
+            with p.open(newline="", encoding="utf-8") as fh:
+                while raw := fh.readline(_MAX_TRACE_LINE + 1):  # a line is read only up to the limit
+                    lineno += 1
+                    if len(raw) > _MAX_TRACE_LINE:
+                        raise TraceError(f"line longer than {_MAX_TRACE_LINE} characters; expected "
+                                         "'delay_s' or 'time_s,delay_s' rows", p, f"line {lineno}")
+                    line = raw.split("#", 1)[0].strip()
+                    if not line:
+                        continue
+                    cells = [c.strip() for c in next(csv.reader([line]))]
+                    if header is None:
+                        if cells not in (["delay_s"], ["time_s", "delay_s"]):
+                            raise TraceError(f"bad header {cells!r}; expected 'delay_s' or 'time_s,delay_s'", p,
+                                             f"line {lineno}")
+                        header = cells
+                        continue
+                    times_row, delay = _trace_row(cells, header, line, p, lineno)
+                    if times_row is not None:
+                        if times and times_row <= times[-1]:
+                            raise TraceError(f"time_s must be strictly increasing, got {times_row!r} after "
+                                             f"{times[-1]!r}", p, f"line {lineno}")
+                        times.append(times_row)
+                    delays.append(delay)
+        except UnicodeDecodeError as exc:
+            raise TraceError("not UTF-8 text (expected a CSV file)", p, f"line {lineno + 1}") from exc
+        except csv.Error as exc:
+            raise TraceError(f"not a CSV row ({exc})", p, f"line {lineno}") from exc
         if header is None:
-            raise ValueError(f"{p}: no header found; expected 'delay_s' or 'time_s,delay_s'")
+            raise TraceError("no header found; expected 'delay_s' or 'time_s,delay_s'", p, f"line {lineno}")
         if not delays:
-            raise ValueError(f"{p}: trace has a header but no data rows")
+            raise TraceError("trace has a header but no data rows; expected at least one", p, f"line {lineno}")
         return cls(
             delays,
             times if len(header) == 2 else None,
@@ -643,7 +662,10 @@ def delay_model_from_spec(
             path = Path(fname)
             if base_dir is not None and not path.is_absolute():
                 path = Path(base_dir) / path
-            return TraceDelay.from_csv(path, loop=loop, period_s=period)
+            try:
+                return TraceDelay.from_csv(path, loop=loop, period_s=period)
+            except TraceError as exc:  # the trace's own file and line, and the key that named it
+                raise TraceError(f"{exc.what} (delay model {where})", exc.file, exc.place) from exc
         delays, times = spec["delays"], spec.get("times")
         if not isinstance(delays, (list, tuple)):
             raise ValueError(f"delays must be a list of numbers, got {delays!r}")

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from netuav_common.errors import TraceError
 from netuav_netem.delay_models import (
     PAPER_DOWNLINK,
     PAPER_UPLINK,
@@ -243,13 +244,13 @@ def test_trace_from_csv_both_formats(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("text", "match"),
     [
-        ("delay\n0.1\n", r"trace\.csv:1: bad header"),
-        ("# c\ndelay_s\n0.1\n-0.2\n", r"trace\.csv:4: delay_s must be >= 0, got -0\.2"),
-        ("delay_s\nnan\n", r"trace\.csv:2: delay_s must be finite"),
-        ("delay_s\ninf\n", r"trace\.csv:2: delay_s must be finite"),
-        ("delay_s\nabc\n", r"trace\.csv:2: delay_s 'abc' is not a number"),
-        ("time_s,delay_s\n0,0.1\n0,0.2\n", r"trace\.csv:3: time_s must be strictly increasing"),
-        ("time_s,delay_s\n0,0.1\n1\n", r"trace\.csv:3: expected 2 column"),
+        ("delay\n0.1\n", r"trace\.csv: line 1: bad header"),
+        ("# c\ndelay_s\n0.1\n-0.2\n", r"trace\.csv: line 4: delay_s must be >= 0, got -0\.2"),
+        ("delay_s\nnan\n", r"trace\.csv: line 2: delay_s must be finite"),
+        ("delay_s\ninf\n", r"trace\.csv: line 2: delay_s must be finite"),
+        ("delay_s\nabc\n", r"trace\.csv: line 2: delay_s 'abc' is not a number"),
+        ("time_s,delay_s\n0,0.1\n0,0.2\n", r"trace\.csv: line 3: time_s must be strictly increasing"),
+        ("time_s,delay_s\n0,0.1\n1\n", r"trace\.csv: line 3: expected 2 column"),
         ("delay_s\n", r"no data rows"),
         ("# only comments\n", r"no header"),
     ],
@@ -260,7 +261,7 @@ def test_trace_csv_errors_name_file_and_line(tmp_path: Path, text: str, match: s
 
 
 def test_trace_csv_missing_file(tmp_path: Path) -> None:
-    with pytest.raises(FileNotFoundError, match="nope.csv"):
+    with pytest.raises(TraceError, match="nope.csv: delay trace file not found"):
         TraceDelay.from_csv(tmp_path / "nope.csv")
 
 
@@ -315,7 +316,7 @@ def test_spec_constant_schedule_trace(tmp_path: Path) -> None:
             {"type": "schedule", "segments": [{"start": 1, "model": {"type": "constant", "value": 0}}]},
             r"d: segments\[0\]\.start must be <= 0",
         ),
-        ({"type": "trace", "file": "does_not_exist.csv"}, r"d: delay trace file not found"),
+        ({"type": "trace", "file": "does_not_exist.csv"}, r"delay trace file not found .*\(delay model d\)"),
         ({"type": "trace"}, r"exactly one of 'file' or 'delays'"),
         ({"type": "trace", "delays": [0.1], "loop": "yes"}, r"d\.loop must be true or false"),
         ({"type": "trace", "delays": [-1.0]}, r"d: delays_s\[0\] must be >= 0"),

@@ -29,6 +29,8 @@ from typing import Any
 import numpy as np
 
 from netuav_bag.rosbag2 import Rosbag2McapReader
+from netuav_common.errors import NetuavError
+from netuav_common.errors import report as report_error
 from netuav_common.stamps import stamp_seconds as _t
 from netuav_netem.link import REASON_SHUTDOWN
 
@@ -213,6 +215,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--table", type=Path, default=None, metavar="DIR",
                         help="only write the bag as tables: one CSV per message type in DIR (netuav_sim.bag_tables)")
     args = parser.parse_args(argv)
+    try:
+        return _evaluate(args)
+    except NetuavError as exc:  # a bag, metadata.yaml or scenario netuav refuses: one line
+        return report_error("evaluate_bag", exc)
+
+
+def _evaluate(args: argparse.Namespace) -> int:
     if not (args.bag / "metadata.yaml").is_file():
         print(f"evaluate_bag: {args.bag} is not a bag directory (no metadata.yaml)", file=sys.stderr)
         return 2

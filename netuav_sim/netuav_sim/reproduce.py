@@ -30,6 +30,9 @@ from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any, TextIO  # noqa: E402
 
+from netuav_common.errors import ConfigError, NetuavError  # noqa: E402
+from netuav_common.errors import report as report_error  # noqa: E402
+
 from .experiments import EXPERIMENTS, ExperimentConfig, Task, make_tasks, summarize  # noqa: E402
 from .source_digest import source_digest  # noqa: E402
 from .sweep.runner import ProgressBar, dask_client, run_on_dask  # noqa: E402
@@ -100,12 +103,30 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
     return replace(config, **changes) if changes else config
 
 
+def _read_json(path: Path, kind: type) -> Any:
+    """A finished run's JSON file, or a :class:`ConfigError` naming it (missing, not JSON, wrong top level)."""
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"cannot be read ({exc.strerror or exc}); expected a finished run's file", path) from exc
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        place = f"line {exc.lineno}" if isinstance(exc, json.JSONDecodeError) else None
+        raise ConfigError(f"not JSON ({exc}); expected a finished run's file", path, place) from exc
+    if not isinstance(doc, kind):
+        raise ConfigError(f"expected a JSON {kind.__name__} at the top level", path, "top level")
+    return doc
+
+
 def _rebuild(out: Path, plots: bool) -> int:
     """Summary, plots and report again from a finished run's files."""
-    results = json.loads((out / "results.json").read_text())
-    run = json.loads((out / "run.json").read_text())
+    results, run = _read_json(out / "results.json", list), _read_json(out / "run.json", dict)
+    if not isinstance(run.get("config"), dict):
+        raise ConfigError("expected the run's ExperimentConfig as a mapping", out / "run.json", "key config")
     fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in run["config"].items()}
-    config = ExperimentConfig(**fields)
+    try:
+        config = ExperimentConfig(**fields)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"not an ExperimentConfig this code knows ({exc})", out / "run.json", "key config") from exc
     summary = summarize(results, config)
     summary["source_digest"] = run.get("source_digest", "")
     (out / "summary.json").write_text(json.dumps(finite_json(summary), indent=2, sort_keys=True) + "\n")
@@ -120,7 +141,10 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``scripts/reproduce.sh``."""
     args = parse_args(argv)
     if args.from_results:
-        return _rebuild(args.out, plots=not args.no_plots)
+        try:
+            return _rebuild(args.out, plots=not args.no_plots)
+        except NetuavError as exc:
+            return report_error("reproduce", exc)
     config = config_from_args(args)
     experiments = tuple(e for e in EXPERIMENTS if e in args.only.split(","))
     tasks = make_tasks(config, experiments)

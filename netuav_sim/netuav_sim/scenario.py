@@ -24,7 +24,9 @@ from typing import Any
 
 import yaml
 
+from netuav_common.errors import ConfigError
 from netuav_common.param_tree import flatten_parameters, nest_parameters
+from netuav_common.yaml_files import load_yaml_file
 
 __all__ = ["Scenario", "SIMULATION_DEFAULTS", "SHARED_KEYS"]
 
@@ -61,25 +63,38 @@ class Scenario:
 
     @classmethod
     def from_file(cls, path: str | Path) -> Scenario:
-        """Read a scenario file; unknown top-level sections are an error."""
+        """Read a scenario file; unknown top-level sections are an error.
+
+        Raises
+        ------
+        ConfigError
+            Naming the file and the section or key (:mod:`netuav_common.errors`).
+        """
         path = Path(path)
-        if not path.is_file():
-            raise ValueError(f"scenario file not found: {path}")
-        doc = yaml.safe_load(path.read_text()) or {}
+        doc = load_yaml_file(path, ConfigError, "scenario file") or {}
         if not isinstance(doc, Mapping):
-            raise ValueError(f"scenario {path}: the top level must map node names to ros__parameters")
+            raise ConfigError("the top level must map node names to ros__parameters", path, "top level")
         sections: dict[str, dict[str, Any]] = {}
         known = {name: section for section, names in _SECTIONS.items() for name in names}
         for node, body in doc.items():
             if node not in known:
-                raise ValueError(f"scenario {path}: unknown section {node!r}; allowed: {', '.join(sorted(known))}")
+                raise ConfigError(f"unknown section {node!r}; allowed: {', '.join(sorted(known))}", path,
+                                  f"key {node}")
             if not isinstance(body, Mapping) or set(body) != {"ros__parameters"}:
-                raise ValueError(f"scenario {path}: section {node!r} must hold exactly 'ros__parameters'")
-            sections[known[node]] = flatten_parameters(body["ros__parameters"] or {})
+                raise ConfigError(f"section {node!r} must hold exactly 'ros__parameters'", path, f"key {node}")
+            params = body["ros__parameters"] or {}
+            if not isinstance(params, Mapping):
+                raise ConfigError(f"expected a mapping of parameters, got {type(params).__name__}", path,
+                                  f"key {node}.ros__parameters")
+            flat = flatten_parameters(params)
+            bad = next((k for k in flat if not isinstance(k, str) or "" in k.split(".")), None)
+            if bad is not None:
+                raise ConfigError(f"parameter name {bad!r} is not a dotted name", path, f"key {node}.ros__parameters")
+            sections[known[node]] = flat
         unknown_sim = set(sections.get("simulation", {})) - set(SIMULATION_DEFAULTS)
         if unknown_sim:
-            raise ValueError(f"scenario {path}: unknown /simulation parameter(s) {sorted(unknown_sim)}; "
-                             f"allowed: {sorted(SIMULATION_DEFAULTS)}")
+            raise ConfigError(f"unknown /simulation parameter(s) {sorted(unknown_sim)}; "
+                              f"allowed: {sorted(SIMULATION_DEFAULTS)}", path, "key /simulation")
         return cls(path=path, **sections)
 
     def node_parameters(self, section: str) -> dict[str, Any]:

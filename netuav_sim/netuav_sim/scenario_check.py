@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from netuav_common.errors import NetuavError
+from netuav_common.errors import report as report_error
 from netuav_ground.estimators import describe_estimators, installed_estimators
 
 from .scenario import Scenario
@@ -43,7 +45,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.mode is not None:
             scenario = scenario.with_overrides(ground={"compensation": args.mode})
         Simulator(scenario)  # builds and validates every node's configuration; runs nothing
-    except (ValueError, TypeError, KeyError) as exc:
+    except NetuavError as exc:
+        return report_error("check_scenario", exc)
+    except (ValueError, TypeError, KeyError) as exc:  # the node configurations' own checks
         print(f"invalid configuration in {args.scenario}: {exc}", file=sys.stderr)
         return 2
     return 0

@@ -141,7 +141,7 @@ def test_shipped_studies_load():
 def test_a_study_file_that_is_not_yaml_names_the_file(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("name: [unclosed\n")
-    with pytest.raises(StudyError, match="bad.yaml: not valid YAML"):
+    with pytest.raises(StudyError, match=r"bad.yaml: line \d+ column \d+: not valid YAML"):
         load_study(path, "sha256:abc")
     with pytest.raises(StudyError, match="study file not found"):
         load_study(tmp_path / "none.yaml", "sha256:abc")

@@ -113,7 +113,7 @@ def read_metadata_yaml(bag_dir: str | os.PathLike[str]) -> dict[str, Any] | None
     path = Path(bag_dir) / METADATA_FILE
     if not path.exists():
         return None
-    doc = load_yaml_file(path, BagError)
+    doc = load_yaml_file(path, BagError, "rosbag2 metadata.yaml")
     root = "rosbag2_bagfile_information"
     if not isinstance(doc, dict) or not isinstance(doc.get(root), dict):
         found = doc.get(root) if isinstance(doc, dict) else doc

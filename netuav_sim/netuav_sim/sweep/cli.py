@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         study = load_study(args.study, digest)
     except StudyError as exc:
         print(f"sweep: invalid study: {exc}", file=sys.stderr)
-        return 2
+        return exc.exit_code
     out: Path = args.out or Path("results") / "sweeps" / study.name
     if (out / "results.csv").exists() and not args.resume:
         print(f"sweep: {out / 'results.csv'} exists: pass --resume to continue, or choose another --out",

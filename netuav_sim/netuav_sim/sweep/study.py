@@ -43,9 +43,9 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from netuav_common.errors import ConfigError
 from netuav_common.validation import check_keys, require_mapping
+from netuav_common.yaml_files import load_yaml_file
 from netuav_ground.estimators import installed_estimators
 
 from ..experiments import EXPERIMENTS, ExperimentConfig, Task, base_scenario, make_tasks
@@ -63,8 +63,8 @@ _EXPERIMENT_KEYS = ("name", "description", "experiment", "config", "seeds", "ove
 _PAPER_REFERENCES = ("step", "waypoints")
 
 
-class StudyError(ValueError):
-    """An invalid study file; the message names the file and the entry."""
+class StudyError(ConfigError):
+    """An invalid study file; the message names the file and the entry (a :class:`ConfigError`: exit 2)."""
 
 
 @dataclass(frozen=True)
@@ -87,12 +87,7 @@ class Study:
 def load_study(path: str | Path, code_digest: str) -> Study:
     """Read and validate a study file; ``code_digest`` (:func:`~netuav_sim.source_digest.source_digest`) keys tasks."""
     path = Path(path)
-    if not path.is_file():
-        raise StudyError(f"study file not found: {path}")
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise StudyError(f"study {path}: not valid YAML: {exc}") from exc
+    doc = load_yaml_file(path, StudyError, "study file")
     return parse_study(doc, code_digest, where=str(path), base_dir=path.parent)
 
 
