@@ -21,7 +21,7 @@ __all__ = ["load_yaml_file", "MAX_YAML_BYTES", "MAX_YAML_NODES"]
 #: Configuration files and metadata.yaml are small; a bigger one is refused before it is read.
 MAX_YAML_BYTES = 16 << 20
 #: Nodes a document may expand to, counting every alias as the copy it stands for.
-MAX_YAML_NODES = 1_000_000
+MAX_YAML_NODES = 200_000
 
 
 def load_yaml_file(path: str | os.PathLike[str], error: type[NetuavError] = ConfigError, kind: str = "YAML file",
