@@ -15,8 +15,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from netuav_common.errors import NetuavError
-from netuav_common.errors import report as report_error
 from netuav_ground.estimators import describe_estimators, installed_estimators
 
 from .scenario import Scenario
@@ -45,9 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.mode is not None:
             scenario = scenario.with_overrides(ground={"compensation": args.mode})
         Simulator(scenario)  # builds and validates every node's configuration; runs nothing
-    except NetuavError as exc:
-        return report_error("check_scenario", exc)
-    except (ValueError, TypeError, KeyError) as exc:  # the node configurations' own checks
+    except (ValueError, TypeError, KeyError) as exc:  # a ConfigError (NetuavError) of the file, or a node's checks
         print(f"invalid configuration in {args.scenario}: {exc}", file=sys.stderr)
         return 2
     return 0

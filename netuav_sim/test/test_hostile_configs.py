@@ -103,7 +103,7 @@ def test_damaged_configuration_is_one_line(kind: str, tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(("tool", "content", "text"), [
-    ("netuav_sim.scenario_check", "/x: {ros__parameters: {}}\n", "key /x"),
+    ("netuav_sim.scenario_check", "/x: {ros__parameters: {}}\n", "bad.yaml: key /x: unknown section"),
     ("netuav_sim.sweep.cli", "name: [\n", "not valid YAML"),
 ])
 def test_cli_prints_one_line_and_exits_2(tool: str, content: str, text: str, tmp_path: Path) -> None:
