@@ -37,7 +37,7 @@ def test_graph_runs_the_plugin(tmp_path):
 
     The oracle rebuilds every estimate from the bag alone: the delayed state
     the station received with the stamp ``step time - observation_age``, its
-    position plus ``GAIN`` times its velocity times that age.
+    planner state (the reference x*) plus ``GAIN`` times its velocity times that age.
     """
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -56,7 +56,8 @@ def test_graph_runs_the_plugin(tmp_path):
                 diagnostics.append(msg)
             else:
                 stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-                states[(msg.uav_id, stamp_ns)] = (msg.position.x, msg.position.y, msg.velocity.x, msg.velocity.y)
+                # y is the planner state the scenario feeds back (planner_state: reference).
+                states[(msg.uav_id, stamp_ns)] = (msg.reference.x, msg.reference.y, msg.velocity.x, msg.velocity.y)
     assert len(diagnostics) > 30, len(diagnostics)
     assert {d.compensation_mode for d in diagnostics} == {PLUGIN}
     assert diagnostics[-1].estimator_fallbacks == 0

@@ -55,8 +55,8 @@ class _Graph:
         self.starts: dict[str, int] = {}
         self.procs: dict[str, subprocess.Popen] = {}
 
-    def start(self, name: str):
-        args = ["--ros-args", "--params-file", str(self.params)]
+    def start(self, name: str, *extra: str):
+        args = ["--ros-args", "--params-file", str(self.params), *extra]
         if name == "relay":
             cmd = ros2_run_command("netuav_netem", "delay_relay", args)
         elif name == "ground":
@@ -229,7 +229,8 @@ def test_ground_restart_restores_learner(tmp_path, ros_domain, processes,
         failsafe_after = time.monotonic() - killed
         n_diag = len(probe.diags)
         restarted = time.monotonic()
-        ground = g.start("ground")
+        # It joins a flight in progress: the UAVs are not at their start positions any more.
+        ground = g.start("ground", "-p", "ground_station:initial_state_known:=false")
         assert probe.until(lambda: len(probe.diags) > n_diag, 40.0), g.log("ground")
         received, first = probe.diags[n_diag]
         old_last_step = probe.diags[n_diag - 1][1].step

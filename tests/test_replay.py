@@ -12,7 +12,10 @@ STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 
 
 def _recorded_observations(mcap_path):
-    """(stamp, uav, x, y) of every /ground/uav<i>/state in the bag, read with mcap_ros2 only."""
+    """(stamp, uav, x, y) of every /ground/uav<i>/state in the bag, read with mcap_ros2 only.
+
+    x, y are the planner state the scenario feeds back (``planner_state: reference``): the reference x*.
+    """
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
@@ -22,7 +25,7 @@ def _recorded_observations(mcap_path):
         for _s, _channel, message, msg in reader.iter_decoded_messages(
                 topics=["/ground/uav1/state", "/ground/uav2/state"]):
             rows.append((stamp_seconds(msg.header.stamp), msg.uav_id,
-                         msg.position.x, msg.position.y))
+                         msg.reference.x, msg.reference.y))
             log_times.append(message.log_time * 1e-9)
     return np.array(rows), min(log_times), max(log_times)
 
@@ -64,7 +67,7 @@ def test_replay_feeds_a_ground_station(recorded_graph_run, tmp_path, ros_domain,
     stamps = np.array([stamp_seconds(d.header.stamp) for d in diagnostics])
     # The ground station ran on the bag's clock, not on the wall clock of the replay.
     assert first_log - 1.0 <= stamps.min() and stamps.max() <= last_log + 1.0
-    # Mode none: its estimate is the newest replayed observation, one of the recorded positions.
+    # Mode none: its estimate is the newest replayed observation, one of the recorded planner states.
     for d in diagnostics[-10:]:
         for q, uav in enumerate(d.uav_ids):
             recorded_xy = observations[observations[:, 1] == uav][:, 2:4]

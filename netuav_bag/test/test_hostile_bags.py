@@ -390,3 +390,32 @@ def test_writer_round_trip(tmp_path_factory: pytest.TempPathFactory, msgs: list[
     assert counts == {t: sum(1 for m in msgs if m[0] == t) for t in ("/chatter", "/uav1/pose")}
     assert {t: i.count for t, i in Rosbag2McapReader(bag).topics().items()} == counts
     shutil.rmtree(bag.parent)
+
+
+def test_undecodable_payload_in_a_sound_bag_is_one_line(tmp_path: Path) -> None:
+    """A bag whose records are sound but one message's bytes are not its type's CDR: a BagError saying how far.
+
+    The control: the same bag with the payload the encoder made decodes whole.
+    """
+    from sample_bags import ROS_PREFIX
+
+    if ROS_PREFIX is None:
+        pytest.skip("no ROS 2 share dirs installed")
+    enc = encoder(POSE)
+    for name, bad in (("good", None), ("bad", b"\x00\x01\x00\x00\xff")):  # a CDR header, then too few bytes
+        bag = tmp_path / name
+        with Rosbag2McapWriter(bag) as w:
+            add_topics(w)
+            for i in range(6):
+                w.write("/uav1/pose", bad if (bad is not None and i == 4) else enc(pose(i)), T0 + i * 1000)
+        reader = Rosbag2McapReader(bag)
+        if bad is None:
+            assert len(list(reader.decoded(["/uav1/pose"]))) == 6
+            continue
+        seen = 0
+        with pytest.raises(BagError) as err:
+            for _ in reader.decoded(["/uav1/pose"]):
+                seen += 1
+        assert seen == 4 and err.value.exit_code == 1
+        text = str(err.value)
+        assert "\n" not in text and str(bag) in text and "decoded 4 messages" in text and "/uav1/pose" in text

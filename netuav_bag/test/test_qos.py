@@ -33,3 +33,10 @@ def test_offered_qos_yaml_format() -> None:
     assert parsed == [QosProfile("keep_all", 1, "best_effort", "transient_local").to_dict()]
     with pytest.raises(ValueError):
         offered_qos_yaml("sometimes")
+
+
+def test_offered_qos_nested_deeper_than_the_parser_is_unreadable_not_a_crash():
+    """A hostile bag's QoS string nested 3000 deep: parsed as no profiles (RecursionError inside YAML)."""
+    from netuav_bag.rosbag2.qos import parse_offered_qos
+
+    assert parse_offered_qos("[" * 3000 + "]" * 3000) == []

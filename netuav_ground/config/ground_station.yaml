@@ -24,6 +24,7 @@
     stale_timeout: 5.0  # live; s without observations before a UAV is held out of the MPC [0, inf]
     planner_state: reference  # the state the planner feeds back: reference (the UAVs' trajectory reference x*, what the planning model describes) | position (the measured position)
     initial_positions: [0.0, 0.0]  # flat [x1, y1, x2, y2, ...] start positions per UAV, m (world frame); the planner starts from them, before any observation arrives
+    initial_state_known: true  # the UAVs are at initial_positions when the station starts (take-off: they hold their start until a first plan); false for a station joining a flight in progress (a restart), which waits for every UAV's first observation
     reference.type: step  # step | waypoints | file
     reference.target: [2.0, -2.0]  # [x, y] of a step, m
     reference.times: [0.0]  # waypoint start times, s

@@ -60,9 +60,13 @@ def restore_checkpoint(path: str | Path, estimators: Sequence[Any]) -> bool:
     return True
 
 
+_DEFLATE_MAX_RATIO = 1032  # the largest expansion deflate can encode
+
+
 def _check_members(path: str | Path) -> None:
     """Every array of the .npz claims no more bytes than its zip member holds (bounded: headers only)."""
     try:
+        on_disk = Path(path).stat().st_size
         with zipfile.ZipFile(path) as zf:
             for info in zf.infolist():
                 with zf.open(info) as fh:
@@ -71,9 +75,13 @@ def _check_members(path: str | Path) -> None:
                                    else np.lib.format.read_array_header_2_0)
                     shape, _fortran, dtype = read_header(fh)
                 need = int(np.prod(shape, dtype=object)) * dtype.itemsize
-                if need > info.file_size:
+                # The member's declared size is the file's word too: bound it by what is on disk, at
+                # deflate's largest ratio (1032:1) when compressed.
+                ratio = 1 if info.compress_type == zipfile.ZIP_STORED else _DEFLATE_MAX_RATIO
+                holds = min(info.file_size, info.compress_size * ratio, on_disk * ratio)
+                if need > holds:
                     raise CheckpointError(f"array of shape {shape} claims {need} bytes, its member holds "
-                                          f"{info.file_size}", path, f"member {info.filename}")
+                                          f"at most {holds}", path, f"member {info.filename}")
     except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
         if isinstance(exc, CheckpointError):
             raise

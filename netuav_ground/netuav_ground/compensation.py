@@ -260,13 +260,13 @@ class LinearCompensation(Estimator):
 
 
 class OracleCompensation(Estimator):
-    """``oracle``: the true current state, the bound of what any compensation can do."""
+    """``oracle``: the true current planner state, the bound of what any compensation can do."""
 
     needs_truth = True
 
     def estimate(self, obs: Observation) -> np.ndarray:
         if obs.truth is None:
-            raise ValueError("oracle compensation needs the UAVs' true positions at every step")
+            raise ValueError("oracle compensation needs the UAVs' true planner states at every step")
         return np.array(obs.truth, dtype=float)
 
 

@@ -71,7 +71,8 @@ class Observation:
     Attributes
     ----------
     y : np.ndarray, shape (2,)
-        The newest delayed observation ``y(k | k - tau_d)``: x-y position, m.
+        The newest delayed observation ``y(k | k - tau_d)`` of the planner state, x-y, m: the UAV's
+        trajectory reference x* (``planner_state: reference``) or its measured position.
     stamp_s, age_s, now_s : float
         Its measurement stamp, its age ``now - stamp`` (>= 0) and the step time, s.
     gamma : np.ndarray, shape (2,)
@@ -89,7 +90,7 @@ class Observation:
         newest first; a vehicle applies element ``round(age of the plan / T)`` of the
         newest one it holds.
     truth : np.ndarray or None
-        The true current position, only for a method with ``needs_truth``.
+        The true current planner state, only for a method with ``needs_truth``.
     """
 
     y: np.ndarray

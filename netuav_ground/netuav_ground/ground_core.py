@@ -163,6 +163,11 @@ class GroundConfig:
     initial_positions : tuple of (x, y)
         Each UAV's known start state, m: the observation until its first one
         arrives. Default: every UAV at (0, 0).
+    initial_state_known : bool
+        The UAVs are at ``initial_positions`` when the station starts (take-off:
+        the vehicles hold their start until a first plan arrives). False for a
+        station joining a flight in progress (a restart): it waits for every
+        UAV's first observation instead.
     """
 
     mpc: MPCConfig
@@ -178,6 +183,7 @@ class GroundConfig:
     estimator_params: Mapping[str, Any] = field(default_factory=dict)
     planner_state: str = "reference"
     initial_positions: tuple[tuple[float, float], ...] = ()
+    initial_state_known: bool = True
 
     def __post_init__(self) -> None:
         validate_estimator_parameters(self.compensation, self.estimator_params)
@@ -254,7 +260,7 @@ class GroundStationCore:
         self._obs_stamp = np.full(n, -np.inf)
         self._obs_pos = config.start_state.copy()
         # Until its first observation, a UAV's start state stands in, stamped at the first step.
-        self._start_known = np.ones(n, dtype=bool)
+        self._start_known = np.full(n, bool(config.initial_state_known))
         self._first_step_s = -math.inf
         self._obs_extra = np.zeros((n, EXTRA_DIM))  # observed velocity and applied input
         self._u_prev = np.zeros((n, 2))
@@ -282,7 +288,8 @@ class GroundStationCore:
         def fixed(c: GroundConfig) -> tuple[Any, ...]:
             return (c.mpc.n_uav, c.mpc.horizon, c.mpc.control_horizon, c.mpc.model, c.learner_c,
                     c.learner_length_scale, c.learner_budget, c.train_every_step, c.learner_features,
-                    c.learner_standardize, c.reference, c.planner_state, c.initial_positions)
+                    c.learner_standardize, c.reference, c.planner_state, c.initial_positions,
+                    c.initial_state_known)
 
         if fixed(config) != fixed(self.config):
             raise ValueError("only the MPC weights and bounds, stale_timeout, compensation and its estimator.* "
@@ -388,6 +395,7 @@ class GroundStationCore:
         self._first_step_s = -math.inf
         if from_start:
             self._obs_pos[:] = self.config.start_state
+            self._obs_extra[:] = 0.0  # at rest at the start: no velocity, no input applied yet
         self._last_step_s = -math.inf
         self._stall_discount_s[:] = 0.0
         self._u_prev[:] = 0.0
@@ -434,7 +442,7 @@ class GroundStationCore:
         truth = None
         if self.needs_truth:
             if true_positions is None:
-                raise ValueError("oracle compensation needs the UAVs' true positions at every step")
+                raise ValueError("oracle compensation needs the UAVs' true planner states at every step")
             truth = np.asarray(true_positions, dtype=float)
             if truth.shape != (cfg.n_uav, 2) or not np.all(np.isfinite(truth)):
                 raise ValueError(f"true_positions must be finite of shape ({cfg.n_uav}, 2), got {truth.shape}")

@@ -42,6 +42,9 @@ the same way. Keys (dotted, as ROS flattens nested YAML):
 ``initial_positions``          flat [x1, y1, x2, y2, ...] start positions,
                                m: the state every UAV is known to start
                                in, used until its first observation arrives
+``initial_state_known``        true (default): the UAVs are at their start
+                               positions when the station starts; false
+                               (a restart mid-flight): wait for observations
 ``reference.type``             step | waypoints | file
 ``reference.target``           [x, y] of a step, m
 ``reference.times``            waypoint start times, s
@@ -94,6 +97,7 @@ GROUND_DEFAULTS: dict[str, Any] = {
     "stale_timeout": 5.0,
     "planner_state": "reference",
     "initial_positions": [0.0, 0.0],
+    "initial_state_known": True,
     "reference.type": "step",
     "reference.target": [2.0, -2.0],
     "reference.times": [0.0],
@@ -130,6 +134,9 @@ GROUND_DOCS: dict[str, ParamDoc] = {
                               "what the planning model describes) | position (the measured position)"),
     "initial_positions": ParamDoc("flat [x1, y1, x2, y2, ...] start positions per UAV, m (world frame); "
                                   "the planner starts from them, before any observation arrives"),
+    "initial_state_known": ParamDoc("the UAVs are at initial_positions when the station starts (take-off: they hold "
+                                    "their start until a first plan); false for a station joining a flight in "
+                                    "progress (a restart), which waits for every UAV's first observation"),
     "reference.type": ParamDoc("step | waypoints | file"),
     "reference.target": ParamDoc("[x, y] of a step, m"),
     "reference.times": ParamDoc("waypoint start times, s"),
@@ -197,7 +204,8 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
         train_every_step=as_bool(p, "learner.train_every_step"), learner_features=as_str(p, "learner.features"),
         learner_standardize=as_bool(p, "learner.standardize"), stale_timeout_s=as_float(p, "stale_timeout"),
         reference=reference, estimator_params=estimator_params, planner_state=as_str(p, "planner_state"),
-        initial_positions=as_xy_pairs(p, "initial_positions", as_int(p, "n_uav")))
+        initial_positions=as_xy_pairs(p, "initial_positions", as_int(p, "n_uav")),
+        initial_state_known=as_bool(p, "initial_state_known"))
     settings = GroundNodeSettings(as_float(p, "learner.episode_length"), as_str(p, "learner.checkpoint"),
                                   as_int(p, "seed"))
     return config, settings

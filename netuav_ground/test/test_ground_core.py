@@ -32,7 +32,7 @@ def test_oracle_refuses_missing_or_nonfinite_truth():
     core = _core("oracle")
     core.on_observation(0, 0.0, np.zeros(2))
     core.on_observation(1, 0.0, np.zeros(2))
-    with pytest.raises(ValueError, match="true positions"):
+    with pytest.raises(ValueError, match="true planner states"):
         core.step(0.5)
     with pytest.raises(ValueError, match="finite"):
         core.step(0.5, true_positions=np.array([[np.nan, 0.0], [0.0, 0.0]]))

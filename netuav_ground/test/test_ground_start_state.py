@@ -92,3 +92,29 @@ def test_planner_state_and_start_are_fixed_while_running():
     with pytest.raises(ValueError, match="can change while running"):
         core.retune(default_ground_config(mpc=core.config.mpc, compensation="linear", initial_positions=START,
                                           planner_state="position"))
+
+
+def test_a_station_joining_a_flight_waits_for_observations():
+    """initial_state_known false (a restart mid-flight): no plan until every UAV is observed, then as usual."""
+    core = _core(initial_state_known=False)
+    assert core.step(5.0) is None
+    core.on_observation(0, 5.0, np.array([7.0, 8.0]))
+    assert core.step(5.1) is None  # UAV 2 still unobserved: its start is not to be trusted
+    core.on_observation(1, 5.05, np.array([-1.0, 2.0]))
+    step = core.step(5.2)
+    assert step is not None
+    np.testing.assert_array_equal(step.observations, [[7.0, 8.0], [-1.0, 2.0]])
+    assert ground_config_from_parameters({"initial_state_known": False})[0].initial_state_known is False
+
+
+def test_a_new_episode_starts_at_rest():
+    """The start state stands in with zero velocity and input, whatever the last episode observed."""
+    core = _core()
+    core.step(5.0)
+    core.on_observation(0, 5.0, np.array([7.0, 8.0]), np.array([0.4, -0.3, 1.0, -1.0]))
+    core.reset_observations(from_start=True)
+    seen = []
+    original = core.estimators[0].estimate_observation
+    core.estimators[0].estimate_observation = lambda obs: (seen.append(obs.extra.copy()), original(obs))[1]
+    core.step(10.0)
+    np.testing.assert_array_equal(seen[0], np.zeros(4))

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from netuav_bag.rosbag2 import Rosbag2McapReader
-from netuav_common.errors import NetuavError
+from netuav_common.errors import BagError, NetuavError
 from netuav_common.errors import report as report_error
 from netuav_common.stamps import stamp_seconds as _t
 from netuav_netem.link import REASON_SHUTDOWN
@@ -55,6 +55,17 @@ class BagRun:
     topic_counts: dict[str, int] = field(default_factory=dict)
 
 
+def _expected_type(topic: str) -> str:
+    """The message type the evaluation reads ``topic`` as."""
+    if topic.endswith("/ground_truth"):
+        return "netuav_msgs/msg/UavState"
+    if topic == "/netem/records":
+        return "netuav_msgs/msg/DelayRecord"
+    if topic == "/ground/diagnostics":
+        return "netuav_msgs/msg/GroundDiagnostics"
+    return "netuav_msgs/msg/ControlSequence"
+
+
 def load_bag_run(bag: str | Path) -> BagRun:
     """Decode the topics the evaluation needs from ``bag``."""
     reader = Rosbag2McapReader(Path(bag))
@@ -67,6 +78,10 @@ def load_bag_run(bag: str | Path) -> BagRun:
     ages: list[float] = []
     wanted = [t for t in run.topic_counts if t.endswith("/ground_truth") or t == "/netem/records"
               or t == "/ground/diagnostics" or (t.startswith("/ground/uav") and t.endswith("/control"))]
+    for topic in wanted:  # a topic of another type would be read field by field as if it were ours
+        expected, found = _expected_type(topic), reader.topics()[topic].type
+        if found != expected:
+            raise BagError(f"topic {topic} has type {found}; expected {expected}", Path(bag), "metadata.yaml topics")
     for topic, msg, _log_ns in reader.decoded(wanted):
         if topic.endswith("/ground_truth"):
             truth[msg.uav_id].append((_t(msg.header.stamp), msg.position.x, msg.position.y, msg.position.z,

@@ -171,6 +171,12 @@ class Simulator:
         if self.vehicle_configs[0].control_period != self.ground_config.control_period:
             raise ValueError(f"control_period differs between ground ({self.ground_config.control_period} s) "
                              f"and vehicle ({self.vehicle_configs[0].control_period} s)")
+        # The ground station plans from the vehicles' start until it observes them: they must agree.
+        for q, vc in enumerate(self.vehicle_configs):
+            if tuple(vc.initial_position[:2]) != tuple(self.ground_config.start_state[q]):
+                raise ValueError(f"initial_positions: UAV {q + 1} starts at {vc.initial_position[:2]} for the vehicles "
+                                 f"but at {tuple(self.ground_config.start_state[q])} for the ground station; "
+                                 "set initial_positions once, in the shared /** section")
         self.ground = GroundStationCore(self.ground_config)
         self.episode = 0
 

@@ -61,3 +61,12 @@ def test_planner_state_selects_what_is_estimated():
         assert np.array_equal(result.estimates, truth), planner_state
     # The two quantities differ in flight (the vehicles track x* with a small error), so the test can fail.
     assert np.max(np.abs(result.references - result.positions[:, :, :2])) > 1e-3
+
+
+def test_vehicles_and_ground_station_must_agree_on_the_start():
+    """initial_positions set only for the vehicles would have the ground station plan from (0, 0): refused."""
+    scenario = base_scenario(1, "waypoints", "linear", CONFIG)
+    scenario.shared.pop("initial_positions")
+    moved = scenario.with_overrides(vehicle={"initial_positions": [0.5, -0.5, 0.0, 0.0]})
+    with pytest.raises(ValueError, match="initial_positions"):
+        Simulator(moved)

@@ -139,6 +139,7 @@ class Quadrotor:
         # Trajectory setpoints move along their velocity and acceleration between
         # updates (set_trajectory_setpoint); plain position setpoints hold.
         self._sax = self._say = 0.0
+        self._sjx = self._sjy = 0.0
         self._moving = False
         self._since_set = 0.0
         self._syaw = 0.0
@@ -213,6 +214,7 @@ class Quadrotor:
         k = self._cd / self._m
         self._fax, self._fay, self._faz = k * svx, k * svy, k * svz
         self._sax = self._say = 0.0
+        self._sjx = self._sjy = 0.0
         self._moving = False
 
     def set_trajectory_setpoint(
@@ -220,15 +222,16 @@ class Quadrotor:
         position: tuple[float, float, float],
         velocity_xy: tuple[float, float],
         acceleration_xy: tuple[float, float],
+        jerk_xy: tuple[float, float] = (0.0, 0.0),
     ) -> None:
-        """Set a moving horizontal setpoint: position, velocity and acceleration now.
+        """Set a moving horizontal setpoint: position, velocity, acceleration and jerk now.
 
         Until the next call the position controller tracks
-        ``p + v tau + a tau^2 / 2`` with velocity ``v + a tau`` and
-        acceleration ``a`` as feed-forward (``tau`` the time since this
-        call), the kinematic trajectory a smoother hands its position
-        controller (PX4's trajectory setpoint: position, velocity and
-        acceleration). Altitude holds.
+        ``p + v tau + a tau^2 / 2 + j tau^3 / 6`` with its velocity and
+        acceleration as feed-forward (``tau`` the time since this call), the
+        kinematic trajectory a smoother hands its position controller (PX4's
+        trajectory setpoint: position, velocity and acceleration). Altitude
+        holds.
 
         Raises
         ------
@@ -237,8 +240,10 @@ class Quadrotor:
         """
         vx, vy, _ = _finite_vec3("trajectory velocity (vx, vy)", (*velocity_xy, 0.0))
         ax, ay, _ = _finite_vec3("trajectory acceleration (ax, ay)", (*acceleration_xy, 0.0))
+        jx, jy, _ = _finite_vec3("trajectory jerk (jx, jy)", (*jerk_xy, 0.0))
         self.set_position_setpoint(*position, vx, vy, 0.0)
         self._sax, self._say = ax, ay
+        self._sjx, self._sjy = jx, jy
         self._moving = True
         self._since_set = 0.0
 
@@ -334,11 +339,12 @@ class Quadrotor:
             fax, fay = self._fax, self._fay
             if self._moving:  # the trajectory setpoint has moved on since it was set
                 tau = self._since_set
-                sax, say = self._sax, self._say
-                ex = self._sx + (svx + 0.5 * sax * tau) * tau - px
-                ey = self._sy + (svy + 0.5 * say * tau) * tau - py
-                svx += sax * tau
-                svy += say * tau
+                sax = self._sax + self._sjx * tau  # acceleration now
+                say = self._say + self._sjy * tau
+                ex = self._sx + (svx + (0.5 * self._sax + self._sjx * tau / 6.0) * tau) * tau - px
+                ey = self._sy + (svy + (0.5 * self._say + self._sjy * tau / 6.0) * tau) * tau - py
+                svx += (self._sax + 0.5 * self._sjx * tau) * tau
+                svy += (self._say + 0.5 * self._sjy * tau) * tau
                 kdrag = self._cd / self._m
                 fax, fay = kdrag * svx + sax, kdrag * svy + say
             else:

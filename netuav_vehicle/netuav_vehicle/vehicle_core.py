@@ -124,6 +124,12 @@ class Measurement:
     setpoint: np.ndarray
 
 
+def _hermite(p0: float, v0: float, p1: float, v1: float, period: float) -> tuple[float, float]:
+    """Acceleration and jerk at the start of the cubic from (p0, v0) to (p1, v1) over ``period``."""
+    jerk = 12.0 * ((v1 - v0) * period / 2.0 - (p1 - p0 - v0 * period)) / period ** 3
+    return (v1 - v0) / period - jerk * period / 2.0, jerk
+
+
 class VehicleCore:
     """Uplink buffer + setpoint integrator of one UAV.
 
@@ -323,15 +329,18 @@ class VehicleCore:
             self._sy += v * u2
             self._quad.set_position_setpoint(self._sx, self._sy, self._altitude)
         else:
-            # The planned velocity, shaped over this period; the controller follows the shaped
-            # trajectory from where it is now, with the period's mean acceleration.
+            # The planned velocity, shaped over this period. The controller follows the shaped
+            # trajectory from where it is now along the cubic that meets its position and velocity at
+            # the period's end, so the setpoint is continuous at every tick (the smoother's own profile
+            # differs from that cubic by at most j T^3 / 96 within the period).
             period = self._period
-            sx, sy = (axis.state for axis in self._smoother.axes)
-            x0, y0, vx0, vy0 = sx.position, sy.position, sx.velocity, sy.velocity
-            ex, ey = self._smoother.step(v * u1 / period, v * u2 / period, period)
-            self._quad.set_trajectory_setpoint((x0, y0, self._altitude), (vx0, vy0),
-                                               ((ex.velocity - vx0) / period, (ey.velocity - vy0) / period))
-            self._sx, self._sy = ex.position, ey.position
+            start = [(axis.state.position, axis.state.velocity) for axis in self._smoother.axes]
+            end = self._smoother.step(v * u1 / period, v * u2 / period, period)
+            (x0, vx0), (y0, vy0) = start
+            (ax, jx), (ay, jy) = (_hermite(p0, v0, e.position, e.velocity, period)
+                                  for (p0, v0), e in zip(start, end, strict=True))
+            self._quad.set_trajectory_setpoint((x0, y0, self._altitude), (vx0, vy0), (ax, ay), (jx, jy))
+            self._sx, self._sy = end[0].position, end[1].position
         if self._wind is not None:
             self._quad.set_wind(*self._wind.velocity(now_s))
         self._last_input = (u1, u2)

@@ -106,6 +106,6 @@ def parse_offered_qos(text: str) -> list[dict[str, Any]]:
         return []
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError:
+    except (yaml.YAMLError, RecursionError):  # RecursionError: nested deeper than the parser's stack
         return []
     return [d for d in data if isinstance(d, dict)] if isinstance(data, list) else []

@@ -87,9 +87,14 @@ class Rosbag2McapReader:
         infos: dict[str, tuple[Schema | None, Channel]] = {}
         for path in self.mcap_paths:
             if self.complete[path]:
-                with open(path, "rb") as fh:
-                    summary = make_reader(fh).get_summary()
-                assert summary is not None and summary.statistics is not None
+                try:
+                    with open(path, "rb") as fh:
+                        summary = make_reader(fh).get_summary()
+                except Exception as exc:  # noqa: BLE001 - whatever mcap raises on a summary record it cannot parse
+                    raise BagError(f"its summary cannot be read ({type(exc).__name__}: {exc})", path,
+                                   "summary") from exc
+                if summary is None or summary.statistics is None:
+                    raise BagError("its summary has no statistics record", path, "summary")
                 stats = summary.statistics.channel_message_counts
                 for cid, ch in summary.channels.items():
                     infos.setdefault(ch.topic, (summary.schemas.get(ch.schema_id), ch))
@@ -150,6 +155,7 @@ class Rosbag2McapReader:
 
         factory = DecoderFactory()
         decoders: dict[tuple[str, int], Any] = {}
+        decoded = 0
         for schema, ch, msg in self._iter_all(topics):
             key = (schema.name if schema else "", schema.id if schema else 0)
             dec = decoders.get(key)
@@ -161,7 +167,14 @@ class Rosbag2McapReader:
                         f"schema encoding {schema.encoding if schema else None!r}", self.bag_dir
                     )
                 decoders[key] = dec
-            yield ch.topic, dec(msg.data), msg.log_time
+            try:
+                message = dec(msg.data)
+            except Exception as exc:  # noqa: BLE001 - whatever the CDR decoder raises on a bad payload
+                raise BagError(f"a {key[0] or 'message'} on {ch.topic!r} cannot be decoded "
+                               f"({type(exc).__name__}: {exc})", self.bag_dir, f"log time {msg.log_time} ns",
+                               partial=f"decoded {decoded} messages before it") from exc
+            decoded += 1
+            yield ch.topic, message, msg.log_time
 
 
 def _indexed(path: Path, topics: list[str] | None) -> Iterator[_Item]:

@@ -113,7 +113,7 @@ def recover_bag(
                 if md.name == "rosbag2" and "serialized_metadata" in md.metadata:
                     try:
                         old = yaml.safe_load(md.metadata["serialized_metadata"])
-                    except yaml.YAMLError:
+                    except (yaml.YAMLError, RecursionError):  # unreadable: rebuilt from the records
                         old = None
                     if isinstance(old, dict):
                         if isinstance(old.get("custom_data"), dict):
