@@ -80,7 +80,7 @@ def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     assert summary["observation_age_s.downlink.mean"]["mean"] < summary["downlink_delay_s.mean"]["mean"]
     assert summary["ages.fifo.observation_age_mean_s"]["mean"] > summary["observation_age_s.downlink.mean"]["mean"]
     assert summary["fig2.estimation_error_m.oracle"]["mean"] == 0.0  # the oracle's estimate is the true state
-    # The instrument's validity checks (netuav_sim.validity) hold on the quick protocol: none fails, and the
+    # The instrument's validity checks (netuav_sim.paper.validity) hold on the quick protocol: none fails, and the
     # zero-delay step and the oracle bound are judged.
     checks = json.loads((out / "validity.json").read_text())
     failed = [c for c in checks if c["passed"] is False]

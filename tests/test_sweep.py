@@ -182,7 +182,7 @@ def test_worker_kill_and_resume_complete(cluster, tmp_path):
 
 def test_a_task_that_raises_is_recorded_and_the_others_finish(cluster, tmp_path):
     """A task whose experiment raises gets its error in the table; the study goes on."""
-    from netuav_sim.experiments import Task
+    from netuav_sim.paper.config import Task
     from netuav_sim.sweep.cli import run_study
     from netuav_sim.sweep.study import parse_study
     from netuav_sim.sweep.tasks import experiment_task
@@ -204,8 +204,9 @@ def test_a_task_that_raises_is_recorded_and_the_others_finish(cluster, tmp_path)
 
 
 def test_an_experiment_task_on_dask_equals_run_task_in_process(cluster):
-    """Dask runs experiments.py's tasks unchanged: the same numbers as run_task here, on the quick config."""
-    from netuav_sim.experiments import ExperimentConfig, make_tasks, run_task
+    """Dask runs netuav_sim.paper's tasks unchanged: the same numbers as run_task here, on the quick config."""
+    from netuav_sim.paper.config import ExperimentConfig
+    from netuav_sim.paper.runners import make_tasks, run_task
     from netuav_sim.sweep.tasks import execute
 
     _, client, _ = cluster
@@ -224,8 +225,9 @@ def test_an_experiment_task_on_dask_equals_run_task_in_process(cluster):
 
 
 def test_an_experiment_study_writes_reproduces_summary(cluster, tmp_path):
-    """A fig1 study on the workers: summary.json is experiments.summarize of run_task here, key for key."""
-    from netuav_sim.experiments import run_task, summarize
+    """A fig1 study on the workers: summary.json is paper.summary.summarize of run_task here, key for key."""
+    from netuav_sim.paper.runners import run_task
+    from netuav_sim.paper.summary import summarize
     from netuav_sim.sweep.cli import run_study
     from netuav_sim.sweep.report import write_study_report
     from netuav_sim.sweep.study import experiment_tasks, parse_study

@@ -21,7 +21,7 @@ __all__ = ["dependency_files", "source_digest"]
 
 _LIST_MODULES = (
     "import json, sys\n"
-    "import netuav_sim.experiments, netuav_sim.reproduce\n"
+    "import netuav_sim.paper.runners, netuav_sim.paper.reproduce\n"
     "print(json.dumps({n: m.__file__ for n, m in sys.modules.items()\n"
     "                  if n.split('.')[0].startswith('netuav_') and getattr(m, '__file__', None)}))\n"
 )

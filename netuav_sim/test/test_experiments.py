@@ -8,20 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from netuav_sim.experiments import (
-    ExperimentConfig,
-    back_under_level,
-    base_scenario,
-    extra_methods,
-    gaussian_delay,
-    make_tasks,
-    overshoot,
-    recovery_iterations,
-    run_task,
-    settling_time,
-    summarize,
-)
-from netuav_sim.reproduce import ProgressBar, parse_args
+from netuav_sim.paper.config import ExperimentConfig, extra_methods
+from netuav_sim.paper.metrics import back_under_level, overshoot, recovery_iterations, settling_time
+from netuav_sim.paper.reproduce import ProgressBar, parse_args
+from netuav_sim.paper.runners import make_tasks, run_task
+from netuav_sim.paper.scenarios import base_scenario, gaussian_delay
+from netuav_sim.paper.summary import summarize
 from netuav_sim.statistics import gap_closed, mean_ci, mean_std
 
 
@@ -179,7 +171,9 @@ def test_fig3_online_is_fig4s_reference_learner():
     from dataclasses import replace
 
     from netuav_netem.relay_config import relay_config_from_parameters
-    from netuav_sim.experiments import _test, _train, fig4_reference_is_fig3, run_fig3
+    from netuav_sim.paper.config import fig4_reference_is_fig3
+    from netuav_sim.paper.protocol import run_test_episode, train
+    from netuav_sim.paper.runners import run_fig3
     from netuav_sim.simulator import Simulator
 
     config = replace(ExperimentConfig.quick(1), fig3_duration_s=6.0, fig4_duration_s=6.0, fig3_iterations=3,
@@ -196,12 +190,14 @@ def test_fig3_online_is_fig4s_reference_learner():
     def set_delay(s: Simulator, i: int) -> None:
         s.relay_config = relay_after
 
-    training = _train(sim, 3, config.fig4_duration_s, set_delay)
+    training = train(sim, 3, config.fig4_duration_s, set_delay)
     assert training["train_error_m"] == fig3["train_error_m"]
     sim.relay_config = relay_config_from_parameters(before.node_parameters("relay"))
-    assert _test(sim, config.fig4_duration_s, config).tracking_error() == fig3["test_tracking_error_m.delay_1.5"]
+    episode = run_test_episode(sim, config.fig4_duration_s, config)
+    assert episode.tracking_error() == fig3["test_tracking_error_m.delay_1.5"]
     sim.relay_config = relay_after
-    assert _test(sim, config.fig4_duration_s, config).tracking_error() == fig3["test_tracking_error_m.delay_2.5"]
+    episode = run_test_episode(sim, config.fig4_duration_s, config)
+    assert episode.tracking_error() == fig3["test_tracking_error_m.delay_2.5"]
     summary = summarize([{**fig3, "experiment": "fig3", "seed": 1, "variant": "online"},
                          {**run_task(next(t for t in make_tasks(config, ("fig4",)) if t.variant == "online"))}],
                         config)
@@ -213,7 +209,7 @@ def test_every_installed_method_runs_the_harness_with_its_costs():
     """A baseline that does not learn is only tested in Fig. 3; Fig. 2 records cost, samples and fallbacks."""
     from dataclasses import replace
 
-    from netuav_sim.experiments import run_fig2, run_fig3
+    from netuav_sim.paper.runners import run_fig2, run_fig3
 
     config = replace(ExperimentConfig.quick(1), fig2_duration_s=6.0, fig2_train_episodes=1, fig3_duration_s=5.0,
                      fig3_iterations=2, budget=20)

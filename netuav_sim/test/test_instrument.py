@@ -7,7 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from netuav_sim.experiments import ExperimentConfig, base_scenario
+from netuav_sim.paper.config import ExperimentConfig
+from netuav_sim.paper.scenarios import base_scenario
 from netuav_sim.simulator import Simulator
 
 CONFIG = replace(ExperimentConfig.quick(1), uplink_mean_s=0.7, downlink_mean_s=2.5)

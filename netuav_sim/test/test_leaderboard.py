@@ -7,9 +7,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from netuav_sim.experiments import ExperimentConfig, run_fig2
-from netuav_sim.leaderboard import leaderboard, leaderboard_tasks
-from netuav_sim.report import leaderboard_table
+from netuav_sim.paper.config import ExperimentConfig
+from netuav_sim.paper.leaderboard import leaderboard, leaderboard_tasks
+from netuav_sim.paper.runners import run_fig2
+from netuav_sim.paper.tables import leaderboard_table
 from netuav_sim.statistics import gap_closed
 
 CONFIG = replace(ExperimentConfig.quick(seeds=2), fig2_duration_s=12.0, fig2_train_episodes=1, budget=40)

@@ -73,8 +73,11 @@ def test_map_cell_under_ns3_runs_every_mode_and_reports():
     """The report's ns-3 experiment on a tiny cell: same seed, same numbers; the summary and table follow."""
     from dataclasses import replace
 
-    from netuav_sim.experiments import ExperimentConfig, run_ns3_cell, summarize
-    from netuav_sim.report import _ns3_table, ns3_findings
+    from netuav_sim.paper.claims import ns3_findings
+    from netuav_sim.paper.config import ExperimentConfig
+    from netuav_sim.paper.runners import run_ns3_cell
+    from netuav_sim.paper.summary import summarize
+    from netuav_sim.paper.tables import ns3_table
 
     config = replace(ExperimentConfig.quick(1), map_duration_s=6.0, map_train_episodes=1, budget=20,
                      ns3_cells=("20/2",), ns3_seeds=1)
@@ -90,6 +93,6 @@ def test_map_cell_under_ns3_runs_every_mode_and_reports():
     assert summary["ns3.downlink_delivered.20.n2"]["mean"] == a["downlink_delivered"]
     assert summary["ns3.paired_minus_linear_m.online.20.n2"]["mean"] == pytest.approx(
         a["planner_tracking_error_m"]["online"] - a["planner_tracking_error_m"]["linear"])
-    table = _ns3_table(summary, config.to_dict())
+    table = ns3_table(summary, config.to_dict())
     assert len(table) == 3 and "20 m away, 2 UAVs" in table[2]
     assert len(ns3_findings(summary, config.to_dict())) == 1

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from netuav_sim.experiments import ExperimentConfig, make_tasks
+from netuav_sim.paper.config import ExperimentConfig
+from netuav_sim.paper.runners import make_tasks
 from netuav_sim.sweep.study import StudyError, load_study, parse_study
 from netuav_sim.sweep.tasks import GridRun, flat_metrics, task_key
 

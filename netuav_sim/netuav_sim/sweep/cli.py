@@ -5,7 +5,7 @@
 Writes to DIR (default ``results/sweeps/<study name>``): ``study.json``
 (the study, the code digest, where it ran; ``finished`` and the times at the
 end), ``results.csv`` and ``tasks/<task_key>.json`` as tasks finish, then the plots
-and ``report.md`` (and, for a study of experiments.py tasks, ``summary.json``
+and ``report.md`` (and, for a study of netuav_sim.paper tasks, ``summary.json``
 as ``scripts/reproduce.sh`` writes it). Exit 0 when every task succeeded, 1
 when some failed (each recorded with its error), 2 for an invalid study or
 arguments, 130 after Ctrl-C (the directory resumes with ``--resume``).

@@ -6,8 +6,8 @@ line per mode, 95 % Student-t intervals over those tasks), and a table per
 metric (point x mode, mean and interval over seeds); with ``linear`` and
 ``oracle`` among the modes also the gap closed of the others per point
 (per seed first, :func:`netuav_sim.statistics.gap_closed`). Studies of
-experiments.py tasks: ``summary.json`` as ``scripts/reproduce.sh`` writes it
-(:func:`netuav_sim.experiments.summarize` over the tasks' results) and its
+netuav_sim.paper tasks: ``summary.json`` as ``scripts/reproduce.sh`` writes it
+(:func:`netuav_sim.paper.summary.summarize` over the tasks' results) and its
 table, plus a figure per experiment of its metrics against the variant.
 """
 
@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..experiments import summarize
+from ..paper.summary import summarize
 from ..statistics import gap_closed, mean_ci
 from .study import Study
 from .table import ResultsTable, finite_json

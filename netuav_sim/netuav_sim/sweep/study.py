@@ -6,7 +6,7 @@ A grid over scenario parameters (every point x mode x seed is one task, run
 with the train-then-test protocol of Fig. 2 and the learning map)::
 
     name: smoke
-    base: {paper: step}             # experiments.base_scenario, or a scenario file:
+    base: {paper: step}             # paper.scenarios.base_scenario, or a scenario file:
     # base: ../netuav_sim/config/step.yaml   (relative to the study file)
     grid:                           # the product of these lists ...
       relay.downlink.delay.mean: [0.5, 1.5, 3.0]
@@ -22,7 +22,7 @@ A parameter is ``<section>.<flat name>`` with section ``shared``, ``ground``,
 ``vehicle`` or ``relay`` (the scenario's sections); ``shared.seed`` and
 ``ground.compensation`` are set by ``seeds`` and ``modes``.
 
-The tasks of experiments.py (so a study reproduces ``scripts/reproduce.sh``'s
+The tasks of netuav_sim.paper (so a study reproduces ``scripts/reproduce.sh``'s
 numbers for the same seeds, by construction)::
 
     name: fig1
@@ -48,7 +48,9 @@ from netuav_common.validation import check_keys, require_mapping
 from netuav_common.yaml_files import load_yaml_file
 from netuav_ground.estimators import installed_estimators
 
-from ..experiments import EXPERIMENTS, ExperimentConfig, Task, base_scenario, make_tasks
+from ..paper.config import EXPERIMENTS, ExperimentConfig, Task
+from ..paper.runners import make_tasks
+from ..paper.scenarios import base_scenario
 from ..scenario import Scenario
 from ..simulator import Simulator
 from .tasks import GRID_METRICS, GridRun, SweepTask, experiment_task, grid_task
@@ -286,5 +288,5 @@ def _grid_study(spec: Mapping[str, Any], code_digest: str, where: str, base_dir:
 
 
 def experiment_tasks(study: Study) -> Sequence[Task]:
-    """The experiments.py tasks of an experiment study (empty for a grid)."""
+    """The netuav_sim.paper tasks of an experiment study (empty for a grid)."""
     return [t.payload for t in study.tasks if isinstance(t.payload, Task)]

@@ -2,7 +2,7 @@
 
 A task's key is ``sha256`` over the canonical JSON of everything that
 decides its result (the resolved scenario and protocol of a grid task; the
-experiment, seed, variant and configuration of an experiments.py task, whose
+experiment, seed, variant and configuration of a netuav_sim.paper task, whose
 scenario is built in code from exactly those) followed by the code digest.
 Its random streams come from the scenario seed and the episode index alone
 (:class:`~netuav_sim.simulator.Simulator`), never from the key, the worker or
@@ -19,7 +19,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..experiments import ExperimentConfig, Task, learned_then_tested_metrics, run_task
+from ..paper.config import ExperimentConfig, Task
+from ..paper.protocol import learned_then_tested_metrics
+from ..paper.runners import run_task
 from ..scenario import Scenario
 
 __all__ = ["GRID_METRICS", "GridRun", "SweepTask", "execute", "experiment_task", "flat_metrics", "grid_task",
@@ -66,7 +68,7 @@ def task_key(resolved: Mapping[str, Any], code_digest: str) -> str:
 
 
 def experiment_task(task: Task, code_digest: str) -> SweepTask:
-    """An experiments.py task as a sweep task."""
+    """A netuav_sim.paper task as a sweep task."""
     resolved = {"experiment": task.experiment, "seed": task.seed, "variant": task.variant,
                 "config": task.config.to_dict()}
     return SweepTask(key=task_key(resolved, code_digest), label=task.label,

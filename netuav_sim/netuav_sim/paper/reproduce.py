@@ -33,11 +33,13 @@ from typing import Any, TextIO  # noqa: E402
 from netuav_common.errors import ConfigError, NetuavError  # noqa: E402
 from netuav_common.errors import report as report_error  # noqa: E402
 
-from .experiments import EXPERIMENTS, ExperimentConfig, Task, make_tasks, summarize  # noqa: E402
-from .source_digest import source_digest  # noqa: E402
-from .sweep.runner import ProgressBar, dask_client, run_on_dask  # noqa: E402
-from .sweep.table import finite_json  # noqa: E402
-from .sweep.tasks import SweepTask, experiment_task  # noqa: E402
+from ..source_digest import source_digest  # noqa: E402
+from ..sweep.runner import ProgressBar, dask_client, run_on_dask  # noqa: E402
+from ..sweep.table import finite_json  # noqa: E402
+from ..sweep.tasks import SweepTask, experiment_task  # noqa: E402
+from .config import EXPERIMENTS, ExperimentConfig, Task  # noqa: E402
+from .runners import make_tasks  # noqa: E402
+from .summary import summarize  # noqa: E402
 from .validity import validity_checks  # noqa: E402
 
 __all__ = ["main", "parse_args", "run_tasks", "ProgressBar"]
@@ -138,7 +140,7 @@ def _rebuild(out: Path, plots: bool) -> int:
 
 def _write_report(out: Path, summary: dict[str, Any], results: list[dict[str, Any]], run: dict[str, Any],
                   config: ExperimentConfig, plots: bool) -> None:
-    """``validity.json`` (:mod:`netuav_sim.validity`), the plots and ``report.md``."""
+    """``validity.json`` (:mod:`netuav_sim.paper.validity`), the plots and ``report.md``."""
     from .report import write_report  # matplotlib only once the runs are done
 
     checks = [c.to_dict() for c in validity_checks(results, summary, config)]

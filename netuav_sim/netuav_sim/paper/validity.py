@@ -1,7 +1,7 @@
 """Validity checks of the instrument: properties the test bed must have before it can rank methods.
 
 They are not results. Each is computed from a reproduction's per-task
-results and summary (:mod:`netuav_sim.experiments`), printed in the report
+results and summary (:mod:`netuav_sim.paper.summary`), printed in the report
 and checked by the suite on the quick protocol:
 
 (a) **The loop without delay is sound**: with zero delays the Fig. 1 step
@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .experiments import NO_DELAY, STEP_START, STEP_TARGET, ExperimentConfig, map_cells
+from .config import NO_DELAY, STEP_START, STEP_TARGET, ExperimentConfig, map_cells
 
 __all__ = ["Check", "validity_checks", "MAX_SETTLING_S", "MAX_OVERSHOOT_FRACTION"]
 

@@ -5,13 +5,13 @@
 the quick way for a method's author: only Fig. 2, only the methods named
 (plus linear and oracle, between which the gap closed is measured), with
 the method's own parameters if given, in this process. The runs are
-:func:`netuav_sim.experiments.run_fig2`'s and the numbers its summary's
+:func:`netuav_sim.paper.runners.run_fig2`'s and the numbers its summary's
 (``fig2.tracking_error_m.<method>``, ``fig2.gap_closed.<method>``,
 ``fig2.step_ms.<method>``, ``fig2.samples_kept.<method>``,
 ``fig2.fallbacks.<method>``), so they equal the full report's for the same
 seeds.
 
-``python3 -m netuav_sim.leaderboard [--quick] [--seeds N] [--methods a,b] [--params JSON] [--out FILE.json]``
+``python3 -m netuav_sim.paper.leaderboard [--quick] [--seeds N] [--methods a,b] [--params JSON] [--out FILE.json]``
 prints the table (markdown).
 """
 
@@ -27,8 +27,10 @@ from typing import Any
 
 from netuav_ground.estimators import installed_estimators
 
-from .experiments import REFERENCE_MODES, ExperimentConfig, run_fig2, summarize
-from .report import leaderboard_table
+from .config import REFERENCE_MODES, ExperimentConfig
+from .runners import run_fig2
+from .summary import summarize
+from .tables import leaderboard_table
 
 __all__ = ["leaderboard_tasks", "leaderboard", "main"]
 
