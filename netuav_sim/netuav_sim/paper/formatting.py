@@ -35,6 +35,7 @@ def below_zero(stat: Mapping[str, Any] | None) -> bool:
 
 
 def summary_mean(summary: Summary, key: str) -> float | None:
+    """The mean of the entry ``key`` (None if missing)."""
     stat = summary.get(key)
     return None if stat is None or stat.get("mean") is None else float(stat["mean"])
 
