@@ -76,15 +76,11 @@ def test_default_scenario_runs_records_and_approaches_reference(recorded_graph_r
 
     bag_run = load_bag_run(bag)
     summary = summarize(bag_run, Scenario.from_file(out / "scenario.yaml"))
-    # Both UAVs approach (2, -2) from (0, 0), 2.83 m away, and keep oscillating about it under the
-    # delays, so one sample says little: the last one of the agile UAV was 0.01-0.50 m away in 6
-    # graph runs. The check is the median distance over the run's last 10 s (a graph starts 3-5 s
-    # late, so those are its in-process 25-35 s). The agile one has arrived: in-process, same
-    # scenario, seeds 1-8: 0.05-0.25 m; 5 graph runs: 0.09-0.28 m; with no compensation, in-process:
-    # 1.48-1.61 m. The sluggish one, which lags its moving setpoint by 0.86 m at 0.5 m/s without
-    # velocity feed-forward, is still settling under the online learner (in-process 0.27-0.61 m,
-    # graph 0.48-0.54 m), so it is only checked to have come more than half of the way.
-    for uav, bound_m in ((1, 0.5), (2, 0.5 * np.hypot(2.0, 2.0))):
+    # Both UAVs approach (2, -2) from (0, 0), 2.83 m away. The check is each one's median distance over
+    # the run's last 10 s (a graph starts 3-5 s late, so those are its in-process 25-35 s). In-process,
+    # same scenario, seeds 1-8: 0.005-0.019 m (agile) and 0.001-0.016 m (sluggish) with the online
+    # learner; with no compensation 0.88-1.27 m. The bound leaves room for the graph's timing.
+    for uav, bound_m in ((1, 0.3), (2, 0.3)):
         truth, target = bag_run.truth[uav], bag_run.reference[uav][-1, 1:]
         last_10_s = truth[truth[:, 0] >= truth[-1, 0] - 10.0]
         assert len(last_10_s) >= 90, (uav, len(last_10_s))  # 10 Hz

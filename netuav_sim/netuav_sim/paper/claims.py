@@ -176,7 +176,7 @@ def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:
 def _planner_state_choice(summary: Summary, config: Mapping[str, Any]) -> list[str]:
     """Why the default planner state is what it is: linear compensation's position error for each, from the map."""
     delays = [f"{d:g}" for d in config.get("map_delays", [])]
-    parts = []
+    parts, favours = [], []
     for vehicles in MAP_VEHICLES:
         errors = {ps: [summary_mean(summary, f"map.tracking_error_m.linear.{ps}.{vehicles}.{d}") for d in delays]
                   for ps in PLANNER_STATES}
@@ -184,14 +184,21 @@ def _planner_state_choice(summary: Summary, config: Mapping[str, Any]) -> list[s
             return []
         parts.append(f"{vehicles}: " + ", ".join(
             f"{ps} {' / '.join(f'{v:.3f}' for v in errors[ps])} m" for ps in PLANNER_STATES))
+        favours.append(all(r <= p for r, p in zip(errors["reference"], errors["position"], strict=True)))
+    if all(favours):
+        verdict = ("Fed back the reference, every cell tracks at least as well: `reference` is the default for that "
+                   "reason.")
+    else:
+        worse = [v for v, ok in zip(MAP_VEHICLES, favours, strict=True) if not ok]
+        verdict = (f"Here the reference does not track better everywhere (not for {', '.join(worse)}); the default "
+                   "rests on the model's argument, not on these cells.")
     return [
         "- **Which state the planner feeds back** (`planner_state`). The position tracking error under linear "
-        f"compensation on the map's waypoints, for downlink means {' / '.join(delays)} s, fed back the reference "
-        "x* or the measured position: " + "; ".join(parts) + ". The planning model x(k+1) = x(k) + v u(k) is a "
-        "model of the vehicles' trajectory reference, not of their positions; where the positions lag the "
-        "reference (the mismatched vehicles), feeding them back drives the loop with a state the model does not "
-        "describe. `reference` is the default for that reason; where the vehicles track their reference closely "
-        "the two differ little."]
+        f"compensation on the map's waypoints (seed means), for downlink means {' / '.join(delays)} s, fed back "
+        "the reference x* or the measured position: " + "; ".join(parts) + ". The planning model x(k+1) = x(k) + "
+        "v u(k) is a model of the vehicles' trajectory reference, not of their positions; where the positions "
+        "lag the reference (the mismatched vehicles), feeding them back drives the loop with a state the model "
+        f"does not describe. {verdict}"]
 
 
 def validity_section(checks: Sequence[Mapping[str, Any]]) -> list[str]:

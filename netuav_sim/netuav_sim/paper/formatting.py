@@ -24,6 +24,8 @@ def fmt_ci(stat: Mapping[str, Any] | None, digits: int = 3) -> str:
     """``mean [low, high]`` of an entry with a 95 % interval (``n/a`` if missing or undefined)."""
     if stat is None or stat.get("mean") is None or not np.isfinite(stat["mean"]):
         return "n/a"
+    if stat.get("unresolved"):  # a gap closed whose linear-to-oracle gap is not resolved from 0
+        return "n/a (no resolved gap)"
     low, high = stat.get("ci95", [stat["mean"], stat["mean"]])
     undefined = f" ({stat['n_undefined']} seeds undefined)" if stat.get("n_undefined") else ""
     return f"{stat['mean']:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]{undefined}"

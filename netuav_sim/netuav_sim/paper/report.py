@@ -188,13 +188,15 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
         ("fig4.paired_online_minus_linear_m", "online - linear (m), 95 % CI"),
         (f"fig4.train_error_m.{FIG4_REFERENCE}", f"learner trained at {means[1]} s only (m)")])
     md += ["## When learning helps: a map", "",
-           f"Gap closed (mean [95 % CI] over {config.get('map_seeds')} seeds) on the waypoint task for each planner "
+           f"Gap closed (mean [95 % CI] over seeds {sorted({r['seed'] for r in results if r['experiment'] == 'map'})})"
+           " on the waypoint task for each planner "
            "state and vehicles: both UAVs of one profile with the default tracking, or `mismatched` (the two "
            "profiles with the mismatched tracking); downlink means "
            f"{list(config.get('map_delays', []))} s (variance 0.2), uplink N(0.7, 0.2), "
            f"{config.get('map_train_episodes')} training iterations of {config.get('map_duration_s')} s, then one test "
-           "episode for every mode and one without delay. The linear - oracle rows are the denominators in "
-           "metres, oracle - no delay what the uplink delay costs with the true state.", ""]
+           "episode for every mode (no compensation included) and one without delay. The linear - oracle rows are "
+           "the denominators in metres (a gap closed is n/a where that interval reaches 0), oracle - no delay "
+           "what the uplink delay costs with the true state.", ""]
     md += map_table(summary, config) + [""]
     ns3 = ns3_table(summary, config)
     if ns3:

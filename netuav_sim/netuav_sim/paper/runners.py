@@ -161,8 +161,8 @@ def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
 
     ``vehicles`` is a profile both UAVs fly with the default tracking, or
     ``mismatched``: the two profiles with the mismatched tracking. Linear,
-    oracle and the run without delay are tested once, the learning modes
-    after ``map_train_episodes``.
+    oracle, no compensation and the run without delay are tested once, the
+    learning modes after ``map_train_episodes``.
     """
     planner_state, vehicles, delay = cell.split("/")
     mismatched = vehicles == MISMATCHED
@@ -170,7 +170,7 @@ def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
                   tracking=MISMATCHED if mismatched else config.tracking)
     profiles = PROFILES if mismatched else (vehicles, vehicles)
     errors, planner = {}, {}
-    for mode in (*MAP_MODES, *extra_methods(), NO_DELAY):
+    for mode in (*MAP_MODES, *extra_methods(), "none", NO_DELAY):
         run_cfg = replace(cfg, uplink_mean_s=0.0, downlink_mean_s=0.0) if mode == NO_DELAY else cfg
         scenario = base_scenario(seed, "waypoints", "linear" if mode == NO_DELAY else mode, run_cfg,
                                  profiles=profiles)
@@ -179,7 +179,7 @@ def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
     return {"tracking_error_m": errors, "planner_tracking_error_m": planner, "planner_state": planner_state,
             "vehicles": vehicles, "delay_s": float(delay),
             "gap_closed": {m: gap_closed(planner["linear"], e, planner["oracle"]) for m, e in planner.items()
-                           if m not in (*REFERENCE_MODES, NO_DELAY)}}
+                           if m not in (*REFERENCE_MODES, "none", NO_DELAY)}}
 
 
 def run_ns3_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, Any]:

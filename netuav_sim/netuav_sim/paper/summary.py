@@ -69,6 +69,20 @@ def _headroom(prefix: str, rows: Mapping[str, Sequence[dict[str, Any]]], key: st
             out[f"{prefix}.{name}"] = mean_ci(_paired(rows[a], rows[b], key))
 
 
+def _gate_gaps(out: dict[str, Any], gap_prefix: str, denominator_key: str) -> None:
+    """Mark every ``<gap_prefix><mode>`` gap closed unresolved where its denominator's interval reaches 0.
+
+    A ratio over a gap that is not resolved from zero says nothing; the
+    report prints such an entry as n/a (``formatting.fmt_ci``).
+    """
+    denominator = out.get(denominator_key)
+    low = denominator.get("ci95", [math.nan])[0] if denominator else math.nan
+    if low > 0:
+        return
+    for key in [k for k in out if k.startswith(gap_prefix)]:
+        out[key] = {**out[key], "unresolved": True}
+
+
 def _summarize_fig2(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> None:
     linear, oracle = _by(results, "fig2", "linear"), _by(results, "fig2", "oracle")
     for mode in _variants(results, "fig2"):
@@ -88,6 +102,7 @@ def _summarize_fig2(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> N
                 _paired(rows, linear, "planner_tracking_error_m"))
     _headroom("fig2", {m: _by(results, "fig2", m) for m in _variants(results, "fig2")}, "planner_tracking_error_m",
               out)
+    _gate_gaps(out, "fig2.gap_closed.", "fig2.linear_minus_oracle_m")
     if linear and oracle:
         out["observation_age_s.downlink.mean"] = mean_std([r["observation_age_mean_s"] for r in linear])
         out["observation_age_s.downlink.std"] = mean_std([r["observation_age_std_s"] for r in linear])
@@ -112,6 +127,7 @@ def _summarize_fig3(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> N
                 out[f"fig3.{key}.online"] = mean_std([r[key] for r in rows])
     _headroom("fig3", {m: _by(results, "fig3", m) for m in _variants(results, "fig3")},
               "test_planner_tracking_error_m", out)
+    _gate_gaps(out, "fig3.gap_closed.", "fig3.linear_minus_oracle_m")
     online, batch = _by(results, "fig3", "online"), _by(results, "fig3", "batch")
     if online and batch:
         out["fig3.test_paired_online_minus_batch_m"] = mean_ci(_paired(online, batch, "test_tracking_error_m"))
@@ -154,10 +170,7 @@ def _summarize_map(results: Sequence[dict[str, Any]], config: ExperimentConfig, 
             continue
         key = cell.replace("/", ".")  # <planner state>.<vehicles>.<delay>
         for mode in rows[0]["gap_closed"]:
-            gap: dict[str, Any] = mean_ci([r["gap_closed"][mode] for r in rows])
-            out[f"map.gap_closed.{mode}.{key}"] = gap
-            if math.isfinite(gap["mean"]):
-                helped.setdefault(mode, []).append(1.0 if gap["ci95"][0] > 0 else 0.0)
+            out[f"map.gap_closed.{mode}.{key}"] = mean_ci([r["gap_closed"][mode] for r in rows])
         for mode in rows[0]["tracking_error_m"]:
             out[f"map.tracking_error_m.{mode}.{key}"] = mean_std([r["tracking_error_m"][mode] for r in rows])
             out[f"map.planner_tracking_error_m.{mode}.{key}"] = mean_std(
@@ -165,7 +178,12 @@ def _summarize_map(results: Sequence[dict[str, Any]], config: ExperimentConfig, 
         per_mode = {m: [{"seed": r["seed"], "e": r["planner_tracking_error_m"][m]} for r in rows]
                     for m in rows[0]["planner_tracking_error_m"]}
         _headroom(f"map.{key}", per_mode, "e", out)
-    # The leaderboard's map column: in how many cells (of those with a gap) the interval is above 0.
+        for mode in rows[0]["gap_closed"]:
+            _gate_gaps(out, f"map.gap_closed.{mode}.{key}", f"map.{key}.linear_minus_oracle_m")
+            gap = out[f"map.gap_closed.{mode}.{key}"]
+            if math.isfinite(gap["mean"]) and not gap.get("unresolved"):
+                helped.setdefault(mode, []).append(1.0 if gap["ci95"][0] > 0 else 0.0)
+    # The leaderboard's map column: in how many cells (of those with a resolved gap) the interval is above 0.
     for mode, cells in helped.items():
         out[f"map.cells_helped.{mode}"] = {"mean": float(sum(cells)), "std": 0.0, "n": len(cells)}
 
@@ -185,6 +203,8 @@ def _summarize_ns3(results: Sequence[dict[str, Any]], config: ExperimentConfig, 
         per_mode = {m: [{"seed": r["seed"], "e": r["planner_tracking_error_m"][m]} for r in rows] for m in MAP_MODES}
         _headroom(f"ns3.{key}", per_mode, "e", out)
         for mode in LEARNING_MODES:
+            _gate_gaps(out, f"ns3.gap_closed.{mode}.{key}", f"ns3.{key}.linear_minus_oracle_m")
+        for mode in LEARNING_MODES:
             out[f"ns3.paired_minus_linear_m.{mode}.{key}"] = mean_ci(
                 [r["planner_tracking_error_m"][mode] - r["planner_tracking_error_m"]["linear"] for r in rows])
         for name in ("downlink_delay_mean_s", "downlink_delay_p99_s", "downlink_delivered", "observation_age_mean_s"):
@@ -194,15 +214,18 @@ def _summarize_ns3(results: Sequence[dict[str, Any]], config: ExperimentConfig, 
 def summarize(results: Sequence[dict[str, Any]], config: ExperimentConfig) -> dict[str, Any]:
     """Flat dotted keys -> ``{"mean", "std", "n"}`` over seeds (plus ``ci95`` where an interval is given).
 
-    Main keys: ``fig1.{settling_time_s,overshoot_m,unsettled,tracking_error_m}.<mean>``;
-    ``fig2.{tracking_error_m,input_chattering}.<mode>``, ``fig2.gap_closed.<mode>``,
-    ``fig2.chattering_paired_minus_linear.<mode>``, ``fig2.linear_minus_oracle_m``;
-    ``fig3.test_tracking_error_m.<mode>``, ``fig3.gap_closed.<mode>``,
+    Main keys: ``fig1.{settling_time_s,overshoot_m,unsettled,tracking_error_m}.<mean>`` (``fig1_mismatched``
+    for the mismatched vehicles); ``fig2.{tracking_error_m,planner_tracking_error_m,input_chattering}.<mode>``,
+    ``fig2.gap_closed.<mode>`` (on the planner-state error; ``unresolved`` where its denominator's interval
+    reaches 0), ``fig2.chattering_paired_minus_linear.<mode>``; ``fig3.test_tracking_error_m.<mode>``,
+    ``fig3.test_planner_tracking_error_m.<mode>``, ``fig3.gap_closed.<mode>``,
     ``fig3.{pruned_fraction,iterations_at_budget,fill_iteration}.online``,
     ``fig3.train_error_m.<mode>.iter_NN``; ``fig4.back_under_0p4_m.iteration``,
     ``fig4.paired_online_minus_linear_m.iter_NN``, ``fig4.train_error_m.<variant>.iter_NN``;
-    ``map.gap_closed.<mode>.<profile>.<delay>`` (``map_ff`` with velocity
-    feed-forward); ``observation_age_s.downlink.mean`` (Fig. 2 linear test),
+    ``map.gap_closed.<mode>.<planner state>.<vehicles>.<delay>``; per place (``fig2``, ``fig3``,
+    ``map.<cell>``, ``ns3.<cell>``) the paired headroom ``<place>.{linear_minus_oracle_m,
+    oracle_minus_nodelay_m,none_minus_linear_m}``, ``<place>.mode_minus_oracle_m.<mode>`` and
+    ``<place>.none_minus_mode_m.<mode>``; ``observation_age_s.downlink.mean`` (Fig. 2 linear test),
     ``ages.<order>.{observation_age_mean_s,downlink_delay_mean_s,tracking_error_m}``;
     ``ns3.gap_closed.<mode>.<distance>.n<UAVs>`` and ``ns3.<link figure>.<distance>.n<UAVs>``.
     Iterations are numbered from 1. Experiments without results are left out.

@@ -90,8 +90,11 @@ def _bounded(summary: Summary, method: str) -> str:
     """Whether ``method`` lies between no compensation and the oracle on Fig. 2 (95 % intervals), and if not, how."""
     if method in ("none", "oracle", NO_DELAY):
         return "-"
-    below = below_zero(summary.get(f"fig2.mode_minus_oracle_m.{method}"))
-    worse = below_zero(summary.get(f"fig2.none_minus_mode_m.{method}"))
+    to_oracle = summary.get(f"fig2.mode_minus_oracle_m.{method}")
+    to_none = summary.get(f"fig2.none_minus_mode_m.{method}")
+    if not to_oracle or not to_none or min(int(to_oracle.get("n", 0)), int(to_none.get("n", 0))) < 2:
+        return "n/a"  # no paired interval on both sides: nothing to judge
+    below, worse = below_zero(to_oracle), below_zero(to_none)
     if below:
         return "**below the oracle**"
     return "**worse than none**" if worse else "yes"
