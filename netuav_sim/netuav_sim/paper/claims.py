@@ -178,10 +178,11 @@ def _planner_state_choice(summary: Summary, config: Mapping[str, Any]) -> list[s
     delays = [f"{d:g}" for d in config.get("map_delays", [])]
     parts, favours = [], []
     for vehicles in MAP_VEHICLES:
-        errors = {ps: [summary_mean(summary, f"map.tracking_error_m.linear.{ps}.{vehicles}.{d}") for d in delays]
-                  for ps in PLANNER_STATES}
-        if any(v is None for values in errors.values() for v in values):
+        found = {ps: [summary_mean(summary, f"map.tracking_error_m.linear.{ps}.{vehicles}.{d}") for d in delays]
+                 for ps in PLANNER_STATES}
+        if any(v is None for values in found.values() for v in values):
             return []
+        errors = {ps: [float(v) for v in values if v is not None] for ps, values in found.items()}
         parts.append(f"{vehicles}: " + ", ".join(
             f"{ps} {' / '.join(f'{v:.3f}' for v in errors[ps])} m" for ps in PLANNER_STATES))
         favours.append(all(r <= p for r, p in zip(errors["reference"], errors["position"], strict=True)))
