@@ -93,6 +93,8 @@ def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
         path = out / name
         assert path.is_file() and path.stat().st_size > 10_000, name
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    claims = (out / "claims.md").read_text().splitlines()
+    assert claims[0].startswith("| paper's finding") and len(claims) > 4, claims
     report = (out / "report.md").read_text()
     for needle in ("Validity of the instrument", "The paper's claims", "What bounds the gain", "Fig. 1", "Fig. 2",
                    "Fig. 3", "Fig. 4",
@@ -115,3 +117,13 @@ def test_reproduce_rejects_bad_arguments(tmp_path):
                           text=True, timeout=120)
     assert proc.returncode == 2
     assert "fig9" in proc.stderr
+
+
+def test_readme_quotes_the_committed_claims():
+    """README.md's table of the paper's findings is docs/reproduce/claims.md, the report's own, verbatim."""
+    readme = (REPO / "README.md").read_text()
+    begin, end = "<!-- claims: docs/reproduce/claims.md -->\n", "<!-- end of claims -->"
+    assert begin in readme and end in readme, "README.md lost its claims block"
+    quoted = readme.split(begin, 1)[1].split(end, 1)[0]
+    assert quoted == (REPO / "docs" / "reproduce" / "claims.md").read_text(), (
+        "README.md's claims differ from docs/reproduce/claims.md: copy the file into the block")

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from .config import FIG2_FEATURE_VARIANTS, FIG2_MODES, MAP_VEHICLES, NO_DELAY, PLANNER_STATES, PROFILES
 from .formatting import Summary, below_zero, fmt, fmt_ci, ns3_label, summary_mean
 
-__all__ = ["comparison", "analysis", "validity_section", "ns3_findings"]
+__all__ = ["Claim", "claims", "claims_table", "comparison", "analysis", "validity_section", "ns3_findings"]
 
 
 def _verdict(ok: bool) -> str:
@@ -27,14 +28,23 @@ def _gap_text(summary: Summary, gap_key: str, denominator_key: str) -> str:
     return f"{fmt_ci(summary.get(gap_key), 2)} {where}"
 
 
-def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
-    """The paper's claims next to this run's numbers: criterion, numbers, interval, verdict."""
+@dataclass(frozen=True)
+class Claim:
+    """One of the paper's findings judged on this run: what, by which criterion, the numbers, the verdict."""
+
+    finding: str
+    criterion: str
+    here: str
+    reproduced: bool
+    detail: str = ""  # further numbers for the report only
+
+
+def claims(summary: Summary, config: Mapping[str, Any]) -> list[Claim]:
+    """The paper's findings that this run's summary can judge, in the paper's order."""
     s = summary
-    lines: list[str] = []
+    out: list[Claim] = []
     delays = [str(float(x)) for x in config.get("fig1_delays", [])]
-    for prefix, vehicles in (("fig1", "the default vehicles (a jerk-limited reference, tracked with feed-forward)"),
-                             ("fig1_mismatched", "the mismatched vehicles (the planning model's setpoint as a fixed "
-                                                 "position)")):
+    for prefix, vehicles in (("fig1", "default vehicles"), ("fig1_mismatched", "mismatched vehicles")):
         st = [summary_mean(s, f"{prefix}.settling_time_s.{d}") for d in delays]
         ov = [summary_mean(s, f"{prefix}.overshoot_m.{d}") for d in delays]
         un = [summary_mean(s, f"{prefix}.unsettled.{d}") for d in delays]
@@ -43,67 +53,86 @@ def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
         mono_s = all(b >= a for a, b in zip(st, st[1:]))  # type: ignore[operator]
         mono_o = all(b >= a for a, b in zip(ov, ov[1:]))  # type: ignore[operator]
         censored = any(u and u > 0 for u in un)
-        settle = ("censored at the episode length in some seeds (never within 5 %)" if censored
-                  else "grows" if mono_s else "does not grow monotonically")
-        lines.append(
-            f"- **Fig. 1: settling time and overshoot grow with the uplink delay**, {vehicles}. Criterion: the "
-            f"seed means grow with the delay mean, and every episode settles. Settling "
-            f"{' / '.join(f'{v:.2f}' for v in st)} s (unsettled fraction {' / '.join(f'{v:.1f}' for v in un)}), "
-            f"overshoot {' / '.join(f'{v:.3f}' for v in ov)} m for uplink means {' / '.join(delays)} s. Overshoot "
-            f"{'grows' if mono_o else 'does not grow monotonically'} -> {_verdict(mono_o)}; settling time {settle} "
-            f"-> {_verdict(mono_s and not censored)}.")
+        means = " / ".join(delays)
+        out.append(Claim(f"Fig. 1, {vehicles}: overshoot grows with the uplink delay", "the seed means grow",
+                         f"{' / '.join(f'{v:.3f}' for v in ov)} m at {means} s", mono_o))
+        out.append(Claim(f"Fig. 1, {vehicles}: settling time grows with it",
+                         "the seed means grow, and every episode settles (within 5 %)",
+                         f"{' / '.join(f'{v:.2f}' for v in st)} s (unsettled fraction "
+                         f"{' / '.join(f'{v:.1f}' for v in un)})", mono_s and not censored))
     lin, lin_pos = s.get("fig2.planner_tracking_error_m.linear"), s.get("fig2.tracking_error_m.linear")
     for mode in ("batch", "online"):
-        paired, position = s.get(f"fig2.planner_paired_minus_linear_m.{mode}"), \
-            s.get(f"fig2.tracking_paired_minus_linear_m.{mode}")
+        paired = s.get(f"fig2.planner_paired_minus_linear_m.{mode}")
+        position = s.get(f"fig2.tracking_paired_minus_linear_m.{mode}")
         if lin and paired:
-            lines.append(
-                f"- **Fig. 2: {mode} learning beats linear compensation** (waypoints, downlink N(2.5, 0.2)). "
-                f"Criterion: the 95 % interval of the per-seed difference {mode} - linear of the planner-state "
-                f"tracking error on the same test episode lies below 0. Difference {fmt_ci(paired, 4)} m (linear "
-                f"{fmt(lin, 3)} m); of the positions {fmt_ci(position, 4)} m (linear {fmt(lin_pos, 3)} m); gap "
-                f"closed {_gap_text(s, f'fig2.gap_closed.{mode}', 'fig2.linear_minus_oracle_m')} -> "
-                f"{_verdict(below_zero(paired))}.")
+            out.append(Claim(
+                f"Fig. 2: {mode} learning beats linear compensation (waypoints, downlink N(2.5, 0.2))",
+                f"95 % interval of {mode} - linear (planner-state error, same test episode) below 0",
+                f"{fmt_ci(paired, 4)} m (linear {fmt(lin, 3)} m)", below_zero(paired),
+                f"Of the positions {fmt_ci(position, 4)} m (linear {fmt(lin_pos, 3)} m); gap closed "
+                f"{_gap_text(s, f'fig2.gap_closed.{mode}', 'fig2.linear_minus_oracle_m')}."))
     for mode in ("batch", "online"):
         ch = s.get(f"fig2.chattering_paired_minus_linear.{mode}")
         if ch:
-            lines.append(
-                f"- **Fig. 2: {mode} learning gives smoother inputs than linear.** Criterion: the 95 % interval of "
-                f"the per-seed difference in mean |delta u| lies below 0. Difference {fmt_ci(ch, 5)} (linear "
-                f"{fmt(s.get('fig2.input_chattering.linear'), 5)}) -> {_verdict(below_zero(ch))}.")
+            out.append(Claim(f"Fig. 2: {mode} learning gives smoother inputs than linear",
+                             "95 % interval of the difference in mean |delta u| below 0",
+                             f"{fmt_ci(ch, 5)} (linear {fmt(s.get('fig2.input_chattering.linear'), 5)})",
+                             below_zero(ch)))
     pair, ton, tba = (s.get("fig3.test_paired_online_minus_batch_m"), s.get("fig3.test_tracking_error_m.online"),
                       s.get("fig3.test_tracking_error_m.batch"))
     if pair and ton and tba:
         tol = 0.05 * float(tba["mean"])
         low, high = pair["ci95"]
-        ok = -tol <= low and high <= tol
-        lines.append(
-            f"- **Fig. 3: online as accurate as batch with far fewer samples** (paper 0.3982 vs 0.3975 m, tracking "
-            f"error of the positions). Criterion: the 95 % interval of the per-seed difference online - batch of "
-            f"the test tracking error lies within +-5 % of batch's error (+-{tol:.4f} m). Online {fmt(ton)} m with "
-            f"{fmt(s.get('fig3.final_train_samples.online'), 0)} samples per UAV, batch {fmt(tba)} m with "
-            f"{fmt(s.get('fig3.final_train_samples.batch'), 0)}; difference {fmt_ci(pair, 4)} m; the online learner "
-            f"pruned {fmt(s.get('fig3.pruned_fraction.online'), 3)} of the pairs it saw and was at its budget for "
-            f"{fmt(s.get('fig3.iterations_at_budget.online'), 1)} iterations after filling it in "
-            f"{fmt(s.get('fig3.fill_iteration.online'), 1)} -> {_verdict(ok)}. Gap closed (planner state): online "
+        out.append(Claim(
+            "Fig. 3: online as accurate as batch with far fewer samples (paper 0.3982 vs 0.3975 m)",
+            f"95 % interval of online - batch (position tracking error) within +-5 % of batch's (+-{tol:.4f} m)",
+            f"{fmt_ci(pair, 4)} m (online {fmt(ton, 3)} m with {fmt(s.get('fig3.final_train_samples.online'), 0)} "
+            f"samples per UAV, batch {fmt(tba, 3)} m with {fmt(s.get('fig3.final_train_samples.batch'), 0)})",
+            -tol <= low and high <= tol,
+            f"The online learner pruned {fmt(s.get('fig3.pruned_fraction.online'), 3)} of the pairs it saw and was "
+            f"at its budget for {fmt(s.get('fig3.iterations_at_budget.online'), 1)} iterations after filling it in "
+            f"{fmt(s.get('fig3.fill_iteration.online'), 1)}. Gap closed (planner state): online "
             f"{_gap_text(s, 'fig3.gap_closed.online', 'fig3.linear_minus_oracle_m')}, batch "
-            f"{fmt_ci(s.get('fig3.gap_closed.batch'), 2)}.")
+            f"{fmt_ci(s.get('fig3.gap_closed.batch'), 2)}."))
     back, frac = s.get("fig4.back_under_0p4_m.iteration"), s.get("fig4.back_under_0p4_m.fraction")
     paired_keys = sorted(k for k in s if k.startswith("fig4.paired_online_minus_linear_m.iter_"))
     last_paired = paired_keys[-1] if paired_keys else None
     if back and frac:
         after = int(config.get("fig4_iterations_after", 0))
-        ok = frac["mean"] == 1.0 and back["mean"] <= 3
-        lines.append(
-            "- **Fig. 4: after the switch from N(1.5, 0.2) to N(2.5, 0.2), the training error is back under 0.4 m "
-            "within 3 iterations and stays there** (the paper's criterion). First post-switch iteration from which "
-            f"it stays under 0.4 m: {fmt(back, 2)} (censored at {after} when never), reached in "
-            f"{100 * frac['mean']:.0f} % of seeds -> {_verdict(ok)}. For scale: the pre-switch level (max of the "
-            f"last {config.get('recovery_window')} iterations at 1.5 s) is "
-            f"{fmt(s.get('fig4.pre_switch_level_m'), 3)} m, "
-            f"and on the last iteration the paired difference online - linear on the same episodes is "
-            f"{fmt_ci(s.get(last_paired), 4) if last_paired else 'n/a'} m.")
-    return lines
+        out.append(Claim(
+            "Fig. 4: back under 0.4 m within 3 iterations of the switch to N(2.5, 0.2), and staying there",
+            "the paper's own, on every seed",
+            f"first iteration staying under: {fmt(back, 2)} (censored at {after}), reached in "
+            f"{100 * frac['mean']:.0f} % of seeds", frac["mean"] == 1.0 and back["mean"] <= 3,
+            f"For scale: the pre-switch level (max of the last {config.get('recovery_window')} iterations at 1.5 s) "
+            f"is {fmt(s.get('fig4.pre_switch_level_m'), 3)} m, and on the last iteration the paired difference "
+            f"online - linear on the same episodes is {fmt_ci(s.get(last_paired), 4) if last_paired else 'n/a'} m."))
+    return out
+
+
+def comparison(summary: Summary, config: Mapping[str, Any]) -> list[str]:
+    """The paper's claims next to this run's numbers, as the report's list."""
+    return [f"- **{c.finding}.** Criterion: {c.criterion}. Here: {c.here} -> {_verdict(c.reproduced)}."
+            + (f" {c.detail}" if c.detail else "") for c in claims(summary, config)]
+
+
+def claims_table(summary: Summary, config: Mapping[str, Any], checks: Sequence[Mapping[str, Any]] = ()) -> list[str]:
+    """The same claims as a table, then the validity checks' tally and Fig. 2's headroom (``claims.md``,
+    which README.md quotes)."""
+    rows = ["| paper's finding | criterion | here | verdict |", "|---|---|---|---|"]
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")  # a |delta u| must not end the cell
+
+    rows += [f"| {cell(c.finding)} | {cell(c.criterion)} | {cell(c.here)} | "
+             f"{'reproduced' if c.reproduced else 'not reproduced'} |" for c in claims(summary, config)]
+    if checks:
+        failed = [f"({c['check']}) {c['where']}" for c in checks if c["passed"] is False]
+        rows += ["", f"Validity of the instrument: {len(checks)} checks, {sum(c['passed'] is True for c in checks)} "
+                 f"hold, {len(failed)} fail{': ' + ', '.join(failed) if failed else ''}, "
+                 f"{sum(c['passed'] is None for c in checks)} not judged (figures, or one seed)."]
+        rows += [f"Headroom, {c['where']}: {c['detail']}." for c in checks
+                 if c["check"] == "d" and c["where"] == "fig2"]
+    return rows
 
 
 def analysis(summary: Summary, config: Mapping[str, Any]) -> list[str]:

@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .claims import analysis, comparison, ns3_findings, validity_section
+from .claims import analysis, claims_table, comparison, ns3_findings, validity_section
 from .config import FIG2_FEATURE_VARIANTS, FIG2_MODES, FIG3_MODES, FIG4_REFERENCE, MISMATCHED, NO_DELAY, PROFILES
 from .formatting import Summary
 from .plots import plot_fig1, plot_fig2, plot_fig3, plot_fig4, plot_map, plot_ns3
@@ -24,7 +24,7 @@ __all__ = ["write_report"]
 
 def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any]], run: Mapping[str, Any],
                  plots: bool = True, notes: str = "", checks: Sequence[Mapping[str, Any]] = ()) -> Path:
-    """Write the plots and ``report.md`` into ``out``; returns the report's path.
+    """Write the plots, ``report.md`` and ``claims.md`` into ``out``; returns the report's path.
 
     ``checks`` are the instrument's validity checks (:func:`netuav_sim.paper.validity.validity_checks`, as dicts).
     """
@@ -220,4 +220,6 @@ def write_report(out: Path, summary: Summary, results: Sequence[Mapping[str, Any
     md += [json.dumps(dict(config), indent=2), "```", ""]
     path = out / "report.md"
     path.write_text("\n".join(md))
+    # The claims as a table of their own: README.md quotes it (a test keeps the two equal).
+    (out / "claims.md").write_text("\n".join(claims_table(summary, config, checks)) + "\n")
     return path
