@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from typing import TypeVar
@@ -131,6 +132,26 @@ class EpisodeResult:
         """Mean over the steps that ran and the UAVs of ``|x_hat - x|`` (x-y, x the planner state), m."""
         ran = np.isfinite(self.estimates[:, 0, 0])
         return float(np.linalg.norm(self.estimates[ran] - self.planner_states[ran], axis=2).mean())
+
+    def estimate_lead(self, min_speed_m_s: float = 0.05) -> float:
+        """Mean lead of the estimate over the true planner state along its motion, m (0 for the oracle).
+
+        ``(x_hat - x) . v / |v|`` with ``v`` the planner state's velocity (central differences), over
+        the ticks and UAVs moving faster than ``min_speed_m_s``; NaN if none did. A positive lead is an
+        estimate ahead of the state: it anticipates where the UAV goes, which can counter part of the
+        uplink delay, something the true present state cannot do.
+        """
+        x = self.planner_states
+        if len(self.times) < 3:
+            return math.nan
+        period = float(self.times[1] - self.times[0])
+        v = np.gradient(x, period, axis=0)
+        speed = np.linalg.norm(v, axis=2)
+        use = (speed > min_speed_m_s) & np.isfinite(self.estimates[:, :, 0])
+        if not use.any():
+            return math.nan
+        along = np.einsum("knd,knd->kn", self.estimates - x, v) / np.where(use, speed, 1.0)
+        return float(along[use].mean())
 
     def observation_ages(self) -> np.ndarray:
         """Ages of the observations the estimator used, every step and UAV (1-D), s."""

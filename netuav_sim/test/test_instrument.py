@@ -71,3 +71,11 @@ def test_vehicles_and_ground_station_must_agree_on_the_start():
     moved = scenario.with_overrides(vehicle={"initial_positions": [0.5, -0.5, 0.0, 0.0]})
     with pytest.raises(ValueError, match="initial_positions"):
         Simulator(moved)
+
+
+def test_estimate_lead_is_zero_for_the_oracle_and_negative_for_a_stale_observation():
+    """The lead along the motion: the oracle's estimate is the state (0); no compensation's trails it."""
+    assert _run("oracle", CONFIG).estimate_lead() == 0.0
+    stale = _run("none", CONFIG)
+    # The stale observation is the state about 2 s ago: behind it by roughly speed x age along the motion.
+    assert stale.estimate_lead() < -0.05

@@ -11,6 +11,10 @@ and checked by the suite on the quick protocol:
     cell, no method's planner-state tracking error lies below the oracle's
     beyond noise: the 95 % interval of the paired ``e_mode - e_oracle`` is
     not entirely below 0. With one seed there is no interval: not judged.
+    A failure names its cause where the run measured one: a planner state
+    the model does not describe (``position`` with mismatched vehicles), or
+    an estimate that leads the true state along the motion
+    (:meth:`~netuav_sim.simulator.EpisodeResult.estimate_lead`).
 (c) **The ordering without learning holds on every seed**: no compensation
     tracks worse than linear compensation (``e_none > e_linear``), and the
     oracle tracks no better than the run without any delay
@@ -84,8 +88,32 @@ def _bounds(summary: Mapping[str, Any], prefixes: Sequence[str]) -> list[Check]:
             below = ci[1] < 0.0
             checks.append(Check("b", f"{prefix} {mode}", not below,
                                 f"e_{mode} - e_oracle = {stat['mean']:+.4f} m, 95 % CI [{ci[0]:+.4f}, {ci[1]:+.4f}]"
-                                + (" entirely below 0: the oracle is beaten" if below else "")))
+                                + (f" entirely below 0: the oracle is beaten. {_cause(summary, prefix, mode)}"
+                                   if below else "")))
     return checks
+
+
+def _lead_key(prefix: str, mode: str) -> str:
+    """The summary key of ``mode``'s estimate lead at ``prefix`` (``fig2`` or ``map.<cell>``)."""
+    if prefix.startswith("map."):
+        return f"map.estimate_lead_m.{mode}.{prefix.removeprefix('map.')}"
+    return f"{prefix}.estimate_lead_m.{mode}"
+
+
+def _cause(summary: Mapping[str, Any], prefix: str, mode: str) -> str:
+    """Why a method beat the oracle, from what the run measured (or that it is not known)."""
+    if prefix.startswith("map.position.mismatched."):
+        return ("Cause: the planner feeds back the position of vehicles that lag their reference; that is not "
+                "the state its model describes, so the true present position is no bound here.")
+    lead = summary.get(_lead_key(prefix, mode))
+    if not lead or not math.isfinite(lead.get("mean", math.nan)):
+        return "Cause: not identified by this run's figures."
+    if lead["mean"] > 0.0:
+        return (f"Its estimate leads the true planner state along the motion by {lead['mean']:.4f} m on average: "
+                "an estimate ahead of the state can counter part of the uplink delay, which the true present "
+                "state cannot (a likely cause, not a proof).")
+    return (f"Its estimate trails the true planner state along the motion by {-lead['mean']:.4f} m on average; "
+            "why that tracks better than the true state is not identified by this run's figures.")
 
 
 def _paired_rows(results: Sequence[Mapping[str, Any]]) -> list[tuple[str, dict[int, dict[str, float]]]]:
