@@ -11,10 +11,12 @@ and checked by the suite on the quick protocol:
     cell, no method's planner-state tracking error lies below the oracle's
     beyond noise: the 95 % interval of the paired ``e_mode - e_oracle`` is
     not entirely below 0. With one seed there is no interval: not judged.
-    A failure names its cause where the run measured one: a planner state
-    the model does not describe (``position`` with mismatched vehicles), or
-    an estimate that leads the true state along the motion
-    (:meth:`~netuav_sim.simulator.EpisodeResult.estimate_lead`).
+    The map's cells with ``planner_state: position`` and the mismatched
+    vehicles are reported but not judged: their planner state is not the
+    state the model describes, so the oracle is no bound there by
+    construction. A failure gives the estimate's lead along the motion
+    (:meth:`~netuav_sim.simulator.EpisodeResult.estimate_lead`), the one
+    cause this run measures.
 (c) **The ordering without learning holds on every seed**: no compensation
     tracks worse than linear compensation (``e_none > e_linear``), and the
     oracle tracks no better than the run without any delay
@@ -38,6 +40,12 @@ from .config import NO_DELAY, STEP_START, STEP_TARGET, ExperimentConfig, map_cel
 __all__ = ["Check", "validity_checks", "MAX_SETTLING_S", "MAX_OVERSHOOT_FRACTION"]
 
 MAX_SETTLING_S = 10.0
+# Map cells whose planner state is not the state the planning model describes: the mismatched vehicles'
+# positions lag their reference, so handing the planner their true position bounds nothing. The map keeps
+# them to show that (docs/instrument.md); (b) reports their numbers without judging them.
+_NO_BOUND_CELLS = ("map.position.mismatched.",)
+_NOT_THE_MODEL_STATE = ("the planner feeds back the position of vehicles that lag their reference, not the state its "
+                        "model describes, so the oracle is no bound here by construction;")
 MAX_OVERSHOOT_FRACTION = 0.05
 # Numerical equality of two runs of the same plans: below this a difference is not "worse".
 _EQUAL_M = 1e-9
@@ -85,6 +93,11 @@ def _bounds(summary: Mapping[str, Any], prefixes: Sequence[str]) -> list[Check]:
             if n < 2 or not all(math.isfinite(v) for v in ci):
                 checks.append(Check("b", f"{prefix} {mode}", None, f"{n} seed(s): no interval"))
                 continue
+            if prefix.startswith(_NO_BOUND_CELLS):
+                checks.append(Check("b", f"{prefix} {mode}", None,
+                                    f"not judged: {_NOT_THE_MODEL_STATE} e_{mode} - e_oracle = {stat['mean']:+.4f} m, "
+                                    f"95 % CI [{ci[0]:+.4f}, {ci[1]:+.4f}]"))
+                continue
             below = ci[1] < 0.0
             checks.append(Check("b", f"{prefix} {mode}", not below,
                                 f"e_{mode} - e_oracle = {stat['mean']:+.4f} m, 95 % CI [{ci[0]:+.4f}, {ci[1]:+.4f}]"
@@ -102,9 +115,6 @@ def _lead_key(prefix: str, mode: str) -> str:
 
 def _cause(summary: Mapping[str, Any], prefix: str, mode: str) -> str:
     """Why a method beat the oracle, from what the run measured (or that it is not known)."""
-    if prefix.startswith("map.position.mismatched."):
-        return ("Cause: the planner feeds back the position of vehicles that lag their reference; that is not "
-                "the state its model describes, so the true present position is no bound here.")
     lead = summary.get(_lead_key(prefix, mode))
     if not lead or not math.isfinite(lead.get("mean", math.nan)):
         return "Cause: not identified by this run's figures."
