@@ -226,8 +226,9 @@ def test_live_compensation_switch(fleets):
         return [d for _t, d in diagnostics if d.compensation_mode == "oracle"]
 
     assert client.spin_until(lambda: len(oracle_estimates()) >= 10, 20.0), fleets["logs"]()
-    seen = {(t.position.x, t.position.y) for _t, t in truth}
-    # The oracle's estimate is a ground-truth position the station received (the same float64 values).
+    seen = {(t.reference.x, t.reference.y) for _t, t in truth}
+    # The oracle's estimate is a ground-truth planner state (planner_state: reference, the UAV's
+    # trajectory reference) the station received (the same float64 values).
     assert all((d.estimate_x[0], d.estimate_y[0]) in seen for d in oracle_estimates()[2:])
     assert client.set_parameter(ground, "compensation", "linear").successful
     assert fleets["procs"]["fleet_b/ground_station"].poll() is None, fleets["logs"]()

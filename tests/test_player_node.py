@@ -94,7 +94,9 @@ def test_help_and_bad_bag(tmp_path, ros_domain):
     assert res.returncode == 0 and "--rate" in res.stdout and "--remap" in res.stdout
     res = subprocess.run(ros2_run_command("netuav_bag", "player", [str(tmp_path / "missing")]), env=env,
                          capture_output=True, text=True, timeout=60)
-    assert res.returncode == 2 and "does not exist" in res.stderr
+    lines = res.stderr.strip().splitlines()  # one line naming the path, no traceback
+    assert res.returncode == 2 and len(lines) == 1 and "missing" in lines[0] and "Traceback" not in res.stderr, \
+        res.stderr
 
 
 def test_start_offset_and_sigint(tmp_path, ros_domain, processes):

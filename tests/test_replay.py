@@ -30,12 +30,21 @@ def _recorded_observations(mcap_path):
     return np.array(rows), min(log_times), max(log_times)
 
 
+def _bag_span(bag_dir):
+    """(start, end) of the bag from its metadata.yaml, s: the span of the player's /clock."""
+    import yaml
+
+    info = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    start = info["starting_time"]["nanoseconds_since_epoch"] * 1e-9
+    return start, start + info["duration"]["nanoseconds"] * 1e-9
+
+
 def test_replay_feeds_a_ground_station(recorded_graph_run, tmp_path, ros_domain,
                                        processes, rclpy_context):
     """The recorded run used the online LS-SVR; the replay runs a ground station with none."""
     assert recorded_graph_run.returncode == 0, recorded_graph_run.stderr[-2000:]
     out = recorded_graph_run.out
-    observations, first_log, last_log = _recorded_observations(out / "bag" / "bag_0.mcap")
+    observations, first_log, _last_log = _recorded_observations(out / "bag" / "bag_0.mcap")
     assert len(observations) > 100
 
     import rclpy
@@ -65,8 +74,10 @@ def test_replay_feeds_a_ground_station(recorded_graph_run, tmp_path, ros_domain,
     assert len(diagnostics) > 50, (tmp_path / "ground.log").read_text()[-2000:]
     assert {d.compensation_mode for d in diagnostics} == {"none"}
     stamps = np.array([stamp_seconds(d.header.stamp) for d in diagnostics])
-    # The ground station ran on the bag's clock, not on the wall clock of the replay.
-    assert first_log - 1.0 <= stamps.min() and stamps.max() <= last_log + 1.0
+    # The ground station ran on the bag's clock, not on the wall clock of the replay: the player's
+    # /clock spans the bag, and the station plans from its known start before the first state arrives.
+    bag_start, bag_end = _bag_span(out / "bag")
+    assert bag_start - 1.0 <= stamps.min() <= first_log and stamps.max() <= bag_end + 1.0
     # Mode none: its estimate is the newest replayed observation, one of the recorded planner states.
     for d in diagnostics[-10:]:
         for q, uav in enumerate(d.uav_ids):
