@@ -61,11 +61,19 @@ def test_graph_runs_the_plugin(tmp_path):
     assert len(diagnostics) > 30, len(diagnostics)
     assert {d.compensation_mode for d in diagnostics} == {PLUGIN}
     assert diagnostics[-1].estimator_fallbacks == 0
-    checked, largest_shift = 0, 0.0
+    first_state = {uav: min(k[1] for k in states if k[0] == uav) for uav in (1, 2)}
+    checked, at_start, observed, largest_shift = 0, 0, 0, 0.0
     for d in diagnostics:
         t_ns = d.header.stamp.sec * 10**9 + d.header.stamp.nanosec
         for i, uav in enumerate(d.uav_ids):
             age = d.observation_age[i]
+            if t_ns - age * 1e9 < first_state[uav] - 2e3:
+                # Before its first observation the UAV's known start stands in (step.yaml: the origin),
+                # at rest, so the plugin's velocity term adds nothing.
+                assert (d.estimate_x[i], d.estimate_y[i]) == (0.0, 0.0), (uav, d.estimate_x[i], d.estimate_y[i])
+                at_start += 1
+                continue
+            observed += 1
             candidates = [k for k in states if k[0] == uav and abs(t_ns - k[1] - age * 1e9) < 2e3]
             if len(candidates) != 1:
                 continue  # that state was not recorded (recorder start-up): nothing to check against
@@ -74,5 +82,6 @@ def test_graph_runs_the_plugin(tmp_path):
                                        atol=1e-6)
             checked += 1
             largest_shift = max(largest_shift, GAIN * np.hypot(vx, vy) * age)
-    assert checked > 0.8 * len(diagnostics) * 2, (checked, len(diagnostics))
+    assert at_start > 0 and observed > 0.4 * len(diagnostics) * 2, (at_start, observed, len(diagnostics))
+    assert checked > 0.8 * observed, (checked, observed)
     assert largest_shift > 0.05  # the UAVs moved: the plugin's term was not a zero
