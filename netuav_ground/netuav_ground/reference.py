@@ -74,10 +74,18 @@ class WaypointReference(Reference):
             raise ValueError(f"reference.times must be finite and non-decreasing, got {list(self.times)}")
         for i, p in enumerate(self.points):
             _finite_point(f"reference.points[{i}]", p)
+        # Arrays for the per-tick lookups (the MPC asks for a horizon every control step).
+        object.__setattr__(self, "_time_array", np.asarray(self.times, dtype=float))
+        object.__setattr__(self, "_point_array", np.asarray(self.points, dtype=float).reshape(-1, 2))
 
     def at(self, t: float) -> np.ndarray:
-        index = int(np.searchsorted(np.asarray(self.times), t, side="right")) - 1
-        return np.array(self.points[max(index, 0)], dtype=float)
+        index = int(np.searchsorted(self._time_array, t, side="right")) - 1
+        return self._point_array[max(index, 0)].copy()
+
+    def horizon(self, t: float, steps: int, period: float, n_uav: int) -> np.ndarray:
+        times = t + np.arange(1, steps + 1) * period  # the same floats as t + (i + 1) * period
+        index = np.maximum(np.searchsorted(self._time_array, times, side="right") - 1, 0)
+        return np.repeat(self._point_array[index][:, None, :], n_uav, axis=1)
 
     def describe(self) -> dict:
         return {"type": "waypoints", "times": list(self.times), "points": [list(p) for p in self.points]}

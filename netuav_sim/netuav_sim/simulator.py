@@ -133,14 +133,18 @@ class EpisodeResult:
         ran = np.isfinite(self.estimates[:, 0, 0])
         return float(np.linalg.norm(self.estimates[ran] - self.planner_states[ran], axis=2).mean())
 
-    def estimate_lead(self, min_speed_m_s: float = 0.05) -> float:
+    def estimate_lead(self, min_speed_m_s: float = 0.05, phase: str = "all") -> float:
         """Mean lead of the estimate over the true planner state along its motion, m (0 for the oracle).
 
         ``(x_hat - x) . v / |v|`` with ``v`` the planner state's velocity (central differences), over
         the ticks and UAVs moving faster than ``min_speed_m_s``; NaN if none did. A positive lead is an
         estimate ahead of the state: it anticipates where the UAV goes, which can counter part of the
-        uplink delay, something the true present state cannot do.
+        uplink delay, something the true present state cannot do. ``phase`` keeps only the ticks where
+        the speed falls (``decelerating``: the UAVs stopping at a waypoint, where a lead brakes early)
+        or rises (``accelerating``).
         """
+        if phase not in ("all", "decelerating", "accelerating"):
+            raise ValueError(f"phase must be all, decelerating or accelerating, got {phase!r}")
         x = self.planner_states
         if len(self.times) < 3:
             return math.nan
@@ -148,6 +152,9 @@ class EpisodeResult:
         v = np.gradient(x, period, axis=0)
         speed = np.linalg.norm(v, axis=2)
         use = (speed > min_speed_m_s) & np.isfinite(self.estimates[:, :, 0])
+        if phase != "all":
+            speed_change = np.gradient(speed, period, axis=0)
+            use &= speed_change < 0.0 if phase == "decelerating" else speed_change > 0.0
         if not use.any():
             return math.nan
         along = np.einsum("knd,knd->kn", self.estimates - x, v) / np.where(use, speed, 1.0)

@@ -9,7 +9,7 @@ import pytest
 
 from netuav_sim.paper.config import ExperimentConfig
 from netuav_sim.paper.scenarios import base_scenario
-from netuav_sim.simulator import Simulator
+from netuav_sim.simulator import EpisodeResult, Simulator
 
 CONFIG = replace(ExperimentConfig.quick(1), uplink_mean_s=0.7, downlink_mean_s=2.5)
 DURATION_S = 20.0
@@ -79,3 +79,30 @@ def test_estimate_lead_is_zero_for_the_oracle_and_negative_for_a_stale_observati
     stale = _run("none", CONFIG)
     # The stale observation is the state about 2 s ago: behind it by roughly speed x age along the motion.
     assert stale.estimate_lead() < -0.05
+
+
+def _hand_made(states: np.ndarray, estimates: np.ndarray) -> EpisodeResult:
+    """An episode of one UAV at 10 Hz from its planner states and estimates alone (the lead needs no more)."""
+    k = states.shape[0]
+    return EpisodeResult(times=np.arange(k) * 0.1, reference=np.zeros((k, 2)), positions=np.zeros((k, 1, 3)),
+                         estimates=estimates[:, None, :], applied_inputs=np.zeros((k, 1, 2)),
+                         buffer_index=np.ones((k, 1)), failsafe=np.zeros((k, 1), bool), solve_time_s=np.zeros(k),
+                         mpc_status=["solved"] * k, learner_samples=np.zeros(k), observation_age_s=np.zeros((k, 1)),
+                         uplink_delays=[[]], downlink_delays=[[]], references=states[:, None, :])
+
+
+def test_estimate_lead_by_phase_against_a_hand_made_motion():
+    """x moves along +x at speed t up to 3.05 s, then 6.1 - t (the peak between two ticks, so every tick
+    clearly speeds up or slows down); the estimate is 2 cm behind while it speeds up and 1 cm ahead while it
+    slows down: the phases give -0.02 and +0.01 m, all of them something between."""
+    t = np.arange(61) * 0.1
+    peak = 3.05
+    x = np.where(t <= peak, 0.5 * t**2, peak**2 - 0.5 * (2 * peak - t) ** 2)
+    states = np.column_stack([x, np.zeros_like(x)])
+    offset = np.where(t < peak, -0.02, 0.01)
+    result = _hand_made(states, states + np.column_stack([offset, np.zeros_like(x)]))
+    assert result.estimate_lead(phase="accelerating") == pytest.approx(-0.02)
+    assert result.estimate_lead(phase="decelerating") == pytest.approx(0.01)
+    assert -0.02 < result.estimate_lead() < 0.01
+    with pytest.raises(ValueError, match="phase"):
+        result.estimate_lead(phase="cruising")

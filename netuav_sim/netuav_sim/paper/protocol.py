@@ -43,7 +43,7 @@ def episode_metrics(result: EpisodeResult) -> dict[str, Any]:
     return {"tracking_error_m": result.tracking_error(), "planner_tracking_error_m": result.planner_tracking_error(),
             "input_chattering": result.input_chattering(),
             "estimation_error_m": result.estimation_error(), "estimate_lead_m": result.estimate_lead(),
-            **delays_seen(result)}
+            "estimate_lead_decelerating_m": result.estimate_lead(phase="decelerating"), **delays_seen(result)}
 
 
 def train(sim: Simulator, iterations: int, duration_s: float,

@@ -169,15 +169,16 @@ def run_map_cell(seed: int, cell: str, config: ExperimentConfig) -> dict[str, An
     cfg = replace(config, planner_state=planner_state, downlink_mean_s=float(delay),
                   tracking=MISMATCHED if mismatched else config.tracking)
     profiles = PROFILES if mismatched else (vehicles, vehicles)
-    errors, planner, lead = {}, {}, {}
+    errors, planner, lead, lead_stopping = {}, {}, {}, {}
     for mode in (*MAP_MODES, *extra_methods(), "none", NO_DELAY):
         run_cfg = replace(cfg, uplink_mean_s=0.0, downlink_mean_s=0.0) if mode == NO_DELAY else cfg
         scenario = base_scenario(seed, "waypoints", "linear" if mode == NO_DELAY else mode, run_cfg,
                                  profiles=profiles)
         result, _ = learned_then_tested(scenario, cfg.map_train_episodes, cfg.map_duration_s, cfg)
         errors[mode], planner[mode] = result.tracking_error(), result.planner_tracking_error()
-        lead[mode] = result.estimate_lead()
+        lead[mode], lead_stopping[mode] = result.estimate_lead(), result.estimate_lead(phase="decelerating")
     return {"tracking_error_m": errors, "planner_tracking_error_m": planner, "estimate_lead_m": lead,
+            "estimate_lead_decelerating_m": lead_stopping,
             "planner_state": planner_state,
             "vehicles": vehicles, "delay_s": float(delay),
             "gap_closed": {m: gap_closed(planner["linear"], e, planner["oracle"]) for m, e in planner.items()

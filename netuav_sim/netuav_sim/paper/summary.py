@@ -91,7 +91,8 @@ def _summarize_fig2(results: Sequence[dict[str, Any]], out: dict[str, Any]) -> N
         out[f"fig2.planner_tracking_error_m.{mode}"] = mean_ci([r["planner_tracking_error_m"] for r in rows])
         out[f"fig2.input_chattering.{mode}"] = mean_std([r["input_chattering"] for r in rows])
         out[f"fig2.estimation_error_m.{mode}"] = mean_std([r["estimation_error_m"] for r in rows])
-        out[f"fig2.estimate_lead_m.{mode}"] = mean_std([r.get("estimate_lead_m", math.nan) for r in rows])
+        for lead in ("estimate_lead_m", "estimate_lead_decelerating_m"):
+            out[f"fig2.{lead}.{mode}"] = mean_std([r.get(lead, math.nan) for r in rows])
         for key in ("step_ms", "samples_kept", "fallbacks"):
             out[f"fig2.{key}.{mode}"] = mean_std([r.get(key, math.nan) for r in rows])
         if mode not in ("none", "oracle", NO_DELAY) and linear and oracle:
@@ -176,8 +177,8 @@ def _summarize_map(results: Sequence[dict[str, Any]], config: ExperimentConfig, 
             out[f"map.tracking_error_m.{mode}.{key}"] = mean_std([r["tracking_error_m"][mode] for r in rows])
             out[f"map.planner_tracking_error_m.{mode}.{key}"] = mean_std(
                 [r["planner_tracking_error_m"][mode] for r in rows])
-            out[f"map.estimate_lead_m.{mode}.{key}"] = mean_std(
-                [r.get("estimate_lead_m", {}).get(mode, math.nan) for r in rows])
+            for lead in ("estimate_lead_m", "estimate_lead_decelerating_m"):
+                out[f"map.{lead}.{mode}.{key}"] = mean_std([r.get(lead, {}).get(mode, math.nan) for r in rows])
         per_mode = {m: [{"seed": r["seed"], "e": r["planner_tracking_error_m"][m]} for r in rows]
                     for m in rows[0]["planner_tracking_error_m"]}
         _headroom(f"map.{key}", per_mode, "e", out)

@@ -15,8 +15,8 @@ and checked by the suite on the quick protocol:
     vehicles are reported but not judged: their planner state is not the
     state the model describes, so the oracle is no bound there by
     construction. A failure gives the estimate's lead along the motion
-    (:meth:`~netuav_sim.simulator.EpisodeResult.estimate_lead`), the one
-    cause this run measures.
+    (:meth:`~netuav_sim.simulator.EpisodeResult.estimate_lead`), overall and
+    while the UAVs decelerate, the cause this run measures (:func:`_cause`).
 (c) **The ordering without learning holds on every seed**: no compensation
     tracks worse than linear compensation (``e_none > e_linear``), and the
     oracle tracks no better than the run without any delay
@@ -106,24 +106,40 @@ def _bounds(summary: Mapping[str, Any], prefixes: Sequence[str]) -> list[Check]:
     return checks
 
 
-def _lead_key(prefix: str, mode: str) -> str:
+def _lead_key(prefix: str, mode: str, lead: str = "estimate_lead_m") -> str:
     """The summary key of ``mode``'s estimate lead at ``prefix`` (``fig2`` or ``map.<cell>``)."""
     if prefix.startswith("map."):
-        return f"map.estimate_lead_m.{mode}.{prefix.removeprefix('map.')}"
-    return f"{prefix}.estimate_lead_m.{mode}"
+        return f"map.{lead}.{mode}.{prefix.removeprefix('map.')}"
+    return f"{prefix}.{lead}.{mode}"
+
+
+def _mean_of(summary: Mapping[str, Any], key: str) -> float:
+    stat = summary.get(key)
+    return float(stat.get("mean", math.nan)) if isinstance(stat, Mapping) else math.nan
 
 
 def _cause(summary: Mapping[str, Any], prefix: str, mode: str) -> str:
-    """Why a method beat the oracle, from what the run measured (or that it is not known)."""
-    lead = summary.get(_lead_key(prefix, mode))
-    if not lead or not math.isfinite(lead.get("mean", math.nan)):
+    """Why a method beat the oracle, from what the run measured (or that it is not known).
+
+    The measured cause so far: an estimate ahead of the state while the UAVs
+    decelerate towards a waypoint makes the MPC brake early, which counters
+    part of the uplink delay and of the vehicles' smoothing; the true present
+    state cannot (docs/instrument.md, "What the oracle bounds").
+    """
+    overall = _mean_of(summary, _lead_key(prefix, mode))
+    stopping = _mean_of(summary, _lead_key(prefix, mode, "estimate_lead_decelerating_m"))
+    if not math.isfinite(overall):
         return "Cause: not identified by this run's figures."
-    if lead["mean"] > 0.0:
-        return (f"Its estimate leads the true planner state along the motion by {lead['mean']:.4f} m on average: "
-                "an estimate ahead of the state can counter part of the uplink delay, which the true present "
-                "state cannot (a likely cause, not a proof).")
-    return (f"Its estimate trails the true planner state along the motion by {-lead['mean']:.4f} m on average; "
-            "why that tracks better than the true state is not identified by this run's figures.")
+    along = f"{'leads' if overall > 0 else 'trails'} the true planner state along the motion by {abs(overall):.4f} m"
+    if math.isfinite(stopping) and stopping > 0.0:
+        return (f"Its estimate {along} on average and leads it by {stopping:.4f} m while the UAVs decelerate: "
+                "ahead of the state as the UAVs stop, the MPC brakes early, countering part of the uplink delay "
+                "and of the vehicles' smoothing, which the true present state cannot. The oracle bounds the "
+                "estimate, not the closed loop of an MPC whose model has neither.")
+    if overall > 0.0:
+        return (f"Its estimate {along} on average: an estimate ahead of the state can counter part of the uplink "
+                "delay, which the true present state cannot (a likely cause, not a proof).")
+    return f"Its estimate {along} on average; why that tracks better than the true state is not identified."
 
 
 def _paired_rows(results: Sequence[Mapping[str, Any]]) -> list[tuple[str, dict[int, dict[str, float]]]]:
