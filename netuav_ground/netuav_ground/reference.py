@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -66,6 +66,8 @@ class WaypointReference(Reference):
 
     times: tuple[float, ...]
     points: tuple[tuple[float, float], ...]
+    _time_array: np.ndarray = field(init=False, repr=False, compare=False)
+    _point_array: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.times or len(self.times) != len(self.points):
