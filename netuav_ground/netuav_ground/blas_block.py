@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import cython_blas
 
-__all__ = ["symv_upper", "syr_upper"]
+__all__ = ["symv_upper", "syr_upper", "syr2k_upper"]
 
 _P = ctypes.c_void_p
 _UPPER = ctypes.c_char_p(b"U")
@@ -37,9 +37,12 @@ def _function(name: str, n_args: int) -> Any:
 
 
 # Fortran signatures, every argument by reference:
-# dsymv(uplo, n, alpha, a, lda, x, incx, beta, y, incy); dsyr(uplo, n, alpha, x, incx, a, lda).
+# dsymv(uplo, n, alpha, a, lda, x, incx, beta, y, incy); dsyr(uplo, n, alpha, x, incx, a, lda);
+# dsyr2k(uplo, trans, n, k, alpha, a, lda, b, ldb, beta, c, ldc).
 _DSYMV = _function("dsymv", 10)
 _DSYR = _function("dsyr", 7)
+_DSYR2K = _function("dsyr2k", 12)
+_NO_TRANSPOSE = ctypes.c_char_p(b"N")
 
 
 def _check(a_f: np.ndarray, n: int, *vectors: np.ndarray) -> ctypes.c_int:
@@ -67,3 +70,21 @@ def syr_upper(a_f: np.ndarray, n: int, alpha: float, x: np.ndarray) -> None:
     lda = _check(a_f, n, x)
     _DSYR(_UPPER, ctypes.byref(ctypes.c_int(n)), ctypes.byref(ctypes.c_double(alpha)), x.ctypes.data,
           ctypes.byref(_ONE), a_f.ctypes.data, ctypes.byref(lda))
+
+
+def syr2k_upper(a_f: np.ndarray, n: int, u_rows: np.ndarray, v_rows: np.ndarray, k: int) -> None:
+    """``A[:n, :n] += U V' + V U'`` on the upper triangle of ``a_f``'s leading block.
+
+    ``U``'s columns are the first ``k`` rows of the C-ordered ``u_rows`` (shape (R, L), L >= n), and so
+    for ``V``: one pass over the block for ``k`` symmetric rank-2 updates.
+    """
+    lda = _check(a_f, n)
+    for rows in (u_rows, v_rows):
+        if rows.dtype != np.float64 or not rows.flags.c_contiguous or rows.ndim != 2 or rows.shape[1] < n \
+                or not 0 <= k <= rows.shape[0]:
+            raise ValueError(f"u_rows and v_rows must be C-ordered float64 (R, L) with L >= {n} and R >= k={k}")
+    ld = ctypes.c_int(u_rows.shape[1])
+    ldb = ctypes.c_int(v_rows.shape[1])
+    _DSYR2K(_UPPER, _NO_TRANSPOSE, ctypes.byref(ctypes.c_int(n)), ctypes.byref(ctypes.c_int(k)),
+            ctypes.byref(ctypes.c_double(1.0)), u_rows.ctypes.data, ctypes.byref(ld), v_rows.ctypes.data,
+            ctypes.byref(ldb), ctypes.byref(ctypes.c_double(1.0)), a_f.ctypes.data, ctypes.byref(lda))

@@ -22,7 +22,9 @@ removed with the decremental update (eq. 10).  Add and remove are fused: the
 new sample takes the removed sample's slot, which is a symmetric rank-2
 update of the stored inverse done in place with BLAS ``dsyr2``.  If the new
 sample itself has the smallest ``||alpha||``, add-then-remove leaves the model
-unchanged, so nothing is done.  ``alpha`` is updated with the same algebra in
+unchanged, so nothing is done.  The rank-2 terms are held back and applied
+16 at a time in one pass (:mod:`netuav_ground.pending_updates`): each pass over
+the inverse costs memory traffic.  ``alpha`` is updated with the same algebra in
 O(budget) time; a residual check on the inserted row at every update and an
 exact refit every ``refresh_interval`` updates bound numerical drift.
 """
@@ -38,7 +40,8 @@ from scipy.linalg import blas
 
 from netuav_common.validation import int_at_least, positive_float
 
-from .blas_block import symv_upper, syr_upper
+from .blas_block import symv_upper
+from .pending_updates import PendingRank2
 
 __all__ = ["rbf_kernel", "LSSVR", "OnlineLSSVR"]
 
@@ -252,6 +255,8 @@ class OnlineLSSVR:
         self._alpha = np.zeros((budget + 1, 1))
         # Only one triangle is valid while updating at the budget (dsyr2).
         self._full_sym = True
+        # The inverse is _minv plus these held rank-2 terms (never held while _full_sym).
+        self._pending = PendingRank2(budget + 1)
 
     # ------------------------------------------------------------ properties
     @property
@@ -281,6 +286,7 @@ class OnlineLSSVR:
 
     def inverse(self) -> np.ndarray:
         """Copy of the maintained ``A_l^{-1}``, shape (n+1, n+1), symmetric."""
+        self._pending.flush(self._minv.T, self._n + 1)
         m = self._minv[: self._n + 1, : self._n + 1].copy()
         if not self._full_sym:
             # The valid triangle is the C-order lower one (Fortran upper of M.T).
@@ -430,6 +436,7 @@ class OnlineLSSVR:
         m[1 : n + 1, 0] = u / s
         m[1 : n + 1, 1 : n + 1] = hinv - np.outer(u, u / s)
         self._full_sym = True
+        self._pending.clear()
         ya = self._y[:n]
         self._alpha[: n + 1] = m[: n + 1, 1 : n + 1] @ ya
         self._since_refresh = 0
@@ -443,10 +450,11 @@ class OnlineLSSVR:
     def _grow_one_in_place(self, x_new: np.ndarray, y_new: np.ndarray) -> bool:
         """Append one sample with BLAS on the active block (eq. 9); False if the pivot is unsafe.
 
-        Like :meth:`_replace` this updates only the buffer's C-lower triangle
-        (``dsymv``/``dsyr`` on the leading (n+1)^2 block of its Fortran view,
-        :mod:`netuav_ground.blas_block`), at a cost of O(n^2), with no
-        temporary of the block's size.
+        Like :meth:`_replace` this reads only the buffer's C-lower triangle
+        (``dsymv`` on the leading (n+1)^2 block of its Fortran view,
+        :mod:`netuav_ground.blas_block`) and holds its rank-1 change back
+        (:class:`~netuav_ground.pending_updates.PendingRank2`), at a cost of
+        O(n^2), with no temporary of the block's size.
         """
         n = self._n
         n1 = n + 1
@@ -456,12 +464,14 @@ class OnlineLSSVR:
         a[0] = 1.0
         a[1:n1] = self._kernel_rows(x_new[None, :])[0]
         w = symv_upper(mf, n1, a, np.zeros(m.shape[0]))  # zero beyond the block
+        self._pending.add_product(a, w, n1)
         schur = 1.0 + 1.0 / self.c - a @ w  # k(x, x) = 1 for the RBF kernel
         if not schur > 0:
             return False
         alpha = self._alpha
         e = y_new - a[:n1] @ alpha[:n1]
-        syr_upper(mf, n1, 1.0, w / math.sqrt(schur))
+        z = w / math.sqrt(schur)
+        self._pending.add(z, 0.5 * z, mf, n1)  # M += z z'
         self._full_sym = False
         border = -w[:n1] / schur
         m[n1, :n1] = border
@@ -539,6 +549,7 @@ class OnlineLSSVR:
             w = m @ a
         else:
             w = blas.dsymv(1.0, mf, a, lower=0)
+            self._pending.add_product(a, w, n + 1)
         c_new = 1.0 + 1.0 / self.c  # k(x, x) = 1 for the RBF kernel
         d = 1.0 / (c_new - a @ w)
         alpha = self._alpha
@@ -552,7 +563,7 @@ class OnlineLSSVR:
             self.last_removed = -1  # the new sample is the least important
             return
         # Column k of the augmented inverse, and its (new, k) entry.
-        g = m[:, k_slot] if self._full_sym else self._sym_column(k_slot)
+        g = m[:, k_slot] if self._full_sym else self._sym_column(k_slot) + self._pending.column(k_slot, n + 1)
         g = g + d * w[k_slot] * w
         g_new = -d * w[k_slot]
         mkk = g[k_slot]
@@ -565,10 +576,11 @@ class OnlineLSSVR:
         q = g / math.sqrt(mkk)
         xv = p - q
         yv = 0.5 * (p + q)
-        blas.dsyr2(1.0, xv, yv, lower=0, a=mf, overwrite_a=1)
+        self._pending.add(xv, yv, mf, n + 1)
         self._full_sym = False
         col = -d * w - g * (g_new / mkk)
         col[k_slot] = d - g_new * g_new / mkk
+        col -= self._pending.column(k_slot, n + 1)  # stored + held = the new column
         m[k_slot, :] = col
         m[:, k_slot] = col
         # Decremental update of the solution (same algebra as eq. 10).
