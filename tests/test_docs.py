@@ -1,8 +1,16 @@
-"""The reference pages say what the code declares: docs/interfaces.md is the generator's, and it lists every topic."""
+"""The pages say what the code and the generated files say.
+
+docs/interfaces.md is its generator's and lists every topic; every figure README.md and docs/ quote
+from a run is marked with its source and equals it.
+"""
 
 from __future__ import annotations
 
 import ast
+import importlib
+import json
+import math
+import re
 import sys
 
 from support.processes import REPO
@@ -12,6 +20,17 @@ import interfaces_reference  # noqa: E402
 
 from netuav_common.topics import TOPICS  # noqa: E402
 from netuav_netem.relay_config import RELAY_PARAMETERS  # noqa: E402
+from netuav_sim.bag_evaluation import format_table  # noqa: E402
+
+# Pages written by hand; docs/parameters.md, docs/bench.md and docs/reproduce/ are generated whole.
+PAGES = [REPO / "README.md", REPO / "CONTRIBUTING.md",
+         *(p for p in sorted((REPO / "docs").glob("*.md")) if p.name not in ("parameters.md", "bench.md"))]
+# <!-- fig: SOURCE KEY FORMAT -->text<!-- /fig -->: SOURCE a JSON file under the repository (KEY dotted)
+# or "python" (KEY "module:expression", evaluated in the module's namespace); text = format(value, FORMAT).
+FIG = re.compile(r"<!-- fig: (\S+) (.+?) (\S+) -->(.*?)<!-- /fig -->")
+NUM = r"-?\d+(?:,\d{3})*(?:\.\d+)?"
+UNITS = r"(?:ms|us|s|mm|m/s²|m/s³|m/s|m|%|Hz|MiB|KiB|GiB|MB|B|msg/s|Mbps|dBm|min|x)"
+FIGURE = re.compile(rf"(?<![\w.\-/]){NUM}(?:\s?(?:-|to)\s?{NUM})?\s?{UNITS}(?![\w/])")
 
 
 def test_interfaces_page_is_generated():
@@ -78,3 +97,92 @@ def test_every_node_topic_is_listed():
     assert {"uav<i>/state", "ground/uav<i>/control", "/diagnostics", "/tf", "/clock"} <= set(named)
     missing = {t: f for t, f in named.items() if t not in listed}
     assert not missing, f"topics named by the nodes but not in netuav_common.topics.TOPICS: {missing}"
+
+
+def _source_value(source: str, key: str) -> object:
+    if source == "python":
+        module, expression = key.split(":", 1)
+        return eval(expression, {"math": math, **vars(importlib.import_module(module))})  # noqa: S307
+    value, parts = json.loads((REPO / source).read_text()), key.split(".")
+    while parts:  # summary.json's own keys hold dots ("fig1.overshoot_m.0.5"): take the longest that is one
+        if isinstance(value, list):
+            value, parts = value[int(parts[0])], parts[1:]
+            continue
+        n = next((n for n in range(len(parts), 0, -1) if ".".join(parts[:n]) in value), None)
+        assert n is not None, f"{source} has no key {key}"
+        value, parts = value[".".join(parts[:n])], parts[n:]
+    return value
+
+
+def test_json_keys_resolve_through_dotted_names():
+    """A marker's dotted key finds summary.json's entries, whose own names hold dots."""
+    summary = json.loads((REPO / "docs" / "reproduce" / "summary.json").read_text())
+    entry = next(k for k, v in summary.items() if isinstance(v, dict) and "mean" in v and "." in k)
+    assert _source_value("docs/reproduce/summary.json", f"{entry}.mean") == summary[entry]["mean"]
+
+
+def test_quoted_figures_equal_their_sources():
+    """Each marked figure, formatted as its marker says, is the text the page shows."""
+    marks = [(page.name, m) for page in PAGES for m in FIG.finditer(page.read_text())]
+    assert len({name for name, _ in marks}) >= 3, "the markers were not found"
+    wrong = [f"{name}: {m.group(2)} = {format(_source_value(m.group(1), m.group(2)), m.group(3))}, page says "
+             f"{m.group(4)}" for name, m in marks if format(_source_value(m.group(1), m.group(2)), m.group(3))
+             != m.group(4)]
+    assert not wrong, "\n".join(wrong)
+
+
+def test_readme_demo_table_is_the_committed_run():
+    """The README's demo table is what evaluate_bag prints for docs/demo/summary.json; its plot is beside it."""
+    block = re.search(r"<!-- demo: (\S+) -->\n```\n(.*?)\n```\n<!-- end of demo -->",
+                      (REPO / "README.md").read_text(), re.S)
+    assert block is not None, "README.md lacks the demo block"
+    summary = json.loads((REPO / block.group(1)).read_text())
+    assert block.group(2) == format_table(summary), f"copy a demo run's summary.json to {block.group(1)} " \
+        "and its table into README.md"
+    assert (REPO / "docs" / "demo" / "trajectories.png").stat().st_size > 0
+
+
+def _prose(text: str) -> str:
+    """``text`` without code, generated sections and marked figures: what a person wrote as prose."""
+    for pattern in (r"```.*?```", r"<!-- BEGIN generated:(\w+) -->.*?<!-- END generated:\1 -->",
+                    r"<!-- claims: .*?<!-- end of claims -->", FIG.pattern, r"`[^`]*`"):
+        text = re.sub(pattern, "", text, flags=re.S)
+    return text
+
+
+def _significant(number: str) -> int:
+    digits = number.lstrip("-").replace(",", "")
+    kept = digits.replace(".", "").lstrip("0")
+    return len(kept if "." in digits else kept.rstrip("0"))
+
+
+def unmarked_figures(text: str) -> list[str]:
+    """Numbers with a unit in ``text``'s prose that look measured: three or more significant digits.
+
+    Settings, bounds, defaults and the paper's own numbers are round (1 s, 0.2 s, 10 Hz, 95 %, 5,000
+    msg/s) and pass; so do byte sizes that are powers of two (a chosen buffer, 256 KiB). A figure a run
+    produced has more digits and must be marked with its source (or generated into the page).
+    """
+    out = []
+    for m in FIGURE.finditer(_prose(text)):
+        numbers = re.findall(NUM, m.group(0))
+        if max(_significant(n) for n in numbers) < 3:
+            continue
+        if m.group(0).endswith("B") and all(math.log2(float(n.replace(",", ""))).is_integer() for n in numbers):
+            continue
+        out.append(m.group(0))
+    return out
+
+
+def test_the_scan_tells_results_from_settings():
+    """A quoted result is caught; a setting, code, a marked figure and a generated section are not."""
+    assert unmarked_figures("observation age at use: mean 2.208 s, 1,829 msg/s") == ["2.208 s", "1,829 msg/s"]
+    assert unmarked_figures("default 1 s, every 0.2 s, at 10 Hz, 95 % intervals, 20,000 msg/s, 256 KiB") == []
+    assert unmarked_figures("`0.339 m` and <!-- fig: x.json a.b .3f -->0.339<!-- /fig --> m") == []
+    assert unmarked_figures("<!-- BEGIN generated:t -->\n0.339 m\n<!-- END generated:t -->") == []
+
+
+def test_no_unmarked_figures_in_prose():
+    """README.md and docs/ quote no figure from a run unless it is marked with its source."""
+    found = {page.name: unmarked_figures(page.read_text()) for page in PAGES}
+    assert not {k: v for k, v in found.items() if v}, f"mark these with <!-- fig: ... --> or drop them: {found}"
