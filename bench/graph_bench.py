@@ -13,7 +13,7 @@ subscribed to the topics of the shipped layout (netuav_bag/config/
 foxglove_layout.json), as the Foxglove app would be, to show what the bridge
 costs the graph.  ``n30`` and ``n50`` run 30 and 50 UAVs with ``--fleet``: every
 vehicle a node of one ``netuav_vehicle fleet`` process on one executor; side by
-side they show where real time ends on a 2-core machine (README, "Fleet process").
+side they show where real time ends on a 2-core machine (docs/design.md, "The fleet process").
 """
 
 from __future__ import annotations

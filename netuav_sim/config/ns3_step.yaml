@@ -4,7 +4,7 @@
 # position at its send time, and delayed or lost as ns-3 decides (ideal rate
 # control, log-distance path loss with exponent 3, Rayleigh fading, 16 dBm).
 # Everything ns3.* can set: netuav_netem/netuav_netem/ns3_channel.py; what the
-# model leaves out: README, "The ns-3 link".
+# model leaves out: docs/ns3.md, "Parameters" ("What it does not").
 /**:
   ros__parameters:
     n_uav: 2

@@ -14,7 +14,7 @@ then every field, flattened with dots (``position.x``, ``header.frame_id``):
     strings or, for an array of messages, of flattened objects).
 
 CSV because neither pyarrow nor polars is a dependency; pandas or the csv
-module reads it (see the README).
+module reads it (README.md, "A five-minute tour").
 """
 
 from __future__ import annotations
