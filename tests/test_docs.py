@@ -12,6 +12,7 @@ import json
 import math
 import re
 import sys
+import xml.etree.ElementTree as ET
 
 from support.processes import REPO
 
@@ -60,7 +61,7 @@ def test_msg_comments_reach_the_page():
 
 def _topic_literals(tree: ast.Module) -> set[str]:
     """The topic argument of every create_publisher/create_subscription call whose name the source spells out."""
-    constants = {t.id: n.value.value for n in tree.body if isinstance(n, ast.Assign)
+    constants = {t.id: str(n.value.value) for n in tree.body if isinstance(n, ast.Assign)
                  for t in n.targets if isinstance(t, ast.Name) and isinstance(n.value, ast.Constant)}
     imported = {"DIAGNOSTICS_TOPIC": "/diagnostics", "TF_TOPIC": "/tf"}  # netuav_common.topics, spelled out here
     found = set()
@@ -72,11 +73,11 @@ def _topic_literals(tree: ast.Module) -> set[str]:
         if isinstance(arg, ast.Call) and isinstance(arg.func, ast.Attribute) and arg.func.attr == "format":
             arg = arg.func.value  # GROUND_TRUTH_TOPIC.format(i=uav)
         if isinstance(arg, ast.Constant):
-            found.add(arg.value)
+            found.add(str(arg.value))
         elif isinstance(arg, ast.Name) and (arg.id in constants or arg.id in imported):
             found.add(constants.get(arg.id) or imported[arg.id])
         elif isinstance(arg, ast.JoinedStr):
-            found.add("".join(v.value if isinstance(v, ast.Constant) else "<i>" for v in arg.values))
+            found.add("".join(str(v.value) if isinstance(v, ast.Constant) else "<i>" for v in arg.values))
     return found
 
 
@@ -186,3 +187,19 @@ def test_no_unmarked_figures_in_prose():
     """README.md and docs/ quote no figure from a run unless it is marked with its source."""
     found = {page.name: unmarked_figures(page.read_text()) for page in PAGES}
     assert not {k: v for k, v in found.items() if v}, f"mark these with <!-- fig: ... --> or drop them: {found}"
+
+
+def test_every_package_has_a_changelog_at_its_version():
+    """Each package's CHANGELOG.rst is catkin's format, titled by its name, and its newest version is package.xml's."""
+    manifests = [*sorted(REPO.glob("netuav_*/package.xml")), REPO / "tests" / "package.xml"]
+    assert len(manifests) == 8
+    for manifest in manifests:
+        root = ET.parse(manifest).getroot()
+        name, version = root.findtext("name"), root.findtext("version")
+        lines = (manifest.parent / "CHANGELOG.rst").read_text().splitlines()
+        title = f"Changelog for package {name}"
+        assert lines[:3] == ["^" * len(title), title, "^" * len(title)], f"{name}: catkin's header"
+        assert lines[4:6] == ["Forthcoming", "-----------"], f"{name}: a Forthcoming section first"
+        releases = [line for line in lines if re.fullmatch(r"\d+\.\d+\.\d+ \(\d{4}-\d{2}-\d{2}\)", line)]
+        assert releases and releases[0].split()[0] == version, \
+            f"{name}: newest entry {releases[:1]}, package.xml {version}"
