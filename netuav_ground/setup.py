@@ -29,5 +29,15 @@ setup(
         "console_scripts": [
             "ground_station = netuav_ground.console:ground_station",
         ],
+        # The shipped estimators register like any plugin (netuav_ground.estimators.BUILTIN_ESTIMATORS).
+        "netuav.estimators": [
+            "none = netuav_ground.methods.none:NoCompensation",
+            "linear = netuav_ground.methods.linear:LinearCompensation",
+            "batch = netuav_ground.methods.batch:BatchLSSVRCompensation",
+            "online = netuav_ground.methods.online:OnlineLSSVRCompensation",
+            "oracle = netuav_ground.methods.oracle:OracleCompensation",
+            "model_predictor = netuav_ground.methods.model_predictor:ModelPredictor",
+            "gp_residual = netuav_ground.methods.gp_residual:GPResidual",
+        ],
     },
 )

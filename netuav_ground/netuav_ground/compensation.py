@@ -3,11 +3,9 @@
 * :func:`delay_steps` -- the "nearest integer" ``floor(f_l * tau + 0.5)``.
 * :func:`linear_compensation` -- ``gamma`` of eq. 4.
 * :class:`InputHistory` -- ring of the ground station's applied inputs.
-* The simplest shipped methods of the :class:`~netuav_ground.estimators.Estimator`
-  interface: ``none``, ``linear``, ``oracle`` (the LS-SVR's ``batch`` and
-  ``online``, eq. 11, are in :mod:`netuav_ground.lssvr_compensation`).
-* :class:`StateEstimator` -- one UAV's method, found by name, behind the
-  fallback to linear compensation.
+* :class:`StateEstimator` -- one UAV's estimator (a method of
+  :mod:`netuav_ground.methods` or a plugin), behind the fallback to linear
+  compensation.
 * :class:`TrainingPairCollector` -- forms training pairs from late
   observations without a side channel (Sec. V).
 """
@@ -28,14 +26,9 @@ from netuav_common.arrays import finite_array
 from netuav_common.timing import delay_steps
 from netuav_common.validation import int_at_least
 
-from .estimators import (
-    Estimator,
-    EstimatorContext,
-    Observation,
-    TrainingPair,
-    estimator_factory,
-    validate_estimator_parameters,
-)
+from .estimator_api import Estimator, EstimatorContext, Observation, TrainingPair
+from .estimators import estimator_factory, validate_estimator_parameters
+from .features import EXTRA_DIM
 from .planning_model import PlanningModel
 
 __all__ = [
@@ -44,13 +37,6 @@ __all__ = [
     "InputHistory",
     "StateEstimator",
     "TrainingPairCollector",
-    "NoCompensation",
-    "LinearCompensation",
-    "OracleCompensation",
-    "FEATURE_SETS",
-    "EXTRA_DIM",
-    "StandardizedLearner",
-    "feature_vector",
 ]
 
 
@@ -148,146 +134,26 @@ class InputHistory:
         self._count = 0
 
 
-LearnerFactory = Callable[[], Any]
-
-#: What the learner sees: the paper's {y, gamma} (4-D), or that plus the
-#: observed velocity and the input the UAV applied when it was measured (8-D;
-#: beyond the paper).
-FEATURE_SETS = ("paper", "extended")
-#: Observation fields beyond the position that the ``extended`` set uses:
-#: velocity (vx, vy) m/s and applied input (ux, uy), both from the same message.
-EXTRA_DIM = 4
-#: Pairs an online learner with standardised features waits for before it
-#: fixes the feature scale (the scale of a kernel model cannot change later).
-SCALER_WARMUP_PAIRS = 100
-
-
-def feature_vector(y: np.ndarray, gamma: np.ndarray, extra: np.ndarray, feature_set: str) -> np.ndarray:
-    """The learner's input for one step: ``[y, gamma]`` or ``[y, gamma, extra]``."""
-    if feature_set == "paper":
-        return np.concatenate([y, gamma])
-    return np.concatenate([y, gamma, extra])
-
-
-def feature_dim(feature_set: str) -> int:
-    """Length of :func:`feature_vector` for ``feature_set``."""
-    return 4 if feature_set == "paper" else 4 + EXTRA_DIM
-
-
-class StandardizedLearner:
-    """A learner behind a fixed per-feature standardisation ``(x - mean) / std``.
-
-    ``fit`` (batch) sets the scale from its data every time; ``partial_fit``
-    (online) holds the first :data:`SCALER_WARMUP_PAIRS` rows back, fixes the
-    scale on them and from then on passes every row through, because the
-    kernel matrix of an online learner is only valid for one scale.
-    """
-
-    def __init__(self, inner: Any, warmup: int = SCALER_WARMUP_PAIRS) -> None:
-        self.inner = inner
-        self.warmup = int(warmup)
-        self.mean: np.ndarray | None = None
-        self.scale: np.ndarray | None = None
-        self._held_x: list[np.ndarray] = []
-        self._held_y: list[np.ndarray] = []
-
-    @property
-    def n_samples(self) -> int:
-        return int(self.inner.n_samples) if self.mean is not None else 0
-
-    def _set_scale(self, x: np.ndarray) -> None:
-        std = x.std(axis=0)
-        self.mean = x.mean(axis=0)
-        self.scale = np.where(std > 1e-9, std, 1.0)  # a constant feature keeps its unit
-
-    def _transform(self, x: np.ndarray) -> np.ndarray:
-        assert self.mean is not None and self.scale is not None
-        return (x - self.mean) / self.scale
-
-    def fit(self, x: np.ndarray, z: np.ndarray) -> StandardizedLearner:
-        self._set_scale(np.asarray(x, dtype=float))
-        self.inner.fit(self._transform(x), z)
-        return self
-
-    def partial_fit(self, x: np.ndarray, z: np.ndarray) -> StandardizedLearner:
-        if self.mean is None:
-            self._held_x.extend(np.atleast_2d(x))
-            self._held_y.extend(np.atleast_2d(z))
-            if len(self._held_x) < self.warmup:
-                return self
-            x, z = np.array(self._held_x), np.array(self._held_y)
-            self._held_x, self._held_y = [], []
-            self._set_scale(x)
-        self.inner.partial_fit(self._transform(np.atleast_2d(x)), np.atleast_2d(z))
-        return self
-
-    def predict(self, x: np.ndarray) -> np.ndarray:
-        if self.mean is None:
-            return np.zeros((np.atleast_2d(x).shape[0], 2))
-        return np.asarray(self.inner.predict(self._transform(np.atleast_2d(x))))
-
-    def get_state(self) -> dict[str, Any]:
-        state = {f"inner.{k}": v for k, v in self.inner.get_state().items()} if self.mean is not None else {}
-        state["scaler_mean"] = np.zeros(0) if self.mean is None else self.mean
-        state["scaler_scale"] = np.zeros(0) if self.scale is None else self.scale
-        state["held_x"] = np.array(self._held_x, dtype=float)
-        state["held_y"] = np.array(self._held_y, dtype=float)
-        return state
-
-    def set_state(self, state: dict[str, Any], inner_type: Any) -> None:
-        mean = np.asarray(state["scaler_mean"], dtype=float)
-        if mean.size:
-            self.mean = mean
-            self.scale = np.asarray(state["scaler_scale"], dtype=float)
-            self.inner = inner_type.from_state({k[len("inner."):]: state[k] for k in state if k.startswith("inner.")})
-        self._held_x = list(np.asarray(state["held_x"], dtype=float))
-        self._held_y = list(np.asarray(state["held_y"], dtype=float))
-
-
-# -- the shipped methods ---------------------------------------------------------------
-class NoCompensation(Estimator):
-    """``none``: ``x_hat = y``."""
-
-    def estimate(self, obs: Observation) -> np.ndarray:
-        return np.array(obs.y, dtype=float)
-
-
-class LinearCompensation(Estimator):
-    """``linear``: ``x_hat = y + gamma`` (eq. 4)."""
-
-    def estimate(self, obs: Observation) -> np.ndarray:
-        return obs.y + obs.gamma
-
-
-class OracleCompensation(Estimator):
-    """``oracle``: the true current planner state, the bound of what any compensation can do."""
-
-    needs_truth = True
-
-    def estimate(self, obs: Observation) -> np.ndarray:
-        if obs.truth is None:
-            raise ValueError("oracle compensation needs the UAVs' true planner states at every step")
-        return np.array(obs.truth, dtype=float)
-
-
 # -- what the ground station holds per UAV -------------------------------------------------
+_UNVALIDATED: Any = object()  # StateEstimator's config not given (None may be a method's config)
 #: At most one warning per UAV about a failing method per this many seconds.
 FAILURE_LOG_PERIOD_S = 10.0
 _log = logging.getLogger(__name__)
 
 
 class StateEstimator:
-    """One UAV's compensation method, found by name, behind the documented fallback.
+    """One UAV's estimator, found by name, behind the documented fallback.
 
     The method comes from :func:`~netuav_ground.estimators.estimator_factory`
-    (``mode``), its own parameters (``params``, the ``estimator.*`` keys
-    without the prefix) validated by it first. Whatever it does, the station
-    goes on: an estimate that raises, is not finite or is not of shape (2,)
-    is replaced by the linear compensation ``y + gamma`` (eq. 4) and counted
-    in :attr:`fallbacks`; a training call that raises is counted in
-    :attr:`training_errors`. Both are logged, at most once per
-    :data:`FAILURE_LOG_PERIOD_S` per UAV. Other attributes (``pending_count``,
-    ``train_every_step``, ...) are the method's.
+    (``mode``) with its own parameters: ``config``, already validated (the
+    ground configuration validates once for the whole fleet), or else
+    ``params`` (the ``estimator.*`` keys without the prefix), validated here.
+    Whatever it does, the station goes on: an estimate that raises, is not
+    finite or is not of shape (2,) is replaced by the linear compensation
+    ``y + gamma`` (eq. 4) and counted in :attr:`fallbacks`; a training call
+    that raises is counted in :attr:`training_errors`. Both are logged, at
+    most once per :data:`FAILURE_LOG_PERIOD_S` per UAV. Other attributes
+    (``pending_count``, ``train_every_step``, ...) are the method's.
 
     Parameters
     ----------
@@ -295,42 +161,29 @@ class StateEstimator:
         An installed method (:func:`~netuav_ground.estimators.installed_estimators`).
     model : PlanningModel
         Planning model (kept for the owner's ``gamma`` computation).
-    learner_factory : callable, optional
-        Overrides the LS-SVR learner of ``batch`` / ``online``.
-    c, length_scale, budget, train_every_step, feature_set, standardize
-        The ``learner.*`` parameters (see :class:`LSSVRCompensation`;
-        declared defaults: :func:`netuav_ground.parameters.learner_arguments`).
     params : mapping, optional
-        The method's own parameters.
+        The method's own parameters, if ``config`` is not given.
     uav_index : int
         0-based UAV index (for the method and the log).
+    config : optional
+        The method's validated config (``validate_parameters``' result).
     """
 
     def __init__(
         self,
         mode: str,
         model: PlanningModel,
-        learner_factory: LearnerFactory | None = None,
-        *,
-        c: float,
-        length_scale: float,
-        budget: int,
-        train_every_step: bool,
-        feature_set: str,
-        standardize: bool,
         params: Mapping[str, Any] | None = None,
+        *,
         uav_index: int = 0,
+        config: Any = _UNVALIDATED,
     ) -> None:
         if not isinstance(model, PlanningModel):
             raise ValueError(f"model must be a PlanningModel, got {type(model).__name__}")
-        if feature_set not in FEATURE_SETS:
-            raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}, got {feature_set!r}")
         factory = estimator_factory(mode)
-        config = validate_estimator_parameters(mode, params or {})
-        context = EstimatorContext(model=model, uav_index=uav_index, learner_c=c, learner_length_scale=length_scale,
-                                   learner_budget=budget, train_every_step=train_every_step,
-                                   learner_features=feature_set, learner_standardize=standardize,
-                                   learner_factory=learner_factory)
+        if config is _UNVALIDATED:
+            config = validate_estimator_parameters(mode, params or {})
+        context = EstimatorContext(model=model, uav_index=uav_index)
         self.mode = mode
         self.model = model
         self.uav_index = uav_index

@@ -52,17 +52,12 @@ from typing import Any
 
 import numpy as np
 
-from netuav_common.validation import int_at_least, positive_float
+from netuav_common.validation import positive_float
 
-from .compensation import (
-    EXTRA_DIM,
-    FEATURE_SETS,
-    InputHistory,
-    StateEstimator,
-    TrainingPairCollector,
-    linear_compensation,
-)
-from .estimators import BUILTIN_ESTIMATORS, Observation, validate_estimator_parameters
+from .compensation import InputHistory, StateEstimator, TrainingPairCollector, linear_compensation
+from .estimator_api import Observation
+from .estimators import BUILTIN_ESTIMATORS, validate_estimator_parameters
+from .features import EXTRA_DIM
 from .mpc import JointMPC, MPCConfig
 from .reference import Reference
 
@@ -139,19 +134,9 @@ class GroundConfig:
         do), which the caller hands to :meth:`GroundStationCore.step`.
     estimator_params : mapping
         The method's own parameters (``estimator.<key>`` without the
-        prefix), validated by the method here.
-    learner_c, learner_length_scale : float
-        LS-SVR regularisation weight and RBF length scale.
-    learner_budget : int
-        Samples the online learner keeps (>= 1).
-    train_every_step : bool
-        Online mode: learn every matched pair as it arrives (the paper's
-        online LS-SVR; :meth:`GroundStationCore.train_pending`) instead of
-        once per episode.
-    learner_features : str
-        One of ``FEATURE_SETS`` (``paper``: {y, gamma}).
-    learner_standardize : bool
-        Standardise the learner's features.
+        prefix: the LS-SVR's ``c``, ``budget``, ... are ``batch``'s and
+        ``online``'s), validated by the method once, here, into
+        :attr:`estimator_config`.
     stale_timeout_s : float
         Observations older than this hold a UAV out of the MPC, s (less
         the station's own lateness since that UAV's last observation).
@@ -172,21 +157,19 @@ class GroundConfig:
 
     mpc: MPCConfig
     compensation: str
-    learner_c: float
-    learner_length_scale: float
-    learner_budget: int
-    train_every_step: bool
-    learner_features: str
-    learner_standardize: bool
     stale_timeout_s: float
     reference: Reference
     estimator_params: Mapping[str, Any] = field(default_factory=dict)
     planner_state: str = "reference"
     initial_positions: tuple[tuple[float, float], ...] = ()
     initial_state_known: bool = True
+    #: The method's validated config (from ``estimator_params``), what every UAV's estimator is built with.
+    estimator_config: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        validate_estimator_parameters(self.compensation, self.estimator_params)
+        # The one validation of the method's parameters; the estimators take its result.
+        object.__setattr__(self, "estimator_config",
+                           validate_estimator_parameters(self.compensation, self.estimator_params))
         if self.planner_state not in PLANNER_STATES:
             raise ValueError(f"planner_state must be one of {', '.join(PLANNER_STATES)}; got {self.planner_state!r}")
         start = np.asarray(self.initial_positions, dtype=float).reshape(-1, 2) if self.initial_positions else \
@@ -194,13 +177,7 @@ class GroundConfig:
         if start.shape != (self.n_uav, 2) or not np.all(np.isfinite(start)):
             raise ValueError(f"initial_positions must give a finite (x, y) for each of the {self.n_uav} UAVs, "
                              f"got {self.initial_positions!r}")
-        if self.learner_features not in FEATURE_SETS:
-            raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}; "
-                             f"got {self.learner_features!r}")
-        int_at_least(self.learner_budget, "learner.budget", 1)
-        for name, value in (("learner.c", self.learner_c), ("learner.length_scale", self.learner_length_scale),
-                            ("stale_timeout", self.stale_timeout_s)):
-            positive_float(value, name)
+        positive_float(self.stale_timeout_s, "stale_timeout")
 
     @property
     def n_uav(self) -> int:
@@ -279,17 +256,15 @@ class GroundStationCore:
     def retune(self, config: GroundConfig) -> None:
         """Take ``config``'s MPC weights and bounds, stale timeout and method from the next step on.
 
-        The fleet size, horizons, planning model, learner settings and
-        reference must be what the core was built with. The observations,
+        The fleet size, horizons, planning model and reference must be what
+        the core was built with. The observations,
         the input history and the pending training pairs are kept across a
         change of method; a method used before comes back with what it had
         learned, a new one starts empty.
         """
         def fixed(c: GroundConfig) -> tuple[Any, ...]:
-            return (c.mpc.n_uav, c.mpc.horizon, c.mpc.control_horizon, c.mpc.model, c.learner_c,
-                    c.learner_length_scale, c.learner_budget, c.train_every_step, c.learner_features,
-                    c.learner_standardize, c.reference, c.planner_state, c.initial_positions,
-                    c.initial_state_known)
+            return (c.mpc.n_uav, c.mpc.horizon, c.mpc.control_horizon, c.mpc.model, c.reference,
+                    c.planner_state, c.initial_positions, c.initial_state_known)
 
         if fixed(config) != fixed(self.config):
             raise ValueError("only the MPC weights and bounds, stale_timeout, compensation and its estimator.* "
@@ -309,10 +284,7 @@ class GroundStationCore:
         key = (config.compensation, tuple(sorted((k, repr(v)) for k, v in config.estimator_params.items())))
         if key not in self._estimator_sets:
             self._estimator_sets[key] = [
-                StateEstimator(config.compensation, config.mpc.model, c=config.learner_c,
-                               length_scale=config.learner_length_scale, budget=config.learner_budget,
-                               train_every_step=config.train_every_step, feature_set=config.learner_features,
-                               standardize=config.learner_standardize, params=config.estimator_params, uav_index=q)
+                StateEstimator(config.compensation, config.mpc.model, uav_index=q, config=config.estimator_config)
                 for q in range(config.n_uav)]
         return self._estimator_sets[key]
 

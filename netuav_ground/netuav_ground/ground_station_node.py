@@ -22,7 +22,7 @@ is refused with its reason). A live change of method keeps the observations
 and pending training pairs; a method used before returns with what it
 learned (:meth:`~netuav_ground.ground_core.GroundStationCore.retune`).
 
-Learning: in ``online`` mode (with ``learner.train_every_step``, the
+Learning: in ``online`` mode (with ``estimator.train_every_step``, the
 default) every training pair matched since the last step is learned right
 after that step's plans are published, so learning never delays a plan;
 ``GroundDiagnostics.learner_last_update`` is the time of the latest update,

@@ -14,7 +14,14 @@ the same way. Keys (dotted, as ROS flattens nested YAML):
                                oracle: the true state, the bound; the
                                node reads /uav<i>/ground_truth for it)
 ``estimator.<key>``            the method's own parameters, validated
-                               by the method (``<key>`` as it names them)
+                               by the method (``<key>`` as it names them;
+                               batch / online: ``estimator.c``,
+                               ``estimator.length_scale``,
+                               ``estimator.features``,
+                               ``estimator.standardize``; online also
+                               ``estimator.budget`` and
+                               ``estimator.train_every_step``; see
+                               :mod:`netuav_ground.methods`)
 ``mpc.horizon``                Np (>= 1, default 20)
 ``mpc.control_horizon``        Nu (1..Np, default 20)
 ``mpc.q_weight``, ``mpc.r_weight``   Q = q I, R = r I (2, 10)
@@ -22,15 +29,6 @@ the same way. Keys (dotted, as ROS flattens nested YAML):
 ``mpc.input_bound``            |u| bound (1)
 ``mpc.increment_bound``        |delta u| bound; 0 disables (default 0)
 ``planning_gain``              v of the planning model B = v I (0.05)
-``learner.c``                  LS-SVR weight c (> 0)
-``learner.length_scale``       RBF length scale (> 0)
-``learner.budget``             online budget (>= 1, default 3000)
-``learner.train_every_step``   online: learn every pair as it arrives
-                               (default true, the paper); false: once
-                               per episode
-``learner.features``           paper ({y, gamma}) | extended (+ observed
-                               velocity and applied input)
-``learner.standardize``        standardise the features (default false)
 ``learner.episode_length``     s between learner updates in a live run
                                (the paper's iterations; 0: never)
 ``learner.checkpoint``         .npz to restore from and save to ("" none)
@@ -59,18 +57,19 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
+from netuav_common.errors import ConfigError
 from netuav_common.param_specs import ParamDoc, ParamSpec, specs_from
 from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, as_xy_pairs, with_defaults
 
 from .compensation import StateEstimator
-from .estimators import PARAMETER_PREFIX as ESTIMATOR_PREFIX
+from .estimator_api import PARAMETER_PREFIX as ESTIMATOR_PREFIX
 from .ground_core import GroundConfig
 from .mpc import MPCConfig
 from .planning_model import PlanningModel
 from .reference import reference_from_spec
 
 __all__ = ["GROUND_DEFAULTS", "GROUND_PARAMETERS", "ground_extra_parameter", "GroundNodeSettings",
-           "ground_config_from_parameters", "learner_arguments", "default_ground_config",
+           "ground_config_from_parameters", "RENAMED_PARAMETERS", "default_ground_config",
            "default_state_estimator"]
 
 GROUND_DEFAULTS: dict[str, Any] = {
@@ -86,12 +85,6 @@ GROUND_DEFAULTS: dict[str, Any] = {
     "mpc.input_bound": 1.0,
     "mpc.increment_bound": 0.0,
     "planning_gain": 0.05,
-    "learner.c": 10.0,
-    "learner.length_scale": 1.0,
-    "learner.budget": 3000,
-    "learner.train_every_step": True,
-    "learner.features": "paper",
-    "learner.standardize": False,
     "learner.episode_length": 30.0,
     "learner.checkpoint": "",
     "stale_timeout": 5.0,
@@ -121,12 +114,6 @@ GROUND_DOCS: dict[str, ParamDoc] = {
     "mpc.input_bound": ParamDoc("|u| bound", 0.0, None, live=True),
     "mpc.increment_bound": ParamDoc("|delta u| bound per step; 0 disables it", 0.0, None, live=True),
     "planning_gain": ParamDoc("v of the planning model B = v I, m", 1e-6, 10.0),
-    "learner.c": ParamDoc("LS-SVR regularisation weight c", 0.0),
-    "learner.length_scale": ParamDoc("LS-SVR RBF length scale", 0.0),
-    "learner.budget": ParamDoc("samples the online learner keeps", 1),
-    "learner.train_every_step": ParamDoc("online: learn every matched pair as it arrives (false: once per episode)"),
-    "learner.features": ParamDoc("paper ({y, gamma}) | extended (+ observed velocity and applied input)"),
-    "learner.standardize": ParamDoc("standardise the learner's features"),
     "learner.episode_length": ParamDoc("s between learner updates in a live run (0: never)", 0.0),
     "learner.checkpoint": ParamDoc(".npz the learner is restored from and saved to ('': none)"),
     "stale_timeout": ParamDoc("s without observations before a UAV is held out of the MPC", 0.0, None, live=True),
@@ -145,13 +132,26 @@ GROUND_DOCS: dict[str, ParamDoc] = {
 }
 GROUND_PARAMETERS = specs_from(GROUND_DEFAULTS, GROUND_DOCS)
 
+#: Former ground parameters that are now a method's own (``online``'s and ``batch``'s): old name -> new name.
+RENAMED_PARAMETERS: dict[str, str] = {f"learner.{key}": f"{ESTIMATOR_PREFIX}{key}" for key in (
+    "c", "length_scale", "budget", "features", "standardize", "train_every_step")}
+
+
+def refuse_renamed(params: Mapping[str, Any]) -> None:
+    """A :class:`ConfigError` naming the new name of the first former parameter in ``params``."""
+    for old in sorted(set(params) & set(RENAMED_PARAMETERS)):
+        raise ConfigError(f"ground parameter {old} is now {RENAMED_PARAMETERS[old]} (the estimator's own "
+                          "parameter); rename it")
+
 
 def ground_extra_parameter(name: str, value: Any) -> ParamSpec | None:
     """The spec of a given ``estimator.*`` key, or None.
 
     Such a key is a compensation method's own: declared as given (live, like
     ``compensation``) and left to the method's validator to accept or refuse.
+    A former name of one (``learner.c``, ...) is a :class:`ConfigError` naming the new one.
     """
+    refuse_renamed({name: value})
     if name.startswith(ESTIMATOR_PREFIX):
         return ParamSpec(name, value, "the compensation method's own parameter (validated by the method)", live=True)
     return None
@@ -172,8 +172,10 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
     Raises
     ------
     ValueError
-        For an unknown parameter name or a value out of range, naming it.
+        For an unknown parameter name or a value out of range, naming it
+        (a :class:`ConfigError` for a renamed one, naming its new name).
     """
+    refuse_renamed(params)
     own = {k: v for k, v in params.items() if not k.startswith(ESTIMATOR_PREFIX)}
     estimator_params = {k[len(ESTIMATOR_PREFIX):]: v for k, v in params.items() if k.startswith(ESTIMATOR_PREFIX)}
     p = with_defaults(own, GROUND_DEFAULTS)
@@ -199,27 +201,13 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
         as_str(p, "reference.type"), target=as_list(p, "reference.target"), times=as_list(p, "reference.times"),
         points=as_list(p, "reference.points"), file=as_str(p, "reference.file"))
     config = GroundConfig(
-        mpc=mpc, compensation=as_str(p, "compensation"), learner_c=as_float(p, "learner.c"),
-        learner_length_scale=as_float(p, "learner.length_scale"), learner_budget=as_int(p, "learner.budget"),
-        train_every_step=as_bool(p, "learner.train_every_step"), learner_features=as_str(p, "learner.features"),
-        learner_standardize=as_bool(p, "learner.standardize"), stale_timeout_s=as_float(p, "stale_timeout"),
+        mpc=mpc, compensation=as_str(p, "compensation"), stale_timeout_s=as_float(p, "stale_timeout"),
         reference=reference, estimator_params=estimator_params, planner_state=as_str(p, "planner_state"),
         initial_positions=as_xy_pairs(p, "initial_positions", as_int(p, "n_uav")),
         initial_state_known=as_bool(p, "initial_state_known"))
     settings = GroundNodeSettings(as_float(p, "learner.episode_length"), as_str(p, "learner.checkpoint"),
                                   as_int(p, "seed"))
     return config, settings
-
-
-def learner_arguments(params: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """:class:`~netuav_ground.compensation.StateEstimator`'s learner keywords from flat ``learner.*`` parameters.
-
-    Without ``params``: the declared defaults, the one place they are written.
-    """
-    p = with_defaults({} if params is None else dict(params), GROUND_DEFAULTS)
-    return {"c": as_float(p, "learner.c"), "length_scale": as_float(p, "learner.length_scale"),
-            "budget": as_int(p, "learner.budget"), "train_every_step": as_bool(p, "learner.train_every_step"),
-            "feature_set": as_str(p, "learner.features"), "standardize": as_bool(p, "learner.standardize")}
 
 
 def default_ground_config(**changes: Any) -> GroundConfig:
@@ -230,7 +218,10 @@ def default_ground_config(**changes: Any) -> GroundConfig:
     return replace(ground_config_from_parameters({})[0], **{"initial_positions": (), **changes})
 
 
-def default_state_estimator(mode: str, model: PlanningModel, learner_factory: Any = None,
-                            **changes: Any) -> StateEstimator:
-    """One UAV's :class:`~netuav_ground.compensation.StateEstimator` at the declared learner defaults."""
-    return StateEstimator(mode, model, learner_factory, **{**learner_arguments(), **changes})
+def default_state_estimator(mode: str, model: PlanningModel, *, uav_index: int = 0,
+                            **params: Any) -> StateEstimator:
+    """One UAV's :class:`~netuav_ground.compensation.StateEstimator`: the method's defaults but ``params``.
+
+    ``params`` are the method's own ``estimator.<key>`` parameters, without the prefix.
+    """
+    return StateEstimator(mode, model, params, uav_index=uav_index)

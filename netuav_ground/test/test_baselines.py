@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from netuav_ground.baselines import GPResidual, ModelPredictor
+from netuav_ground.methods.gp_residual import GPResidual
+from netuav_ground.methods.model_predictor import ModelPredictor
 from netuav_ground.compensation import linear_compensation
 from netuav_ground.estimators import Observation, TrainingPair
 from netuav_ground.parameters import default_state_estimator
@@ -127,12 +128,12 @@ def test_gp_residual_is_the_posterior_mean():
 
 
 def test_gp_residual_checkpoint_and_parameters(tmp_path):
-    est = default_state_estimator("gp_residual", MODEL, params={"budget": 10})
+    est = default_state_estimator("gp_residual", MODEL, budget=10)
     for i in range(5):
         est.add_training_pair(np.array([0.1 * i, 0.0]), np.zeros(2), np.array([0.1 * i + 0.05, 0.0]))
     est.end_episode()
     np.savez(tmp_path / "gp.npz", **est.get_state())
-    restored = default_state_estimator("gp_residual", MODEL, params={"budget": 10})
+    restored = default_state_estimator("gp_residual", MODEL, budget=10)
     with np.load(tmp_path / "gp.npz") as data:
         restored.set_state(dict(data))
     y, g = np.array([0.22, 0.0]), np.zeros(2)

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from netuav_ground.compensation import (
-    SCALER_WARMUP_PAIRS,
     InputHistory,
     TrainingPairCollector,
     delay_steps,
     linear_compensation,
 )
+from netuav_ground.features import SCALER_WARMUP_PAIRS
 from netuav_ground.lssvr import LSSVR
 from netuav_ground.parameters import default_state_estimator
 from netuav_ground.planning_model import PlanningModel
@@ -143,7 +143,8 @@ def _mean_error(est, data):
 @pytest.mark.parametrize("mode, every_pair", [("batch", False), ("online", False), ("online", True)])
 def test_learning_modes_reduce_error_vs_linear(mode, every_pair):
     rng = np.random.default_rng(5)
-    est = default_state_estimator(mode, MODEL, c=100.0, length_scale=1.0, budget=120, train_every_step=every_pair)
+    online = {"budget": 120, "train_every_step": every_pair} if mode == "online" else {}
+    est = default_state_estimator(mode, MODEL, c=100.0, length_scale=1.0, **online)
     lin = default_state_estimator("linear", MODEL)
     test_data = _episode(rng, 100)
     before = _mean_error(est, test_data)
@@ -195,9 +196,11 @@ def test_batch_checkpoint_roundtrip(tmp_path):
     np.testing.assert_allclose(restored.estimate(y, g), est.estimate(y, g), atol=1e-12)
 
 
-def test_train_every_step_applies_to_online_only():
-    assert not default_state_estimator("batch", MODEL, train_every_step=True).train_every_step
+def test_train_every_step_and_budget_are_the_online_methods_own():
     assert default_state_estimator("online", MODEL).train_every_step  # the paper's online learning is the default
+    for key, value in (("train_every_step", True), ("budget", 10)):
+        with pytest.raises(ValueError, match=rf"unknown parameter\(s\) estimator\.{key}"):
+            default_state_estimator("batch", MODEL, **{key: value})
 
 
 def test_collector_matches_within_tolerance_and_removes():
@@ -247,8 +250,9 @@ def test_episode_job_leaves_the_live_learner():
         return y + g + 0.2 * np.tanh(y)
 
     for mode in ("online", "batch"):
-        direct = default_state_estimator(mode, PlanningModel(), budget=40, train_every_step=False)
-        threaded = default_state_estimator(mode, PlanningModel(), budget=40, train_every_step=False)
+        online = {"budget": 40, "train_every_step": False} if mode == "online" else {}
+        direct = default_state_estimator(mode, PlanningModel(), **online)
+        threaded = default_state_estimator(mode, PlanningModel(), **online)
         for y, g in pairs:
             direct.add_training_pair(y, g, truth(y, g))
             threaded.add_training_pair(y, g, truth(y, g))
@@ -291,7 +295,7 @@ def test_extended_features_use_the_observed_velocity_and_input():
     xs = ys + gs + residual
     errors = {}
     for features in ("paper", "extended"):
-        est = default_state_estimator("batch", MODEL, c=100.0, length_scale=1.0, feature_set=features)
+        est = default_state_estimator("batch", MODEL, c=100.0, length_scale=1.0, features=features)
         for y, g, x, e in zip(ys[:150], gs[:150], xs[:150], extras[:150], strict=True):
             est.add_training_pair(y, g, x, e)
         est.end_episode()

@@ -165,7 +165,7 @@ def test_shipped_method_refuses_estimator_keys():
 
 def test_failing_training_is_counted(plugins):
     """A failing training job is counted and the station goes on."""
-    est = default_state_estimator("offset", PlanningModel(), params={"offset": 0.0})
+    est = default_state_estimator("offset", PlanningModel(), offset=0.0)
     est.add_training_pair(np.zeros(2), np.zeros(2), np.ones(2))
     assert est.method.count == 1 and est.uses_learner
     est.end_episode()  # the job raises LinAlgError inside: counted, nothing installed

@@ -61,7 +61,7 @@ def _run_steps(core: GroundStationCore, steps: int, delay_steps: int, learn: boo
 
 def test_online_learns_every_pair_as_it_arrives():
     """Pairs are matched once the state of their own step arrives, and learned at once."""
-    core = _core("online", learner_budget=50)
+    core = _core("online", estimator_params={"budget": 50})
     samples = _run_steps(core, 80, delay_steps=5, learn=True)
     # The first step runs at k = 0, from the known start states; its pair waits
     # for the state measured at that step, which arrives 5 periods late.
@@ -76,10 +76,10 @@ def test_online_learns_every_pair_as_it_arrives():
 
 def test_when_pairs_are_learned():
     """Pairs wait for train pending and per episode online waits for the episode."""
-    core = _core("online", learner_budget=50)
+    core = _core("online", estimator_params={"budget": 50})
     assert max(_run_steps(core, 30, delay_steps=5, learn=False)) == 0  # queued, not learned
     assert core.train_pending() > 0 and core.learner_samples > 0
-    per_episode = _core("online", learner_budget=50, train_every_step=False)
+    per_episode = _core("online", estimator_params={"budget": 50, "train_every_step": False})
     _run_steps(per_episode, 30, delay_steps=5, learn=True)
     assert per_episode.learner_samples == 0
     per_episode.end_episode()
@@ -88,22 +88,27 @@ def test_when_pairs_are_learned():
 
 def test_live_method_switch():
     """Live method switch keeps observations and brings back what was learned."""
-    core = _core("online", learner_budget=50)
+    core = _core("online", estimator_params={"budget": 50})
     _run_steps(core, 40, delay_steps=5, learn=True)
     learned = core.learner_samples
     assert learned > 0
     online_estimators = core.estimators
-    core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="linear", learner_budget=50))
+    core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="linear"))
     assert core.learner_samples == 0 and core.ready()  # the observations stayed
     # Linear compensation of the held observation (stamp 3.4 s, 0.6 s old at 4.0 s): with the
     # integrator model A = I, B = v I, gamma is v times the sum of the last 6 inputs sent.
     inputs = core.history.as_array()
     step = core.step(4.0)
     np.testing.assert_allclose(step.estimates, step.observations + 0.05 * inputs[:6].sum(axis=0), atol=1e-12)
-    core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="online", learner_budget=50))
+    online = default_ground_config(mpc=MPCConfig(n_uav=2), compensation="online", estimator_params={"budget": 50})
+    core.retune(online)
     assert core.estimators is online_estimators and core.learner_samples == learned
+    # Other settings of the method are another method: it starts empty.
+    core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="online", estimator_params={"budget": 60}))
+    assert core.estimators is not online_estimators and core.learner_samples == 0
+    core.retune(online)
     with pytest.raises(ValueError, match="can change while running"):
-        core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="online", learner_budget=60))
+        core.retune(default_ground_config(mpc=MPCConfig(n_uav=3), compensation="online"))
     with pytest.raises(ValueError, match="compensation must be one of"):
-        core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="no_such_method", learner_budget=50))
+        core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="no_such_method"))
     assert core.config.compensation == "online"  # a refused change changed nothing

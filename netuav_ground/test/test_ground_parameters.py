@@ -6,7 +6,9 @@ from typing import Any
 
 import pytest
 
-from netuav_ground.parameters import GROUND_DEFAULTS, ground_config_from_parameters, learner_arguments
+from netuav_common.errors import ConfigError
+from netuav_ground.methods.lssvr_method import LSSVRConfig
+from netuav_ground.parameters import RENAMED_PARAMETERS, ground_config_from_parameters, ground_extra_parameter
 
 
 def test_defaults_build_the_papers_configuration():
@@ -15,7 +17,6 @@ def test_defaults_build_the_papers_configuration():
     mpc = config.mpc
     assert (mpc.horizon, mpc.control_horizon, mpc.q_weight, mpc.r_weight) == (20, 20, 2.0, 10.0)
     assert config.mpc.increment_bound is None  # 0 disables it
-    assert (config.learner_c, config.learner_budget) == (10.0, 3000)
     assert settings.episode_length_s == 30.0 and settings.checkpoint == ""
 
 
@@ -24,10 +25,20 @@ def test_estimator_keys_go_to_the_method_without_their_prefix():
     assert config.estimator_params == {"budget": 50}
 
 
-def test_learner_arguments_read_the_learner_keys():
-    assert learner_arguments() == {"c": GROUND_DEFAULTS["learner.c"], "length_scale": 1.0, "budget": 3000,
-                                   "train_every_step": True, "feature_set": "paper", "standardize": False}
-    assert learner_arguments({"learner.budget": 40})["budget"] == 40
+def test_the_online_methods_settings_are_its_own_with_defaults():
+    config, _ = ground_config_from_parameters({"compensation": "online", "estimator.budget": 40})
+    assert config.estimator_config == LSSVRConfig(c=10.0, length_scale=1.0, features="paper", standardize=False,
+                                                  budget=40, train_every_step=True)
+
+
+@pytest.mark.parametrize("old", sorted(RENAMED_PARAMETERS))
+def test_a_former_learner_parameter_is_refused_naming_its_new_name(old: str):
+    new = "estimator." + old.removeprefix("learner.")
+    for refuse in (lambda: ground_config_from_parameters({"compensation": "online", old: 1}),
+                   lambda: ground_extra_parameter(old, 1)):  # the node's declaration
+        with pytest.raises(ConfigError, match=rf"^ground parameter {old} is now {new} ") as info:
+            refuse()
+        assert "\n" not in str(info.value)
 
 
 @pytest.mark.parametrize(("params", "named"), [
@@ -36,10 +47,12 @@ def test_learner_arguments_read_the_learner_keys():
     ({"mpc.horizon": 5, "mpc.control_horizon": 6}, r"mpc\.control_horizon \(Nu\) must be in \[1, mpc\.horizon=5\]"),
     ({"mpc.increment_bound": -1.0}, r"mpc\.increment_bound must be >= 0"),
     ({"learner.episode_length": -1.0}, r"learner\.episode_length must be >= 0"),
-    ({"learner.budget": 0}, r"learner\.budget must be an integer >= 1"),
-    ({"learner.c": 0.0}, r"learner\.c must be a finite number > 0"),
-    ({"learner.features": "all"}, r"learner\.features must be one of paper, extended"),
-    ({"learner.train_every_step": 1}, r"learner\.train_every_step must be true or false"),
+    ({"compensation": "online", "estimator.budget": 0}, r"estimator\.budget must be an integer >= 1"),
+    ({"compensation": "batch", "estimator.c": 0.0}, r"estimator\.c must be a number > 0"),
+    ({"compensation": "online", "estimator.length_scale": -1.0}, r"estimator\.length_scale must be a number > 0"),
+    ({"compensation": "online", "estimator.features": "all"}, r"estimator\.features must be one of paper, extended"),
+    ({"compensation": "online", "estimator.train_every_step": 1}, r"estimator\.train_every_step must be true or false"),
+    ({"compensation": "linear", "estimator.c": 10.0}, r"unknown parameter\(s\) estimator\.c; allowed: none"),
     ({"compensation": "magic"}, "compensation must be one of"),
     ({"estimator.gain": 1.0}, r"unknown parameter\(s\) estimator\.gain; allowed: none"),
     ({"mpc.q_weigth": 2.0}, r"unknown parameter\(s\) mpc\.q_weigth"),

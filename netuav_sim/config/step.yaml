@@ -22,11 +22,12 @@
       r_weight: 10.0
       state_bound: 10.0
       input_bound: 1.0
-    learner:
+    estimator:   # the online LS-SVR's own settings (estimator.<key>)
       c: 10.0
       length_scale: 1.0
       budget: 3000
       train_every_step: true   # online: learn every pair as it arrives (the paper)
+    learner:
       episode_length: 20.0
     reference:
       type: step

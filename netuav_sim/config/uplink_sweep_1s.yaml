@@ -20,10 +20,6 @@
       state_bound: 10.0
       input_bound: 1.0
     learner:
-      c: 10.0
-      length_scale: 1.0
-      budget: 3000
-      train_every_step: true   # online: learn every pair as it arrives (the paper)
       episode_length: 20.0
     reference:
       type: step

@@ -28,6 +28,7 @@ import yaml
 from netuav_common.errors import ConfigError
 from netuav_common.param_tree import flatten_parameters, nest_parameters
 from netuav_common.yaml_files import load_yaml_file
+from netuav_ground.estimator_api import PARAMETER_PREFIX as ESTIMATOR_PREFIX
 
 __all__ = ["Scenario", "SIMULATION_DEFAULTS", "SHARED_KEYS"]
 
@@ -119,7 +120,9 @@ class Scenario:
         """A copy with some flat parameters replaced, e.g. ``ground={"compensation": "none"}``.
 
         Setting ``<group>.type`` replaces the whole group: the other keys of
-        ``<group>`` belonged to the old type.
+        ``<group>`` belonged to the old type. Likewise a ground ``compensation``
+        other than the scenario's drops its ``estimator.*`` keys: they were the
+        old method's own.
         """
         new = copy.deepcopy(self)
         for section, values in sections.items():
@@ -127,8 +130,10 @@ class Scenario:
                 raise ValueError(f"unknown scenario section {section!r}")
             target = getattr(new, section)
             for key in values:
-                if key.endswith(".type"):
-                    group = key[: -len("type")]
+                group = key[: -len("type")] if key.endswith(".type") else None
+                if section == "ground" and key == "compensation" and values[key] != target.get(key):
+                    group = ESTIMATOR_PREFIX
+                if group is not None:
                     for old in [k for k in target if k.startswith(group)]:
                         del target[old]
             target.update(values)

@@ -9,8 +9,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from netuav_ground.estimators import installed_estimators
-from netuav_ground.parameters import GROUND_DEFAULTS
+from netuav_ground.estimators import estimator_parameters, installed_estimators
 
 __all__ = [
     "EXPERIMENTS",
@@ -43,7 +42,7 @@ __all__ = [
 EXPERIMENTS = ("profiles", "fig1", "fig2", "fig3", "fig4", "map", "ages", "ns3")
 FIG2_MODES = ("none", "linear", "batch", "online", "oracle")
 NO_DELAY = "nodelay"  # the variant with zero delay both ways (linear compensation)
-#: Beyond the paper: the online learner with other features (learner.features, learner.standardize).
+#: Beyond the paper: the online learner with other features (estimator.features, estimator.standardize).
 FIG2_FEATURE_VARIANTS = {"online_extended": ("extended", False), "online_extended_standardized": ("extended", True)}
 FIG3_MODES = ("batch", "online", "linear", "oracle")
 MAP_MODES = ("linear", "oracle", "batch", "online")
@@ -53,7 +52,8 @@ MISMATCHED = "mismatched"
 MAP_VEHICLES = ("crazyflie_agile", "crazyflie_sluggish", MISMATCHED)
 PLANNER_STATES = ("reference", "position")
 FIG4_REFERENCE = "online_2.5"  # Fig. 4's learner trained at the post-switch delay only: Fig. 3's online run
-LEARNING_MODES = ("batch", "online")
+LEARNING_MODES = ("batch", "online")  # the LS-SVR's modes: the configuration's learner settings are theirs
+_ONLINE = estimator_parameters("online")  # the learner's defaults are the online method's own
 REFERENCE_MODES = ("linear", "oracle")  # gap closed is measured between them
 PROFILES = ("crazyflie_agile", "crazyflie_sluggish")
 LINK_ORDERS = ("independent", "fifo")
@@ -104,11 +104,12 @@ class ExperimentConfig:
     map_seeds : int
         Seeds of the map cells (1..map_seeds).
     budget : int
-        Online LS-SVR budget, per UAV (one learner per UAV).
+        Online LS-SVR budget, per UAV (one learner per UAV): ``estimator.budget``.
     learner_c, learner_length_scale : float
-        LS-SVR regularisation and RBF length scale.
+        LS-SVR regularisation and RBF length scale: ``estimator.c``, ``estimator.length_scale``.
     train_every_step : bool
-        Online learner updated at every pair (the paper) instead of once per iteration.
+        Online learner updated at every pair (the paper) instead of once per iteration:
+        ``estimator.train_every_step``.
     tracking : str
         How the vehicles turn planned inputs into the reference they track
         (``smoothed``: the default vehicles; ``mismatched``).
@@ -148,10 +149,10 @@ class ExperimentConfig:
     ns3_cells: tuple[str, ...] = ("gaussian/2", "10/2", "55/2", "10/4")
     ns3_seeds: int = 3
     map_seeds: int = 3
-    budget: int = GROUND_DEFAULTS["learner.budget"]
-    learner_c: float = GROUND_DEFAULTS["learner.c"]
-    learner_length_scale: float = GROUND_DEFAULTS["learner.length_scale"]
-    train_every_step: bool = GROUND_DEFAULTS["learner.train_every_step"]
+    budget: int = _ONLINE["budget"].default
+    learner_c: float = _ONLINE["c"].default
+    learner_length_scale: float = _ONLINE["length_scale"].default
+    train_every_step: bool = _ONLINE["train_every_step"].default
     tracking: str = "smoothed"
     planner_state: str = "reference"
     wind_mean_xy: tuple[float, float] = (0.0, 0.0)

@@ -5,8 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from netuav_ground.estimators import estimator_parameters
+
 from ..scenario import Scenario
-from .config import PROFILES, STEP_START, STEP_TARGET, WAYPOINT_POINTS, WAYPOINT_TIMES, ExperimentConfig
+from .config import LEARNING_MODES, PROFILES, STEP_START, STEP_TARGET, WAYPOINT_POINTS, WAYPOINT_TIMES, ExperimentConfig
 
 __all__ = ["gaussian_delay", "base_scenario", "ns3_scenario"]
 
@@ -40,15 +42,18 @@ def base_scenario(seed: int, reference: str = "step", compensation: str = "linea
     profiles : sequence of str
         Vehicle profile of each UAV (default: the two shipped profiles).
     features, standardize : str, bool
-        The learner's feature set and standardisation.
+        The learner's feature set and standardisation (``batch`` and ``online`` only, like the
+        configuration's learner settings).
     """
     cfg = config or ExperimentConfig()
     ground: dict[str, Any] = {
         "compensation": compensation, "mpc.horizon": 20, "mpc.control_horizon": 20, "mpc.q_weight": 2.0,
-        "mpc.r_weight": 10.0, "mpc.state_bound": 10.0, "mpc.input_bound": 1.0,
-        "learner.c": cfg.learner_c, "learner.length_scale": cfg.learner_length_scale,
-        "learner.budget": cfg.budget, "learner.train_every_step": cfg.train_every_step,
-        "learner.features": features, "learner.standardize": standardize, "planner_state": cfg.planner_state}
+        "mpc.r_weight": 10.0, "mpc.state_bound": 10.0, "mpc.input_bound": 1.0, "planner_state": cfg.planner_state}
+    if compensation in LEARNING_MODES:  # the LS-SVR's settings, as far as the method owns them (online: all)
+        learner = {"c": cfg.learner_c, "length_scale": cfg.learner_length_scale, "budget": cfg.budget,
+                   "train_every_step": cfg.train_every_step, "features": features, "standardize": standardize}
+        owned = estimator_parameters(compensation)
+        ground.update({f"estimator.{k}": v for k, v in learner.items() if k in owned})
     if reference == "step":
         ground.update({"reference.type": "step", "reference.target": list(STEP_TARGET)})
     elif reference == "waypoints":

@@ -1,9 +1,9 @@
-"""The paper's learned compensation, ``batch`` and ``online``: ``x_hat = y + gamma + f(features)`` (eq. 11).
+"""What the paper's learned estimators ``batch`` and ``online`` share: ``x_hat = y + gamma + f(features)`` (eq. 11).
 
 ``f`` is an LS-SVR (:mod:`netuav_ground.lssvr`) of the residual
-``x_true - (y + gamma)`` on :func:`~netuav_ground.compensation.feature_vector`;
-both are methods of the :class:`~netuav_ground.estimators.Estimator`
-interface, selected as ``compensation: batch`` / ``online``.
+``x_true - (y + gamma)`` on :func:`~netuav_ground.features.feature_vector`.
+The methods themselves, each with its own ``estimator.<key>`` parameters,
+are :mod:`netuav_ground.methods.batch` and :mod:`netuav_ground.methods.online`.
 """
 
 from __future__ import annotations
@@ -11,15 +11,38 @@ from __future__ import annotations
 import copy
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from .compensation import FEATURE_SETS, LearnerFactory, StandardizedLearner, feature_dim, feature_vector
-from .estimators import Estimator, EstimatorContext, Observation, TrainingPair
-from .lssvr import LSSVR, OnlineLSSVR
+from ..estimator_api import Estimator, EstimatorContext, EstimatorParameter, Observation, TrainingPair
+from ..features import FEATURE_SETS, LearnerFactory, StandardizedLearner, feature_dim, feature_vector
+from ..lssvr import LSSVR, OnlineLSSVR
 
-__all__ = ["LSSVRCompensation", "BatchLSSVRCompensation", "OnlineLSSVRCompensation"]
+__all__ = ["LSSVRConfig", "LSSVR_PARAMETERS", "LSSVRCompensation"]
+
+#: The settings ``batch`` and ``online`` both own (``online`` adds ``budget`` and ``train_every_step``).
+LSSVR_PARAMETERS: Mapping[str, EstimatorParameter] = {
+    "c": EstimatorParameter(10.0, "LS-SVR regularisation weight c", 0.0, lo_open=True),
+    "length_scale": EstimatorParameter(1.0, "LS-SVR RBF length scale (m for the paper's features)", 0.0,
+                                       lo_open=True),
+    "features": EstimatorParameter("paper", "paper ({y, gamma}) | extended (+ observed velocity and applied input)",
+                                   choices=FEATURE_SETS),
+    "standardize": EstimatorParameter(False, "standardise the learner's features"),
+}
+
+
+@dataclass(frozen=True)
+class LSSVRConfig:
+    """A learned estimator's validated settings (``budget`` and ``train_every_step``: ``online`` only)."""
+
+    c: float
+    length_scale: float
+    features: str
+    standardize: bool
+    budget: int = 0
+    train_every_step: bool = False
 
 
 def _default_factory(mode: str, c: float, length_scale: float, budget: int, standardize: bool) -> LearnerFactory:
@@ -49,30 +72,26 @@ class LSSVRCompensation(Estimator):
     decremental prune at the budget); otherwise the episode's pairs are
     learned by :meth:`episode_job`.
 
-    Features are :func:`feature_vector` of the context's ``learner_features``,
-    standardised if ``learner_standardize``; the target is the residual
-    ``x_true - (y + gamma)``. Before any training the learned term is 0. The
-    learner comes from the context's ``learner_factory`` if given: it must
-    provide ``fit(X, Y)`` and ``predict`` (batch) or ``partial_fit(X, Y)``
-    and ``predict`` (online), plus ``n_samples``; ``get_state`` /
-    ``from_state`` for checkpointing.
+    Features are :func:`feature_vector` of ``estimator.features``,
+    standardised if ``estimator.standardize``; the target is the residual
+    ``x_true - (y + gamma)``. Before any training the learned term is 0.
     """
 
     learns = True
     mode: ClassVar[str] = "batch"
 
-    def __init__(self, config: Any, context: EstimatorContext) -> None:
+    @classmethod
+    def validate_parameters(cls, params: Mapping[str, Any]) -> LSSVRConfig:
+        return LSSVRConfig(**super().validate_parameters(params))
+
+    def __init__(self, config: LSSVRConfig, context: EstimatorContext) -> None:
         super().__init__(config, context)
-        if context.learner_features not in FEATURE_SETS:
-            raise ValueError(f"learner.features must be one of {', '.join(FEATURE_SETS)}, "
-                             f"got {context.learner_features!r}")
         mode = self.mode
-        self.train_every_step = bool(context.train_every_step) and mode == "online"
-        self.feature_set = context.learner_features
+        self.train_every_step = config.train_every_step
+        self.feature_set = config.features
         self.feature_dim = feature_dim(self.feature_set)
-        self.standardize = bool(context.learner_standardize)
-        factory = context.learner_factory or _default_factory(
-            mode, context.learner_c, context.learner_length_scale, context.learner_budget, self.standardize)
+        self.standardize = config.standardize
+        factory = _default_factory(mode, config.c, config.length_scale, config.budget, self.standardize)
         self._factory = factory
         self._learner: Any = factory() if mode == "online" else None
         self._features: list[np.ndarray] = []  # batch: all pairs; online: pending pairs
@@ -191,15 +210,3 @@ class LSSVRCompensation(Estimator):
                 self._learner = learner
             else:
                 self._learner = None
-
-
-class BatchLSSVRCompensation(LSSVRCompensation):
-    """``batch``: the LS-SVR refitted on every pair at each episode's end."""
-
-    mode = "batch"
-
-
-class OnlineLSSVRCompensation(LSSVRCompensation):
-    """``online``: the budgeted online LS-SVR (pair by pair, or per episode)."""
-
-    mode = "online"
