@@ -13,12 +13,6 @@
     mpc.input_bound: 1.0  # live; |u| bound [0, inf]
     mpc.increment_bound: 0.0  # live; |delta u| bound per step; 0 disables it [0, inf]
     planning_gain: 0.05  # v of the planning model B = v I, m [1e-06, 10]
-    learner.c: 10.0  # LS-SVR regularisation weight c [0, inf]
-    learner.length_scale: 1.0  # LS-SVR RBF length scale [0, inf]
-    learner.budget: 3000  # samples the online learner keeps [1, inf]
-    learner.train_every_step: true  # online: learn every matched pair as it arrives (false: once per episode)
-    learner.features: paper  # paper ({y, gamma}) | extended (+ observed velocity and applied input)
-    learner.standardize: false  # standardise the learner's features
     learner.episode_length: 30.0  # s between learner updates in a live run (0: never) [0, inf]
     learner.checkpoint: ''  # .npz the learner is restored from and saved to ('': none)
     stale_timeout: 5.0  # live; s without observations before a UAV is held out of the MPC [0, inf]

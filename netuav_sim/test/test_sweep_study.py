@@ -21,7 +21,7 @@ GRID = {
     "base": {"paper": "step"},
     "grid": {"relay.downlink.delay.mean": [0.5, 1.5], "vehicle.profiles": [["crazyflie_agile"] * 2,
                                                                             ["crazyflie_sluggish"] * 2]},
-    "points": [{"relay.downlink.delay.mean": 3.0, "ground.learner.budget": 100}],
+    "points": [{"relay.downlink.delay.mean": 3.0, "ground.estimator.budget": 100}],
     "modes": ["linear", "online"],
     "seeds": [3, 7],
     "protocol": {"episodes": 1, "duration": 5.0},
@@ -42,19 +42,22 @@ def _grid(**changes):
 def test_grid_expands_to_points_times_modes_times_seeds():
     study = parse_study(_grid(), "sha256:abc")
     assert study.kind == "grid" and len(study.tasks) == (4 + 1) * 2 * 2
-    assert study.parameters == ("relay.downlink.delay.mean", "vehicle.profiles", "ground.learner.budget")
+    assert study.parameters == ("relay.downlink.delay.mean", "vehicle.profiles", "ground.estimator.budget")
     first = study.tasks[0]
     assert dict(first.params) == {"relay.downlink.delay.mean": 0.5, "vehicle.profiles": ["crazyflie_agile"] * 2,
-                                  "ground.learner.budget": None, "mode": "linear", "seed": 3}
+                                  "ground.estimator.budget": None, "mode": "linear", "seed": 3}
     assert first.label == "linear seed 3 mean=0.5 profiles=agile"
     assert study.tasks[-1].label == "online seed 7 mean=3.0 budget=100"
     run = study.tasks[-1].payload
     assert isinstance(run, GridRun) and run.episodes == 1 and run.duration_s == 5.0
     # The point, the mode and the seed are in the resolved scenario; the rest is the paper's step.
-    assert run.scenario.relay["downlink.delay.mean"] == 3.0 and run.scenario.ground["learner.budget"] == 100
+    assert run.scenario.relay["downlink.delay.mean"] == 3.0 and run.scenario.ground["estimator.budget"] == 100
     assert run.scenario.ground["compensation"] == "online" and run.scenario.shared["seed"] == 7
     assert run.scenario.relay["downlink.delay.type"] == "gaussian" and run.scenario.ground["reference.type"] == "step"
     assert len({t.key for t in study.tasks}) == len(study.tasks)
+    # The budget is online's own: the same point under linear flies without it.
+    linear = next(t for t in study.tasks if t.params["mode"] == "linear" and t.label.endswith("budget=100"))
+    assert "estimator.budget" not in linear.payload.scenario.ground
 
 
 def test_task_key_is_a_content_hash():

@@ -17,6 +17,7 @@ import yaml
 from netuav_bag.live_bridge import BRIDGE_PARAMETERS
 from netuav_bag.recorder_node import RECORDER_PARAMETERS
 from netuav_common.param_specs import reference_table
+from netuav_ground.estimators import BUILTIN_ESTIMATORS, estimator_parameters
 from netuav_ground.parameters import GROUND_PARAMETERS
 from netuav_netem.relay_config import RELAY_PARAMETERS
 from netuav_vehicle.parameters import VEHICLE_PARAMETERS
@@ -45,6 +46,31 @@ def yaml_files() -> dict[Path, str]:
     return out
 
 
+def estimator_tables() -> str:
+    """The shipped methods' own ``estimator.<key>`` parameters, one table per method that has any."""
+    out = ["## estimator.* of ground_station: each shipped method's own\n",
+           "Declared by the method (`netuav_ground.methods`), given to the ground station as `estimator.<key>` "
+           "and validated by the method selected with `compensation`; live like it. A method refuses another's "
+           "keys. A plugin documents its own.\n"]
+    for name in BUILTIN_ESTIMATORS:
+        declared = estimator_parameters(name)
+        if not declared:
+            continue
+        rows = ["| parameter | default | range | description |", "|---|---|---|---|"]
+        for key, p in declared.items():
+            if p.choices:
+                span = " \\| ".join(p.choices)
+            elif p.lo is not None or p.hi is not None:
+                span = f"{'(' if p.lo_open else '['}{'-inf' if p.lo is None else f'{p.lo:g}'}, " \
+                       f"{'inf' if p.hi is None else f'{p.hi:g}'}]"
+            else:
+                span = ""
+            text = p.description.replace("|", "\\|")  # a literal | inside a Markdown table cell
+            rows.append(f"| `estimator.{key}` | `{p.default!r}` | {span} | {text} |")
+        out.append(f"### {name}\n\n" + "\n".join(rows) + "\n")
+    return "\n".join(out)
+
+
 def main() -> None:
     if sys.argv[1:] == ["--yaml"]:
         for path, text in yaml_files().items():
@@ -58,6 +84,8 @@ def main() -> None:
           "(`uplink.*`, `downlink.*`, `uav<N>.*`: live; `ns3.*`: read-only).\n")
     for title, specs in NODES:
         print(f"## {title}\n\n{reference_table(specs)}\n")
+        if specs is GROUND_PARAMETERS:
+            print(estimator_tables())
 
 
 if __name__ == "__main__":

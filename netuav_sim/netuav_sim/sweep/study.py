@@ -12,7 +12,7 @@ with the train-then-test protocol of Fig. 2 and the learning map)::
       relay.downlink.delay.mean: [0.5, 1.5, 3.0]
       vehicle.profiles: [[crazyflie_agile, crazyflie_agile], [crazyflie_sluggish, crazyflie_sluggish]]
     points:                         # ... plus these explicit points (either may be absent)
-      - {relay.downlink.delay.mean: 2.5, ground.learner.budget: 500}
+      - {relay.downlink.delay.mean: 2.5, ground.estimator.budget: 500}
     modes: [linear, online]         # compensation methods (any installed estimator)
     seeds: 3                        # 1..3, or a list [1, 5, 9]
     protocol: {episodes: 1, duration: 10.0}   # training episodes (methods that learn), episode length s
@@ -20,7 +20,9 @@ with the train-then-test protocol of Fig. 2 and the learning map)::
 
 A parameter is ``<section>.<flat name>`` with section ``shared``, ``ground``,
 ``vehicle`` or ``relay`` (the scenario's sections); ``shared.seed`` and
-``ground.compensation`` are set by ``seeds`` and ``modes``.
+``ground.compensation`` are set by ``seeds`` and ``modes``. A
+``ground.estimator.<key>`` is a method's own: it goes to the modes whose
+method declares it (``online``'s ``budget``, ...) and the others fly without it.
 
 The tasks of netuav_sim.paper (so a study reproduces ``scripts/reproduce.sh``'s
 numbers for the same seeds, by construction)::
@@ -46,7 +48,8 @@ from typing import Any
 from netuav_common.errors import ConfigError
 from netuav_common.validation import check_keys, require_mapping
 from netuav_common.yaml_files import load_yaml_file
-from netuav_ground.estimators import installed_estimators
+from netuav_ground.estimator_api import PARAMETER_PREFIX as ESTIMATOR_PREFIX
+from netuav_ground.estimators import estimator_parameters, installed_estimators
 
 from ..paper.config import EXPERIMENTS, ExperimentConfig, Task
 from ..paper.runners import make_tasks
@@ -242,8 +245,11 @@ def point_scenario(base: str, scenario: Scenario | None, point: Mapping[str, Any
     if scenario is None:
         scenario = base_scenario(seed, base.removeprefix("paper:"), mode)
     sections: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
+    owned = estimator_parameters(mode)
     for name, value in point.items():
         section, key = name.split(".", 1)
+        if section == "ground" and key.startswith(ESTIMATOR_PREFIX) and key[len(ESTIMATOR_PREFIX):] not in owned:
+            continue  # another method's own parameter
         sections[section][key] = value
     sections["shared"]["seed"] = int(seed)
     sections["ground"]["compensation"] = mode
