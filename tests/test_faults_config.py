@@ -33,12 +33,13 @@ def _one_message(proc: subprocess.CompletedProcess[str], *needles: str) -> str:
 @pytest.mark.parametrize("override,named,allowed", [
     ("ground_station:mpc.horizon:=0", "mpc.horizon", ">= 1"),
     ("ground_station:mpc.control_horizon:=30", "mpc.control_horizon", "[1, mpc.horizon=20]"),
-    ("ground_station:learner.budget:=0", "learner.budget", ">= 1"),
+    ("ground_station:estimator.budget:=0", "estimator.budget", ">= 1"),  # step.yaml flies online
     ("ground_station:compensation:=magic", "compensation", "none, linear, batch, online"),
     ("ground_station:no_such_parameter:=1", "no_such_parameter", "allowed:"),
     ("ground_station:stale_timeout:=-1.0", "stale_timeout", "> 0"),
-    ("ground_station:learner.c:=-1.0", "learner.c", "> 0"),
-    ("ground_station:learner.length_scale:=-2.0", "learner.length_scale", "> 0"),
+    ("ground_station:estimator.c:=-1.0", "estimator.c", "> 0"),
+    ("ground_station:estimator.length_scale:=-2.0", "estimator.length_scale", "> 0"),
+    ("ground_station:learner.c:=10.0", "learner.c", "is now estimator.c"),
     ("ground_station:reference.type:=magic", "reference.type", "step, waypoints, file"),
 ])
 def test_ground_station_bad_configuration(override, named, allowed, ros_domain):

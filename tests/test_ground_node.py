@@ -19,7 +19,8 @@ PUBLISHER = Path(__file__).parent / "support" / "publisher.py"
     ("ground_station:compensation:=magic", "compensation"),
     ("ground_station:mpc.horizon:=0", "mpc.horizon"),
     ("ground_station:mpc.control_horizon:=30", "mpc.control_horizon"),
-    ("ground_station:learner.budget:=0", "budget"),
+    ("ground_station:estimator.budget:=0", "estimator.budget"),
+    ("ground_station:learner.budget:=100", "estimator.budget"),  # the former name, refused naming the new one
     ("ground_station:no_such_parameter:=1", "no_such_parameter"),
 ])
 def test_bad_configuration_stops_with_a_clear_message(override, named, ros_domain):

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from netuav_ground.estimators import Estimator, Observation, check_parameters
+from netuav_ground.estimator_api import Estimator, Observation, check_parameters
 
 
 class VelocityExtrapolation(Estimator):
