@@ -64,6 +64,7 @@ __all__ = [
     "describe_estimators",
     "estimator_factory",
     "estimator_parameters",
+    "own_parameters",
     "validate_estimator_parameters",
 ]
 
@@ -160,11 +161,28 @@ def estimator_parameters(name: str) -> Mapping[str, EstimatorParameter]:
     return dict(getattr(estimator_factory(name), "PARAMETERS", {}))
 
 
+def shipped_parameter_keys() -> frozenset[str]:
+    """Every ``estimator.<key>`` some shipped method declares (keys without the prefix)."""
+    return frozenset(key for name in BUILTIN_ESTIMATORS for key in estimator_parameters(name))
+
+
+def own_parameters(name: str, params: Mapping[str, Any]) -> dict[str, Any]:
+    """What of ``params`` goes to method ``name``: all but the keys only other shipped methods declare.
+
+    A parameters file written for ``online`` (``estimator.c``, ``estimator.budget``, ...) can so
+    fly ``linear`` or switch to it live, as the former ``learner.*`` keys could; a key no shipped
+    method declares still reaches the method, which refuses it if it is not its own (a typo).
+    """
+    declared = estimator_parameters(name)
+    others = shipped_parameter_keys() - set(declared)
+    return {k: v for k, v in params.items() if k not in others}
+
+
 def validate_estimator_parameters(name: str, params: Mapping[str, Any]) -> Any:
-    """Validate method ``name``'s own parameters; any error becomes one ``ValueError`` line."""
+    """Validate method ``name``'s own parameters (:func:`own_parameters`); any error becomes one ``ValueError`` line."""
     factory = estimator_factory(name)
     try:
-        return factory.validate_parameters(dict(params))
+        return factory.validate_parameters(own_parameters(name, params))
     except Exception as exc:  # noqa: BLE001 - a plugin may raise anything; report it as a configuration error
         detail = str(exc).replace("\n", " ")
         raise ConfigError(f"compensation {name!r}: invalid parameters: {detail}") from exc

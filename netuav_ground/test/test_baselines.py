@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from netuav_ground.methods.gp_residual import GPResidual
-from netuav_ground.methods.model_predictor import ModelPredictor
 from netuav_ground.compensation import linear_compensation
 from netuav_ground.estimators import Observation, TrainingPair
+from netuav_ground.methods.gp_residual import GPResidual
+from netuav_ground.methods.model_predictor import ModelPredictor
 from netuav_ground.parameters import default_state_estimator
 from netuav_ground.planning_model import PlanningModel
 from netuav_vehicle.input_buffer import InputBuffer

@@ -198,9 +198,10 @@ def test_batch_checkpoint_roundtrip(tmp_path):
 
 def test_train_every_step_and_budget_are_the_online_methods_own():
     assert default_state_estimator("online", MODEL).train_every_step  # the paper's online learning is the default
-    for key, value in (("train_every_step", True), ("budget", 10)):
-        with pytest.raises(ValueError, match=rf"unknown parameter\(s\) estimator\.{key}"):
-            default_state_estimator("batch", MODEL, **{key: value})
+    assert not default_state_estimator("online", MODEL, train_every_step=False).train_every_step
+    # batch does not take them (online's own: ignored, as any other shipped method's keys)
+    batch = default_state_estimator("batch", MODEL, train_every_step=True, budget=10)
+    assert not batch.train_every_step and batch.method.config.budget == 0
 
 
 def test_collector_matches_within_tolerance_and_removes():

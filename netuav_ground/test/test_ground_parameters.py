@@ -31,6 +31,18 @@ def test_the_online_methods_settings_are_its_own_with_defaults():
                                                   budget=40, train_every_step=True)
 
 
+def test_a_method_ignores_the_keys_only_other_shipped_methods_own():
+    """A parameters file written for online flies linear (or switches to it live) unchanged."""
+    online = {"estimator.c": 5.0, "estimator.budget": 40, "estimator.train_every_step": False}
+    config, _ = ground_config_from_parameters({"compensation": "linear", **online})
+    assert config.estimator_config == {} and config.estimator_params == {"c": 5.0, "budget": 40,
+                                                                         "train_every_step": False}
+    batch, _ = ground_config_from_parameters({"compensation": "batch", **online})
+    assert (batch.estimator_config.c, batch.estimator_config.budget) == (5.0, 0)  # budget is online's, not batch's
+    with pytest.raises(ValueError, match=r"estimator\.c must be a number > 0"):  # but a key it owns is checked
+        ground_config_from_parameters({"compensation": "batch", "estimator.c": -1.0})
+
+
 @pytest.mark.parametrize("old", sorted(RENAMED_PARAMETERS))
 def test_a_former_learner_parameter_is_refused_naming_its_new_name(old: str):
     new = "estimator." + old.removeprefix("learner.")
@@ -52,7 +64,7 @@ def test_a_former_learner_parameter_is_refused_naming_its_new_name(old: str):
     ({"compensation": "online", "estimator.length_scale": -1.0}, r"estimator\.length_scale must be a number > 0"),
     ({"compensation": "online", "estimator.features": "all"}, r"estimator\.features must be one of paper, extended"),
     ({"compensation": "online", "estimator.train_every_step": 1}, r"estimator\.train_every_step must be true or false"),
-    ({"compensation": "linear", "estimator.c": 10.0}, r"unknown parameter\(s\) estimator\.c; allowed: none"),
+    ({"compensation": "linear", "estimator.cc": 10.0}, r"unknown parameter\(s\) estimator\.cc; allowed: none"),
     ({"compensation": "magic"}, "compensation must be one of"),
     ({"estimator.gain": 1.0}, r"unknown parameter\(s\) estimator\.gain; allowed: none"),
     ({"mpc.q_weigth": 2.0}, r"unknown parameter\(s\) mpc\.q_weigth"),

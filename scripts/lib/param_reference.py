@@ -50,8 +50,9 @@ def estimator_tables() -> str:
     """The shipped methods' own ``estimator.<key>`` parameters, one table per method that has any."""
     out = ["## estimator.* of ground_station: each shipped method's own\n",
            "Declared by the method (`netuav_ground.methods`), given to the ground station as `estimator.<key>` "
-           "and validated by the method selected with `compensation`; live like it. A method refuses another's "
-           "keys. A plugin documents its own.\n"]
+           "and validated by the method selected with `compensation`; live like it. The keys only other shipped "
+           "methods declare are left out (a file written for online flies linear), any other key a method does "
+           "not own is refused. A plugin documents its own.\n"]
     for name in BUILTIN_ESTIMATORS:
         declared = estimator_parameters(name)
         if not declared:
