@@ -184,3 +184,34 @@ def test_plugin_state_round_trips_through_a_checkpoint(plugins, tmp_path):
     assert restored.method.count == 3
     with pytest.raises(ValueError, match="does not match"):
         default_state_estimator("linear", PlanningModel()).set_state(est.get_state())
+
+
+class _Counting(Estimator):
+    """Counts its validations (class-wide) and keeps the config it was built with."""
+
+    validations = 0
+
+    @classmethod
+    def validate_parameters(cls, params):
+        cls.validations += 1
+        return {"seen": dict(params)}
+
+    def estimate(self, obs: Observation) -> np.ndarray:
+        return obs.y + obs.gamma
+
+
+def test_a_configuration_is_validated_once_for_the_whole_fleet():
+    """Building the configuration validates the method's keys; the N estimators take that config as it is."""
+    register_estimator("counting", _Counting)
+    try:
+        _Counting.validations = 0
+        config, _ = ground_config_from_parameters({"n_uav": 3, "initial_positions": [0.0] * 6,
+                                                   "compensation": "counting", "estimator.k": 1})
+        core = GroundStationCore(config)
+        for k in range(2):
+            core.step(0.1 * k)
+        assert _Counting.validations == 1
+        assert [e.method.config for e in core.estimators] == [{"seen": {"k": 1}}] * 3
+        assert all(e.method.config is config.estimator_config for e in core.estimators)
+    finally:
+        unregister_estimator("counting")
