@@ -215,3 +215,25 @@ def test_a_configuration_is_validated_once_for_the_whole_fleet():
         assert all(e.method.config is config.estimator_config for e in core.estimators)
     finally:
         unregister_estimator("counting")
+
+
+def test_declared_parameters_are_filled_and_checked_by_type_and_range():
+    from netuav_ground.estimator_api import EstimatorParameter, check_declared
+
+    declared = {"weight": EstimatorParameter(1.0, "w", 0.0, 5.0, lo_open=True),
+                "count": EstimatorParameter(3, "n", 1),
+                "on": EstimatorParameter(True, "b"),
+                "kind": EstimatorParameter("a", "k", choices=("a", "b"))}
+    assert check_declared({}, declared) == {"weight": 1.0, "count": 3, "on": True, "kind": "a"}
+    assert check_declared({"weight": 5, "count": 1, "on": False, "kind": "b"}, declared) == \
+        {"weight": 5.0, "count": 1, "on": False, "kind": "b"}
+    for params, message in (({"weight": 0.0}, r"estimator\.weight must be a number > 0 and <= 5, got 0\.0"),
+                            ({"weight": 5.5}, r"estimator\.weight must be a number > 0 and <= 5"),
+                            ({"weight": True}, r"estimator\.weight must be a number, got True"),
+                            ({"count": 0}, r"estimator\.count must be an integer >= 1, got 0"),
+                            ({"count": 2.0}, r"estimator\.count must be an integer >= 1"),
+                            ({"on": 1}, r"estimator\.on must be true or false"),
+                            ({"kind": "c"}, r"estimator\.kind must be one of a, b, got 'c'"),
+                            ({"knd": "a"}, r"unknown parameter\(s\) estimator\.knd; allowed: estimator\.count")):
+        with pytest.raises(ValueError, match=message):
+            check_declared(params, declared)
