@@ -6,7 +6,9 @@ report in the repository is always the code's. The files are those of every
 ``netuav_*`` module that the experiment runner imports, found by importing it
 in a fresh interpreter (so the caller's own imports do not count), and
 hashed by module name and content (the same in the source tree and in a
-colcon install).
+colcon install). The shipped estimators load by entry point when a run
+selects them, so they are loaded here too (not a plugin: the digest must not
+depend on what else is installed).
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ __all__ = ["dependency_files", "source_digest"]
 _LIST_MODULES = (
     "import json, sys\n"
     "import netuav_sim.paper.runners, netuav_sim.paper.reproduce\n"
+    "from netuav_ground.estimators import BUILTIN_ESTIMATORS, estimator_factory\n"
+    "for name in BUILTIN_ESTIMATORS: estimator_factory(name)\n"
     "print(json.dumps({n: m.__file__ for n, m in sys.modules.items()\n"
     "                  if n.split('.')[0].startswith('netuav_') and getattr(m, '__file__', None)}))\n"
 )
