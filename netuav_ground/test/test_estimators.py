@@ -165,7 +165,7 @@ def test_shipped_method_refuses_estimator_keys():
 
 def test_failing_training_is_counted(plugins):
     """A failing training job is counted and the station goes on."""
-    est = default_state_estimator("offset", PlanningModel(), params={"offset": 0.0})
+    est = default_state_estimator("offset", PlanningModel(), offset=0.0)
     est.add_training_pair(np.zeros(2), np.zeros(2), np.ones(2))
     assert est.method.count == 1 and est.uses_learner
     est.end_episode()  # the job raises LinAlgError inside: counted, nothing installed
@@ -184,3 +184,56 @@ def test_plugin_state_round_trips_through_a_checkpoint(plugins, tmp_path):
     assert restored.method.count == 3
     with pytest.raises(ValueError, match="does not match"):
         default_state_estimator("linear", PlanningModel()).set_state(est.get_state())
+
+
+class _Counting(Estimator):
+    """Counts its validations (class-wide) and keeps the config it was built with."""
+
+    validations = 0
+
+    @classmethod
+    def validate_parameters(cls, params):
+        cls.validations += 1
+        return {"seen": dict(params)}
+
+    def estimate(self, obs: Observation) -> np.ndarray:
+        return obs.y + obs.gamma
+
+
+def test_a_configuration_is_validated_once_for_the_whole_fleet():
+    """Building the configuration validates the method's keys; the N estimators take that config as it is."""
+    register_estimator("counting", _Counting)
+    try:
+        _Counting.validations = 0
+        config, _ = ground_config_from_parameters({"n_uav": 3, "initial_positions": [0.0] * 6,
+                                                   "compensation": "counting", "estimator.k": 1})
+        core = GroundStationCore(config)
+        for k in range(2):
+            core.step(0.1 * k)
+        assert _Counting.validations == 1
+        assert [e.method.config for e in core.estimators] == [{"seen": {"k": 1}}] * 3
+        assert all(e.method.config is config.estimator_config for e in core.estimators)
+    finally:
+        unregister_estimator("counting")
+
+
+def test_declared_parameters_are_filled_and_checked_by_type_and_range():
+    from netuav_ground.estimator_api import EstimatorParameter, check_declared
+
+    declared = {"weight": EstimatorParameter(1.0, "w", 0.0, 5.0, lo_open=True),
+                "count": EstimatorParameter(3, "n", 1),
+                "on": EstimatorParameter(True, "b"),
+                "kind": EstimatorParameter("a", "k", choices=("a", "b"))}
+    assert check_declared({}, declared) == {"weight": 1.0, "count": 3, "on": True, "kind": "a"}
+    assert check_declared({"weight": 5, "count": 1, "on": False, "kind": "b"}, declared) == \
+        {"weight": 5.0, "count": 1, "on": False, "kind": "b"}
+    for params, message in (({"weight": 0.0}, r"estimator\.weight must be a number > 0 and <= 5, got 0\.0"),
+                            ({"weight": 5.5}, r"estimator\.weight must be a number > 0 and <= 5"),
+                            ({"weight": True}, r"estimator\.weight must be a number, got True"),
+                            ({"count": 0}, r"estimator\.count must be an integer >= 1, got 0"),
+                            ({"count": 2.0}, r"estimator\.count must be an integer >= 1"),
+                            ({"on": 1}, r"estimator\.on must be true or false"),
+                            ({"kind": "c"}, r"estimator\.kind must be one of a, b, got 'c'"),
+                            ({"knd": "a"}, r"unknown parameter\(s\) estimator\.knd; allowed: estimator\.count")):
+        with pytest.raises(ValueError, match=message):
+            check_declared(params, declared)
