@@ -36,7 +36,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import serialize_message
 
-from netuav_common.rclpy_node import reliable_qos
+from netuav_common.ros.qos import reliable_qos
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
 SINK_QOS = reliable_qos(2000)

@@ -62,7 +62,7 @@ def test_parameter_files_are_the_defaults(ros_domain):
     sys.path.insert(0, str(REPO / "scripts" / "lib"))
     import param_reference
 
-    from netuav_common.rclpy_node import declare_specs, make_node
+    from netuav_common.ros.parameters import declare_specs, make_node
     from netuav_common.ros_params import flat_parameters
 
     files = param_reference.yaml_files()

@@ -23,10 +23,11 @@ import sys
 
 from rclpy.executors import SingleThreadedExecutor
 
-from netuav_common import rclpy_node as rn
+from netuav_common.ros import lifecycle as rn
+from netuav_common.ros.parameters import make_node
 
 request = rn.init_node_process(None)
-node = rn.make_node("spin_check")
+node = make_node("spin_check")
 ticks = [0]
 held = []
 

@@ -3,12 +3,12 @@
   ros__parameters:
     output: ''  # bag directory (required; must not exist or be empty)
     # topics: []  # live; exact topic names to record
-    topic_prefixes: [uav, ground, netem, /diagnostics, /tf]  # live; record every topic whose name starts with one of these
-    chunk_size: 786432  # uncompressed bytes per MCAP chunk
+    topic_prefixes: [uav, ground, netem, /diagnostics, /tf]  # live; record every topic whose name starts with one of these (default [] when topics is given)
+    chunk_size: 786432  # uncompressed bytes per MCAP chunk [1, inf]
     compression: zstd  # zstd | lz4 | none
     discovery_period: 0.25  # topic polling period, s
     flush_period: 1.0  # also end the open chunk this often, s (0: never)
-    qos_depth: 1000  # subscription history depth (keep last)
+    qos_depth: 1000  # subscription history depth (keep last) [1, inf]
     keep_all: false  # keep-all subscription history instead of keep-last qos_depth
     write_queue_messages: 20000  # write backlog bound, messages (tail drop beyond, counted) [1, 1e+07]
     write_queue_bytes: 33554432  # write backlog bound, bytes of serialized messages (tail drop beyond, counted) [1024, 1.09951e+12]

@@ -43,7 +43,8 @@ from netuav_bag.live_bridge import (
     SdkDropReports,
     bridge_config_from_parameters,
 )
-from netuav_common.rclpy_node import DATA_QOS, run_node
+from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.qos import DATA_QOS
 
 STOP_TIMEOUT_S = 2.0
 SUBSCRIBE_PERIOD_S = 0.05  # how soon a client's subscribe reaches DDS

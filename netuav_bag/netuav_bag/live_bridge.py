@@ -22,7 +22,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES
-from netuav_common.param_specs import ParamDoc, specs_from
+from netuav_common.errors import ConfigError
+from netuav_common.param_specs import ParamSpec, defaults_of
 from netuav_common.topics import DIAGNOSTICS_TOPIC as COMMON_DIAGNOSTICS_TOPIC
 from netuav_common.typed_params import as_float, as_int, as_list, as_str, with_defaults
 
@@ -39,26 +40,19 @@ __all__ = [
 
 NODE_NAME = "foxglove_bridge"
 DIAGNOSTICS_TOPIC = COMMON_DIAGNOSTICS_TOPIC  # the bridge reports on /diagnostics like every node
-PARAMETERS: dict[str, Any] = {
-    "host": "127.0.0.1",
-    "port": 8765,
-    "topics": [DIAGNOSTICS_TOPIC],
-    "topic_prefixes": list(DEFAULT_TOPIC_PREFIXES),
-    "discovery_period": 0.25,
-    "qos_depth": 100,
-    "client_backlog": 1024,
-    "diagnostics_period": 1.0,
-}
-BRIDGE_PARAMETERS = specs_from(PARAMETERS, {
-    "host": ParamDoc("address the WebSocket server binds"),
-    "port": ParamDoc("WebSocket port (0: any free port, logged)", 0, 65535),
-    "topics": ParamDoc("exact topic names to forward"),
-    "topic_prefixes": ParamDoc("forward every topic whose name starts with one of these"),
-    "discovery_period": ParamDoc("topic polling period, s", 0.0),
-    "qos_depth": ParamDoc("subscription history depth", 1),
-    "client_backlog": ParamDoc("messages queued per client before the SDK drops", 1),
-    "diagnostics_period": ParamDoc("period of the bridge's diagnostics, s", 0.0),
-})
+#: The bridge's parameters (all read-only).
+BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec("host", "127.0.0.1", "address the WebSocket server binds"),
+    ParamSpec("port", 8765, "WebSocket port (0: any free port, logged)", 0, 65535),
+    ParamSpec("topics", [DIAGNOSTICS_TOPIC], "exact topic names to forward"),
+    ParamSpec("topic_prefixes", list(DEFAULT_TOPIC_PREFIXES),
+              "forward every topic whose name starts with one of these"),
+    ParamSpec("discovery_period", 0.25, "topic polling period, s", 0.0),
+    ParamSpec("qos_depth", 100, "subscription history depth", 1),
+    ParamSpec("client_backlog", 1024, "messages queued per client before the SDK drops", 1),
+    ParamSpec("diagnostics_period", 1.0, "period of the bridge's diagnostics, s", 0.0),
+)
+PARAMETERS: dict[str, Any] = defaults_of(BRIDGE_PARAMETERS)
 
 
 @dataclass(frozen=True)
@@ -77,34 +71,34 @@ def _topic_names(params: Mapping[str, Any], key: str) -> tuple[str, ...]:
     names = as_list(params, key)
     for name in names:
         if not isinstance(name, str) or not name or name.startswith("~"):
-            raise ValueError(f"{key}: {name!r} is not a topic name (absolute, or relative to the namespace)")
+            raise ConfigError(f"{key}: {name!r} is not a topic name (absolute, or relative to the namespace)")
     return tuple(names)
 
 
 def _positive(value: float, key: str) -> float:
     if value <= 0:
-        raise ValueError(f"{key} must be > 0, got {value!r}")
+        raise ConfigError(f"{key} must be > 0, got {value!r}")
     return value
 
 
 def bridge_config_from_parameters(params: Mapping[str, Any]) -> BridgeConfig:
-    """Validate the node's parameters (dotted name -> value); ValueError names the bad one."""
+    """Validate the node's parameters (dotted name -> value); a ConfigError names the bad one."""
     p = with_defaults(params, PARAMETERS)
     host = as_str(p, "host")
     if not host:
-        raise ValueError("host must be an address to bind, e.g. 127.0.0.1")
+        raise ConfigError("host must be an address to bind, e.g. 127.0.0.1")
     port = as_int(p, "port")
     if not 0 <= port <= 65535:
-        raise ValueError(f"port must be in 0..65535 (0: any free port), got {port}")
+        raise ConfigError(f"port must be in 0..65535 (0: any free port), got {port}")
     topics = _topic_names(p, "topics")
     prefixes = _topic_names(p, "topic_prefixes")
     if not topics and not prefixes:
-        raise ValueError("topics and topic_prefixes are both empty: nothing to forward")
+        raise ConfigError("topics and topic_prefixes are both empty: nothing to forward")
     depth = as_int(p, "qos_depth")
     backlog = as_int(p, "client_backlog")
     for key, value in (("qos_depth", depth), ("client_backlog", backlog)):
         if value < 1:
-            raise ValueError(f"{key} must be >= 1, got {value}")
+            raise ConfigError(f"{key} must be >= 1, got {value}")
     return BridgeConfig(host=host, port=port, topics=topics, topic_prefixes=prefixes,
                         discovery_period=_positive(as_float(p, "discovery_period"), "discovery_period"),
                         qos_depth=depth, client_backlog=backlog,

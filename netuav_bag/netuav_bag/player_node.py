@@ -40,17 +40,19 @@ import argparse
 import sys
 import threading
 import time
+from concurrent.futures import Future as ResultFuture
+from dataclasses import dataclass
 from typing import Any
 
-import rclpy
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from netuav_bag.playback import Pacer, parse_remaps, playback_qos, remap_topic, select_topics, split_ros_args
 from netuav_bag.recording import load_message_class
 from netuav_bag.rosbag2 import Rosbag2McapReader, parse_offered_qos
-from netuav_common.errors import NetuavError
-from netuav_common.rclpy_node import init_node_process, stop_node
+from netuav_common.errors import BagError, ConfigError, NetuavError, report
+from netuav_common.ros.lifecycle import run_node
 
 NODE_NAME = "player"
 CLOCK_HZ = 40.0  # what `ros2 bag play --clock` publishes at by default
@@ -111,12 +113,6 @@ class ClockPublisher:
         self._thread.join(timeout=1.0)
 
 
-def _close(clock: ClockPublisher | None, total: int, rounds: int) -> str:
-    if clock is not None:
-        clock.close()
-    return f"played {total} messages ({rounds} pass{'es' if rounds != 1 else ''})"
-
-
 def _qos(profile_text: str) -> QoSProfile:
     q = playback_qos(parse_offered_qos(profile_text))
     return QoSProfile(
@@ -127,68 +123,103 @@ def _qos(profile_text: str) -> QoSProfile:
     )
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv if argv is None else argv)
-    parser = build_parser()
+@dataclass(frozen=True)
+class Playback:
+    """What to play: the checked options and the opened bag (read before the node starts)."""
+
+    opts: argparse.Namespace
+    reader: Rosbag2McapReader
+    infos: dict[str, Any]
+    selected: list[str]
+    missing: list[str]
+    remaps: Any
+
+
+def read_playback(argv: list[str]) -> tuple[Playback, list[str]]:
+    """The player's options and bag from ``argv``, and the ROS arguments left for rclpy.
+
+    Raises
+    ------
+    ConfigError
+        For a bad option.
+    BagError
+        For a bag it cannot open.
+    """
     own, ros_args = split_ros_args(argv[1:])
-    opts = parser.parse_args(own)
+    opts = build_parser().parse_args(own)
+    if not opts.rate > 0:
+        raise ConfigError(f"--rate must be > 0, not {opts.rate}")
+    if opts.start_offset < 0 or opts.wait_subscribers < 0 or opts.delay < 0 or opts.clock < 0:
+        raise ConfigError("--start-offset, --wait-subscribers, --delay and --clock must be >= 0")
     try:
-        if not opts.rate > 0:
-            raise ValueError(f"--rate must be > 0, not {opts.rate}")
-        if opts.start_offset < 0 or opts.wait_subscribers < 0 or opts.delay < 0 or opts.clock < 0:
-            raise ValueError("--start-offset, --wait-subscribers, --delay and --clock must be >= 0")
         remaps = parse_remaps(opts.remap)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from exc
+    try:
         reader = Rosbag2McapReader(opts.bag)
         infos = reader.topics()
-    except (ValueError, FileNotFoundError, OSError) as exc:  # BagError (a NetuavError) is a ValueError
-        print(f"player: error: {exc}", file=sys.stderr)
-        return exc.exit_code if isinstance(exc, NetuavError) else 2
+    except OSError as exc:
+        raise BagError(exc.strerror or str(exc), opts.bag) from exc
     selected, missing = select_topics(infos, opts.topics)
+    return Playback(opts, reader, infos, list(selected), list(missing), remaps), [argv[0], *ros_args]
 
-    request = init_node_process([argv[0], *ros_args])
 
-    def stop_requested() -> bool:
-        return request.requested
+class Player:
+    """Plays the bag on a thread of its own; :attr:`finished` completes with the exit code at its end."""
 
-    node = rclpy.create_node(NODE_NAME)
-    log = node.get_logger()
-    clock = ClockPublisher(node, opts.clock) if opts.clock > 0 else None
-    total = rounds = 0
-    try:
-        for topic in missing:
-            log.warning(f"topic {topic} is not in the bag {opts.bag}")
-        publishers: dict[str, Any] = {}
-        for topic in selected:
-            info = infos[topic]
+    def __init__(self, node: Node, playback: Playback) -> None:
+        self.playback = playback
+        self.log = node.get_logger()
+        self.finished: ResultFuture[int] = ResultFuture()
+        self.total = self.rounds = 0
+        self._stopping = threading.Event()
+        opts = playback.opts
+        for topic in playback.missing:
+            self.log.warning(f"topic {topic} is not in the bag {opts.bag}")
+        self.publishers: dict[str, Any] = {}
+        for topic in playback.selected:
+            info = playback.infos[topic]
             try:
                 msg_class = load_message_class(info.type)
             except (ImportError, AttributeError, ValueError) as exc:
-                log.warning(f"not playing {topic} [{info.type}]: {exc}")
+                self.log.warning(f"not playing {topic} [{info.type}]: {exc}")
                 continue
-            out = remap_topic(topic, remaps)
-            publishers[topic] = node.create_publisher(msg_class, out, _qos(info.qos))
-            log.info(f"{topic} [{info.type}] -> {out}" if out != topic else f"{topic} [{info.type}]")
-        if not publishers:
-            log.error("no topic to play")
-            return 2
+            out = remap_topic(topic, playback.remaps)
+            self.publishers[topic] = node.create_publisher(msg_class, out, _qos(info.qos))
+            self.log.info(f"{topic} [{info.type}] -> {out}" if out != topic else f"{topic} [{info.type}]")
+        if not self.publishers:
+            raise ConfigError("no topic to play")
+        self.clock = ClockPublisher(node, opts.clock) if opts.clock > 0 else None
+        self._thread = threading.Thread(target=self._run, name="player", daemon=True)
+        self._thread.start()
 
+    def _run(self) -> None:
+        try:
+            self.finished.set_result(self._play())
+        except BaseException as exc:  # noqa: BLE001 - a bug: the node stops and main re-raises it
+            self.finished.set_exception(exc)
+
+    def _wait(self, seconds: float, ready: Any = None) -> None:
+        deadline = time.monotonic() + seconds
+        while not self._stopping.is_set() and time.monotonic() < deadline:
+            if ready is not None and ready():
+                time.sleep(0.1)  # let the subscribers' side of the match settle
+                return
+            self._stopping.wait(min(0.02, max(0.0, deadline - time.monotonic())))
+
+    def _play(self) -> int:
+        opts, reader = self.playback.opts, self.playback.reader
+        publishers = self.publishers
         if opts.wait_subscribers > 0:
-            deadline = time.monotonic() + opts.wait_subscribers
-            while not stop_requested() and time.monotonic() < deadline:
-                if all(p.get_subscription_count() > 0 for p in publishers.values()):
-                    time.sleep(0.1)  # let the subscribers' side of the match settle
-                    break
-                time.sleep(0.02)
-        end_delay = time.monotonic() + opts.delay
-        while not stop_requested() and time.monotonic() < end_delay:
-            time.sleep(min(0.05, max(0.0, end_delay - time.monotonic())))
-
+            self._wait(opts.wait_subscribers, lambda: all(p.get_subscription_count() > 0 for p in publishers.values()))
+        self._wait(opts.delay)
         start_ns = None
         if reader.metadata:
             start_ns = (reader.metadata.get("starting_time") or {}).get("nanoseconds_since_epoch") or None
         wanted = list(publishers)
-        log.info(f"playing {opts.bag}: {len(wanted)} topics at rate {opts.rate:g}")
-        while not stop_requested():
+        self.log.info(f"playing {opts.bag}: {len(wanted)} topics at rate {opts.rate:g}")
+        stopping = self._stopping.is_set
+        while not stopping():
             pacer = Pacer(opts.rate)
             base: int | None = None
             offset_ns = int(opts.start_offset * 1e9)
@@ -199,27 +230,42 @@ def main(argv: list[str] | None = None) -> int:
                         bag_start = int(start_ns) if start_ns else log_ns
                         base = bag_start + offset_ns
                         pacer.begin(base)
-                        if clock is not None:
-                            clock.follow(pacer)
+                        if self.clock is not None:
+                            self.clock.follow(pacer)
                     if log_ns < base:
                         continue
-                    if not pacer.wait_until_due(log_ns, stop_requested):
+                    if not pacer.wait_until_due(log_ns, stopping):
                         break
                     publishers[topic].publish(data if isinstance(data, bytes) else bytes(data))
                     played += 1
             except NetuavError as exc:  # a damaged record mid-bag: one line, and what was played
-                log.error(f"{exc}; played {total + played} messages")
+                self.log.error(f"{exc}; played {self.total + played} messages")
                 return exc.exit_code
-            total += played
-            rounds += 1
+            self.total += played
+            self.rounds += 1
             if not opts.loop or played == 0:
                 break
-        # Give reliable subscribers a moment to receive the last samples.
-        time.sleep(0.2)
+        time.sleep(0.2)  # give reliable subscribers a moment to receive the last samples
         return 0
-    finally:
-        # The /clock thread ends, then the node and the context.
-        stop_node(node, NODE_NAME, lambda: _close(clock, total, rounds))
+
+    def close(self) -> str:
+        """End the playback and the /clock thread; the ``stopping:`` line's summary."""
+        self._stopping.set()
+        self._thread.join()
+        if self.clock is not None:
+            self.clock.close()
+        return f"played {self.total} messages ({self.rounds} pass{'es' if self.rounds != 1 else ''})"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``player``."""
+    try:
+        playback, ros_argv = read_playback(list(sys.argv if argv is None else argv))
+    except NetuavError as exc:
+        return report(NODE_NAME, exc)
+    code = run_node(NODE_NAME, ros_argv, lambda _params: playback, Player, Player.close,
+                    finished=lambda player: player.finished)
+    return code
 
 
 if __name__ == "__main__":

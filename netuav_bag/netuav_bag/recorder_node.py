@@ -60,7 +60,7 @@ time on the node clock; ``publish_time`` the DDS source timestamp.
 
 SIGINT / SIGTERM: take what is still queued on every subscription, stop
 subscribing, finish the bag (summary, metadata.yaml), exit 0 (the stop
-order of :func:`netuav_common.rclpy_node.stop_node`).  After a SIGKILL run
+order of :func:`netuav_common.ros.lifecycle.stop_node`).  After a SIGKILL run
 ``scripts/recover_bag.sh BAG_DIR``.
 """
 
@@ -68,78 +68,59 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.subscription import Subscription
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
 from netuav_bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriteError, Rosbag2McapWriter
 from netuav_bag.write_backlog import BacklogWriter, WriteBacklog, dropped_text
-from netuav_common.param_specs import ParamSpec
-from netuav_common.rclpy_node import (
-    DATA_QOS,
-    declare_specs,
-    init_node_process,
-    make_node,
-    spin_and_stop,
-    watch_parameters,
-)
-from netuav_common.ros_params import flat_parameters
+from netuav_common.errors import ConfigError
+from netuav_common.param_specs import ParamSpec, defaults_of
+from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.qos import DATA_QOS
+from netuav_common.ros_params import ROS_BUILTIN_PARAMETERS
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_common.validation import strict_bool
 
 NODE_NAME = "recorder"
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
-PARAMETERS: dict[str, Any] = {
-    "output": "",
-    "topics": [],
-    "topic_prefixes": list(DEFAULT_TOPIC_PREFIXES),
-    "chunk_size": DEFAULT_CHUNK_SIZE,
-    "compression": "zstd",
-    "discovery_period": 0.25,
-    "flush_period": 1.0,
-    "qos_depth": 1000,
-    "keep_all": False,
-    "write_queue_messages": 20000,
-    "write_queue_bytes": 32 * 1024 * 1024,
-    "drain_timeout": 4.0,
-}
-#: Inclusive ranges of the numeric parameters (also declared in their descriptors).
-_RANGES: dict[str, tuple[float, float]] = {
-    "write_queue_messages": (1, 10_000_000),
-    "write_queue_bytes": (1024, 2**40),
-    "drain_timeout": (0.0, 60.0),
-}
-_ALWAYS_ALLOWED = {"use_sim_time", "start_type_description_service"}
-_DOCS = {
-    "output": "bag directory (required; must not exist or be empty)",
-    "topics": "exact topic names to record",
-    "topic_prefixes": "record every topic whose name starts with one of these",
-    "chunk_size": "uncompressed bytes per MCAP chunk",
-    "compression": "zstd | lz4 | none",
-    "discovery_period": "topic polling period, s",
-    "flush_period": "also end the open chunk this often, s (0: never)",
-    "qos_depth": "subscription history depth (keep last)",
-    "keep_all": "keep-all subscription history instead of keep-last qos_depth",
-    "write_queue_messages": "write backlog bound, messages (tail drop beyond, counted)",
-    "write_queue_bytes": "write backlog bound, bytes of serialized messages (tail drop beyond, counted)",
-    "drain_timeout": "a clean stop writes the backlog for at most this long, s",
-}
-LIVE_PARAMETERS = frozenset({"topics", "topic_prefixes"})
-RECORDER_PARAMETERS = tuple(ParamSpec(name, default, _DOCS[name], lo=_RANGES[name][0] if name in _RANGES else None,
-                                      hi=_RANGES[name][1] if name in _RANGES else None, live=name in LIVE_PARAMETERS)
-                            for name, default in PARAMETERS.items())
+#: The recorder's parameters; only the topic filter changes live.
+RECORDER_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec("output", "", "bag directory (required; must not exist or be empty)"),
+    ParamSpec("topics", [], "exact topic names to record", live=True),
+    ParamSpec("topic_prefixes", list(DEFAULT_TOPIC_PREFIXES),
+              "record every topic whose name starts with one of these (default [] when topics is given)", live=True),
+    ParamSpec("chunk_size", DEFAULT_CHUNK_SIZE, "uncompressed bytes per MCAP chunk", 1),
+    ParamSpec("compression", "zstd", "zstd | lz4 | none"),
+    ParamSpec("discovery_period", 0.25, "topic polling period, s"),
+    ParamSpec("flush_period", 1.0, "also end the open chunk this often, s (0: never)"),
+    ParamSpec("qos_depth", 1000, "subscription history depth (keep last)", 1),
+    ParamSpec("keep_all", False, "keep-all subscription history instead of keep-last qos_depth"),
+    ParamSpec("write_queue_messages", 20000, "write backlog bound, messages (tail drop beyond, counted)",
+              1, 10_000_000),
+    ParamSpec("write_queue_bytes", 32 * 1024 * 1024,
+              "write backlog bound, bytes of serialized messages (tail drop beyond, counted)", 1024, 2**40),
+    ParamSpec("drain_timeout", 4.0, "a clean stop writes the backlog for at most this long, s", 0.0, 60.0),
+)
+PARAMETERS: dict[str, Any] = defaults_of(RECORDER_PARAMETERS)
+_SPECS = {s.name: s for s in RECORDER_PARAMETERS}
 
 
-class ConfigError(ValueError):
-    """A parameter problem: reported in one line, exit code 2."""
+def recorder_specs(given: Mapping[str, Any]) -> tuple[ParamSpec, ...]:
+    """:data:`RECORDER_PARAMETERS` for the ``given`` values: ``topic_prefixes`` defaults to [] when ``topics`` is given.
+
+    So the declared value is the effective filter (``ros2 param get`` shows what is recorded).
+    """
+    if "topic_prefixes" in given or not given.get("topics"):
+        return RECORDER_PARAMETERS
+    return tuple(replace(s, default=[]) if s.name == "topic_prefixes" else s for s in RECORDER_PARAMETERS)
 
 
 @dataclass
@@ -190,7 +171,8 @@ def topic_filter(values: dict[str, Any]) -> tuple[list[str], list[str]]:
 def read_config(overrides: dict[str, Any]) -> RecorderConfig:
     """Validate the parameter overrides (name -> value) into a configuration."""
     unknown = sorted(
-        n for n in overrides if n not in PARAMETERS and n not in _ALWAYS_ALLOWED and not n.startswith("qos_overrides.")
+        n for n in overrides if n not in PARAMETERS and n not in ROS_BUILTIN_PARAMETERS
+        and not n.startswith("qos_overrides.")
     )
     if unknown:
         raise ConfigError(f"unknown parameter(s) {', '.join(unknown)}; known: {', '.join(PARAMETERS)}")
@@ -216,7 +198,7 @@ def read_config(overrides: dict[str, Any]) -> RecorderConfig:
         return kind(value)
 
     def ranged(name: str, kind: type) -> Any:
-        lo, hi = _RANGES[name]
+        lo, hi = _SPECS[name].bounds()
         value = number(name, kind, lo, False)
         if value > hi:
             raise ConfigError(f"parameter {name} must be <= {hi:g}, not {value!r}")
@@ -422,34 +404,31 @@ class Recorder:
                           + (f" ({n_dropped} dropped: write backlog full)" if n_dropped else ""))
 
 
-def main(args: list[str] | None = None) -> int:
-    request = init_node_process(args)
-    node = make_node(NODE_NAME)
+def start_recorder(node: Node, config: RecorderConfig) -> Recorder:
+    """The recorder on ``node``; a bag directory it cannot create is a configuration error."""
     try:
-        given = flat_parameters(node)  # what the command line and params files set, by the public API
-        declare_specs(node, RECORDER_PARAMETERS)
-        config = read_config(given)
-        if "topic_prefixes" not in given and config.topic_prefixes != PARAMETERS["topic_prefixes"]:
-            node.set_parameters([Parameter("topic_prefixes", Parameter.Type.STRING_ARRAY, config.topic_prefixes)])
         recorder = Recorder(node, config)
-        watch_parameters(node, topic_filter, recorder.retune)
-    except (ConfigError, FileExistsError, ValueError, OSError) as exc:
-        print(f"recorder: error: {exc}", file=sys.stderr)
-        node.destroy_node()
-        rclpy.try_shutdown()
-        return 2
+    except OSError as exc:
+        raise ConfigError(f"output {config.output}: {exc.strerror or exc}") from exc
     what = ", ".join([*(f"topic {t}" for t in config.topics), *(f"prefix {p}" for p in config.topic_prefixes)])
     node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what})")
+    return recorder
 
-    def stop() -> str:
-        recorder.stop()
-        kept = "" if recorder.failure is None else f"; bag incomplete, {recorder.writer.kept_message_count} kept"
-        dropped = recorder.backlog.dropped_total
-        backlog = f"; {dropped} dropped (write backlog full)" if dropped else ""
-        n = sum(recorder.counts.values()) if recorder.failure is not None else recorder.writer.message_count
-        return f"{n} messages on {len(recorder.counts)} topics{kept}{backlog}"
 
-    return spin_and_stop(node, request, stop, events_executor=True)
+def stop_recorder(recorder: Recorder) -> str:
+    """Finish the bag; the ``stopping:`` line's summary."""
+    recorder.stop()
+    kept = "" if recorder.failure is None else f"; bag incomplete, {recorder.writer.kept_message_count} kept"
+    dropped = recorder.backlog.dropped_total
+    backlog = f"; {dropped} dropped (write backlog full)" if dropped else ""
+    n = sum(recorder.counts.values()) if recorder.failure is not None else recorder.writer.message_count
+    return f"{n} messages on {len(recorder.counts)} topics{kept}{backlog}"
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``recorder``."""
+    return run_node(NODE_NAME, list(sys.argv if args is None else args), read_config, start_recorder,
+                    stop_recorder, recorder_specs, live=Recorder.retune, rebuild=topic_filter)
 
 
 def entry() -> None:

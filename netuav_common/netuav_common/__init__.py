@@ -1,4 +1,4 @@
 """netuav_common: helpers more than one netuav package needs.
 
-All ROS-free except ``rclpy_node`` (the data QoS and the nodes' main skeleton).
+All ROS-free except the ``ros`` package (the nodes' QoS, parameters, lifecycle and clock).
 """

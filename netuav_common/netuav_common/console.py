@@ -6,7 +6,7 @@ inside some import. Uncaught, Python prints a traceback and exits by the
 signal (status -2), as if the node had failed. Stopped before it ran, the node
 has nothing to save, so :func:`run_main` says so in one line and exits 0, as a
 clean stop does. Once the node runs, its own signal handling takes over
-(:class:`netuav_common.rclpy_node.StopRequest`).
+(:class:`netuav_common.ros.lifecycle.StopRequest`).
 
 This module imports nothing heavy: the console scripts' modules
 (``<package>.console``) import it before the node's module.

@@ -8,16 +8,24 @@ prints ``str(error)``, one line, and exits with :attr:`NetuavError.exit_code`,
 2 for a refused input, 1 when it read part of the file and the error says how
 much. Any other exception still surfaces as a traceback: that is a bug.
 
-ROS-free, imports nothing.
+A node's configuration builders raise :class:`ConfigError` too; the node
+runtime (:func:`netuav_common.ros.lifecycle.run_node`) reports it the same
+way and lets anything else surface. :func:`config_errors` turns the
+``ValueError`` of a ROS-free core's own argument checks into one, where a
+builder hands the core what the user gave.
+
+ROS-free, imports only the standard library.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import IO
 
-__all__ = ["NetuavError", "ConfigError", "BagError", "TraceError", "CheckpointError", "report"]
+__all__ = ["NetuavError", "ConfigError", "BagError", "TraceError", "CheckpointError", "config_errors", "report"]
 
 
 class NetuavError(Exception):
@@ -69,6 +77,23 @@ class TraceError(ConfigError):
 
 class CheckpointError(ConfigError):
     """A learner checkpoint (.npz) that the estimators cannot take."""
+
+
+@contextmanager
+def config_errors() -> Iterator[None]:
+    """Re-raise a ``ValueError`` raised inside as a :class:`ConfigError` with the same message.
+
+    For a configuration builder calling a core that checks its arguments
+    with ValueError (a delay model, a profile, the ground configuration):
+    there, a refused value is one the user gave. A NetuavError passes
+    unchanged (a BagError too); other exceptions (TypeError, KeyError: bugs) are not touched.
+    """
+    try:
+        yield
+    except NetuavError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from exc
 
 
 def report(prog: str, error: NetuavError, stream: IO[str] | None = None) -> int:

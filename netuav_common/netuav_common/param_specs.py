@@ -1,39 +1,29 @@
 """What a node's parameters are: name, default, description, range, and whether it may change live.
 
-ROS-free: :mod:`netuav_common.rclpy_node` turns these into
-``rcl_interfaces/ParameterDescriptor`` declarations; the configuration
-builders keep their defaults dicts, and :func:`specs_from` pairs each default
-with its documentation, so a default is still written once.
+ROS-free: every node writes its parameters as one tuple of :class:`ParamSpec`
+(the one place each default is written), :mod:`netuav_common.ros.parameters`
+turns them into ``rcl_interfaces/ParameterDescriptor`` declarations, and
+:func:`defaults_of` gives the configuration builders their defaults dict.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ParamDoc", "ParamSpec", "specs_from", "reference_table"]
+__all__ = ["ParamSpec", "defaults_of", "reference_table"]
 
 
 @dataclass(frozen=True)
-class ParamDoc:
-    """The documentation of one parameter.
+class ParamSpec:
+    """One declared parameter.
 
     ``lo``/``hi`` bound a number (inclusive; None: unbounded on that side);
     ``live`` parameters may change while the node runs (through the on-set
     callback), every other one is declared read-only.
     """
-
-    description: str
-    lo: float | None = None
-    hi: float | None = None
-    live: bool = False
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One declared parameter."""
 
     name: str
     default: Any
@@ -77,22 +67,6 @@ class ParamSpec:
         return (-math.inf if self.lo is None else self.lo, math.inf if self.hi is None else self.hi)
 
 
-def specs_from(defaults: Mapping[str, Any], docs: Mapping[str, ParamDoc]) -> tuple[ParamSpec, ...]:
-    """One :class:`ParamSpec` per default; every default needs a doc and every doc a default.
-
-    Raises
-    ------
-    ValueError
-        Naming the parameters that lack one or the other.
-    """
-    missing, extra = sorted(set(defaults) - set(docs)), sorted(set(docs) - set(defaults))
-    if missing or extra:
-        raise ValueError(f"parameter docs out of step with the defaults: undocumented {missing}, "
-                         f"documented without a default {extra}")
-    return tuple(ParamSpec(name, defaults[name], d.description, d.lo, d.hi, d.live)
-                 for name, d in ((n, docs[n]) for n in defaults))
-
-
 def reference_table(specs: tuple[ParamSpec, ...]) -> str:
     """A Markdown table of ``specs`` (the README's parameter reference is generated from it)."""
     rows = ["| parameter | type | default | range | live | description |", "|---|---|---|---|---|---|"]
@@ -101,3 +75,8 @@ def reference_table(specs: tuple[ParamSpec, ...]) -> str:
         rows.append(f"| `{s.name}` | {s.kind} | `{s.default!r}` | {s.range_text()} | {'yes' if s.live else ''} "
                     f"| {text} |")
     return "\n".join(rows)
+
+
+def defaults_of(specs: Sequence[ParamSpec]) -> dict[str, Any]:
+    """``{name: default}`` of ``specs``: the defaults dict the configuration builders fill in from."""
+    return {s.name: s.default for s in specs}

@@ -10,6 +10,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from .errors import ConfigError
 from .validation import finite_float, strict_bool
 
 __all__ = ["as_bool", "as_float", "as_int", "as_list", "as_str", "as_xy_pairs", "with_defaults"]
@@ -26,7 +27,7 @@ def with_defaults(params: Mapping[str, Any], defaults: Mapping[str, Any], prefix
     unknown = sorted(set(params) - set(defaults) - set(always_allowed))
     if unknown:
         allowed = ", ".join(prefix + k for k in sorted(defaults)) or "none"
-        raise ValueError(f"unknown parameter(s) {', '.join(prefix + k for k in unknown)}; allowed: {allowed}")
+        raise ConfigError(f"unknown parameter(s) {', '.join(prefix + k for k in unknown)}; allowed: {allowed}")
     return {**defaults, **params}
 
 
@@ -34,7 +35,7 @@ def as_int(params: Mapping[str, Any], key: str) -> int:
     """``params[key]`` as an integer (bools and fractional numbers are refused)."""
     value = params[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or float(value) != int(value):
-        raise ValueError(f"{key} must be an integer, got {value!r}")
+        raise ConfigError(f"{key} must be an integer, got {value!r}")
     return int(value)
 
 
@@ -52,7 +53,7 @@ def as_str(params: Mapping[str, Any], key: str) -> str:
     """``params[key]`` as a string."""
     value = params[key]
     if not isinstance(value, str):
-        raise ValueError(f"{key} must be a string, got {value!r}")
+        raise ConfigError(f"{key} must be a string, got {value!r}")
     return value
 
 
@@ -60,7 +61,7 @@ def as_list(params: Mapping[str, Any], key: str) -> list[Any]:
     """``params[key]`` as a list (a ROS array parameter)."""
     value = params[key]
     if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
-        raise ValueError(f"{key} must be a list, got {value!r}")
+        raise ConfigError(f"{key} must be a list, got {value!r}")
     return list(value)
 
 
@@ -69,12 +70,12 @@ def as_xy_pairs(params: Mapping[str, Any], key: str, count: int) -> tuple[tuple[
 
     Raises
     ------
-    ValueError
+    ConfigError
         For an odd length or a non-finite value, naming ``key``.
     """
     flat = as_list(params, key)
     values = [as_float({key: v}, key) for v in flat]
     if len(values) % 2 or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"{key} must be finite [x1, y1, x2, y2, ...], got {flat!r}")
+        raise ConfigError(f"{key} must be finite [x1, y1, x2, y2, ...], got {flat!r}")
     pairs = list(zip(values[0::2], values[1::2], strict=True))
     return tuple(pairs[i] if i < len(pairs) else (0.0, 0.0) for i in range(count))

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ConfigError
+
 __all__ = ["check_keys", "finite_float", "int_at_least", "nonneg_float", "positive_float", "require_mapping",
            "strict_bool"]
 
@@ -21,7 +23,7 @@ __all__ = ["check_keys", "finite_float", "int_at_least", "nonneg_float", "positi
 def require_mapping(spec: Any, where: str) -> Mapping[str, Any]:
     """``spec`` if it is a mapping; else an error naming ``where``."""
     if not isinstance(spec, Mapping):
-        raise ValueError(f"{where} must be a mapping (dict), got {type(spec).__name__}")
+        raise ConfigError(f"{where} must be a mapping (dict), got {type(spec).__name__}")
     return spec
 
 
@@ -30,10 +32,10 @@ def check_keys(spec: Mapping[str, Any], where: str, required: Sequence[str], opt
     allowed = list(required) + list(optional)
     unknown = sorted(str(k) for k in spec if k not in allowed)
     if unknown:
-        raise ValueError(f"{where}: unknown key(s) {unknown}; allowed keys are {sorted(allowed)}")
+        raise ConfigError(f"{where}: unknown key(s) {unknown}; allowed keys are {sorted(allowed)}")
     missing = [k for k in required if k not in spec]
     if missing:
-        raise ValueError(f"{where}: missing required key(s) {missing}")
+        raise ConfigError(f"{where}: missing required key(s) {missing}")
 
 
 def finite_float(value: Any, name: str) -> float:
@@ -43,10 +45,10 @@ def finite_float(value: Any, name: str) -> float:
     configuration mistakes.
     """
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
+        raise ConfigError(f"{name} must be a number, got {value!r}")
     out = float(value)
     if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ConfigError(f"{name} must be finite, got {value!r}")
     return out
 
 
@@ -54,7 +56,7 @@ def nonneg_float(value: Any, name: str) -> float:
     """A finite real number >= 0 as float."""
     out = finite_float(value, name)
     if out < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {out!r}")
+        raise ConfigError(f"{name} must be >= 0, got {out!r}")
     return out
 
 
@@ -63,19 +65,19 @@ def positive_float(value: Any, name: str) -> float:
     ok = not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating)) \
         and math.isfinite(value) and value > 0
     if not ok:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise ConfigError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
 
 
 def int_at_least(value: Any, name: str, low: int) -> int:
     """An integer (not a bool) >= ``low``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
     return int(value)
 
 
 def strict_bool(value: Any, name: str) -> bool:
     """``value`` if it is a bool (true/false only: no 0/1, no strings)."""
     if not isinstance(value, bool):
-        raise ValueError(f"{name} must be true or false, got {value!r}")
+        raise ConfigError(f"{name} must be true or false, got {value!r}")
     return value

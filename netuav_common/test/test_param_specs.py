@@ -1,20 +1,15 @@
-"""ParamSpec: types, coercion, and the defaults/docs pairing."""
+"""ParamSpec: types, coercion, defaults, and the reference table."""
 
 from __future__ import annotations
 
-import pytest
-
-from netuav_common.param_specs import ParamDoc, ParamSpec, reference_table, specs_from
+from netuav_common.param_specs import ParamSpec, defaults_of, reference_table
 
 
-def test_every_default_needs_a_doc():
-    """Specs pair every default with its doc and refuse a missing one."""
-    specs = specs_from({"a": 1.0, "b": [1, 2]}, {"a": ParamDoc("A", 0.0, live=True), "b": ParamDoc("B")})
+def test_defaults_are_the_specs_own():
+    """The defaults dict a builder fills in from is each spec's default, in declaration order."""
+    specs = (ParamSpec("a", 1.0, "A", 0.0, live=True), ParamSpec("b", [1, 2], "B"))
+    assert defaults_of(specs) == {"a": 1.0, "b": [1, 2]} and list(defaults_of(specs)) == ["a", "b"]
     assert [(s.name, s.kind, s.live, s.lo) for s in specs] == [("a", "double", True, 0.0), ("b", "array", False, None)]
-    with pytest.raises(ValueError, match="undocumented \\['b'\\]"):
-        specs_from({"a": 1.0, "b": 2}, {"a": ParamDoc("A")})
-    with pytest.raises(ValueError, match="without a default \\['c'\\]"):
-        specs_from({"a": 1.0}, {"a": ParamDoc("A"), "c": ParamDoc("C")})
 
 
 def test_values_are_coerced_without_loss():

@@ -68,8 +68,11 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
+from netuav_common.errors import config_errors
 from netuav_common.reject_log import RejectLog
+from netuav_common.ros.clock import watch_clock_jumps
+from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.qos import DATA_QOS, reliable_qos
 from netuav_common.stamps import seconds_to_ns, set_stamp, stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
@@ -108,7 +111,8 @@ class GroundStation:
     def __init__(self, node: Node, configs: tuple[GroundConfig, GroundNodeSettings]) -> None:
         self.node = node
         self.config, self.settings = configs
-        self.core = GroundStationCore(self.config)
+        with config_errors():  # the core builds every UAV's estimator: a refused method setting is the user's
+            self.core = GroundStationCore(self.config)
         self._log = node.get_logger()
         if self.settings.checkpoint and restore_checkpoint(self.settings.checkpoint, self.core.estimators):
             self._log.info(f"restored the learner from {self.settings.checkpoint} "
@@ -157,7 +161,8 @@ class GroundStation:
 
     def retune(self, configs: tuple[GroundConfig, GroundNodeSettings], _changed: set[str]) -> None:
         """Apply a validated live change (MPC weights and bounds, stale_timeout, the method)."""
-        self.core.retune(configs[0])
+        with config_errors():  # refused: nothing changed (the parameter service reports the reason)
+            self.core.retune(configs[0])
         self.config = configs[0]
         self._subscribe_truth_if_needed()
 

@@ -59,7 +59,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
-from netuav_common.param_specs import ParamDoc, ParamSpec, specs_from
+from netuav_common.errors import ConfigError, config_errors
+from netuav_common.param_specs import ParamSpec, defaults_of
 from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_str, as_xy_pairs, with_defaults
 
 from .compensation import StateEstimator
@@ -73,77 +74,47 @@ __all__ = ["GROUND_DEFAULTS", "GROUND_PARAMETERS", "ground_extra_parameter", "Gr
            "ground_config_from_parameters", "learner_arguments", "default_ground_config",
            "default_state_estimator"]
 
-GROUND_DEFAULTS: dict[str, Any] = {
-    "n_uav": 2,
-    "control_period": 0.1,
-    "seed": 0,
-    "compensation": "linear",
-    "mpc.horizon": 20,
-    "mpc.control_horizon": 20,
-    "mpc.q_weight": 2.0,
-    "mpc.r_weight": 10.0,
-    "mpc.state_bound": 10.0,
-    "mpc.input_bound": 1.0,
-    "mpc.increment_bound": 0.0,
-    "planning_gain": 0.05,
-    "learner.c": 10.0,
-    "learner.length_scale": 1.0,
-    "learner.budget": 3000,
-    "learner.train_every_step": True,
-    "learner.features": "paper",
-    "learner.standardize": False,
-    "learner.episode_length": 30.0,
-    "learner.checkpoint": "",
-    "stale_timeout": 5.0,
-    "planner_state": "reference",
-    "initial_positions": [0.0, 0.0],
-    "initial_state_known": True,
-    "reference.type": "step",
-    "reference.target": [2.0, -2.0],
-    "reference.times": [0.0],
-    "reference.points": [2.0, -2.0],
-    "reference.file": "",
-}
-
-
-#: Descriptions, ranges and which ones change live (the rest are read-only), per default above.
-GROUND_DOCS: dict[str, ParamDoc] = {
-    "n_uav": ParamDoc("fleet size N", 1, 1000),
-    "control_period": ParamDoc("1/f_l: control period, s", 1e-3, 10.0),
-    "seed": ParamDoc("random seed", 0),
-    "compensation": ParamDoc("delay compensation: an installed method (check_scenario --list-estimators)",
-                             live=True),
-    "mpc.horizon": ParamDoc("Np: prediction horizon, steps", 1, 1000),
-    "mpc.control_horizon": ParamDoc("Nu: control horizon, steps (1..Np)", 1, 1000),
-    "mpc.q_weight": ParamDoc("Q = q I: tracking weight", 0.0, None, live=True),
-    "mpc.r_weight": ParamDoc("R = r I: input weight", 0.0, None, live=True),
-    "mpc.state_bound": ParamDoc("|x|, |y| bound, m", 0.0, None, live=True),
-    "mpc.input_bound": ParamDoc("|u| bound", 0.0, None, live=True),
-    "mpc.increment_bound": ParamDoc("|delta u| bound per step; 0 disables it", 0.0, None, live=True),
-    "planning_gain": ParamDoc("v of the planning model B = v I, m", 1e-6, 10.0),
-    "learner.c": ParamDoc("LS-SVR regularisation weight c", 0.0),
-    "learner.length_scale": ParamDoc("LS-SVR RBF length scale", 0.0),
-    "learner.budget": ParamDoc("samples the online learner keeps", 1),
-    "learner.train_every_step": ParamDoc("online: learn every matched pair as it arrives (false: once per episode)"),
-    "learner.features": ParamDoc("paper ({y, gamma}) | extended (+ observed velocity and applied input)"),
-    "learner.standardize": ParamDoc("standardise the learner's features"),
-    "learner.episode_length": ParamDoc("s between learner updates in a live run (0: never)", 0.0),
-    "learner.checkpoint": ParamDoc(".npz the learner is restored from and saved to ('': none)"),
-    "stale_timeout": ParamDoc("s without observations before a UAV is held out of the MPC", 0.0, None, live=True),
-    "planner_state": ParamDoc("the state the planner feeds back: reference (the UAVs' trajectory reference x*, "
-                              "what the planning model describes) | position (the measured position)"),
-    "initial_positions": ParamDoc("flat [x1, y1, x2, y2, ...] start positions per UAV, m (world frame); "
-                                  "the planner starts from them, before any observation arrives"),
-    "initial_state_known": ParamDoc("the UAVs are at initial_positions when the station starts (take-off: they hold "
-                                    "their start until a first plan); false for a station joining a flight in "
-                                    "progress (a restart), which waits for every UAV's first observation"),
-    "reference.type": ParamDoc("step | waypoints | file"),
-    "reference.target": ParamDoc("[x, y] of a step, m"),
-    "reference.times": ParamDoc("waypoint start times, s"),
-    "reference.points": ParamDoc("waypoints flattened [x0, y0, x1, y1, ...], m"),
-    "reference.file": ParamDoc("CSV with header time_s,x,y"),
-}
-GROUND_PARAMETERS = specs_from(GROUND_DEFAULTS, GROUND_DOCS)
+#: Every fixed parameter of the ground station: default, description, range, and which ones change live
+#: (the rest are read-only). The ``estimator.*`` keys are the method's own: :func:`ground_extra_parameter`.
+GROUND_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec("n_uav", 2, "fleet size N", 1, 1000),
+    ParamSpec("control_period", 0.1, "1/f_l: control period, s", 1e-3, 10.0),
+    ParamSpec("seed", 0, "random seed", 0),
+    ParamSpec("compensation", "linear", "delay compensation: an installed method (check_scenario --list-estimators)",
+              live=True),
+    ParamSpec("mpc.horizon", 20, "Np: prediction horizon, steps", 1, 1000),
+    ParamSpec("mpc.control_horizon", 20, "Nu: control horizon, steps (1..Np)", 1, 1000),
+    ParamSpec("mpc.q_weight", 2.0, "Q = q I: tracking weight", 0.0, None, live=True),
+    ParamSpec("mpc.r_weight", 10.0, "R = r I: input weight", 0.0, None, live=True),
+    ParamSpec("mpc.state_bound", 10.0, "|x|, |y| bound, m", 0.0, None, live=True),
+    ParamSpec("mpc.input_bound", 1.0, "|u| bound", 0.0, None, live=True),
+    ParamSpec("mpc.increment_bound", 0.0, "|delta u| bound per step; 0 disables it", 0.0, None, live=True),
+    ParamSpec("planning_gain", 0.05, "v of the planning model B = v I, m", 1e-6, 10.0),
+    ParamSpec("learner.c", 10.0, "LS-SVR regularisation weight c", 0.0),
+    ParamSpec("learner.length_scale", 1.0, "LS-SVR RBF length scale", 0.0),
+    ParamSpec("learner.budget", 3000, "samples the online learner keeps", 1),
+    ParamSpec("learner.train_every_step", True,
+              "online: learn every matched pair as it arrives (false: once per episode)"),
+    ParamSpec("learner.features", "paper", "paper ({y, gamma}) | extended (+ observed velocity and applied input)"),
+    ParamSpec("learner.standardize", False, "standardise the learner's features"),
+    ParamSpec("learner.episode_length", 30.0, "s between learner updates in a live run (0: never)", 0.0),
+    ParamSpec("learner.checkpoint", "", ".npz the learner is restored from and saved to ('': none)"),
+    ParamSpec("stale_timeout", 5.0, "s without observations before a UAV is held out of the MPC", 0.0, None,
+              live=True),
+    ParamSpec("planner_state", "reference", "the state the planner feeds back: reference (the UAVs' trajectory "
+              "reference x*, what the planning model describes) | position (the measured position)"),
+    ParamSpec("initial_positions", [0.0, 0.0], "flat [x1, y1, x2, y2, ...] start positions per UAV, m (world "
+              "frame); the planner starts from them, before any observation arrives"),
+    ParamSpec("initial_state_known", True, "the UAVs are at initial_positions when the station starts (take-off: "
+              "they hold their start until a first plan); false for a station joining a flight in progress (a "
+              "restart), which waits for every UAV's first observation"),
+    ParamSpec("reference.type", "step", "step | waypoints | file"),
+    ParamSpec("reference.target", [2.0, -2.0], "[x, y] of a step, m"),
+    ParamSpec("reference.times", [0.0], "waypoint start times, s"),
+    ParamSpec("reference.points", [2.0, -2.0], "waypoints flattened [x0, y0, x1, y1, ...], m"),
+    ParamSpec("reference.file", "", "CSV with header time_s,x,y"),
+)
+GROUND_DEFAULTS: dict[str, Any] = defaults_of(GROUND_PARAMETERS)
 
 
 def ground_extra_parameter(name: str, value: Any) -> ParamSpec | None:
@@ -171,24 +142,29 @@ def ground_config_from_parameters(params: Mapping[str, Any]) -> tuple[GroundConf
 
     Raises
     ------
-    ValueError
+    ConfigError
         For an unknown parameter name or a value out of range, naming it.
     """
+    with config_errors():  # the MPC, the reference, the estimator registry and GroundConfig check their own values
+        return _ground_config(params)
+
+
+def _ground_config(params: Mapping[str, Any]) -> tuple[GroundConfig, GroundNodeSettings]:
     own = {k: v for k, v in params.items() if not k.startswith(ESTIMATOR_PREFIX)}
     estimator_params = {k[len(ESTIMATOR_PREFIX):]: v for k, v in params.items() if k.startswith(ESTIMATOR_PREFIX)}
     p = with_defaults(own, GROUND_DEFAULTS)
     if as_int(p, "n_uav") < 1:
-        raise ValueError(f"n_uav must be >= 1, got {p['n_uav']}")
+        raise ConfigError(f"n_uav must be >= 1, got {p['n_uav']}")
     horizon, control_horizon = as_int(p, "mpc.horizon"), as_int(p, "mpc.control_horizon")
     if horizon < 1:
-        raise ValueError(f"mpc.horizon (Np) must be >= 1, got {horizon}")
+        raise ConfigError(f"mpc.horizon (Np) must be >= 1, got {horizon}")
     if not 1 <= control_horizon <= horizon:
-        raise ValueError(f"mpc.control_horizon (Nu) must be in [1, mpc.horizon={horizon}], got {control_horizon}")
+        raise ConfigError(f"mpc.control_horizon (Nu) must be in [1, mpc.horizon={horizon}], got {control_horizon}")
     increment = as_float(p, "mpc.increment_bound")
     if increment < 0:
-        raise ValueError(f"mpc.increment_bound must be >= 0 (0 disables it), got {increment}")
+        raise ConfigError(f"mpc.increment_bound must be >= 0 (0 disables it), got {increment}")
     if as_float(p, "learner.episode_length") < 0:
-        raise ValueError(f"learner.episode_length must be >= 0 s (0: never update), got {p['learner.episode_length']}")
+        raise ConfigError(f"learner.episode_length must be >= 0 s (0: never update), got {p['learner.episode_length']}")
     model = PlanningModel(v=as_float(p, "planning_gain"), control_period=as_float(p, "control_period"))
     mpc = MPCConfig(
         n_uav=as_int(p, "n_uav"), horizon=horizon, control_horizon=control_horizon,

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from netuav_common.errors import ConfigError, config_errors
 from netuav_common.param_specs import ParamSpec
 from netuav_common.param_tree import nest_parameters
 from netuav_common.validation import finite_float
@@ -98,17 +99,17 @@ def _routes(params: Mapping[str, Any], n_uav: int) -> dict[str, tuple[str, str]]
         for end, pattern in zip(("input", "output"), pair):
             key = f"routes.{direction}.{end}"
             if not isinstance(pattern, str) or not pattern:
-                raise ValueError(f"{key} must be a topic name pattern, got {pattern!r}")
+                raise ConfigError(f"{key} must be a topic name pattern, got {pattern!r}")
             if n_uav > 1 and "{i}" not in pattern:
-                raise ValueError(f"{key} must contain {{i}} (the UAV id) for {n_uav} UAVs, got {pattern!r}")
+                raise ConfigError(f"{key} must contain {{i}} (the UAV id) for {n_uav} UAVs, got {pattern!r}")
             try:
                 pattern.format(i=1)
             except (KeyError, IndexError, ValueError) as exc:
-                raise ValueError(f"{key}: only {{i}} may be substituted, got {pattern!r}") from exc
+                raise ConfigError(f"{key}: only {{i}} may be substituted, got {pattern!r}") from exc
         routes[direction] = pair
     names = [p for pair in routes.values() for p in pair]
     if len(set(names)) != len(names):
-        raise ValueError(f"routes must name four different topics, got {routes}")
+        raise ConfigError(f"routes must name four different topics, got {routes}")
     return routes
 NS3_DELAY = {"type": "ns3"}
 
@@ -122,10 +123,10 @@ def _schedule_segments(delay: dict[str, Any], where: str) -> dict[str, Any]:
     spreads = stds if stds is not None else variances
     key = "std" if stds is not None else "variance"
     if delay:
-        raise ValueError(f"{where}.delay: unknown keys {sorted(delay)} for a schedule "
+        raise ConfigError(f"{where}.delay: unknown keys {sorted(delay)} for a schedule "
                          "(allowed: type, start, mean, variance or std)")
     if spreads is None or not starts or not (len(starts) == len(means) == len(spreads)):
-        raise ValueError(f"{where}.delay: a schedule needs start, mean and variance (or std) lists "
+        raise ConfigError(f"{where}.delay: a schedule needs start, mean and variance (or std) lists "
                          f"of one length, got start={starts}, mean={means}, {key}={spreads}")
     return {"type": "schedule", "segments": [
         {"start": float(s), "model": {"type": "gaussian", "mean": float(m), key: float(v)}}
@@ -153,17 +154,17 @@ def link_spec_from_parameters(fleet: Mapping[str, Any], own: Mapping[str, Any], 
     merged.update(own)
     spec = nest_parameters(merged)
     if "delay" not in spec:
-        raise ValueError(f"{where}.delay.type is required (constant, gaussian, schedule, trace or ns3)")
+        raise ConfigError(f"{where}.delay.type is required (constant, gaussian, schedule, trace or ns3)")
     if spec["delay"].get("type") == "schedule":
         spec["delay"] = _schedule_segments(dict(spec["delay"]), where)
     if spec["delay"].get("type") == "ns3":
         extra = sorted(f"delay.{k}" for k in spec["delay"] if k != "type") + sorted(k for k in spec if k != "delay")
         if extra:
-            raise ValueError(f"{where}: an ns3 link takes no other keys (ns-3 decides delays and losses), got {extra}")
+            raise ConfigError(f"{where}: an ns3 link takes no other keys (ns-3 decides delays and losses), got {extra}")
         return {"delay": dict(NS3_DELAY)}
     windows = list(spec.pop("cut_windows", []) or [])
     if len(windows) % 2:
-        raise ValueError(f"{where}.cut_windows must be a flat list of [start, end] pairs, got {windows}")
+        raise ConfigError(f"{where}.cut_windows must be a flat list of [start, end] pairs, got {windows}")
     if windows:
         spec["cut_windows"] = [[float(windows[i]), float(windows[i + 1])] for i in range(0, len(windows), 2)]
     return spec
@@ -188,7 +189,7 @@ class RelayConfig:
     def link(self, uav_id: int, direction: str) -> LinkModel:
         """A fresh :class:`LinkModel` with its own seeded stream (not for an ns3 link)."""
         if self.uses_ns3(uav_id, direction):
-            raise ValueError(f"uav{uav_id}.{direction} is an ns3 link: it has no LinkModel")
+            raise ConfigError(f"uav{uav_id}.{direction} is an ns3 link: it has no LinkModel")
         return link_from_spec(self.specs[(uav_id, direction)], self.seed, uav_id, direction,
                               where=f"uav{uav_id}.{direction}", base_dir=self.base_dir)
 
@@ -203,13 +204,18 @@ def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path
 
     Raises
     ------
-    ValueError
+    ConfigError
         For an unknown parameter name or an invalid model, naming the key.
     """
+    with config_errors():  # the delay, loss and ns-3 models check their own values
+        return _relay_config(params, base_dir)
+
+
+def _relay_config(params: Mapping[str, Any], base_dir: str | Path | None) -> RelayConfig:
     n_uav = int(params.get("n_uav", 2))
     seed = int(params.get("seed", 0))
     if n_uav < 1:
-        raise ValueError(f"n_uav must be >= 1, got {n_uav}")
+        raise ConfigError(f"n_uav must be >= 1, got {n_uav}")
     fleet: dict[str, dict[str, Any]] = {d: {} for d in DIRECTIONS}
     own: dict[tuple[int, str], dict[str, Any]] = {}
     ns3: dict[str, Any] = {}
@@ -222,12 +228,12 @@ def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path
         if m := _UAV_KEY.match(key):
             uav = int(m.group(1))
             if not 1 <= uav <= n_uav:
-                raise ValueError(f"parameter {key}: uav id must be in 1..{n_uav}")
+                raise ConfigError(f"parameter {key}: uav id must be in 1..{n_uav}")
             own.setdefault((uav, m.group(2)), {})[m.group(3)] = value
         elif m := _LINK_KEY.match(key):
             fleet[m.group(1)][m.group(2)] = value
         else:
-            raise ValueError(f"unknown parameter {key!r}; allowed: {', '.join(sorted(_TOP_LEVEL))}, "
+            raise ConfigError(f"unknown parameter {key!r}; allowed: {', '.join(sorted(_TOP_LEVEL))}, "
                              "routes.{uplink,downlink}.{input,output}, uplink.*, downlink.*, uav<N>.uplink.*, "
                              "uav<N>.downlink.*, ns3.*")
     specs = {(u, d): link_spec_from_parameters(fleet[d], own.get((u, d), {}), f"uav{u}.{d}")
@@ -235,7 +241,7 @@ def relay_config_from_parameters(params: Mapping[str, Any], base_dir: str | Path
     channel = ns3_config_from_parameters(ns3)  # validates the ns3.* keys
     used = any(spec["delay"] == NS3_DELAY for spec in specs.values())
     if ns3 and not used:
-        raise ValueError(f"parameter(s) {sorted(_NS3_PREFIX + k for k in ns3)} given, but no link has delay.type ns3")
+        raise ConfigError(f"parameter(s) {sorted(_NS3_PREFIX + k for k in ns3)} given, but no link has delay.type ns3")
     limits = OverloadLimits(finite_float(params.get("overload.max_rate", OverloadLimits.max_rate),
                                          "overload.max_rate"),
                             params.get("overload.max_held", OverloadLimits.max_held))

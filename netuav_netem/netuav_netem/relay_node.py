@@ -62,7 +62,10 @@ from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
+from netuav_common.errors import ConfigError
+from netuav_common.ros.clock import watch_clock_jumps
+from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.qos import DATA_QOS, reliable_qos
 from netuav_common.stamps import set_stamp
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
@@ -357,7 +360,7 @@ class DelayRelay:
             if config.specs[key] == self.config.specs[key]:
                 continue
             if config.uses_ns3(*key) or ch.link is None:
-                raise ValueError(f"uav{ch.uav_id}.{ch.direction}: a link cannot move to or from ns3 while running")
+                raise ConfigError(f"uav{ch.uav_id}.{ch.direction}: a link cannot move to or from ns3 while running")
         links = {(ch.uav_id, ch.direction): config.link(ch.uav_id, ch.direction) for ch in self.channels
                  if config.specs[(ch.uav_id, ch.direction)] != self.config.specs[(ch.uav_id, ch.direction)]}
         for ch in self.channels:

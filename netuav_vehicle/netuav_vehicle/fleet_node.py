@@ -30,7 +30,9 @@ import rclpy
 from rclpy.parameter import Parameter
 from tf2_msgs.msg import TFMessage
 
-from netuav_common.rclpy_node import declare_specs, init_node_process, make_node, spin_and_stop, watch_parameters
+from netuav_common.errors import ConfigError
+from netuav_common.ros.lifecycle import init_node_process, spin_and_stop
+from netuav_common.ros.parameters import declare_specs, make_node, watch_parameters
 from netuav_common.topics import TF_TOPIC
 
 from .parameters import VEHICLE_PARAMETERS, vehicle_config_from_parameters
@@ -69,7 +71,7 @@ def main(args: Sequence[str] | None = None) -> int:
                 transforms = TransformBatch(opts.n_uav, node.create_publisher(TFMessage, TF_TOPIC, TF_QOS).publish)
             vehicles.append(VehicleNode(node, config, tf_out=transforms.add))
             watch_parameters(node, vehicle_config_from_parameters, vehicles[-1].retune)
-    except (ValueError, TypeError, KeyError) as exc:
+    except ConfigError as exc:
         print(f"fleet: invalid configuration (uav{len(nodes)}): {exc}", file=sys.stderr, flush=True)
         for vehicle in vehicles:
             vehicle.close()

@@ -55,8 +55,10 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from tf2_msgs.msg import TFMessage
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
 from netuav_common.reject_log import RejectLog
+from netuav_common.ros.clock import watch_clock_jumps
+from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.qos import DATA_QOS, reliable_qos
 from netuav_common.stamps import stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC, TF_TOPIC
 from netuav_msgs.msg import ControlSequence, UavState
