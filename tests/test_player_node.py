@@ -97,6 +97,11 @@ def test_help_and_bad_bag(tmp_path, ros_domain):
     lines = res.stderr.strip().splitlines()  # one line naming the path, no traceback
     assert res.returncode == 2 and len(lines) == 1 and "missing" in lines[0] and "Traceback" not in res.stderr, \
         res.stderr
+    res = subprocess.run(ros2_run_command("netuav_bag", "player", [str(tmp_path), "--rate", "0"]), env=env,
+                         capture_output=True, text=True, timeout=60)
+    lines = res.stderr.strip().splitlines()  # a bad option: one line naming it, before the bag is opened
+    assert res.returncode == 2 and len(lines) == 1 and "--rate" in lines[0] and "Traceback" not in res.stderr, \
+        res.stderr
 
 
 def test_start_offset_and_sigint(tmp_path, ros_domain, processes):

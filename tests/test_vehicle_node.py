@@ -8,6 +8,7 @@ import statistics
 import time
 from pathlib import Path
 
+import pytest
 from support.processes import ros2_run_command, ros_env, wait_until
 from support.stamps import stamp_seconds
 
@@ -180,14 +181,17 @@ def test_vehicle_follows_buffer_and_rejects_bad_sequences(tmp_path, ros_domain, 
     assert "stopping:" in log.read_text()
 
 
-def test_vehicle_rejects_bad_configuration(tmp_path, ros_domain, processes):
-    params = _scenario(tmp_path, "    profile: no_such_quadrotor\n")
+@pytest.mark.parametrize(("body", "named"), [("    profile: no_such_quadrotor\n", "no_such_quadrotor"),
+                                           ("    wind:\n      gust_time_constant: 0.0\n", "wind.gust_time_constant")])
+def test_vehicle_rejects_bad_configuration(tmp_path, ros_domain, processes, body, named):
+    """A value the profile registry or the wind model refuses is the user's: one line naming it, exit 2."""
+    params = _scenario(tmp_path, body)
     proc, log = _start_vehicle(processes, ros_domain, tmp_path, params)
     assert wait_until(lambda: proc.poll() is not None, 60.0), "vehicle did not exit on a bad configuration"
     text = log.read_text()
     assert proc.returncode == 2, text
     lines = [line for line in text.splitlines() if "invalid configuration" in line]
-    assert len(lines) == 1 and "no_such_quadrotor" in lines[0], text
+    assert len(lines) == 1 and named in lines[0] and "Traceback" not in text, text
 
 
 def test_vehicle_drifts_with_the_configured_wind(tmp_path, ros_domain, processes, rclpy_context):

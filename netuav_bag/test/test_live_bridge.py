@@ -12,6 +12,7 @@ from netuav_bag.live_bridge import (
     SdkDropReports,
     bridge_config_from_parameters,
 )
+from netuav_common.errors import ConfigError
 
 
 def test_defaults_bind_loopback_and_forward_recorded_topics():
@@ -42,7 +43,8 @@ def test_address_and_port_are_parameters():
     ({"prot": 1}, "prot"),
 ])
 def test_bad_parameter_is_named(params, named):
-    with pytest.raises(ValueError, match=named):
+    """Every refused value is a ConfigError naming it."""
+    with pytest.raises(ConfigError, match=named):
         bridge_config_from_parameters(params)
 
 

@@ -6,6 +6,7 @@ from typing import Any
 
 import pytest
 
+from netuav_common.errors import ConfigError
 from netuav_ground.parameters import GROUND_DEFAULTS, ground_config_from_parameters, learner_arguments
 
 
@@ -46,5 +47,6 @@ def test_learner_arguments_read_the_learner_keys():
     ({"n_uav": 1.5}, "n_uav must be an integer"),
 ])
 def test_bad_values_name_the_parameter(params: dict[str, Any], named: str):
-    with pytest.raises(ValueError, match=named):
+    """Every refused value, the registry's and GroundConfig's own checks included, is a ConfigError naming it."""
+    with pytest.raises(ConfigError, match=named):
         ground_config_from_parameters(params)

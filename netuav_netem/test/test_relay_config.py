@@ -6,6 +6,7 @@ from typing import Any
 
 import pytest
 
+from netuav_common.errors import ConfigError
 from netuav_netem.relay_config import ROUTE_DEFAULTS, relay_config_from_parameters
 
 PAPER = {"n_uav": 2, "seed": 3,
@@ -56,12 +57,13 @@ def test_routes_come_from_parameters():
     ({"ns3.ground_position": [0.0, 0.0, 2.0]}, "no link has delay.type ns3"),
 ])
 def test_bad_parameters_are_named(change: dict[str, Any], named: str):
+    """Every refused value, the delay models' own checks included, is a ConfigError naming it."""
     replaced = "downlink.delay.type" in change  # a new delay type: drop the old type's keys
     params = {k: v for k, v in PAPER.items() if not (replaced and k.startswith("downlink.delay"))}
-    with pytest.raises(ValueError, match=named):
+    with pytest.raises(ConfigError, match=named):
         relay_config_from_parameters({**params, **change})
 
 
 def test_a_missing_delay_type_is_named():
-    with pytest.raises(ValueError, match=r"uav1\.uplink\.delay\.type is required"):
+    with pytest.raises(ConfigError, match=r"uav1\.uplink\.delay\.type is required"):
         relay_config_from_parameters({"n_uav": 1, "downlink.delay.type": "constant", "downlink.delay.value": 0.0})

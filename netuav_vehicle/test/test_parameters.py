@@ -6,6 +6,7 @@ from typing import Any
 
 import pytest
 
+from netuav_common.errors import ConfigError
 from netuav_vehicle.parameters import vehicle_config_from_parameters
 from netuav_vehicle.wind import WindConfig
 
@@ -42,7 +43,9 @@ def test_each_uav_takes_its_pair_of_the_initial_positions() -> None:
     ({"wind.gust_time_constant": 0.0}, "wind.gust_time_constant"),
     ({"seed": -1}, "seed"),
     ({"wind.speed": 1.0}, "wind.speed"),
+    ({"profile": "no_such_quadrotor"}, "unknown profile 'no_such_quadrotor'"),
 ])
 def test_bad_values_name_the_parameter(params: dict[str, Any], name: str) -> None:
-    with pytest.raises(ValueError, match=name):
+    """Every refused value, the wind's and the profile's own checks included, is a ConfigError naming it."""
+    with pytest.raises(ConfigError, match=name):
         vehicle_config_from_parameters(params)
