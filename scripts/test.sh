@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up on first use, build every package, lint (ruff) and type-check (mypy,
-# ROS-free core modules), run `colcon test` (every package, the cross-package
+# every module, the nodes included), run `colcon test` (every package, the cross-package
 # tests in tests/ too: they are the package netuav_system_tests), then the
 # example estimator plugin's own tests (examples/, as pip installed it), print
 # `colcon test-result --verbose`, and exit non-zero if anything failed or no test ran.
@@ -16,11 +16,11 @@ ruff check --quiet --output-format concise . || { netuav_error "ruff found probl
 
 # mypy (14 s of one core from a fresh clone) runs beside the tests at the lowest CPU priority, on the CPU
 # they leave; its report comes after theirs.
-netuav_log "mypy (ROS-free core modules), beside the tests at nice 19"
-mapfile -t core_modules < <(find netuav_common/netuav_common netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
-    netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim -name '*.py' -not -name '*_node.py' | sort)
+netuav_log "mypy (every module), beside the tests at nice 19"
+mapfile -t modules < <(find netuav_common/netuav_common netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
+    netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim -name '*.py' | sort)
 mypy_report="$(mktemp)"
-nice -n 19 mypy "${core_modules[@]}" >"$mypy_report" 2>&1 &
+nice -n 19 mypy "${modules[@]}" >"$mypy_report" 2>&1 &
 mypy_pid=$!
 trap 'kill "$mypy_pid" 2>/dev/null || true; rm -f "$mypy_report"' EXIT
 
@@ -39,7 +39,7 @@ mkdir -p "$results/netuav_examples"
 pytest examples/netuav_estimator_example/tests -p no:cacheprovider \
     --junit-xml="$results/netuav_examples/pytest.xml" || { netuav_error "examples/ reported failures"; status=1; }
 
-netuav_log "mypy (ROS-free core modules)"
+netuav_log "mypy (every module)"
 mypy_status=0
 wait "$mypy_pid" || mypy_status=$?
 cat "$mypy_report"

@@ -26,11 +26,12 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import foxglove
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from foxglove import Channel, Schema
+from foxglove.websocket import ServerListener
 from rclpy.node import Node
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
@@ -74,7 +75,9 @@ class FoxgloveBridge:
         self._reported_full = 0
         self.stalled = False
         self.server = foxglove.start_server(name="netuav", host=config.host, port=config.port,
-                                            server_listener=_Listener(self.stats),
+                                            # a partial ServerListener (the Protocol lists five callbacks;
+                                            # the SDK calls those an object has): only the subscriptions
+                                            server_listener=cast("ServerListener", _Listener(self.stats)),
                                             message_backlog_size=config.client_backlog)
         self.channels: dict[str, Channel] = {}
         self.topics: dict[str, DiscoveredTopic] = {}

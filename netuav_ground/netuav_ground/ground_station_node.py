@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import sys
 from collections import deque
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -132,7 +133,7 @@ class GroundStation:
         self._ros_diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         for q in range(n):
             node.create_subscription(UavState, f"ground/uav{q + 1}/state",
-                                     lambda msg, q=q: self._on_state(q, msg), INPUT_QOS)
+                                     partial(self._on_state, q), INPUT_QOS)
         self._truth = np.full((n, 2), np.nan)  # the oracle's newest ground truth per UAV
         self._truth_subscribed = False
         self._subscribe_truth_if_needed()
@@ -172,7 +173,7 @@ class GroundStation:
             self._truth_subscribed = True
             for q in range(self.config.n_uav):
                 self.node.create_subscription(UavState, f"uav{q + 1}/ground_truth",
-                                              lambda msg, q=q: self._on_truth(q, msg), INPUT_QOS)
+                                              partial(self._on_truth, q), INPUT_QOS)
 
     # -- inputs ---------------------------------------------------------------------
     def _reject(self, reason: str, detail: str) -> None:

@@ -54,6 +54,7 @@ import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -154,6 +155,11 @@ class _Packet:
     scheduled_ns: int = field(default=0)
 
 
+def _move_in_ns3(pump: Ns3Pump, uav: int, truth: UavState) -> None:
+    """A UAV's ground truth moves its node in the ns-3 channel."""
+    pump.move(uav, (truth.position.x, truth.position.y, truth.position.z))
+
+
 class DelayRelay:
     """The relay's topics, link models and release thread, attached to ``node``."""
 
@@ -206,8 +212,7 @@ class DelayRelay:
             pump = self._pump
             for uav in range(1, config.n_uav + 1):
                 node.create_subscription(UavState, GROUND_TRUTH_TOPIC.format(i=uav),
-                                         lambda m, u=uav: pump.move(u, (m.position.x, m.position.y, m.position.z)),
-                                         DATA_QOS)
+                                         partial(_move_in_ns3, pump, uav), DATA_QOS)
         self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         node.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self._clock_jumps = watch_clock_jumps(node, self.on_clock_jump)
@@ -317,9 +322,9 @@ class DelayRelay:
         name = self.node.get_fully_qualified_name().lstrip("/")
         relay = DiagnosticStatus(name=name, hardware_id="netem", level=DiagnosticStatus.OK, message="ok")
         overloaded = {reason: sum(ch.guard.dropped[reason] for ch in self.channels) for reason in OVERLOAD_REASONS}
-        values = [("queue_depth", self.pending), ("released", self.released), ("dropped", self.dropped),
-                  *((f"dropped.{reason}", n) for reason, n in overloaded.items()),
-                  ("held_at_shutdown", self.discarded)]
+        values: list[tuple[str, object]] = [
+            ("queue_depth", self.pending), ("released", self.released), ("dropped", self.dropped),
+            *((f"dropped.{reason}", n) for reason, n in overloaded.items()), ("held_at_shutdown", self.discarded)]
         if any(overloaded.values()):
             relay.level = DiagnosticStatus.WARN
             relay.message = "overloaded: " + ", ".join(f"{n} {r}" for r, n in overloaded.items() if n)
