@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import signal
+import subprocess
 
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
 
@@ -59,3 +60,14 @@ def test_one_process_hosts_every_vehicle(ros_domain, processes,
         node.destroy_node()
     assert processes.stop(proc, signal.SIGINT) == 0, log.read_text()
     assert "[fleet] stopping: 3 vehicles" in log.read_text()
+
+
+def test_a_bad_configuration_of_one_vehicle_is_one_line_naming_it(ros_domain, tmp_path):
+    """uav2 of a fleet told n_uav 1 is refused after uav1 started: one line naming uav2, exit 2, no traceback."""
+    res = subprocess.run(ros2_run_command("netuav_vehicle", "fleet", [
+        "--n-uav", "2", "--ros-args", "--params-file", str(STEP), "-p", "n_uav:=1"]), env=ros_env(ros_domain),
+        capture_output=True, text=True, timeout=120)
+    lines = [line for line in res.stderr.splitlines() if "pybullet build time" not in line and line.strip()]
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    assert [line for line in lines if "invalid configuration" in line] == [
+        "fleet: invalid configuration (uav2): uav_id must be in 1..n_uav=1, got 2"], res.stderr

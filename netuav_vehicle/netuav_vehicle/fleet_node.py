@@ -26,16 +26,14 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-import rclpy
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 from tf2_msgs.msg import TFMessage
 
-from netuav_common.errors import ConfigError
-from netuav_common.ros.lifecycle import init_node_process, spin_and_stop
-from netuav_common.ros.parameters import declare_specs, make_node, watch_parameters
+from netuav_common.ros.lifecycle import NodeInstance, run_nodes
 from netuav_common.topics import TF_TOPIC
 
-from .parameters import VEHICLE_PARAMETERS, vehicle_config_from_parameters
+from .parameters import VEHICLE_PARAMETERS, VehicleConfig, vehicle_config_from_parameters
 from .vehicle_messages import TransformBatch
 from .vehicle_node import TF_QOS, VehicleNode
 
@@ -56,37 +54,24 @@ def main(args: Sequence[str] | None = None) -> int:
     if opts.n_uav < 1:
         print(f"fleet: invalid configuration: --n-uav must be >= 1, got {opts.n_uav}", file=sys.stderr)
         return 2
-    request = init_node_process(ros_argv)
     base = "/" + opts.namespace.strip("/") if opts.namespace.strip("/") else ""
-    vehicles: list[VehicleNode] = []
-    nodes = []
-    transforms: TransformBatch | None = None
-    try:
-        for i in range(1, opts.n_uav + 1):
-            node = make_node("vehicle", namespace=f"{base}/uav{i}", parameter_overrides=[Parameter("uav_id", value=i)])
-            nodes.append(node)
-            config = vehicle_config_from_parameters(
-                declare_specs(node, VEHICLE_PARAMETERS, validate=vehicle_config_from_parameters))
-            if transforms is None:  # one /tf publisher for the process, on the first vehicle's node
-                transforms = TransformBatch(opts.n_uav, node.create_publisher(TFMessage, TF_TOPIC, TF_QOS).publish)
-            vehicles.append(VehicleNode(node, config, tf_out=transforms.add))
-            watch_parameters(node, vehicle_config_from_parameters, vehicles[-1].retune)
-    except ConfigError as exc:
-        print(f"fleet: invalid configuration (uav{len(nodes)}): {exc}", file=sys.stderr, flush=True)
-        for vehicle in vehicles:
-            vehicle.close()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-        return 2
+    instances = [NodeInstance("vehicle", f"{base}/uav{i}", (Parameter("uav_id", value=i),), f"uav{i}")
+                 for i in range(1, opts.n_uav + 1)]
+    transforms: list[TransformBatch] = []  # one /tf publisher for the process, on the first vehicle's node
 
-    def stop() -> str:
+    def start(node: Node, config: VehicleConfig) -> VehicleNode:
+        if not transforms:
+            transforms.append(TransformBatch(opts.n_uav, node.create_publisher(TFMessage, TF_TOPIC, TF_QOS).publish))
+        return VehicleNode(node, config, tf_out=transforms[0].add)
+
+    def stop(vehicles: list[VehicleNode]) -> str:
         ticks = sum(vehicle.core.tick_count for vehicle in vehicles)
         for vehicle in vehicles:
             vehicle.close()
         return f"{len(vehicles)} vehicles, {ticks} ticks"
 
-    return spin_and_stop(nodes, request, stop, "fleet", events_executor=True)
+    return run_nodes("fleet", ros_argv, instances, vehicle_config_from_parameters, start, stop, VEHICLE_PARAMETERS,
+                     live=VehicleNode.retune)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,8 @@
   stderr one that a full disk cannot make raise.
 * :func:`spin_and_stop` / :func:`stop_node`: the one stop order of every
   node (see :func:`stop_node`).
-* :func:`run_node`: the whole ``main`` of a node: parameters declared
+* :func:`run_node` (:func:`run_nodes` for several nodes in one process):
+  the whole ``main`` of a node: parameters declared
   (:mod:`netuav_common.ros.parameters`), configured, started, spun, stopped.
   A :class:`~netuav_common.errors.ConfigError` is the user's mistake: one
   line naming it, exit code 2, before anything runs. Any other exception is
@@ -23,12 +24,15 @@ import sys
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future as ResultFuture
+from dataclasses import dataclass
+from functools import partial
 from typing import Any, TypeVar
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
@@ -36,8 +40,8 @@ from netuav_common.errors import ConfigError
 from netuav_common.log_stream import tolerate_stderr_loss
 from netuav_common.ros.parameters import ExtraSpec, Specs, declare_specs, make_node, watch_parameters
 
-__all__ = ["EVENTS_POLL_S", "STOP_SIGNALS", "StopRequest", "init_node_process", "run_node", "spin_and_stop",
-           "stop_node"]
+__all__ = ["EVENTS_POLL_S", "STOP_SIGNALS", "NodeInstance", "StopRequest", "init_node_process", "run_node",
+           "run_nodes", "spin_and_stop", "stop_node"]
 
 ConfigT = TypeVar("ConfigT")
 AdapterT = TypeVar("AdapterT")
@@ -219,9 +223,23 @@ def spin_and_stop(node: Node | Sequence[Node], request: StopRequest, stop: Calla
     return code
 
 
-def _release(node: Node | None) -> None:
-    """Destroy ``node`` (if made) and shut the context down: a node that never ran."""
-    if node is not None:
+@dataclass(frozen=True)
+class NodeInstance:
+    """One node of a process: its name, namespace and node-level parameter overrides.
+
+    ``label`` names it in a configuration error of a process hosting several
+    (``fleet: invalid configuration (uav3): ...``).
+    """
+
+    name: str
+    namespace: str | None = None
+    overrides: tuple[Parameter, ...] = ()
+    label: str | None = None
+
+
+def _release(nodes: Sequence[Node]) -> None:
+    """Destroy ``nodes`` and shut the context down: nodes that never ran."""
+    for node in nodes:
         node.destroy_node()
     rclpy.try_shutdown()
 
@@ -273,25 +291,53 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str,
     Exception
         Anything but a ConfigError out of ``configure`` or ``start``: a bug.
     """
+    return run_nodes(node_name, argv, [NodeInstance(node_name)], configure, start,
+                     lambda adapters: stop(adapters[0]), specs, extra, live, rebuild,
+                     None if finished is None else (lambda adapters: finished(adapters[0])))
+
+
+def run_nodes(process_name: str, argv: Sequence[str], instances: Sequence[NodeInstance],
+              configure: Callable[[dict[str, Any]], ConfigT], start: Callable[[Node, ConfigT], AdapterT],
+              stop: Callable[[list[AdapterT]], str], specs: Specs = (), extra: ExtraSpec | None = None,
+              live: Callable[[AdapterT, Any, set[str]], None] | None = None,
+              rebuild: Callable[[dict[str, Any]], Any] | None = None,
+              finished: Callable[[list[AdapterT]], ResultFuture[int]] | None = None) -> int:
+    """:func:`run_node` for a process that hosts several nodes on one executor (the fleet).
+
+    Each instance is made, configured and started in turn; a ConfigError in
+    any of them stops the process before it spins (the adapters started so
+    far are stopped, with ``stop``). ``stop`` and ``finished`` take every
+    adapter, in the order of ``instances``; the other parameters are
+    :func:`run_node`'s, applied to each node.
+    """
     request = init_node_process(argv)
-    node = None
+    nodes: list[Node] = []
+    adapters: list[AdapterT] = []
+    instance: NodeInstance | None = None
     try:
-        node = make_node(node_name)  # an empty array in a params file is "not set": rclpy refuses it here
-        config = configure(declare_specs(node, specs, extra, configure))
-        adapter = start(node, config)
+        for instance in instances:
+            # An empty array in a params file is "not set": rclpy refuses it in make_node.
+            nodes.append(make_node(instance.name, namespace=instance.namespace,
+                                   parameter_overrides=list(instance.overrides)))
+            config = configure(declare_specs(nodes[-1], specs, extra, configure))
+            adapters.append(start(nodes[-1], config))
     except ConfigError as exc:
-        print(f"{node_name}: invalid configuration: {exc}", file=sys.stderr, flush=True)
-        _release(node)
+        where = f" ({instance.label})" if instance is not None and instance.label else ""
+        print(f"{process_name}: invalid configuration{where}: {exc}", file=sys.stderr, flush=True)
+        if adapters:
+            stop(adapters)
+        _release(nodes)
         return 2
     except BaseException:  # a bug: release DDS, then let it surface with its traceback
-        _release(node)
+        _release(nodes)
         raise
     if live is not None:
-        watch_parameters(node, rebuild or configure, lambda cfg, changed: live(adapter, cfg, changed))
-    done = finished(adapter) if finished is not None else None
+        for node, adapter in zip(nodes, adapters, strict=True):
+            watch_parameters(node, rebuild or configure, partial(live, adapter))
+    done = finished(adapters) if finished is not None else None
     if done is not None:
         done.add_done_callback(lambda _future: request.request())
-    code = spin_and_stop(node, request, lambda: stop(adapter), node_name, events_executor=True)
+    code = spin_and_stop(nodes, request, lambda: stop(adapters), process_name, events_executor=True)
     if done is not None and done.done():
         return code or done.result()  # re-raises what the node's own thread raised: a bug
     return code
