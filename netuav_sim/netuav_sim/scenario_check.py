@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.mode is not None:
             scenario = scenario.with_overrides(ground={"compensation": args.mode})
         Simulator(scenario)  # builds and validates every node's configuration; runs nothing
-    except (ValueError, TypeError, KeyError) as exc:  # a ConfigError (NetuavError) of the file, or a node's checks
+    except ValueError as exc:  # a ConfigError of the file or a node's builder, or the simulator's own checks
         print(f"invalid configuration in {args.scenario}: {exc}", file=sys.stderr)
         return 2
     return 0

@@ -277,7 +277,7 @@ def _grid_study(spec: Mapping[str, Any], code_digest: str, where: str, base_dir:
                 if seed == seeds[0]:
                     try:  # builds every node's configuration as the nodes would; runs nothing
                         Simulator(resolved)
-                    except (ValueError, TypeError, KeyError) as exc:
+                    except ValueError as exc:  # a node builder's ConfigError or the simulator's own checks
                         shown = ", ".join(f"{k}={v!r}" for k, v in point.items()) or "the base scenario"
                         raise StudyError(f"{where}: point {index} ({shown}), mode {mode}: {exc}") from exc
                 run = GridRun(scenario=resolved, episodes=episodes, duration_s=duration)
