@@ -24,6 +24,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from netuav_common.errors import ConfigError
 from netuav_common.validation import finite_float, nonneg_float
 
 __all__ = [
@@ -109,7 +110,7 @@ _FIELDS = Ns3ChannelConfig.__dataclass_fields__.values()
 
 def _choice(value: Any, allowed: tuple[str, ...], name: str) -> str:
     if value not in allowed:
-        raise ValueError(f"{name} must be one of {list(allowed)}, got {value!r}")
+        raise ConfigError(f"{name} must be one of {list(allowed)}, got {value!r}")
     return str(value)
 
 
@@ -118,13 +119,13 @@ def ns3_config_from_parameters(params: Mapping[str, Any], where: str = "ns3") ->
 
     Raises
     ------
-    ValueError
+    ConfigError
         For an unknown name or an invalid value, naming ``<where>.<name>``.
     """
     names = {f.name for f in _FIELDS}
     unknown = sorted(set(params) - names)
     if unknown:
-        raise ValueError(f"unknown parameter(s) {[f'{where}.{k}' for k in unknown]}; allowed: "
+        raise ConfigError(f"unknown parameter(s) {[f'{where}.{k}' for k in unknown]}; allowed: "
                          + ", ".join(f"{where}.{n}" for n in sorted(names)))
     p = dict(params)
     default = Ns3ChannelConfig()
@@ -134,19 +135,19 @@ def ns3_config_from_parameters(params: Mapping[str, Any], where: str = "ns3") ->
     control_mode = _choice(p.get("control_mode") or modes[0], modes, f"{where}.control_mode")
     position = p.get("ground_position", list(default.ground_position))
     if not isinstance(position, (list, tuple)) or len(position) != 3:
-        raise ValueError(f"{where}.ground_position must be [x, y, z] in m, got {position!r}")
+        raise ConfigError(f"{where}.ground_position must be [x, y, z] in m, got {position!r}")
     extra = p.get("extra_bytes", default.extra_bytes)
     if isinstance(extra, bool) or not isinstance(extra, int) or not 0 <= extra <= 60000:
-        raise ValueError(f"{where}.extra_bytes must be an integer in 0..60000, got {extra!r}")
+        raise ConfigError(f"{where}.extra_bytes must be an integer in 0..60000, got {extra!r}")
     exponent = finite_float(p.get("path_loss_exponent", default.path_loss_exponent), f"{where}.path_loss_exponent")
     if exponent <= 0.0:
-        raise ValueError(f"{where}.path_loss_exponent must be > 0, got {exponent}")
+        raise ConfigError(f"{where}.path_loss_exponent must be > 0, got {exponent}")
     max_range = finite_float(p.get("max_range", default.max_range), f"{where}.max_range")
     nakagami_m = finite_float(p.get("nakagami_m", default.nakagami_m), f"{where}.nakagami_m")
     lost_after = finite_float(p.get("lost_after", default.lost_after), f"{where}.lost_after")
     for name, value in (("max_range", max_range), ("nakagami_m", nakagami_m), ("lost_after", lost_after)):
         if value <= 0.0:
-            raise ValueError(f"{where}.{name} must be > 0, got {value}")
+            raise ConfigError(f"{where}.{name} must be > 0, got {value}")
     return Ns3ChannelConfig(
         standard=standard,
         rate_control=_choice(p.get("rate_control", default.rate_control), RATE_CONTROLS, f"{where}.rate_control"),
