@@ -63,6 +63,15 @@ def test_a_configuration_error_is_one_line_and_exit_2(case, ros_args, named, ros
     assert lines[0].startswith("fake: invalid configuration: ") and named in lines[0], res.stderr
 
 
+def test_an_empty_array_in_a_params_file_is_a_configuration_error(ros_domain, tmp_path):
+    """rcl reads ``[]`` as "not set", which rclpy cannot declare: still the user's mistake, in one line."""
+    params = tmp_path / "params.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    gain: []\n")
+    res = _run("ok", "--ros-args", "--params-file", str(params), domain=ros_domain)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1 and "empty array" in lines[0], res.stderr
+
+
 @pytest.mark.parametrize(("case", "error"), [("key_error", "KeyError: 'gain'"),
                                              ("start_type_error", "TypeError: start() took the wrong argument")])
 def test_a_programming_error_surfaces_as_a_bug(case, error, ros_domain):

@@ -41,8 +41,17 @@ def make_node(node_name: str, **kwargs: Any) -> Node:
     The given values are declared (untyped) so that :func:`declare_specs` can
     check their names through the public API, then re-declared with their
     descriptors.
+
+    Raises
+    ------
+    ConfigError
+        For a given value rclpy cannot declare: an empty array in a params
+        file, which rcl reads as "not set".
     """
-    return Node(node_name, automatically_declare_parameters_from_overrides=True, **kwargs)
+    try:
+        return Node(node_name, automatically_declare_parameters_from_overrides=True, **kwargs)
+    except ValueError as exc:  # rclpy's refusal of a PARAMETER_NOT_SET override
+        raise ConfigError(f"{exc} (an empty array in a params file is not set: leave the key out)") from exc
 
 
 def descriptor_of(spec: ParamSpec) -> ParameterDescriptor:
