@@ -16,6 +16,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -124,7 +125,7 @@ def declare_specs(node: Node, specs: Specs, extra: ExtraSpec | None = None,
             node.undeclare_parameter(name)
         try:
             node.declare_parameter(name, values[name], descriptor_of(spec), ignore_override=True)
-        except Exception as exc:  # noqa: BLE001 - rclpy's InvalidParameterValueException and kin
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:  # outside a declared range
             raise ConfigError(f"{name}: {exc}") from exc
     return flat_parameters(node)
 
