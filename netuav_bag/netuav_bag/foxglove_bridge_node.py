@@ -26,11 +26,12 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import foxglove
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from foxglove import Channel, Schema
+from foxglove.websocket import ServerListener
 from rclpy.node import Node
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
@@ -43,7 +44,8 @@ from netuav_bag.live_bridge import (
     SdkDropReports,
     bridge_config_from_parameters,
 )
-from netuav_common.rclpy_node import DATA_QOS, run_node
+from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.qos import DATA_QOS
 
 STOP_TIMEOUT_S = 2.0
 SUBSCRIBE_PERIOD_S = 0.05  # how soon a client's subscribe reaches DDS
@@ -73,7 +75,9 @@ class FoxgloveBridge:
         self._reported_full = 0
         self.stalled = False
         self.server = foxglove.start_server(name="netuav", host=config.host, port=config.port,
-                                            server_listener=_Listener(self.stats),
+                                            # a partial ServerListener (the Protocol lists five callbacks;
+                                            # the SDK calls those an object has): only the subscriptions
+                                            server_listener=cast("ServerListener", _Listener(self.stats)),
                                             message_backlog_size=config.client_backlog)
         self.channels: dict[str, Channel] = {}
         self.topics: dict[str, DiscoveredTopic] = {}

@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import sys
 from collections import deque
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -68,8 +69,11 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-from netuav_common.rclpy_node import DATA_QOS, reliable_qos, run_node, watch_clock_jumps
+from netuav_common.errors import config_errors
 from netuav_common.reject_log import RejectLog
+from netuav_common.ros.clock import watch_clock_jumps
+from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.qos import DATA_QOS, reliable_qos
 from netuav_common.stamps import seconds_to_ns, set_stamp, stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
@@ -108,7 +112,8 @@ class GroundStation:
     def __init__(self, node: Node, configs: tuple[GroundConfig, GroundNodeSettings]) -> None:
         self.node = node
         self.config, self.settings = configs
-        self.core = GroundStationCore(self.config)
+        with config_errors():  # the core builds every UAV's estimator: a refused method setting is the user's
+            self.core = GroundStationCore(self.config)
         self._log = node.get_logger()
         if self.settings.checkpoint and restore_checkpoint(self.settings.checkpoint, self.core.estimators):
             self._log.info(f"restored the learner from {self.settings.checkpoint} "
@@ -128,7 +133,7 @@ class GroundStation:
         self._ros_diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         for q in range(n):
             node.create_subscription(UavState, f"ground/uav{q + 1}/state",
-                                     lambda msg, q=q: self._on_state(q, msg), INPUT_QOS)
+                                     partial(self._on_state, q), INPUT_QOS)
         self._truth = np.full((n, 2), np.nan)  # the oracle's newest ground truth per UAV
         self._truth_subscribed = False
         self._subscribe_truth_if_needed()
@@ -157,7 +162,8 @@ class GroundStation:
 
     def retune(self, configs: tuple[GroundConfig, GroundNodeSettings], _changed: set[str]) -> None:
         """Apply a validated live change (MPC weights and bounds, stale_timeout, the method)."""
-        self.core.retune(configs[0])
+        with config_errors():  # refused: nothing changed (the parameter service reports the reason)
+            self.core.retune(configs[0])
         self.config = configs[0]
         self._subscribe_truth_if_needed()
 
@@ -167,7 +173,7 @@ class GroundStation:
             self._truth_subscribed = True
             for q in range(self.config.n_uav):
                 self.node.create_subscription(UavState, f"uav{q + 1}/ground_truth",
-                                              lambda msg, q=q: self._on_truth(q, msg), INPUT_QOS)
+                                              partial(self._on_truth, q), INPUT_QOS)
 
     # -- inputs ---------------------------------------------------------------------
     def _reject(self, reason: str, detail: str) -> None:

@@ -71,5 +71,6 @@ def test_a_former_learner_parameter_is_refused_naming_its_new_name(old: str):
     ({"n_uav": 1.5}, "n_uav must be an integer"),
 ])
 def test_bad_values_name_the_parameter(params: dict[str, Any], named: str):
-    with pytest.raises(ValueError, match=named):
+    """Every refused value, the registry's and GroundConfig's own checks included, is a ConfigError naming it."""
+    with pytest.raises(ConfigError, match=named):
         ground_config_from_parameters(params)
