@@ -6,7 +6,8 @@ a miss is a gap > 1.5 T between consecutive stamps; the first 3 s (start-up)
 are skipped.  ``graph.deadline_miss_fraction.n<N>`` = misses / intervals,
 all streams pooled.  Backlog: the relay's release lateness (DelayRecord
 ``actual - scheduled``) in the last third of the run minus the first third
-(medians); growing if > 5 ms.  ``graph.realtime_ok.n<N>`` is 1 when the miss
+(medians); growing if > 5 ms; ``graph.release_lateness_ms.n<N>``: that lateness over every
+packet of the run (median and p99).  ``graph.realtime_ok.n<N>`` is 1 when the miss
 fraction is < 1 % and there is no growing backlog, else 0.  The ``n10_bridge``
 variant runs the same 10-UAV graph with ``--foxglove`` and a WebSocket client
 subscribed to the topics of the shipped layout (netuav_bag/config/
@@ -76,7 +77,8 @@ def evaluate(bag: Path, n: int) -> dict[str, Any]:
         growth = float(np.median(lat[-third:, 1]) - np.median(lat[:third, 1]))
     return {"misses": misses, "intervals": intervals, "per_stream_misses": per_stream,
             "missing_streams": n + 1 - len(streams), "lateness_growth_ms": growth,
-            "lateness_p99_ms": float(np.percentile(lat[:, 1], 99)) if len(lat) else float("nan")}
+            "lateness_p99_ms": float(np.percentile(lat[:, 1], 99)) if len(lat) else float("nan"),
+            "lateness_ms": lat[:, 1].tolist()}
 
 
 LAYOUT = REPO / "netuav_bag" / "config" / "foxglove_layout.json"
@@ -145,7 +147,8 @@ def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
                                                      (30, "n30", False, True), (50, "n50", False, True)]
     if quick:
         for _n, tag, _bridge, _fleet in variants:
-            for key in (f"graph.realtime_ok.{tag}", f"graph.deadline_miss_fraction.{tag}"):
+            for key in (f"graph.realtime_ok.{tag}", f"graph.deadline_miss_fraction.{tag}",
+                        f"graph.release_lateness_ms.{tag}"):
                 out[key] = null_figure("skipped in --quick (a graph run takes >= 30 s)", unit="")
         return out
     work = work or Path(tempfile.mkdtemp(prefix="netuav-bench-graph-"))
@@ -157,8 +160,10 @@ def run(quick: bool, work: Path | None = None) -> dict[str, Any]:
             reason = f"run_graph.sh exit {proc.returncode}: {proc.stderr[-300:]}; client {seen}"
             out[f"graph.realtime_ok.{tag}"] = null_figure(reason, unit="")
             out[f"graph.deadline_miss_fraction.{tag}"] = null_figure(reason, unit="")
+            out[f"graph.release_lateness_ms.{tag}"] = null_figure(reason, unit="ms")
             continue
         ev = evaluate(run_dir / "bag", n)
+        out[f"graph.release_lateness_ms.{tag}"] = figure(ev.pop("lateness_ms"), "ms")
         frac = ev["misses"] / ev["intervals"] if ev["intervals"] else float("nan")
         growing = bool(ev["lateness_growth_ms"] > 5.0)
         ok = float(frac < 0.01 and not growing and ev["missing_streams"] == 0)

@@ -45,6 +45,8 @@ Keys
     compute (target <= 0.05).
 ``graph.deadline_miss_fraction.n<N>``, ``graph.realtime_ok.n<N>`` (N = 2, 5, 10)
     the ROS graph (run_graph.sh) for 30 s: control deadline misses and backlog.
+``graph.release_lateness_ms.n<N>``
+    the relay's release lateness (actual - scheduled) over every packet of that run, ms (n2 target <= 5).
 ``recorder.max_msgs_per_s``
     small messages into MCAP with none lost (target >= 20000).
 ``bridge.added_latency_ms.p50`` / ``.p99``
@@ -60,6 +62,10 @@ Keys
 ``flood.rate_msgs_per_s``, ``flood.rss_growth_mib.delay_relay`` / ``.ground_station``
     a 10 s unpaced flood of ``/uav1/state`` during a 2-UAV graph run: the rate reached and the RSS
     growth of the relay and the ground station (bench/flood_bench.py); null in --quick.
+``exhaustion.flood.*``, ``exhaustion.slow_disk.*`` (root only; null in --quick)
+    the tests' resource-exhaustion runs (a flood at 5000 msg/s on a filling disk; a recorder on a
+    throttled disk): deadline misses, the other UAV's release lateness, RSS growth, the throttle
+    (bench/exhaustion_bench.py).
 ``estimator.step_ms.<name>`` (every installed compensation method, plugins included)
     wall time of the method per control step of step.yaml (2 UAVs): both estimates plus the
     learning after the step, median over one episode's steps (after one training episode), ms.
@@ -84,7 +90,8 @@ if __package__ in (None, ""):
 from bench import common  # noqa: E402
 from netuav_ground.estimators import BUILTIN_ESTIMATORS  # noqa: E402
 
-SECTIONS = ("mpc", "lssvr", "estimator", "relay", "sim", "sweep", "graph", "recorder", "bridge", "ns3", "flood")
+SECTIONS = ("mpc", "lssvr", "estimator", "relay", "sim", "sweep", "graph", "recorder", "bridge", "ns3", "flood",
+            "exhaustion")
 
 # key -> (comparison, threshold, description); checked against the median.
 TARGETS: dict[str, tuple[str, float, str]] = {
@@ -99,11 +106,21 @@ TARGETS: dict[str, tuple[str, float, str]] = {
     "relay.max_passthrough_msgs_per_s": (">=", 5000.0, ">= 5000"),
     "sim.realtime_factor.n2": (">=", 50.0, ">= 50"),
     "sweep.overhead_fraction": ("<=", 0.05, "<= 0.05"),
+    "graph.release_lateness_ms.n2": ("<=", 5.0, "<= 5 ms"),
     "graph.realtime_ok.n10": (">=", 1.0, "1 (holds)"),
     "graph.realtime_ok.n10_bridge": (">=", 1.0, "1 (holds)"),
     "graph.realtime_ok.n30": (">=", 1.0, "1 (holds)"),
     "graph.realtime_ok.n50": (">=", 1.0, "1 (holds)"),
     "recorder.max_msgs_per_s": (">=", 20000.0, ">= 20000"),
+    "exhaustion.flood.rate_msgs_per_s": (">=", 4750.0, ">= 4750"),
+    "exhaustion.flood.deadline_miss_fraction": ("<=", 0.01, "<= 0.01"),
+    "exhaustion.flood.uav2_release_lateness_ms.p50": ("<=", 5.0, "<= 5 ms"),
+    "exhaustion.flood.uav2_release_lateness_ms.p99": ("<=", 50.0, "<= 50 ms"),
+    "exhaustion.flood.rss_growth_mib.delay_relay": ("<=", 16.0, "<= 16 MiB"),
+    "exhaustion.flood.rss_growth_mib.ground_station": ("<=", 16.0, "<= 16 MiB"),
+    "exhaustion.slow_disk.write_bytes_per_s": ("<=", 1.5 * 100 * 1024, "<= 150 KiB/s"),
+    "exhaustion.slow_disk.recorder_rss_growth_mib": ("<=", 8.0, "<= 8 MiB"),
+    "exhaustion.slow_disk.deadline_miss_fraction": ("<=", 0.02, "<= 0.02"),
 }
 
 # Keys every run produces (the test checks them).
@@ -118,13 +135,17 @@ EXPECTED_KEYS = (
        "relay.max_passthrough_msgs_per_s"]
     + [f"sim.realtime_factor.n{n}" for n in (1, 2, 4, 8, 16, 32)]
     + ["sweep.tasks_per_s.local1", "sweep.tasks_per_s.local2", "sweep.overhead_fraction"]
-    + [f"graph.{k}.n{n}" for k in ("realtime_ok", "deadline_miss_fraction") for n in (2, 5, 10)]
+    + [f"graph.{k}.n{n}" for k in ("realtime_ok", "deadline_miss_fraction", "release_lateness_ms") for n in (2, 5, 10)]
     + ["graph.realtime_ok.n10_bridge", "graph.deadline_miss_fraction.n10_bridge"]
     + ["recorder.max_msgs_per_s"]
     + ["bridge.added_latency_ms.p50", "bridge.added_latency_ms.p99", "bridge.max_msgs_per_s"]
     + ["ns3.sim_realtime_factor.n2", "ns3.sim_realtime_factor.n10", "ns3.relay_late_fraction.n10"]
     + ["flood.rate_msgs_per_s", "flood.rss_growth_mib.delay_relay", "flood.rss_growth_mib.ground_station"]
     + [f"estimator.step_ms.{name}" for name in BUILTIN_ESTIMATORS]
+    + [f"exhaustion.flood.{k}" for k in ("rate_msgs_per_s", "deadline_miss_fraction",
+                                         "uav2_release_lateness_ms.p50", "uav2_release_lateness_ms.p99",
+                                         "rss_growth_mib.delay_relay", "rss_growth_mib.ground_station")]
+    + [f"exhaustion.slow_disk.{k}" for k in ("write_bytes_per_s", "recorder_rss_growth_mib", "deadline_miss_fraction")]
 )
 
 
@@ -162,6 +183,9 @@ def run_section(name: str, quick: bool, work: Path) -> dict[str, Any]:
     if name == "flood":
         from bench import flood_bench
         return flood_bench.run(quick, work / "flood")
+    if name == "exhaustion":
+        from bench import exhaustion_bench
+        return exhaustion_bench.run(quick, work / "exhaustion")
     raise ValueError(name)
 
 

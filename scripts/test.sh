@@ -1,14 +1,44 @@
 #!/usr/bin/env bash
-# Set up on first use, build every package, lint (ruff) and type-check (mypy,
-# ROS-free core modules), run `colcon test` (every package, the cross-package
-# tests in tests/ too: they are the package netuav_system_tests), then the
-# example estimator plugin's own tests (examples/, as pip installed it), print
-# `colcon test-result --verbose`, and exit non-zero if anything failed or no test ran.
-#   scripts/test.sh [PYTEST_ARGS...]   extra arguments go to every package's pytest (--pytest-args)
+# The test suite, in tiers (CONTRIBUTING.md, "Tests"):
+#   unit         each package's own test/ (and the example plugin's tests/): ROS-free cores and in-process
+#                ROS objects, no node processes; all of them in under a minute;
+#   integration  tests/: nodes in one process or as processes, checking behaviour;
+#   system       tests/: a handful of real graph runs (the shared recorded run, SIGINT and restarts,
+#                the fault matrix, the fleets), checking behaviour, never rates or latencies;
+#   performance and soak are not here: scripts/bench.sh and scripts/soak.sh own every threshold on
+#                rates, deadline misses, lateness and memory.
+#
+#   scripts/test.sh [PYTEST_ARGS...]   unit + integration + system (what CI runs, .ci/run): set up on
+#       first use, build every package, lint (ruff) and type-check (mypy, ROS-free core modules), run
+#       `colcon test` (every package, then tests/ as the package netuav_system_tests), the example
+#       estimator plugin's tests, print `colcon test-result --verbose`, and exit non-zero if anything
+#       failed or no test ran. PYTEST_ARGS go to every package's pytest (--pytest-args).
+#   scripts/test.sh --unit [PYTEST_ARGS...]   the unit tier only: pytest over each package's test/ in
+#       turn (no colcon test, no lint), one summary line; exit non-zero if anything failed.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
+unit=""
+if [ "${1:-}" = --unit ]; then unit=1; shift; fi
 netuav_prepare
 cd "$NETUAV_ROOT"
+
+if [ -n "$unit" ]; then
+  # One pytest per package, in its own directory (each has its own conftest.py and pytest.ini);
+  # -n 0: one process each, as xdist's workers would start the package's imports again.
+  results="$(mktemp -d)"
+  trap 'rm -rf "$results"' EXIT
+  status=0
+  started=$SECONDS
+  for pkg in "${NETUAV_PACKAGES[@]}" examples/netuav_estimator_example; do
+    dir="$pkg/test"; [ -d "$dir" ] || dir="$pkg/tests"
+    netuav_log "unit: $dir"
+    (cd "$pkg" && python3 -m pytest -q -n 0 -p no:cacheprovider "$(basename "$dir")" \
+        --junit-xml="$results/$(basename "$pkg").xml" "$@") || { netuav_error "$dir reported failures"; status=1; }
+  done
+  netuav_log "unit tier: $((SECONDS - started)) s"
+  python3 "$NETUAV_ROOT/scripts/lib/junit_summary.py" "$results" || status=1
+  exit "$status"
+fi
 
 status=0
 netuav_log "ruff"

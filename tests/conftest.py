@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,7 +15,6 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).parent))
 
-from support.cpu_share import cpu_share, module_share  # noqa: E402
 from support.domains import claim_domain  # noqa: E402
 from support.foxglove_live import LiveRun, choreography, free_port  # noqa: E402
 from support.processes import REPO, ProcessGroup, ros_env, wait_until  # noqa: E402
@@ -27,44 +25,12 @@ pytest_plugins = ["netuav_common.pytest_environment"]
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
-def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "exclusive: the module (or the test so marked) runs alone on the machine "
-                                       "(support/cpu_share.py)")
-    config.addinivalue_line("markers", "background: the module's processes run at nice 19 beside any other test, "
-                                       "exclusive ones included (support/cpu_share.py)")
-    config.addinivalue_line("markers", "quiet: an exclusive module with no background test beside it either")
-
-
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """With ``--dist loadgroup``: a module's tests on one worker, and the shared graph run's readers on one."""
     for item in items:
         group = "recorded_graph_run" if "recorded_graph_run" in getattr(item, "fixturenames", ()) else \
             item.nodeid.split("::", 1)[0]
         item.add_marker(pytest.mark.xdist_group(group))
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _module_alone(request: pytest.FixtureRequest):
-    """An ``exclusive`` module holds the machine alone, its module fixtures included; a quiet one without background."""
-    with module_share(exclusive=bool(request.node.get_closest_marker("exclusive")),
-                      quiet=bool(request.node.get_closest_marker("quiet"))):
-        yield
-
-
-@pytest.fixture(autouse=True)
-def _test_beside_others(request: pytest.FixtureRequest):
-    """A test marked exclusive in a module that is not holds the machine alone; any other test shares it
-    with the other worker's; a background one shares only the background room."""
-    if request.node.getparent(pytest.Module).get_closest_marker("exclusive"):
-        share = nullcontext()  # the module holds it (_module_alone)
-    elif request.node.get_closest_marker("exclusive"):
-        share = cpu_share(exclusive=True)
-    elif request.node.get_closest_marker("background"):
-        share = cpu_share(exclusive=False, room="background")
-    else:
-        share = cpu_share(exclusive=False)
-    with share:
-        yield
 
 
 @pytest.fixture

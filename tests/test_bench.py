@@ -8,12 +8,6 @@ import os
 import subprocess
 from pathlib import Path
 
-import pytest
-from support.cpu_share import background
-
-# CPU-bound, but it checks no timing: it runs beside the other tests at nice 19 (support/cpu_share.py).
-pytestmark = pytest.mark.background
-
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -23,7 +17,7 @@ def test_bench_quick(tmp_path):
     out = tmp_path / "bench"
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    proc = subprocess.run(background([str(REPO / "scripts" / "bench.sh"), "--quick", "--out", str(out)]), env=env,
+    proc = subprocess.run([str(REPO / "scripts" / "bench.sh"), "--quick", "--out", str(out)], env=env,
                           capture_output=True, text=True, timeout=240, start_new_session=True)
     assert proc.returncode == 0, proc.stderr[-3000:]
     doc = json.loads((out / "bench.json").read_text())

@@ -21,7 +21,6 @@ import subprocess
 import time
 from pathlib import Path
 
-import pytest
 from support.processes import ros2_run_command, ros_env, wait_until
 from support.stamps import stamp_seconds
 
@@ -172,7 +171,6 @@ def test_vehicle_restart_is_held_out_then_readmitted(tmp_path, ros_domain, proce
     assert processes.stop(ground, signal.SIGINT) == 0, g.log("ground")
 
 
-@pytest.mark.exclusive  # support/cpu_share.py: which callback runs first after SIGCONT
 def test_paused_ground_station_resumes(tmp_path, ros_domain, processes,
                                        rclpy_context):
     """Paused ground station resumes without holding every uav out.

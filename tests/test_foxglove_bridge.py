@@ -16,13 +16,12 @@ from __future__ import annotations
 import json
 import struct
 import sys
-import time
 from typing import Any
 
 import pytest
 from support.foxglove_client import FoxgloveClient, layout_references
 from support.foxglove_live import BRIDGE_DIAG, GROUND_DIAG, STATE, LiveRun, free_port, small_buffer_socket
-from support.graph_rates import RATE_TOPICS, rate_problems
+from support.graph_rates import MAX_GAP_S, RATE_TOPICS, flow_problems
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
@@ -135,13 +134,15 @@ def test_ten_clients_at_once_each_get_the_stream(live_run):
 def test_vanished_and_slow_clients_do_not_slow_the_graph(live_run):
     assert live_run.vanished_frames > 0 and live_run.slow_subscribed >= 20
     main = live_run.main
-    # The main client kept receiving the state at 10 Hz after the other one vanished.
+    # The main client kept receiving the state after the other one vanished, with no silence
+    # (at what rate is the bench's: graph.realtime_ok.n10_bridge, bridge.max_msgs_per_s).
     after = sorted(f.received_ns for f in main.frames if f.topic == STATE and f.received_ns > live_run.vanished_ns)
     span_s = (after[-1] - after[0]) * 1e-9
-    assert span_s > 8 and abs((len(after) - 1) / span_s - 10.0) < 1.0, (len(after), span_s)
-    # The graph itself held 10 Hz all along (the recorder's view).
+    gap_s = max(b - a for a, b in zip(after, after[1:])) * 1e-9
+    assert span_s > 8 and gap_s < MAX_GAP_S, (len(after), span_s, gap_s)
+    # The graph itself kept publishing all along (the recorder's view).
     _schemas, bag = _bag(live_run)
-    assert not rate_problems({topic: [t for t, _d, _m in bag.get(topic, [])] for topic in RATE_TOPICS},
+    assert not flow_problems({topic: [t for t, _d, _m in bag.get(topic, [])] for topic in RATE_TOPICS},
                              min_span_s=20.0)
     # The bridge's diagnostics, decoded: forwarding grew, the slow client's drops were reported.
     diags = [d for d in (main.decode(f) for f in main.frames if f.topic == BRIDGE_DIAG)
@@ -220,9 +221,7 @@ def test_stalled_client_holds_up_nothing(tmp_path, ros_domain, processes,
     assert reports[-1] >= 1, reports
     assert any(s.level in (1, b"\x01") and "dropped" in s.message for s in status)
     reader.close()
-    t0 = time.monotonic()
-    assert processes.stop(bridge, timeout=15.0) == 0
-    assert time.monotonic() - t0 < 10.0
+    assert processes.stop(bridge, timeout=15.0) == 0  # SIGINT was enough: no SIGKILL after 15 s
     assert "server stop abandoned" in log.read_text() or "SDK outbox-full reports" in log.read_text()
     stalled.vanish()
     observer.destroy_node()

@@ -7,12 +7,7 @@ import math
 import subprocess
 import sys
 
-import pytest
-from support.cpu_share import background
 from support.processes import REPO
-
-# CPU-bound, but it checks no timing: it runs beside the other tests at nice 19 (support/cpu_share.py).
-pytestmark = pytest.mark.background
 
 REPRODUCE = REPO / "scripts" / "reproduce.sh"
 MODES = ("none", "linear", "batch", "online", "oracle")
@@ -52,7 +47,7 @@ def _current_digest() -> str:
 
 def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     out = tmp_path / "results"
-    proc = subprocess.run(background([str(REPRODUCE), "--quick", "--out", str(out)]), capture_output=True, text=True,
+    proc = subprocess.run([str(REPRODUCE), "--quick", "--out", str(out)], capture_output=True, text=True,
                           timeout=240)
     assert proc.returncode == 0, proc.stderr[-4000:]
     # A progress line per task on stderr.

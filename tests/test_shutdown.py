@@ -25,10 +25,6 @@ from support.bags import bag_counts, decoded_messages
 from support.domains import claim_domain
 from support.processes import REPO, ros2_run_command, ros_env, run_script, wait_until
 
-# support/cpu_share.py: the busy runs load every core on purpose; beside two neighbours, a ground station
-# still importing 3 s after its start took the SIGINT there (exit -2) in one suite.
-pytestmark = pytest.mark.exclusive
-
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
 CYCLES = int(os.environ.get("NETUAV_SHUTDOWN_CYCLES", "3"))

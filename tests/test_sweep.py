@@ -19,13 +19,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from support.cpu_share import background
 from support.domains import claim_domain
 from support.processes import REPO, ros_env, run_script, wait_until
-
-# CPU-bound, but it checks no timing: the scheduler, the workers and every sweep.sh run beside the other
-# tests at nice 19 (support/cpu_share.py).
-pytestmark = pytest.mark.background
 
 SWEEP = REPO / "scripts" / "sweep.sh"
 SMOKE = REPO / "studies" / "smoke.yaml"
@@ -77,12 +72,12 @@ def cluster(tmp_path_factory):
         procs = []
         try:
             procs.append(subprocess.Popen(
-                background([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"]), env=env,
+                [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], env=env,
                 stdout=subprocess.DEVNULL, stderr=(logs / "scheduler.log").open("w"), start_new_session=True))
             for name in ("w1", "w2"):
                 procs.append(subprocess.Popen(
-                    background([dask, "worker", address, "--nthreads", "1", "--nworkers", "1", "--host", "127.0.0.1",
-                     "--no-dashboard", "--name", name]), env=env, stdout=subprocess.DEVNULL,
+                    [dask, "worker", address, "--nthreads", "1", "--nworkers", "1", "--host", "127.0.0.1",
+                     "--no-dashboard", "--name", name], env=env, stdout=subprocess.DEVNULL,
                     stderr=(logs / f"{name}.log").open("w"), start_new_session=True))
             from distributed import Client
 
@@ -99,9 +94,9 @@ def test_smoke_study_local_equals_scheduler(cluster, tmp_path):
     address, client, env = cluster
     # The workers run one BLAS thread (the nanny's environment), as the local cluster's do.
     assert set(client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS")).values()) == {"1"}
-    local = run_script(background([str(SWEEP), str(SMOKE), "--local", "2", "--out", str(tmp_path / "local")]), env, 180)
+    local = run_script([str(SWEEP), str(SMOKE), "--local", "2", "--out", str(tmp_path / "local")], env, 180)
     assert local.returncode == 0, local.stderr[-3000:]
-    remote = run_script(background([str(SWEEP), str(SMOKE), "--scheduler", address, "--out", str(tmp_path / "remote")]),
+    remote = run_script([str(SWEEP), str(SMOKE), "--scheduler", address, "--out", str(tmp_path / "remote")],
                         env, 180)
     assert remote.returncode == 0, remote.stderr[-3000:]
     a, b = _table(tmp_path / "local"), _table(tmp_path / "remote")
@@ -117,7 +112,7 @@ def test_smoke_study_local_equals_scheduler(cluster, tmp_path):
     assert "] 36/36" in local.stderr and "0 failed" in local.stderr
     # Resuming a finished study runs nothing.
     resume = [str(SWEEP), str(SMOKE), "--local", "1", "--out", str(tmp_path / "local"), "--resume"]
-    again = run_script(background(resume), env, 120)
+    again = run_script(resume, env, 120)
     assert again.returncode == 0 and "36 of 36 tasks done, 0 to run" in again.stderr, again.stderr[-2000:]
     assert _table(tmp_path / "local") == a
 
@@ -128,7 +123,7 @@ def test_worker_kill_and_resume_complete(cluster, tmp_path):
     study = tmp_path / "longer.yaml"
     study.write_text(LONGER)
     killed = tmp_path / "killed"
-    proc = subprocess.Popen(background([str(SWEEP), str(study), "--scheduler", address, "--out", str(killed)]), env=env,
+    proc = subprocess.Popen([str(SWEEP), str(study), "--scheduler", address, "--out", str(killed)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     victim = None
     try:
@@ -159,7 +154,7 @@ def test_worker_kill_and_resume_complete(cluster, tmp_path):
     # inherits it ignored (and Python then never raises KeyboardInterrupt), so the sweep starts with the
     # terminal's disposition whatever started this suite.
     resumed = tmp_path / "resumed"
-    cmd = background([str(SWEEP), str(study), "--local", "2", "--out", str(resumed)])
+    cmd = [str(SWEEP), str(study), "--local", "2", "--out", str(resumed)]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
