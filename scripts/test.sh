@@ -23,17 +23,28 @@ netuav_prepare
 cd "$NETUAV_ROOT"
 
 if [ -n "$unit" ]; then
-  # One pytest per package, in its own directory (each has its own conftest.py and pytest.ini);
-  # -n 0: one process each, as xdist's workers would start the package's imports again.
+  # One pytest per package, in its own directory (each has its own conftest.py and pytest.ini), two at
+  # a time (two cores), the longest first: netuav_sim on its pytest.ini's two workers (the ns-3 import
+  # on one), the others in one process each (-n 0). Each one's output is printed whole.
   results="$(mktemp -d)"
   trap 'rm -rf "$results"' EXIT
-  status=0
   started=$SECONDS
-  for pkg in "${NETUAV_PACKAGES[@]}" examples/netuav_estimator_example; do
+  for pkg in netuav_sim netuav_bag netuav_netem netuav_ground netuav_vehicle netuav_common netuav_msgs \
+      examples/netuav_estimator_example; do
     dir="$pkg/test"; [ -d "$dir" ] || dir="$pkg/tests"
-    netuav_log "unit: $dir"
-    (cd "$pkg" && python3 -m pytest -q -n 0 -p no:cacheprovider "$(basename "$dir")" \
-        --junit-xml="$results/$(basename "$pkg").xml" "$@") || { netuav_error "$dir reported failures"; status=1; }
+    name="$(basename "$pkg")"
+    while [ "$(jobs -pr | wc -l)" -ge 2 ]; do wait -n || true; done
+    workers=(-n 0); [ "$pkg" = netuav_sim ] && workers=()
+    (cd "$pkg" && python3 -m pytest -q "${workers[@]}" -p no:cacheprovider "$(basename "$dir")" \
+        --junit-xml="$results/$name.xml" "$@" >"$results/$name.log" 2>&1; echo $? >"$results/$name.rc") &
+  done
+  wait
+  status=0
+  for rc in "$results"/*.rc; do
+    name="$(basename "$rc" .rc)"
+    netuav_log "unit: $name"
+    cat "$results/$name.log"
+    [ "$(cat "$rc")" = 0 ] || { netuav_error "$name's unit tests reported failures"; status=1; }
   done
   netuav_log "unit tier: $((SECONDS - started)) s"
   python3 "$NETUAV_ROOT/scripts/lib/junit_summary.py" "$results" || status=1
