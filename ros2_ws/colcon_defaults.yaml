@@ -8,7 +8,8 @@ build:
   install-base: install
   cmake-args: ["-DBUILD_TESTING=ON", "-DCMAKE_BUILD_TYPE=Release"]
 # ../tests is the package netuav_system_tests (the cross-package tests); it test-depends on every
-# other package, so colcon starts it when their unit tests are done: the node graphs run alone.
+# other package, so a plain `colcon test` starts it when their unit tests are done (scripts/test.sh
+# runs it beside them, in a second colcon).
 test:
   base-paths: ["../netuav_msgs", "../netuav_common", "../netuav_ground", "../netuav_vehicle", "../netuav_netem", "../netuav_bag", "../netuav_sim", "../tests"]
   build-base: build
