@@ -26,7 +26,9 @@ from support.stamps import stamp_seconds
 
 PERIOD = 0.1
 NU = 10
-STALE = 1.5  # s: well above the 0.2 s an observation normally ages, so only the kill makes a UAV stale
+# s: well above the 0.2 s an observation normally ages, and above the 1.6 s a relay starved on a
+# heavily loaded machine once held every packet, so only the kill makes a UAV stale.
+STALE = 3.0
 
 
 def _params(tmp_path: Path) -> Path:

@@ -47,8 +47,9 @@ def _current_digest() -> str:
 
 def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     out = tmp_path / "results"
+    # CPU-bound: 2-3 min on two idle cores; the timeout is for a hang, not for the machine's load.
     proc = subprocess.run([str(REPRODUCE), "--quick", "--out", str(out)], capture_output=True, text=True,
-                          timeout=240)
+                          timeout=900)
     assert proc.returncode == 0, proc.stderr[-4000:]
     # A progress line per task on stderr.
     assert "] 1/" in proc.stderr and "fig2 online seed" in proc.stderr, proc.stderr[-2000:]
