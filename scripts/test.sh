@@ -1,14 +1,55 @@
 #!/usr/bin/env bash
-# Set up on first use, build every package, lint (ruff) and type-check (mypy,
-# every module, the nodes included), run `colcon test` (every package, the cross-package
-# tests in tests/ too: they are the package netuav_system_tests), then the
-# example estimator plugin's own tests (examples/, as pip installed it), print
-# `colcon test-result --verbose`, and exit non-zero if anything failed or no test ran.
-#   scripts/test.sh [PYTEST_ARGS...]   extra arguments go to every package's pytest (--pytest-args)
+# The test suite, in tiers (CONTRIBUTING.md, "Tests"):
+#   unit         each package's own test/ (and the example plugin's tests/): ROS-free cores and in-process
+#                ROS objects, no node processes; all of them in under a minute;
+#   integration  tests/: nodes in one process or as processes, checking behaviour;
+#   system       tests/: a handful of real graph runs (the shared recorded run, SIGINT and restarts,
+#                the fault matrix, the fleets), checking behaviour, never rates or latencies;
+#   performance and soak are not here: scripts/bench.sh and scripts/soak.sh own every threshold on
+#                rates, deadline misses, lateness and memory.
+#
+#   scripts/test.sh [PYTEST_ARGS...]   unit + integration + system (what CI runs, .ci/run): set up on
+#       first use, build every package, lint (ruff) and type-check (mypy, every module, the nodes
+#       included), run `colcon test` (every package, and beside them tests/ as the package
+#       netuav_system_tests), the example estimator plugin's tests, print `colcon test-result --verbose`, and exit non-zero if anything
+#       failed or no test ran. PYTEST_ARGS go to every package's pytest (--pytest-args).
+#   scripts/test.sh --unit [PYTEST_ARGS...]   the unit tier only: pytest over each package's test/, two
+#       packages at a time (no colcon test, no lint), one summary line; exit non-zero if anything failed.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
+unit=""
+if [ "${1:-}" = --unit ]; then unit=1; shift; fi
 netuav_prepare
 cd "$NETUAV_ROOT"
+
+if [ -n "$unit" ]; then
+  # One pytest per package, in its own directory (each has its own conftest.py and pytest.ini), two at
+  # a time (two cores), the longest first: netuav_sim on its pytest.ini's two workers (the ns-3 import
+  # on one), the others in one process each (-n 0). Each one's output is printed whole.
+  results="$(mktemp -d)"
+  trap 'rm -rf "$results"' EXIT
+  started=$SECONDS
+  for pkg in netuav_sim netuav_bag netuav_netem netuav_ground netuav_vehicle netuav_common netuav_msgs \
+      examples/netuav_estimator_example; do
+    dir="$pkg/test"; [ -d "$dir" ] || dir="$pkg/tests"
+    name="$(basename "$pkg")"
+    while [ "$(jobs -pr | wc -l)" -ge 2 ]; do wait -n || true; done
+    workers=(-n 0); [ "$pkg" = netuav_sim ] && workers=()
+    (cd "$pkg" && python3 -m pytest -q "${workers[@]}" -p no:cacheprovider "$(basename "$dir")" \
+        --junit-xml="$results/$name.xml" "$@" >"$results/$name.log" 2>&1; echo $? >"$results/$name.rc") &
+  done
+  wait
+  status=0
+  for rc in "$results"/*.rc; do
+    name="$(basename "$rc" .rc)"
+    netuav_log "unit: $name"
+    cat "$results/$name.log"
+    [ "$(cat "$rc")" = 0 ] || { netuav_error "$name's unit tests reported failures"; status=1; }
+  done
+  netuav_log "unit tier: $((SECONDS - started)) s"
+  python3 "$NETUAV_ROOT/scripts/lib/junit_summary.py" "$results" || status=1
+  exit "$status"
+fi
 
 status=0
 netuav_log "ruff"
@@ -28,16 +69,28 @@ results="$NETUAV_WS/build"
 (cd "$NETUAV_WS" && colcon test-result --test-result-base build --delete-yes >/dev/null 2>&1 || true)
 rm -rf "$results/netuav_integration" "$results/netuav_examples"  # netuav_integration: an older test.sh's tests/ results
 
-netuav_log "colcon test (the packages' own tests, then tests/: real processes over DDS)"
+# tests/ (the package netuav_system_tests: real processes over DDS) starts at once, beside the packages'
+# own tests rather than after them: no test depends on the load of its neighbours, and tests/ spends
+# most of its time waiting on real time, on the CPU the unit tests leave. Each colcon prints a
+# package's output whole when it ends; their logs go to log/ and log/system_tests/.
+netuav_log "colcon test: the packages' own tests, and beside them tests/ (real processes over DDS)"
 pytest_args=()
 [ $# -gt 0 ] && pytest_args=(--pytest-args "$@")
-(cd "$NETUAV_WS" && colcon --log-base log test --event-handlers console_cohesion+ summary+ "${pytest_args[@]}") \
-  || { netuav_error "colcon test reported failures"; status=1; }
+(cd "$NETUAV_WS" && colcon --log-base log/system_tests test --packages-select netuav_system_tests \
+    --event-handlers console_cohesion+ summary+ "${pytest_args[@]}") &
+system_pid=$!
+trap 'kill "$mypy_pid" "$system_pid" 2>/dev/null || true; rm -f "$mypy_report"' EXIT
+(cd "$NETUAV_WS" && colcon --log-base log test --packages-skip netuav_system_tests \
+    --event-handlers console_cohesion+ summary+ "${pytest_args[@]}") \
+  || { netuav_error "colcon test reported failures (the packages' own tests)"; status=1; }
 
 netuav_log "examples/ (the example estimator plugin's own tests, as installed by pip)"
 mkdir -p "$results/netuav_examples"
 pytest examples/netuav_estimator_example/tests -p no:cacheprovider \
     --junit-xml="$results/netuav_examples/pytest.xml" || { netuav_error "examples/ reported failures"; status=1; }
+
+netuav_log "waiting for tests/ (netuav_system_tests)"
+wait "$system_pid" || { netuav_error "colcon test reported failures (tests/)"; status=1; }
 
 netuav_log "mypy (every module)"
 mypy_status=0

@@ -7,12 +7,7 @@ import math
 import subprocess
 import sys
 
-import pytest
-from support.cpu_share import background
 from support.processes import REPO
-
-# CPU-bound, but it checks no timing: it runs beside the other tests at nice 19 (support/cpu_share.py).
-pytestmark = pytest.mark.background
 
 REPRODUCE = REPO / "scripts" / "reproduce.sh"
 MODES = ("none", "linear", "batch", "online", "oracle")
@@ -52,8 +47,9 @@ def _current_digest() -> str:
 
 def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     out = tmp_path / "results"
-    proc = subprocess.run(background([str(REPRODUCE), "--quick", "--out", str(out)]), capture_output=True, text=True,
-                          timeout=240)
+    # CPU-bound: 2-3 min on two idle cores; the timeout is for a hang, not for the machine's load.
+    proc = subprocess.run([str(REPRODUCE), "--quick", "--out", str(out)], capture_output=True, text=True,
+                          timeout=900)
     assert proc.returncode == 0, proc.stderr[-4000:]
     # A progress line per task on stderr.
     assert "] 1/" in proc.stderr and "fig2 online seed" in proc.stderr, proc.stderr[-2000:]
