@@ -68,7 +68,7 @@ class ParamSpec:
 
 
 def reference_table(specs: tuple[ParamSpec, ...]) -> str:
-    """A Markdown table of ``specs`` (the README's parameter reference is generated from it)."""
+    """A Markdown table of ``specs`` (docs/parameters.md and docs/interfaces.md are generated from it)."""
     rows = ["| parameter | type | default | range | live | description |", "|---|---|---|---|---|---|"]
     for s in specs:
         text = s.description.replace("|", "\\|")  # a literal | inside a Markdown table cell

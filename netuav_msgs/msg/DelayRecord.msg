@@ -36,12 +36,13 @@ builtin_interfaces/Time scheduled_release
 # when dropped.
 builtin_interfaces/Time actual_release
 
-# True when the packet was not delivered (loss model, link cut, or still
-# held when the relay stopped); see reason.
+# True when the packet was not delivered (loss model, link cut, lost in the
+# ns-3 channel, or still held when the relay stopped); see reason.
 bool dropped
 
 # "" when delivered; "loss" or "link_cut" when the link dropped it;
-# "shutdown" when the relay stopped before its release time.
+# "ns3_loss" when the ns-3 channel lost it; "shutdown" when the relay
+# stopped before its release time.
 string reason
 
 # Size of the serialized packet, bytes.
