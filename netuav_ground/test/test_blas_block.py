@@ -13,7 +13,7 @@ def _buffer(size: int, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np
     a = rng.standard_normal((n, n))
     a = a + a.T
     buf = np.zeros((size, size))
-    buf[:n, :n] = np.tril(a)  # only the C-lower triangle is trusted, as in OnlineLSSVR
+    buf[:n, :n] = np.tril(a)  # only the C-lower triangle is trusted, as in BorderedInverse
     return buf, a
 
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import cdist
 
-from netuav_ground.lssvr import LSSVR, OnlineLSSVR, rbf_kernel
+from netuav_ground.kernel import rbf_kernel
+from netuav_ground.lssvr import LSSVR, OnlineLSSVR
 
 
 def _target(x):
