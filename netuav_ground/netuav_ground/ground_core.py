@@ -32,11 +32,9 @@ stall. The cost: a UAV that died during a stall is detected that much later,
 and while every step runs over two periods late, detection takes
 ``stale_timeout_s / period`` steps rather than ``stale_timeout_s``.
 
-Input validation: :func:`check_observation` is the ROS-free check
-of one received state message (id, finiteness, range, stamp);
-:meth:`GroundStationCore.offer_observation` then classifies what survives as
-``accepted``, ``duplicate`` (stamp equal to the newest held) or ``reordered``
-(older than the newest held: it still feeds the learner, but not the MPC).
+Input validation: what the station receives is checked and classified by
+:mod:`netuav_ground.observations` (:func:`~netuav_ground.observations.check_observation`)
+and :meth:`GroundStationCore.offer_observation`.
 Whatever reaches :meth:`GroundStationCore.step` is finite, and a non-finite
 estimate or plan is replaced before it can reach OSQP or a vehicle.
 """
@@ -46,153 +44,20 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from netuav_common.validation import positive_float
-
 from .compensation import InputHistory, StateEstimator, TrainingPairCollector, linear_compensation
 from .estimator_api import Observation
-from .estimators import BUILTIN_ESTIMATORS, validate_estimator_parameters
 from .features import EXTRA_DIM
-from .mpc import JointMPC, MPCConfig
-from .reference import Reference
+from .ground_config import GroundConfig
+from .mpc import JointMPC
 
-__all__ = ["GroundConfig", "GroundStationCore", "GroundStep", "COMPENSATION_MODES", "OBSERVATION_REJECT_REASONS",
-           "PLANNER_STATES", "check_observation"]
+__all__ = ["GroundStationCore", "GroundStep"]
 
-#: What the planner feeds back: each UAV's trajectory reference x* (what the
-#: planning model describes) or its measured position.
-PLANNER_STATES = ("reference", "position")
-
-#: The shipped compensation methods; plugins add to them
-#: (:func:`~netuav_ground.estimators.installed_estimators`).
-COMPENSATION_MODES = BUILTIN_ESTIMATORS
-
-#: Why a received state message is dropped (the ground node counts by these).
-#: ``reordered`` observations are not counted as rejected: they still train
-#: the learner, and random delays reorder packets in normal operation.
-OBSERVATION_REJECT_REASONS = ("wrong_uav_id", "non_finite", "out_of_range", "future_stamp", "stale_stamp",
-                              "malformed", "duplicate")
-
-#: Largest |x|, |y|, |z| of a plausible observation, m.
-MAX_POSITION_M = 1e3
-#: How far an observation stamp may lie ahead of / behind the receiver's clock, s.
-MAX_FUTURE_S = 1.0
-MAX_AGE_S = 60.0
-
-
-def check_observation(
-    *,
-    uav_id: int,
-    expected_uav_id: int,
-    stamp_s: float,
-    now_s: float,
-    position: tuple[float, float, float],
-    other_fields: tuple[float, ...] = (),
-    max_position_m: float = MAX_POSITION_M,
-    max_future_s: float = MAX_FUTURE_S,
-    max_age_s: float = MAX_AGE_S,
-) -> tuple[str, str] | None:
-    """Validate one received UAV state; None if usable, else ``(reason, message)``.
-
-    ``other_fields`` are further numeric fields of the message (attitude,
-    velocity, applied input, uplink delay) that must be finite as well: a
-    message with any NaN/inf is not trusted.
-    """
-    if int(uav_id) != int(expected_uav_id):
-        return "wrong_uav_id", f"uav_id {uav_id} on the topic of UAV {expected_uav_id}"
-    values = [float(v) for v in (*position, stamp_s, *other_fields)]
-    if not all(math.isfinite(v) for v in values):
-        return "non_finite", f"UAV {expected_uav_id}: a field is NaN or infinite"
-    if any(abs(float(v)) > max_position_m for v in position):
-        return "out_of_range", f"UAV {expected_uav_id}: position {tuple(position)} beyond {max_position_m:g} m"
-    if stamp_s > now_s + max_future_s:
-        return "future_stamp", (f"UAV {expected_uav_id}: stamp {stamp_s:.3f} lies {stamp_s - now_s:.3f} s "
-                                f"in the future (max {max_future_s:g} s)")
-    if stamp_s < now_s - max_age_s:
-        return "stale_stamp", (f"UAV {expected_uav_id}: stamp {stamp_s:.3f} is {now_s - stamp_s:.3f} s old "
-                               f"(max {max_age_s:g} s)")
-    return None
-
-
-@dataclass(frozen=True, kw_only=True)
-class GroundConfig:
-    """Everything the ground station's algorithm needs.
-
-    Parameters
-    ----------
-    mpc : MPCConfig
-        Joint MPC configuration (its ``n_uav`` is the fleet size).
-    compensation : str
-        An installed compensation method
-        (:func:`~netuav_ground.estimators.installed_estimators`); ``oracle``
-        uses the true current state (the bound of what any compensation can
-        do), which the caller hands to :meth:`GroundStationCore.step`.
-    estimator_params : mapping
-        The method's own parameters (``estimator.<key>`` without the
-        prefix: the LS-SVR's ``c``, ``budget``, ... are ``batch``'s and
-        ``online``'s), validated by the method once, here, into
-        :attr:`estimator_config`.
-    stale_timeout_s : float
-        Observations older than this hold a UAV out of the MPC, s (less
-        the station's own lateness since that UAV's last observation).
-    reference : Reference
-        The reference every UAV tracks.
-    planner_state : str
-        One of :data:`PLANNER_STATES`: what the caller hands over as each
-        observation (and the oracle's truth).
-    initial_positions : tuple of (x, y)
-        Each UAV's known start state, m: the observation until its first one
-        arrives. Default: every UAV at (0, 0).
-    initial_state_known : bool
-        The UAVs are at ``initial_positions`` when the station starts (take-off:
-        the vehicles hold their start until a first plan arrives). False for a
-        station joining a flight in progress (a restart): it waits for every
-        UAV's first observation instead.
-    """
-
-    mpc: MPCConfig
-    compensation: str
-    stale_timeout_s: float
-    reference: Reference
-    estimator_params: Mapping[str, Any] = field(default_factory=dict)
-    planner_state: str = "reference"
-    initial_positions: tuple[tuple[float, float], ...] = ()
-    initial_state_known: bool = True
-    #: The method's validated config (from ``estimator_params``), what every UAV's estimator is built with.
-    estimator_config: Any = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        # The one validation of the method's parameters; the estimators take its result.
-        object.__setattr__(self, "estimator_config",
-                           validate_estimator_parameters(self.compensation, self.estimator_params))
-        if self.planner_state not in PLANNER_STATES:
-            raise ValueError(f"planner_state must be one of {', '.join(PLANNER_STATES)}; got {self.planner_state!r}")
-        start = np.asarray(self.initial_positions, dtype=float).reshape(-1, 2) if self.initial_positions else \
-            np.zeros((self.n_uav, 2))
-        if start.shape != (self.n_uav, 2) or not np.all(np.isfinite(start)):
-            raise ValueError(f"initial_positions must give a finite (x, y) for each of the {self.n_uav} UAVs, "
-                             f"got {self.initial_positions!r}")
-        positive_float(self.stale_timeout_s, "stale_timeout")
-
-    @property
-    def n_uav(self) -> int:
-        return self.mpc.n_uav
-
-    @property
-    def start_state(self) -> np.ndarray:
-        """Each UAV's known start state (N, 2), m."""
-        if not self.initial_positions:
-            return np.zeros((self.n_uav, 2))
-        return np.asarray(self.initial_positions, dtype=float).reshape(self.n_uav, 2)
-
-    @property
-    def control_period(self) -> float:
-        return self.mpc.model.control_period
 
 
 @dataclass

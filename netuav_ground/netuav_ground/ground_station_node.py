@@ -33,7 +33,7 @@ Batch (and per-episode online) learning runs once per
 checkpoint is written when it is installed.
 
 Input validation: every received UavState is checked with
-:func:`~netuav_ground.ground_core.check_observation` (uav_id of the topic,
+:func:`~netuav_ground.observations.check_observation` (uav_id of the topic,
 every numeric field finite, |position| <= 1 km, stamp at most 1 s ahead and
 60 s behind the node's clock) and then by the core (duplicates, reordering).
 A dropped message gives a rate-limited warning (one per reason per 5 s) and
@@ -81,7 +81,9 @@ from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 from . import ground_messages as gm
 from .checkpoint import restore_checkpoint
 from .episode_training import EpisodeTrainer
-from .ground_core import MAX_AGE_S, MAX_FUTURE_S, GroundConfig, GroundStationCore, GroundStep, check_observation
+from .ground_config import GroundConfig
+from .ground_core import GroundStationCore, GroundStep
+from .observations import MAX_AGE_S, MAX_FUTURE_S, check_observation
 from .parameters import (
     GROUND_PARAMETERS,
     GroundNodeSettings,
@@ -103,7 +105,7 @@ DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
 #: Counted, but not as rejected: reordered states still train the learner; malformed ones the core counts.
 NOT_REJECTED = ("reordered", "malformed")
 
-__all__ = ["GroundStation", "MAX_AGE_S", "MAX_FUTURE_S", "main"]
+__all__ = ["GroundStation", "main"]
 
 
 class GroundStation:

@@ -63,7 +63,7 @@ from netuav_common.typed_params import as_bool, as_float, as_int, as_list, as_st
 
 from .compensation import StateEstimator
 from .estimator_api import PARAMETER_PREFIX as ESTIMATOR_PREFIX
-from .ground_core import GroundConfig
+from .ground_config import GroundConfig
 from .mpc import MPCConfig
 from .planning_model import PlanningModel
 from .reference import reference_from_spec

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from netuav_ground.ground_core import COMPENSATION_MODES, GroundStationCore
+from netuav_ground.ground_config import COMPENSATION_MODES
+from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.mpc import MPCConfig
 from netuav_ground.parameters import default_ground_config
 

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from netuav_ground.ground_core import OBSERVATION_REJECT_REASONS, GroundStationCore, check_observation
+from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.mpc import MPCConfig
+from netuav_ground.observations import OBSERVATION_REJECT_REASONS, check_observation
 from netuav_ground.parameters import default_ground_config
 
 NOW = 1000.0
