@@ -55,6 +55,7 @@ from .estimator_api import Observation
 from .features import EXTRA_DIM
 from .ground_config import GroundConfig
 from .mpc import JointMPC
+from .observations import ObservationOutcome
 
 __all__ = ["GroundStationCore", "GroundStep"]
 
@@ -168,10 +169,10 @@ class GroundStationCore:
         duplicate or older than the newest one already held; a late
         observation still feeds the learner. See :meth:`offer_observation`.
         """
-        return self.offer_observation(uav_index, stamp_s, position_xy, extra) == "accepted"
+        return self.offer_observation(uav_index, stamp_s, position_xy, extra) is ObservationOutcome.ACCEPTED
 
     def offer_observation(self, uav_index: int, stamp_s: float, position_xy: np.ndarray,
-                          extra: np.ndarray | None = None) -> str:
+                          extra: np.ndarray | None = None) -> ObservationOutcome:
         """Like :meth:`on_observation`, but say what happened.
 
         ``extra`` is the observed (vx, vy, ux, uy): velocity and applied input
@@ -179,11 +180,11 @@ class GroundStationCore:
 
         Returns
         -------
-        str
-            ``"accepted"`` (now the newest observation), ``"reordered"``
-            (older than the newest: used for learning only), ``"duplicate"``
-            (same stamp as the newest: ignored) or ``"malformed"`` (bad index,
-            shape or non-finite values: ignored, counted in :attr:`rejected`).
+        ObservationOutcome
+            ``ACCEPTED`` (now the newest observation), ``REORDERED`` (older
+            than the newest: used for learning only), ``DUPLICATE`` (same
+            stamp as the newest: ignored) or ``MALFORMED`` (bad index, shape
+            or non-finite values: ignored, counted in :attr:`rejected`).
         """
         try:
             pos = np.asarray(position_xy, dtype=float)
@@ -191,20 +192,20 @@ class GroundStationCore:
             stamp_s = float(stamp_s)
         except (TypeError, ValueError):
             self.rejected += 1
-            return "malformed"
+            return ObservationOutcome.MALFORMED
         if not (0 <= uav_index < self.config.n_uav) or pos.shape != (2,) or not np.all(np.isfinite(pos)) \
                 or ext.shape != (EXTRA_DIM,) or not np.all(np.isfinite(ext)) or not math.isfinite(stamp_s):
             self.rejected += 1
-            return "malformed"
+            return ObservationOutcome.MALFORMED
         if stamp_s == self._obs_stamp[uav_index]:
             self.duplicates += 1
-            return "duplicate"
+            return ObservationOutcome.DUPLICATE
         for y, gamma, extra_k, x_true in self.collectors[uav_index].match(stamp_s, pos):
             if self.learning:
                 self.estimators[uav_index].add_training_pair(y, gamma, x_true, extra_k)
         if stamp_s < self._obs_stamp[uav_index]:
             self.reordered += 1
-            return "reordered"  # keep the newest observation
+            return ObservationOutcome.REORDERED  # keep the newest observation
         # The queued observations arrive oldest first, and a step may run
         # between two of them: the discount shrinks by what the stamps
         # advance, so the UAV's age as judged never drops before they catch up.
@@ -214,7 +215,7 @@ class GroundStationCore:
         self._start_known[uav_index] = False
         self._obs_pos[uav_index] = pos
         self._obs_extra[uav_index] = ext
-        return "accepted"
+        return ObservationOutcome.ACCEPTED
 
     def ready(self) -> bool:
         """True once every UAV has an observation or its known start state."""

@@ -83,7 +83,7 @@ from .checkpoint import restore_checkpoint
 from .episode_training import EpisodeTrainer
 from .ground_config import GroundConfig
 from .ground_core import GroundStationCore, GroundStep
-from .observations import MAX_AGE_S, MAX_FUTURE_S, check_observation
+from .observations import MAX_AGE_S, MAX_FUTURE_S, ObservationOutcome, check_observation
 from .parameters import (
     GROUND_PARAMETERS,
     GroundNodeSettings,
@@ -103,7 +103,8 @@ WARN_THROTTLE_S = 5.0  # at most one warning per reject reason per this many sec
 REJECT_LOG_PERIOD_S = 10.0  # per-reason counts logged this often while they change
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
 #: Counted, but not as rejected: reordered states still train the learner; malformed ones the core counts.
-NOT_REJECTED = ("reordered", "malformed")
+#: The per-reason counts are keyed by the outcomes' plain string values, the names the logs show.
+NOT_REJECTED = (ObservationOutcome.REORDERED.value, ObservationOutcome.MALFORMED.value)
 
 __all__ = ["GroundStation", "main"]
 
@@ -200,12 +201,12 @@ class GroundStation:
                 return self._reject(*problem)
             outcome = self.core.offer_observation(q, stamp, self._planner_state(msg),
                                                   np.array((v.x, v.y, *msg.applied_input)))
-            if outcome == "duplicate":
-                self._reject("duplicate", f"UAV {q + 1}: stamp {stamp:.3f} (seq {msg.seq}) was received already")
-            elif outcome == "reordered":
-                self.rejects.counts["reordered"] += 1
-            elif outcome == "malformed":
-                self._reject("malformed", f"UAV {q + 1}: the core refused the observation")
+            if outcome is ObservationOutcome.DUPLICATE:
+                self._reject(outcome.value, f"UAV {q + 1}: stamp {stamp:.3f} (seq {msg.seq}) was received already")
+            elif outcome is ObservationOutcome.REORDERED:
+                self.rejects.counts[outcome.value] += 1
+            elif outcome is ObservationOutcome.MALFORMED:
+                self._reject(outcome.value, f"UAV {q + 1}: the core refused the observation")
         except Exception as exc:  # noqa: BLE001 - one bad message must not stop the station
             self._reject("error", f"UAV {q + 1}: {type(exc).__name__}: {exc}")
 

@@ -2,7 +2,7 @@
 
 :func:`check_observation` is the ROS-free check of one received state message
 (id, finiteness, range, stamp); :meth:`~netuav_ground.ground_core.GroundStationCore.offer_observation`
-then classifies what survives as ``accepted``,
+then classifies what survives as an :class:`ObservationOutcome`: ``accepted``,
 ``duplicate`` (stamp equal to the newest held), ``reordered`` (older than the
 newest held: it still feeds the learner, but not the MPC) or ``malformed``.
 The ground node counts drops by these names.
@@ -11,16 +11,33 @@ The ground node counts drops by these names.
 from __future__ import annotations
 
 import math
+from enum import StrEnum
 
-__all__ = ["OBSERVATION_REJECT_REASONS", "MAX_POSITION_M", "MAX_FUTURE_S", "MAX_AGE_S",
+__all__ = ["ObservationOutcome", "OBSERVATION_REJECT_REASONS", "MAX_POSITION_M", "MAX_FUTURE_S", "MAX_AGE_S",
            "check_observation"]
+
+
+class ObservationOutcome(StrEnum):
+    """What :meth:`~netuav_ground.ground_core.GroundStationCore.offer_observation` did with an observation.
+
+    The values are the names the ground node counts and logs drops by.
+    """
+
+    #: Now the UAV's newest observation.
+    ACCEPTED = "accepted"
+    #: Older than the newest held: used for learning only.
+    REORDERED = "reordered"
+    #: The stamp of the newest held: ignored.
+    DUPLICATE = "duplicate"
+    #: Bad index, shape or non-finite values: ignored, counted in ``GroundStationCore.rejected``.
+    MALFORMED = "malformed"
 
 
 #: Why a received state message is dropped (the ground node counts by these).
 #: ``reordered`` observations are not counted as rejected: they still train
 #: the learner, and random delays reorder packets in normal operation.
 OBSERVATION_REJECT_REASONS = ("wrong_uav_id", "non_finite", "out_of_range", "future_stamp", "stale_stamp",
-                              "malformed", "duplicate")
+                              ObservationOutcome.MALFORMED.value, ObservationOutcome.DUPLICATE.value)
 
 #: Largest |x|, |y|, |z| of a plausible observation, m.
 MAX_POSITION_M = 1e3

@@ -1,4 +1,4 @@
-"""Input validation and NaN guards of GroundStationCore."""
+"""Input classification and NaN guards of GroundStationCore (the message check: test_observations.py)."""
 
 from __future__ import annotations
 
@@ -9,35 +9,8 @@ import pytest
 
 from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.mpc import MPCConfig
-from netuav_ground.observations import OBSERVATION_REJECT_REASONS, check_observation
+from netuav_ground.observations import ObservationOutcome
 from netuav_ground.parameters import default_ground_config
-
-NOW = 1000.0
-
-
-def _check(**kw):
-    args = dict(uav_id=1, expected_uav_id=1, stamp_s=NOW - 0.5, now_s=NOW, position=(0.0, 0.0, 1.0))
-    args.update(kw)
-    return check_observation(**args)
-
-
-@pytest.mark.parametrize("kw,reason", [
-    ({}, None),
-    ({"uav_id": 7}, "wrong_uav_id"),
-    ({"position": (math.nan, 0.0, 1.0)}, "non_finite"),
-    ({"position": (0.0, 0.0, math.inf)}, "non_finite"),
-    ({"other_fields": (0.0, -math.inf)}, "non_finite"),
-    ({"stamp_s": math.nan}, "non_finite"),
-    ({"position": (5000.0, 0.0, 1.0)}, "out_of_range"),
-    ({"stamp_s": NOW + 2.0}, "future_stamp"),
-    ({"stamp_s": NOW + 0.5}, None),
-    ({"stamp_s": 0.0}, "stale_stamp"),
-])
-def test_check_observation(kw, reason):
-    problem = _check(**kw)
-    assert (problem[0] if problem else None) == reason
-    if problem:
-        assert problem[0] in OBSERVATION_REJECT_REASONS and problem[1]
 
 
 def _core(mode: str = "linear") -> GroundStationCore:
@@ -47,14 +20,14 @@ def _core(mode: str = "linear") -> GroundStationCore:
 
 def test_offer_observation_classifies_duplicates_and_reordering():
     core = _core()
-    assert core.offer_observation(0, 10.0, np.array([0.1, 0.2])) == "accepted"
-    assert core.offer_observation(0, 10.0, np.array([0.1, 0.2])) == "duplicate"
-    assert core.offer_observation(0, 9.5, np.array([0.0, 0.0])) == "reordered"
-    assert core.offer_observation(0, 10.1, np.array([0.2, 0.2])) == "accepted"
-    assert core.offer_observation(0, 11.0, np.array([math.nan, 0.0])) == "malformed"
-    assert core.offer_observation(5, 11.0, np.array([0.0, 0.0])) == "malformed"
-    assert core.offer_observation(0, math.inf, np.array([0.0, 0.0])) == "malformed"
-    assert core.offer_observation(0, 11.0, np.zeros(3)) == "malformed"
+    assert core.offer_observation(0, 10.0, np.array([0.1, 0.2])) is ObservationOutcome.ACCEPTED
+    assert core.offer_observation(0, 10.0, np.array([0.1, 0.2])) is ObservationOutcome.DUPLICATE
+    assert core.offer_observation(0, 9.5, np.array([0.0, 0.0])) is ObservationOutcome.REORDERED
+    assert core.offer_observation(0, 10.1, np.array([0.2, 0.2])) is ObservationOutcome.ACCEPTED
+    assert core.offer_observation(0, 11.0, np.array([math.nan, 0.0])) is ObservationOutcome.MALFORMED
+    assert core.offer_observation(5, 11.0, np.array([0.0, 0.0])) is ObservationOutcome.MALFORMED
+    assert core.offer_observation(0, math.inf, np.array([0.0, 0.0])) is ObservationOutcome.MALFORMED
+    assert core.offer_observation(0, 11.0, np.zeros(3)) is ObservationOutcome.MALFORMED
     assert (core.duplicates, core.reordered, core.rejected) == (1, 1, 4)
     assert core.on_observation(1, 10.0, np.array([0.0, 0.0])) is True
     assert core.on_observation(1, 10.0, np.array([0.0, 0.0])) is False
