@@ -4,21 +4,16 @@ Frames follow REP-103: the world is ENU (x east, y north, z up), the body is
 FLU (x forward, y left, z up); metres, seconds, radians.  Attitude is reported
 as roll/pitch/yaw of the ZYX (yaw-pitch-roll) convention, ``R = Rz Ry Rx``.
 
-Each vehicle runs a cascaded controller:
+This module is the pybullet side only: it creates the bodies, reads their
+state and applies the world wrench.  The cascaded controller is
+:mod:`~netuav_vehicle.controllers`; the mixer, first-order motor lag, rotor
+forces and linear drag on the air-relative velocity (``F = -c (v - w)`` with
+the horizontal wind ``w`` of :meth:`Quadrotor.set_wind`) are
+:mod:`~netuav_vehicle.airframe`.
 
-* outer position PID (default 60 Hz) -> desired world acceleration -> desired
-  collective thrust and roll/pitch (yaw follows a setpoint, default 0);
-* inner attitude PID at the physics rate (default 240 Hz) -> body torques;
-* X-configuration mixer -> four rotor speed commands clipped to
-  ``[0, max_rpm]`` -> first-order motor lag -> rotor forces and drag torque,
-  plus linear aerodynamic drag on the air-relative velocity (``F = -c (v - w)``
-  with the horizontal wind ``w`` of :meth:`Quadrotor.set_wind`), applied to the
-  pybullet body.
-
-Performance note: the per-step code uses plain floats and the ``math``
-module only, reads the body state with exactly two pybullet calls and writes
-it with two (one force, one torque), because the in-process simulator steps
-two vehicles 14,400 times per simulated minute.
+Performance note: each physics step reads the body state with exactly two
+pybullet calls and writes it with two (one force, one torque), because the
+in-process simulator steps two vehicles 14,400 times per simulated minute.
 """
 
 from __future__ import annotations
@@ -30,7 +25,10 @@ from types import TracebackType
 import numpy as np
 import pybullet as p
 
-from netuav_vehicle.profiles import GRAVITY, PIDGains, QuadrotorParams, hover_rpm
+from netuav_vehicle.airframe import Airframe, Motors
+from netuav_vehicle.controllers import CascadedController
+from netuav_vehicle.frames import euler_from_quaternion, rotation_from_quaternion
+from netuav_vehicle.profiles import GRAVITY, QuadrotorParams
 
 __all__ = [
     "QuadrotorParams",
@@ -38,8 +36,6 @@ __all__ = [
     "Quadrotor",
     "QuadrotorWorld",
 ]
-
-_SQRT1_2 = math.sqrt(0.5)
 
 
 def _finite_vec3(name: str, values: object) -> tuple[float, float, float]:
@@ -95,7 +91,9 @@ class Quadrotor:
         self._body = body_id
         self._cid = world.client_id
         self._params = params
-        self._dt = dt
+        self._controller = CascadedController(params, initial_position, dt, position_divider)
+        self._motors = Motors(params, dt)
+        self._airframe = Airframe(params)
 
         # Cached pybullet bindings: attribute lookups on the module cost time.
         self._get_pose = p.getBasePositionAndOrientation
@@ -103,58 +101,6 @@ class Quadrotor:
         self._apply_force = p.applyExternalForce
         self._apply_torque = p.applyExternalTorque
         self._world_frame = p.WORLD_FRAME
-
-        # Flattened constants used by the per-step code.
-        self._m = params.mass
-        self._ixx, self._iyy, self._izz = params.ixx, params.iyy, params.izz
-        self._kf = params.kf
-        self._k_yaw = params.km / params.kf  # rotor drag torque per newton of thrust
-        self._d = params.arm_length * _SQRT1_2  # rotor offset along body x and y
-        self._max_rpm = params.max_rpm
-        self._max_thrust = 4.0 * params.kf * params.max_rpm**2
-        # Exact discretisation of the first-order lag over one physics step.
-        self._motor_alpha = 1.0 - math.exp(-dt / params.motor_time_constant)
-        self._cd = params.drag_coefficient
-        self._tan_tilt = math.tan(params.max_tilt)
-        self._max_tilt = params.max_tilt
-
-        self._div = position_divider
-        self._outer_dt = dt * position_divider
-        self._count = 0  # run the outer loop on the very first step
-
-        pxy, pz, arp, ayaw = params.pos_xy, params.pos_z, params.att_rp, params.att_yaw
-        self._kp_xy, self._ki_xy, self._kd_xy = pxy.kp, pxy.ki, pxy.kd
-        self._kp_z, self._ki_z, self._kd_z = pz.kp, pz.ki, pz.kd
-        self._kp_rp, self._ki_rp, self._kd_rp = arp.kp, arp.ki, arp.kd
-        self._kp_yaw, self._ki_yaw, self._kd_yaw = ayaw.kp, ayaw.ki, ayaw.kd
-        self._ilim_xy = _integral_limit(pxy)
-        self._ilim_z = _integral_limit(pz)
-        self._ilim_rp = _integral_limit(arp)
-        self._ilim_yaw = _integral_limit(ayaw)
-
-        # Setpoints (position, velocity feed-forward, yaw).
-        self._sx, self._sy, self._sz = initial_position
-        self._svx = self._svy = self._svz = 0.0
-        self._fax = self._fay = self._faz = 0.0
-        # Trajectory setpoints move along their velocity and acceleration between
-        # updates (set_trajectory_setpoint); plain position setpoints hold.
-        self._sax = self._say = 0.0
-        self._sjx = self._sjy = 0.0
-        self._moving = False
-        self._since_set = 0.0
-        self._syaw = 0.0
-        self._wind_x = self._wind_y = 0.0
-
-        # Controller memory.
-        self._ix = self._iy = self._iz = 0.0
-        self._iroll = self._ipitch = self._iyaw = 0.0
-        self._ax = self._ay = 0.0
-        self._az = GRAVITY
-        self._roll_d = self._pitch_d = 0.0
-
-        # Rotors start at hover speed so the vehicle does not drop at t=0.
-        w_h = hover_rpm(params)
-        self._w0 = self._w1 = self._w2 = self._w3 = w_h
 
     # ------------------------------------------------------------------ API
     @property
@@ -173,12 +119,13 @@ class Quadrotor:
 
         Motor 0 is front-right, 1 rear-right, 2 rear-left, 3 front-left.
         """
-        return (self._w0, self._w1, self._w2, self._w3)
+        return self._motors.speeds
 
     @property
     def position_setpoint(self) -> tuple[float, float, float]:
         """Current position setpoint [m] (world ENU)."""
-        return (self._sx, self._sy, self._sz)
+        sp = self._controller.setpoint
+        return (sp.x, sp.y, sp.z)
 
     def set_position_setpoint(
         self,
@@ -207,15 +154,7 @@ class Quadrotor:
         """
         sx, sy, sz = _finite_vec3("position setpoint (x, y, z)", (x, y, z))
         svx, svy, svz = _finite_vec3("velocity feed-forward (vx, vy, vz)", (vx, vy, vz))
-        self._sx, self._sy, self._sz = sx, sy, sz
-        self._svx, self._svy, self._svz = svx, svy, svz
-        # Drag feed-forward: the acceleration needed to cancel the linear drag
-        # at the setpoint velocity, so ramps are tracked without an integrator.
-        k = self._cd / self._m
-        self._fax, self._fay, self._faz = k * svx, k * svy, k * svz
-        self._sax = self._say = 0.0
-        self._sjx = self._sjy = 0.0
-        self._moving = False
+        self._controller.hold(sx, sy, sz, svx, svy, svz)
 
     def set_trajectory_setpoint(
         self,
@@ -241,11 +180,8 @@ class Quadrotor:
         vx, vy, _ = _finite_vec3("trajectory velocity (vx, vy)", (*velocity_xy, 0.0))
         ax, ay, _ = _finite_vec3("trajectory acceleration (ax, ay)", (*acceleration_xy, 0.0))
         jx, jy, _ = _finite_vec3("trajectory jerk (jx, jy)", (*jerk_xy, 0.0))
-        self.set_position_setpoint(*position, vx, vy, 0.0)
-        self._sax, self._say = ax, ay
-        self._sjx, self._sjy = jx, jy
-        self._moving = True
-        self._since_set = 0.0
+        pos = _finite_vec3("position setpoint (x, y, z)", position)
+        self._controller.track(pos, vx, vy, ax, ay, jx, jy)
 
     def set_wind(self, wx: float, wy: float) -> None:
         """Set the horizontal wind velocity (east, north) [m/s] the drag acts against.
@@ -260,12 +196,12 @@ class Quadrotor:
         x, y = float(wx), float(wy)
         if not (math.isfinite(x) and math.isfinite(y)):
             raise ValueError(f"wind (wx, wy) must be finite, got {(wx, wy)!r}")
-        self._wind_x, self._wind_y = x, y
+        self._airframe.wind = (x, y)
 
     @property
     def wind(self) -> tuple[float, float]:
         """Current horizontal wind velocity (east, north) [m/s]."""
-        return (self._wind_x, self._wind_y)
+        return self._airframe.wind
 
     def set_yaw_setpoint(self, yaw: float) -> None:
         """Set the yaw setpoint [rad] (finite; wrapped to (-pi, pi]).
@@ -278,7 +214,7 @@ class Quadrotor:
         yaw = float(yaw)
         if not math.isfinite(yaw):
             raise ValueError(f"yaw must be finite, got {yaw!r}")
-        self._syaw = math.atan2(math.sin(yaw), math.cos(yaw))
+        self._controller.set_yaw(yaw)
 
     def state(self) -> QuadrotorState:
         """Read the current state from pybullet.
@@ -293,213 +229,29 @@ class Quadrotor:
         lin, ang = p.getBaseVelocity(self._body, physicsClientId=self._cid)
         return QuadrotorState(
             position=np.array(pos, dtype=float),
-            attitude=np.array(_euler_from_quaternion(*orn), dtype=float),
+            attitude=np.array(euler_from_quaternion(*orn), dtype=float),
             velocity=np.array(lin, dtype=float),
             angular_velocity=np.array(ang, dtype=float),
         )
 
     # ------------------------------------------------------------ internals
     def _control_step(self) -> None:
-        """Run the controller and apply force/torque for one physics step.
-
-        Hot path: plain floats, locals, four pybullet calls.
-        """
+        """Read the body state, run controller and airframe, apply the wrench: one physics step."""
         cid = self._cid
         body = self._body
-        dt = self._dt
         (px, py, pz), (qx, qy, qz, qw) = self._get_pose(body, physicsClientId=cid)
         (vx, vy, vz), (wx, wy, wz) = self._get_vel(body, physicsClientId=cid)
-
-        # Rotation matrix body->world from the unit quaternion.
-        xx = qx * qx
-        yy = qy * qy
-        zz = qz * qz
-        xy = qx * qy
-        xz = qx * qz
-        yz = qy * qz
-        wxq = qw * qx
-        wyq = qw * qy
-        wzq = qw * qz
-        r00 = 1.0 - 2.0 * (yy + zz)
-        r01 = 2.0 * (xy - wzq)
-        r02 = 2.0 * (xz + wyq)
-        r10 = 2.0 * (xy + wzq)
-        r11 = 1.0 - 2.0 * (xx + zz)
-        r12 = 2.0 * (yz - wxq)
-        r20 = 2.0 * (xz - wyq)
-        r21 = 2.0 * (yz + wxq)
-        r22 = 1.0 - 2.0 * (xx + yy)
-
-        # ---- outer position loop (decimated) ----
-        self._count -= 1
-        if self._count <= 0:
-            self._count = self._div
-            odt = self._outer_dt
-            svx, svy = self._svx, self._svy
-            fax, fay = self._fax, self._fay
-            if self._moving:  # the trajectory setpoint has moved on since it was set
-                tau = self._since_set
-                sax = self._sax + self._sjx * tau  # acceleration now
-                say = self._say + self._sjy * tau
-                ex = self._sx + (svx + (0.5 * self._sax + self._sjx * tau / 6.0) * tau) * tau - px
-                ey = self._sy + (svy + (0.5 * self._say + self._sjy * tau / 6.0) * tau) * tau - py
-                svx += (self._sax + 0.5 * self._sjx * tau) * tau
-                svy += (self._say + 0.5 * self._sjy * tau) * tau
-                kdrag = self._cd / self._m
-                fax, fay = kdrag * svx + sax, kdrag * svy + say
-            else:
-                ex = self._sx - px
-                ey = self._sy - py
-            ez = self._sz - pz
-            lim = self._ilim_xy
-            ix = self._ix + ex * odt
-            ix = lim if ix > lim else (-lim if ix < -lim else ix)
-            iy = self._iy + ey * odt
-            iy = lim if iy > lim else (-lim if iy < -lim else iy)
-            lim = self._ilim_z
-            iz = self._iz + ez * odt
-            iz = lim if iz > lim else (-lim if iz < -lim else iz)
-            self._ix, self._iy, self._iz = ix, iy, iz
-            kp = self._kp_xy
-            ki = self._ki_xy
-            kd = self._kd_xy
-            ax = kp * ex + ki * ix + kd * (svx - vx) + fax
-            ay = kp * ey + ki * iy + kd * (svy - vy) + fay
-            az = self._kp_z * ez + self._ki_z * iz + self._kd_z * (self._svz - vz) + self._faz + GRAVITY
-            # Never command "pull down": keep the thrust vector in the upper half space.
-            if az < 0.1 * GRAVITY:
-                az = 0.1 * GRAVITY
-            # Tilt limit: the horizontal part may not exceed az * tan(max_tilt).
-            ah2 = ax * ax + ay * ay
-            amax = az * self._tan_tilt
-            if ah2 > amax * amax:
-                s = amax / math.sqrt(ah2)
-                ax *= s
-                ay *= s
-            self._ax, self._ay, self._az = ax, ay, az
-            # Desired roll/pitch: align body z with the desired acceleration,
-            # expressed in the yaw-rotated frame (R e3 = Rz(yaw) (c_r s_p, -s_r, c_r c_p)).
-            syaw = self._syaw
-            cy = math.cos(syaw)
-            sy = math.sin(syaw)
-            axh = cy * ax + sy * ay
-            ayh = -sy * ax + cy * ay
-            self._pitch_d = math.atan2(axh, az)
-            self._roll_d = math.atan2(-ayh, math.sqrt(axh * axh + az * az))
-            ax_c, ay_c, az_c = ax, ay, az
-        else:
-            ax_c, ay_c, az_c = self._ax, self._ay, self._az
-
-        # ---- collective thrust: project desired acceleration on body z ----
-        thrust = self._m * (ax_c * r02 + ay_c * r12 + az_c * r22)
-        if thrust < 0.0:
-            thrust = 0.0
-
-        # ---- inner attitude loop (every physics step) ----
-        roll = math.atan2(r21, r22)
-        s = -r20
-        pitch = math.asin(1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
-        yaw = math.atan2(r10, r00)
-        e_r = self._roll_d - roll
-        e_p = self._pitch_d - pitch
-        e_y = self._syaw - yaw
-        # Shortest way round for yaw.
-        if e_y > math.pi:
-            e_y -= 2.0 * math.pi
-        elif e_y < -math.pi:
-            e_y += 2.0 * math.pi
-        # Body rates = R^T * world angular velocity.
-        wbx = r00 * wx + r10 * wy + r20 * wz
-        wby = r01 * wx + r11 * wy + r21 * wz
-        wbz = r02 * wx + r12 * wy + r22 * wz
-        lim = self._ilim_rp
-        ir = self._iroll + e_r * dt
-        ir = lim if ir > lim else (-lim if ir < -lim else ir)
-        ip = self._ipitch + e_p * dt
-        ip = lim if ip > lim else (-lim if ip < -lim else ip)
-        lim = self._ilim_yaw
-        iyw = self._iyaw + e_y * dt
-        iyw = lim if iyw > lim else (-lim if iyw < -lim else iyw)
-        self._iroll, self._ipitch, self._iyaw = ir, ip, iyw
-        kp = self._kp_rp
-        ki = self._ki_rp
-        kd = self._kd_rp
-        tx = self._ixx * (kp * e_r + ki * ir - kd * wbx)
-        ty = self._iyy * (kp * e_p + ki * ip - kd * wby)
-        tz = self._izz * (self._kp_yaw * e_y + self._ki_yaw * iyw - self._kd_yaw * wbz)
-
-        # ---- X mixer: per-rotor thrust, then rotor speed command ----
-        # Motors: 0 front-right (+d,-d), 1 rear-right (-d,-d), 2 rear-left (-d,+d),
-        # 3 front-left (+d,+d); yaw sign -,+,-,+ (diagonal pairs spin alike).
-        d = self._d
-        kyaw = self._k_yaw
-        a = 0.25 * thrust
-        b = 0.25 * tx / d
-        c = 0.25 * ty / d
-        e = 0.25 * tz / kyaw
-        kf = self._kf
-        wmax = self._max_rpm
-        alpha = self._motor_alpha
-        f = a - b - c - e
-        wc = math.sqrt(f / kf) if f > 0.0 else 0.0
-        w0 = self._w0
-        w0 += alpha * ((wmax if wc > wmax else wc) - w0)
-        f = a - b + c + e
-        wc = math.sqrt(f / kf) if f > 0.0 else 0.0
-        w1 = self._w1
-        w1 += alpha * ((wmax if wc > wmax else wc) - w1)
-        f = a + b + c - e
-        wc = math.sqrt(f / kf) if f > 0.0 else 0.0
-        w2 = self._w2
-        w2 += alpha * ((wmax if wc > wmax else wc) - w2)
-        f = a + b - c + e
-        wc = math.sqrt(f / kf) if f > 0.0 else 0.0
-        w3 = self._w3
-        w3 += alpha * ((wmax if wc > wmax else wc) - w3)
-        self._w0, self._w1, self._w2, self._w3 = w0, w1, w2, w3
-
-        # ---- actual rotor forces -> body wrench ----
-        f0 = kf * w0 * w0
-        f1 = kf * w1 * w1
-        f2 = kf * w2 * w2
-        f3 = kf * w3 * w3
-        t_act = f0 + f1 + f2 + f3
-        tbx = d * (-f0 - f1 + f2 + f3)
-        tby = d * (-f0 + f1 + f2 - f3)
-        tbz = kyaw * (-f0 + f1 - f2 + f3)
-
-        # World-frame force: thrust along body z plus linear drag on the airspeed.
-        cd = self._cd
-        fx = r02 * t_act - cd * (vx - self._wind_x)
-        fy = r12 * t_act - cd * (vy - self._wind_y)
-        fz = r22 * t_act - cd * vz
-        # World-frame torque: R * body torque.
-        twx = r00 * tbx + r01 * tby + r02 * tbz
-        twy = r10 * tbx + r11 * tby + r12 * tbz
-        twz = r20 * tbx + r21 * tby + r22 * tbz
+        r = rotation_from_quaternion(qx, qy, qz, qw)
+        commands = self._controller.step(r, px, py, pz, vx, vy, vz, wx, wy, wz)
+        force, torque = self._airframe.wrench(r, self._motors.step(commands), vx, vy, vz)
+        fx, fy, fz = force
+        twx, twy, twz = torque
         # One cheap check guards the physics: any NaN/inf makes the sum non-finite.
         if not math.isfinite(fx + fy + fz + twx + twy + twz):
-            raise FloatingPointError(
-                f"non-finite wrench for body {body}: force {(fx, fy, fz)}, torque {(twx, twy, twz)}"
-            )
+            raise FloatingPointError(f"non-finite wrench for body {body}: force {force}, torque {torque}")
         wf = self._world_frame
-        self._apply_force(body, -1, (fx, fy, fz), (px, py, pz), wf, physicsClientId=cid)
-        self._apply_torque(body, -1, (twx, twy, twz), wf, physicsClientId=cid)
-        self._since_set += dt
-
-
-def _integral_limit(g: PIDGains) -> float:
-    """Clamp on the integral state so that ``|ki * integral| <= i_limit``."""
-    return g.i_limit / g.ki if g.ki > 0.0 else 0.0
-
-
-def _euler_from_quaternion(qx: float, qy: float, qz: float, qw: float) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (ZYX) from a unit quaternion (x, y, z, w)."""
-    roll = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
-    s = 2.0 * (qw * qy - qz * qx)
-    pitch = math.asin(1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
-    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    return roll, pitch, yaw
+        self._apply_force(body, -1, force, (px, py, pz), wf, physicsClientId=cid)
+        self._apply_torque(body, -1, torque, wf, physicsClientId=cid)
 
 
 class QuadrotorWorld:

@@ -4,7 +4,7 @@
 rise time (10-90 %), overshoot and 5 % settling time; :func:`ramp_lag` flies
 a setpoint moving at constant speed along x, moved at every physics step, and
 reports the steady along-track lag.  Both use the vehicle's own cascaded
-controller (:mod:`netuav_vehicle.quadrotor`) in still air.
+controller (:mod:`netuav_vehicle.controllers`) in still air.
 :func:`planned_input_response` hands a whole vehicle
 (:class:`~netuav_vehicle.vehicle_core.VehicleCore`, with its tracking) a
 planned input step or ramp, as the ground station would, and reports how far

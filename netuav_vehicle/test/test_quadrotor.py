@@ -1,4 +1,4 @@
-"""Tests of the pybullet quadrotor and its cascaded controller.
+"""Tests of the pybullet quadrotor flown by its cascaded controller (the loops alone: test_controllers.py).
 
 Oracles are physical expectations and closed forms (hover speed
 sqrt(m g / (4 kf)) evaluated by hand), never the controller's own code.

@@ -1,6 +1,6 @@
 """Tests of the measured step response and ramp lag against closed forms.
 
-Position loop per axis (profiles.py, quadrotor.py): commanded acceleration
+Position loop per axis (profiles.py, controllers.py): commanded acceleration
 kp e + kd (v_s - v) + (c / m) v_s, where v_s is the setpoint velocity (the
 feed-forward; 0 without it) and the drag is -c v.  With ideal attitude this is
 the second-order loop s^2 + (kd + c/m) s + kp, whose step response is
