@@ -4,15 +4,30 @@
 ``(reason, message)`` pair; ``reason`` is one of :data:`REJECT_REASONS` and is
 what the node counts rejections by. ``duplicate`` and ``reordered`` are
 decided after the check, by the buffer (a stamp equal to / older than the
-held sequence's), see :meth:`netuav_vehicle.vehicle_core.VehicleCore.offer_sequence`.
+held sequence's): the :class:`Offer` that
+:meth:`netuav_vehicle.vehicle_core.VehicleCore.offer_sequence` returns.
 """
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Sequence
 
-__all__ = ["REJECT_REASONS", "check_sequence"]
+__all__ = ["REJECT_REASONS", "Offer", "check_sequence"]
+
+
+class Offer(enum.StrEnum):
+    """What the input buffer did with a sequence that passed :func:`check_sequence`.
+
+    A string enum: ``DUPLICATE`` and ``REORDERED`` are also reject reasons, counted
+    and published (``rejected.<reason>`` on ``/diagnostics``) by their values.
+    """
+
+    ACCEPTED = "accepted"  # now the held sequence
+    DUPLICATE = "duplicate"  # same stamp as the held one
+    REORDERED = "reordered"  # older than the held one
+
 
 REJECT_REASONS = (
     "wrong_uav_id",
@@ -25,8 +40,8 @@ REJECT_REASONS = (
     "bad_stamp",
     "future_stamp",
     "stale_stamp",
-    "duplicate",
-    "reordered",
+    Offer.DUPLICATE.value,
+    Offer.REORDERED.value,
     "invalid",
 )
 

@@ -40,6 +40,7 @@ from netuav_common.validation import finite_float, int_at_least, positive_float
 from netuav_vehicle.input_buffer import BufferOutput, InputBuffer
 from netuav_vehicle.quadrotor import Quadrotor
 from netuav_vehicle.reference_smoother import TrajectorySmoother
+from netuav_vehicle.sequence_check import Offer
 from netuav_vehicle.wind import WindModel
 
 __all__ = ["TRACKING_MODES", "TickReport", "Measurement", "VehicleCore"]
@@ -267,15 +268,15 @@ class VehicleCore:
         """
         return self._buffer.offer(stamp_s, inputs, seq)
 
-    def offer_sequence(self, stamp_s: float, inputs: np.ndarray, seq: int = 0) -> str:
+    def offer_sequence(self, stamp_s: float, inputs: np.ndarray, seq: int = 0) -> Offer:
         """Like :meth:`receive_sequence`, but say what happened.
 
         Returns
         -------
-        str
-            ``"accepted"`` (now the held sequence), ``"duplicate"`` (same
-            stamp as the held one) or ``"reordered"`` (older than the held
-            one); the last two leave the buffer unchanged.
+        Offer
+            ``ACCEPTED`` (now the held sequence), ``DUPLICATE`` (same stamp
+            as the held one) or ``REORDERED`` (older than the held one); the
+            last two leave the buffer unchanged.
 
         Raises
         ------
@@ -284,8 +285,8 @@ class VehicleCore:
         """
         held = self._buffer.latest_stamp
         if self._buffer.offer(stamp_s, inputs, seq):
-            return "accepted"
-        return "duplicate" if held is not None and float(stamp_s) == held else "reordered"
+            return Offer.ACCEPTED
+        return Offer.DUPLICATE if held is not None and float(stamp_s) == held else Offer.REORDERED
 
     def on_clock_jump(self, delta_s: float) -> str:
         """The clock jumped by ``delta_s``: drop a plan from the old timeline (backwards), move the wind's time."""

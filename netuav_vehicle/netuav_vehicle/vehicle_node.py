@@ -66,7 +66,7 @@ from netuav_msgs.msg import ControlSequence, UavState
 from . import vehicle_messages as vm
 from .parameters import VEHICLE_PARAMETERS, VehicleConfig, vehicle_config_from_parameters
 from .quadrotor import QuadrotorWorld
-from .sequence_check import REJECT_REASONS, check_sequence
+from .sequence_check import REJECT_REASONS, Offer, check_sequence
 from .vehicle_core import Measurement, VehicleCore
 from .wind import WindModel
 
@@ -190,10 +190,10 @@ class VehicleNode:
                 inputs = np.column_stack([np.asarray(msg.inputs_x, dtype=float),
                                           np.asarray(msg.inputs_y, dtype=float)])
                 outcome = self.core.offer_sequence(stamp_s, inputs, int(msg.seq))
-                if outcome == "accepted":
+                if outcome is Offer.ACCEPTED:
                     return
                 self.stale += 1
-                problem = (outcome, f"stamp {stamp_s:.3f} is not newer than the held sequence's "
+                problem = (outcome.value, f"stamp {stamp_s:.3f} is not newer than the held sequence's "
                            f"{self.core.buffer.latest_stamp:.3f}")
         except (ValueError, TypeError, OverflowError) as exc:
             problem = ("invalid", str(exc))

@@ -10,6 +10,7 @@ import pytest
 from netuav_vehicle.input_buffer import InputBuffer
 from netuav_vehicle.profiles import get_profile
 from netuav_vehicle.quadrotor import QuadrotorWorld
+from netuav_vehicle.sequence_check import Offer
 from netuav_vehicle.vehicle_core import VehicleCore
 from netuav_vehicle.wind import WindConfig, WindModel
 
@@ -58,7 +59,7 @@ def test_vehicle_core_with_gusts_ticks_on_after_a_backward_jump(world: Quadrotor
     for k in range(5):
         report = core.control_tick(40.0 + k * T)
         assert report.failsafe and np.all(np.isfinite(report.setpoint))
-    assert core.offer_sequence(40.45, PLAN) == "accepted"
+    assert core.offer_sequence(40.45, PLAN) is Offer.ACCEPTED
     report = core.control_tick(40.5)
     assert not report.failsafe and report.input == (0.5, 0.5)
     assert core.on_clock_jump(5.0) == "treated as a gap"

@@ -9,7 +9,7 @@ import pytest
 
 from netuav_vehicle.profiles import get_profile
 from netuav_vehicle.quadrotor import QuadrotorWorld
-from netuav_vehicle.sequence_check import REJECT_REASONS, check_sequence
+from netuav_vehicle.sequence_check import REJECT_REASONS, Offer, check_sequence
 from netuav_vehicle.vehicle_core import VehicleCore
 
 
@@ -37,6 +37,9 @@ def test_check_sequence_extra_cases(kw, reason):
 
 def test_reasons_include_buffer_outcomes():
     assert {"duplicate", "reordered", "invalid"} <= set(REJECT_REASONS)
+    assert {Offer.DUPLICATE, Offer.REORDERED} <= set(REJECT_REASONS)
+    # Plain strings: counters keyed by them print as 'reordered', not as the enum member.
+    assert all(type(reason) is str for reason in REJECT_REASONS)
 
 
 def test_offer_sequence_classifies_and_vehicle_does_not_move():
@@ -44,9 +47,9 @@ def test_offer_sequence_classifies_and_vehicle_does_not_move():
         quad = world.add_vehicle(get_profile("crazyflie_agile"), (0.0, 0.0, 1.0))
         core = VehicleCore(1, quad, 0.1, 0.05, 1.0, expected_length=3)
         zeros = np.zeros((3, 2))
-        assert core.offer_sequence(10.0, zeros, 0) == "accepted"
-        assert core.offer_sequence(10.0, np.ones((3, 2)), 1) == "duplicate"
-        assert core.offer_sequence(9.0, np.ones((3, 2)), 2) == "reordered"
+        assert core.offer_sequence(10.0, zeros, 0) is Offer.ACCEPTED
+        assert core.offer_sequence(10.0, np.ones((3, 2)), 1) is Offer.DUPLICATE
+        assert core.offer_sequence(9.0, np.ones((3, 2)), 2) is Offer.REORDERED
         with pytest.raises(ValueError):
             core.offer_sequence(11.0, np.full((3, 2), np.nan), 3)
         with pytest.raises(ValueError):
