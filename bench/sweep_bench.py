@@ -3,7 +3,7 @@
 One small grid study (the paper's step, online LS-SVR, downlink means 0.5,
 1.5 and 2.5 s x 4 seeds = 12 tasks, 2 training episodes and a test of 60 s
 each: about 2-3 s of compute per task) runs through
-:func:`netuav_sim.sweep.cli.run_study` exactly as ``scripts/sweep.sh`` runs
+:func:`netuav_paper.sweep.cli.run_study` exactly as ``scripts/sweep.sh`` runs
 it (results streamed to ``results.csv`` and per-task JSON). The clock runs
 from the first submit to the last result written; the cluster's start and
 each worker's first imports (done before, by a warm-up call on every worker)
@@ -39,16 +39,16 @@ def _study(quick: bool) -> dict[str, Any]:
 
 
 def _warm_up() -> bool:
-    import netuav_sim.sweep.tasks  # noqa: F401 - the worker's first imports (pybullet, osqp, scipy)
+    import netuav_paper.sweep.tasks  # noqa: F401 - the worker's first imports (pybullet, osqp, scipy)
 
     return True
 
 
 def run(quick: bool) -> dict[str, Any]:
-    from netuav_sim.source_digest import source_digest
-    from netuav_sim.sweep.cli import run_study
-    from netuav_sim.sweep.runner import dask_client
-    from netuav_sim.sweep.study import parse_study
+    from netuav_paper.source_digest import source_digest
+    from netuav_paper.sweep.cli import run_study
+    from netuav_paper.sweep.runner import dask_client
+    from netuav_paper.sweep.study import parse_study
 
     study = parse_study(_study(quick), source_digest())
     out: dict[str, Any] = {}

@@ -3,7 +3,7 @@
 <package format="3">
   <name>netuav_sim</name>
   <version>0.1.0</version>
-  <description>Scenarios, the in-process closed-loop simulator and experiments of netuav.</description>
+  <description>Scenarios, the in-process closed-loop simulator, the graph launcher and bag evaluation of netuav.</description>
   <maintainer email="netuav@users.noreply.github.com">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,12 +12,9 @@
   <exec_depend>netuav_netem</exec_depend>
   <exec_depend>netuav_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- No rosdep key in rosdistro for mcap-ros2-support: pip, pinned in ros2_ws/requirements.txt -->
-  <!-- Nor for dask and distributed (no python3-dask, python3-distributed or -pip keys in rosdep/python.yaml):
-       pip, pinned in ros2_ws/requirements.txt (studies, scripts/sweep.sh) -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -20,15 +20,13 @@ setup(
     zip_safe=True,
     maintainer="netuav maintainers",
     maintainer_email="netuav@users.noreply.github.com",
-    description="Scenarios, the in-process closed-loop simulator and experiments of netuav.",
+    description="Scenarios, the in-process closed-loop simulator, the graph launcher and bag evaluation of netuav.",
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "evaluate_bag = netuav_sim.bag_evaluation:main",
             "check_scenario = netuav_sim.scenario_check:main",
-            "reproduce = netuav_sim.paper.reproduce:main",
-            "sweep = netuav_sim.sweep.cli:main",
         ],
     },
 )

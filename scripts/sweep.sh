@@ -7,4 +7,4 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 netuav_prepare
-exec "$NETUAV_ROOT/scripts/bin/netuav_ros2_run" netuav_sim sweep "$@"
+exec "$NETUAV_ROOT/scripts/bin/netuav_ros2_run" netuav_paper sweep "$@"

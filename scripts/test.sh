@@ -24,17 +24,17 @@ cd "$NETUAV_ROOT"
 
 if [ -n "$unit" ]; then
   # One pytest per package, in its own directory (each has its own conftest.py and pytest.ini), two at
-  # a time (two cores), the longest first: netuav_sim on its pytest.ini's two workers (the ns-3 import
-  # on one), the others in one process each (-n 0). Each one's output is printed whole.
+  # a time (two cores), the longest first: netuav_paper and netuav_sim on their pytest.ini's two workers
+  # (an ns-3 import on one), the others in one process each (-n 0). Each one's output is printed whole.
   results="$(mktemp -d)"
   trap 'rm -rf "$results"' EXIT
   started=$SECONDS
-  for pkg in netuav_sim netuav_bag netuav_netem netuav_ground netuav_vehicle netuav_common netuav_msgs \
+  for pkg in netuav_paper netuav_sim netuav_bag netuav_netem netuav_ground netuav_vehicle netuav_common netuav_msgs \
       examples/netuav_estimator_example; do
     dir="$pkg/test"; [ -d "$dir" ] || dir="$pkg/tests"
     name="$(basename "$pkg")"
     while [ "$(jobs -pr | wc -l)" -ge 2 ]; do wait -n || true; done
-    workers=(-n 0); [ "$pkg" = netuav_sim ] && workers=()
+    workers=(-n 0); case "$pkg" in netuav_paper|netuav_sim) workers=();; esac
     (cd "$pkg" && python3 -m pytest -q "${workers[@]}" -p no:cacheprovider "$(basename "$dir")" \
         --junit-xml="$results/$name.xml" "$@" >"$results/$name.log" 2>&1; echo $? >"$results/$name.rc") &
   done
@@ -59,7 +59,7 @@ ruff check --quiet --output-format concise . || { netuav_error "ruff found probl
 # they leave; its report comes after theirs.
 netuav_log "mypy (every module), beside the tests at nice 19"
 mapfile -t modules < <(find netuav_common/netuav_common netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
-    netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim -name '*.py' | sort)
+    netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim netuav_paper/netuav_paper -name '*.py' | sort)
 mypy_report="$(mktemp)"
 nice -n 19 mypy "${modules[@]}" >"$mypy_report" 2>&1 &
 mypy_pid=$!

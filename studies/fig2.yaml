@@ -1,4 +1,4 @@
-# netuav_sim.paper's fig2 tasks, exactly as scripts/reproduce.sh runs them (same seeds, same numbers):
+# netuav_paper's fig2 tasks, exactly as scripts/reproduce.sh runs them (same seeds, same numbers):
 #   scripts/sweep.sh studies/fig2.yaml [--scheduler tcp://HOST:PORT | --local N]
 # writes summary.json with reproduce.sh's keys for fig2, results.csv, report.md and plots.
 name: fig2

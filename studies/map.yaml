@@ -1,4 +1,4 @@
-# netuav_sim.paper's map tasks, exactly as scripts/reproduce.sh runs them (same seeds, same numbers):
+# netuav_paper's map tasks, exactly as scripts/reproduce.sh runs them (same seeds, same numbers):
 #   scripts/sweep.sh studies/map.yaml [--scheduler tcp://HOST:PORT | --local N]
 # writes summary.json with reproduce.sh's keys for map, results.csv, report.md and plots.
 name: map

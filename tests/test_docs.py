@@ -192,7 +192,7 @@ def test_no_unmarked_figures_in_prose():
 def test_every_package_has_a_changelog_at_its_version():
     """Each package's CHANGELOG.rst is catkin's format, titled by its name, and its newest version is package.xml's."""
     manifests = [*sorted(REPO.glob("netuav_*/package.xml")), REPO / "tests" / "package.xml"]
-    assert len(manifests) == 8
+    assert len(manifests) == 9
     for manifest in manifests:
         root = ET.parse(manifest).getroot()
         name, version = root.findtext("name"), root.findtext("version")

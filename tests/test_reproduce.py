@@ -40,7 +40,7 @@ PLOTS = ("fig1_uplink.png", "fig2_compensation.png", "fig2_bars.png", "fig3_batc
 
 
 def _current_digest() -> str:
-    out = subprocess.run([sys.executable, "-m", "netuav_sim.source_digest"], capture_output=True, text=True,
+    out = subprocess.run([sys.executable, "-m", "netuav_paper.source_digest"], capture_output=True, text=True,
                          timeout=120, check=True)
     return out.stdout.strip().splitlines()[-1]
 
@@ -76,7 +76,7 @@ def test_quick_reproduce_writes_summary_plots_and_report(tmp_path):
     assert summary["observation_age_s.downlink.mean"]["mean"] < summary["downlink_delay_s.mean"]["mean"]
     assert summary["ages.fifo.observation_age_mean_s"]["mean"] > summary["observation_age_s.downlink.mean"]["mean"]
     assert summary["fig2.estimation_error_m.oracle"]["mean"] == 0.0  # the oracle's estimate is the true state
-    # The instrument's validity checks (netuav_sim.paper.validity) hold on the quick protocol: none fails, and the
+    # The instrument's validity checks (netuav_paper.validity) hold on the quick protocol: none fails, and the
     # zero-delay step and the oracle bound are judged.
     checks = json.loads((out / "validity.json").read_text())
     failed = [c for c in checks if c["passed"] is False]

@@ -177,10 +177,10 @@ def test_worker_kill_and_resume_complete(cluster, tmp_path):
 
 def test_a_task_that_raises_is_recorded_and_the_others_finish(cluster, tmp_path):
     """A task whose experiment raises gets its error in the table; the study goes on."""
-    from netuav_sim.paper.config import Task
-    from netuav_sim.sweep.cli import run_study
-    from netuav_sim.sweep.study import parse_study
-    from netuav_sim.sweep.tasks import experiment_task
+    from netuav_paper.config import Task
+    from netuav_paper.sweep.cli import run_study
+    from netuav_paper.sweep.study import parse_study
+    from netuav_paper.sweep.tasks import experiment_task
 
     _, client, _ = cluster
     study = parse_study({"name": "f", "experiment": "fig1", "config": "quick", "seeds": 1,
@@ -199,10 +199,10 @@ def test_a_task_that_raises_is_recorded_and_the_others_finish(cluster, tmp_path)
 
 
 def test_an_experiment_task_on_dask_equals_run_task_in_process(cluster):
-    """Dask runs netuav_sim.paper's tasks unchanged: the same numbers as run_task here, on the quick config."""
-    from netuav_sim.paper.config import ExperimentConfig
-    from netuav_sim.paper.runners import make_tasks, run_task
-    from netuav_sim.sweep.tasks import execute
+    """Dask runs netuav_paper's tasks unchanged: the same numbers as run_task here, on the quick config."""
+    from netuav_paper.config import ExperimentConfig
+    from netuav_paper.runners import make_tasks, run_task
+    from netuav_paper.sweep.tasks import execute
 
     _, client, _ = cluster
     config = replace(ExperimentConfig.quick(1), fig1_duration_s=5.0, fig2_duration_s=5.0, fig2_train_episodes=1)
@@ -221,12 +221,12 @@ def test_an_experiment_task_on_dask_equals_run_task_in_process(cluster):
 
 def test_an_experiment_study_writes_reproduces_summary(cluster, tmp_path):
     """A fig1 study on the workers: summary.json is paper.summary.summarize of run_task here, key for key."""
-    from netuav_sim.paper.runners import run_task
-    from netuav_sim.paper.summary import summarize
-    from netuav_sim.sweep.cli import run_study
-    from netuav_sim.sweep.report import write_study_report
-    from netuav_sim.sweep.study import experiment_tasks, parse_study
-    from netuav_sim.sweep.table import finite_json
+    from netuav_paper.runners import run_task
+    from netuav_paper.summary import summarize
+    from netuav_paper.sweep.cli import run_study
+    from netuav_paper.sweep.report import write_study_report
+    from netuav_paper.sweep.study import experiment_tasks, parse_study
+    from netuav_paper.sweep.table import finite_json
 
     _, client, _ = cluster
     study = parse_study({"name": "f", "experiment": "fig1", "config": "quick", "seeds": 2,

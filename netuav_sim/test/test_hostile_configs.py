@@ -1,9 +1,10 @@
-"""Hostile configuration files (issue 30): scenarios, studies, delay traces, checkpoints under the error contract.
+"""Hostile configuration files (issue 30): scenarios, delay traces, checkpoints under the error contract.
 
 A bad file raises the reader's :class:`NetuavError` (one line naming the
 file, exit code 2), never another exception; random valid files load to what
 was generated; random mutations either load or are refused that way. A few
 cases run the command-line tools to check the one line and the exit code.
+Study files are netuav_paper's (its test_hostile_studies.py).
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ from netuav_common.errors import CheckpointError, ConfigError, NetuavError, Trac
 from netuav_ground.checkpoint import restore_checkpoint
 from netuav_netem.delay_models import TraceDelay
 from netuav_sim.scenario import Scenario
-from netuav_sim.sweep.study import StudyError, load_study
 
 PROPERTY = settings(max_examples=200, derandomize=True, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -62,12 +62,6 @@ CORPUS: dict[str, tuple[str, Callable[[Path], object], Callable[[Path], object],
     "scenario_alias_bomb": ("s.yaml", lambda p: p.write_text(BOMB), Scenario.from_file, ConfigError, "aliases"),
     "scenario_oversized": ("s.yaml", lambda p: p.write_bytes(b"") or __import__("os").truncate(p, 17 << 20),
                            Scenario.from_file, ConfigError, "at most"),
-    "study_not_yaml": ("st.yaml", lambda p: p.write_text("name: [\n"), lambda p: load_study(p, "d"), StudyError,
-                       "not valid YAML"),
-    "study_unknown_key": ("st.yaml", lambda p: p.write_text("name: x\nexperiment: fig1\nseeds: 1\nfoo: 1\n"),
-                          lambda p: load_study(p, "d"), StudyError, "unknown key"),
-    "study_bad_seeds": ("st.yaml", lambda p: p.write_text("name: x\nexperiment: fig1\nseeds: -1\n"),
-                        lambda p: load_study(p, "d"), StudyError, "seeds must be >= 1"),
     "trace_bad_header": ("t.csv", lambda p: p.write_text("delay\n0.1\n"), TraceDelay.from_csv, TraceError,
                          "line 1"),
     "trace_not_number": ("t.csv", lambda p: p.write_text("delay_s\n0.1\nabc\n"), TraceDelay.from_csv, TraceError,
@@ -104,7 +98,6 @@ def test_damaged_configuration_is_one_line(kind: str, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("tool", "content", "text"), [
     ("netuav_sim.scenario_check", "/x: {ros__parameters: {}}\n", "bad.yaml: key /x: unknown section"),
-    ("netuav_sim.sweep.cli", "name: [\n", "not valid YAML"),
 ])
 def test_cli_prints_one_line_and_exits_2(tool: str, content: str, text: str, tmp_path: Path) -> None:
     path = tmp_path / "bad.yaml"
