@@ -1,10 +1,12 @@
-"""No package imports itself in a circle; the estimator registry and interface import no method.
+"""No package imports itself in a circle; the estimator registry and interface import no method; the
+simulator package does not import the paper's.
 
 Static (reads the sources with scripts/lib/import_graph.py); runs no ROS.
 """
 
 from __future__ import annotations
 
+import ast
 import sys
 from pathlib import Path
 
@@ -18,7 +20,7 @@ PACKAGES = sorted(p for p in REPO.glob("netuav_*/netuav_*") if (p / "__init__.py
 
 
 def test_every_package_is_found():
-    assert {"netuav_ground", "netuav_sim", "netuav_common"} <= {p.name for p in PACKAGES}
+    assert {"netuav_ground", "netuav_sim", "netuav_paper", "netuav_common"} <= {p.name for p in PACKAGES}
 
 
 @pytest.mark.parametrize("package", PACKAGES, ids=lambda p: p.name)
@@ -34,6 +36,19 @@ def test_the_estimator_registry_and_interface_import_no_method():
     assert graph["netuav_ground.estimator_api"] <= {"netuav_ground.planning_model"}  # a leaf
     for method in (m for m in graph if m.startswith("netuav_ground.methods.")):
         assert "netuav_ground.estimators" not in graph[method], method
+
+
+def test_netuav_sim_does_not_import_netuav_paper():
+    """The paper's experiments sit on the simulator, never under it (netuav_paper depends on netuav_sim)."""
+    imports = set()
+    for path in (REPO / "netuav_sim").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                imports |= {(path.name, alias.name) for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                imports.add((path.name, node.module))
+    assert any(name.startswith("netuav_sim") for _, name in imports)  # the walk sees the package's imports
+    assert not {(f, name) for f, name in imports if name.split(".")[0] == "netuav_paper"}
 
 
 def test_a_cycle_is_found(tmp_path: Path):
