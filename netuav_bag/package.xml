@@ -15,6 +15,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- No rosdep key in rosdistro for mcap, mcap-ros2-support and foxglove-sdk: pip, pinned in ros2_ws/requirements.txt -->
+  <test_depend>netuav_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -18,6 +18,7 @@
   <!-- No rosdep key in rosdistro for mcap-ros2-support: pip, pinned in ros2_ws/requirements.txt -->
   <!-- Nor for dask and distributed (no python3-dask, python3-distributed or -pip keys in rosdep/python.yaml):
        pip, pinned in ros2_ws/requirements.txt (studies, scripts/sweep.sh) -->
+  <test_depend>netuav_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -29,7 +29,7 @@ if [ -n "$unit" ]; then
   results="$(mktemp -d)"
   trap 'rm -rf "$results"' EXIT
   started=$SECONDS
-  for pkg in netuav_sim netuav_bag netuav_netem netuav_ground netuav_vehicle netuav_common netuav_msgs \
+  for pkg in netuav_sim netuav_bag netuav_netem netuav_ground netuav_vehicle netuav_common netuav_testing netuav_msgs \
       examples/netuav_estimator_example; do
     dir="$pkg/test"; [ -d "$dir" ] || dir="$pkg/tests"
     name="$(basename "$pkg")"
@@ -59,7 +59,7 @@ ruff check --quiet --output-format concise . || { netuav_error "ruff found probl
 # they leave; its report comes after theirs.
 netuav_log "mypy (every module), beside the tests at nice 19"
 mapfile -t modules < <(find netuav_common/netuav_common netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
-    netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim -name '*.py' | sort)
+    netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim netuav_testing/netuav_testing -name '*.py' | sort)
 mypy_report="$(mktemp)"
 nice -n 19 mypy "${modules[@]}" >"$mypy_report" 2>&1 &
 mypy_pid=$!

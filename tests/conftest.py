@@ -19,7 +19,7 @@ from support.domains import claim_domain  # noqa: E402
 from support.foxglove_live import LiveRun, choreography, free_port  # noqa: E402
 from support.processes import REPO, ProcessGroup, ros_env, wait_until  # noqa: E402
 
-pytest_plugins = ["netuav_common.pytest_environment"]
+pytest_plugins = ["netuav_testing.markers"]
 
 # Never let discovery leave this machine, whatever the caller's shell had.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

@@ -14,6 +14,7 @@
   <test_depend>netuav_netem</test_depend>
   <test_depend>netuav_bag</test_depend>
   <test_depend>netuav_sim</test_depend>
+  <test_depend>netuav_testing</test_depend>
   <test_depend>tf2_msgs</test_depend>
   <test_depend>nav_msgs</test_depend>
   <test_depend>diagnostic_msgs</test_depend>

@@ -190,9 +190,11 @@ def test_no_unmarked_figures_in_prose():
 
 
 def test_every_package_has_a_changelog_at_its_version():
-    """Each package's CHANGELOG.rst is catkin's format, titled by its name, and its newest version is package.xml's."""
+    """Each CHANGELOG.rst is catkin's format, titled by its name, its newest version package.xml's (one for all)."""
     manifests = [*sorted(REPO.glob("netuav_*/package.xml")), REPO / "tests" / "package.xml"]
-    assert len(manifests) == 8
+    assert len(manifests) == 9
+    versions = {ET.parse(m).getroot().findtext("version") for m in manifests}
+    assert len(versions) == 1, f"the packages are released together, at one version: {versions}"
     for manifest in manifests:
         root = ET.parse(manifest).getroot()
         name, version = root.findtext("name"), root.findtext("version")
@@ -201,5 +203,6 @@ def test_every_package_has_a_changelog_at_its_version():
         assert lines[:3] == ["^" * len(title), title, "^" * len(title)], f"{name}: catkin's header"
         assert lines[4:6] == ["Forthcoming", "-----------"], f"{name}: a Forthcoming section first"
         releases = [line for line in lines if re.fullmatch(r"\d+\.\d+\.\d+ \(\d{4}-\d{2}-\d{2}\)", line)]
-        assert releases and releases[0].split()[0] == version, \
+        # a package added since the last release has only Forthcoming: the next release names it for all
+        assert not releases or releases[0].split()[0] == version, \
             f"{name}: newest entry {releases[:1]}, package.xml {version}"

@@ -25,7 +25,7 @@ def test_dependencies_are_rosdep_keys():
     checked = yaml.safe_load((REPO / "tests" / "rosdistro_keys.yaml").read_text())
     known = set(checked["rosdep"]) | set(checked["jazzy"])
     manifests = _manifests()
-    assert len(manifests) == 8
+    assert len(manifests) == 9
     unknown = {name: sorted(dep.text for tag in DEPENDS for dep in root.iter(tag)
                             if dep.text not in known and dep.text not in manifests)
                for name, root in manifests.items()}

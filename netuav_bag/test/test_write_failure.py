@@ -30,7 +30,7 @@ from netuav_bag.rosbag2 import (
     offered_qos_yaml,
 )
 from netuav_bag.rosbag2.space_reserve import RESERVE_FILE, SpaceReserve
-from netuav_common.tmpfs import small_tmpfs
+from netuav_testing.tmpfs import small_tmpfs
 
 
 @contextmanager

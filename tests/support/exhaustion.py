@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from netuav_common.tmpfs import small_tmpfs
+from netuav_testing.tmpfs import small_tmpfs
 from support.bags import decoded_messages
 from support.domains import claim_domain
 from support.processes import REPO, ProcessGroup, ros2_run_command, ros_env, wait_until

@@ -1,6 +1,6 @@
 """Pytest markers for tests that need something of the machine, and the skips they imply.
 
-Each test suite's conftest loads this with ``pytest_plugins``. A test marked
+Each test suite's conftest loads this with ``pytest_plugins = ["netuav_testing.markers"]``. A test marked
 
 * ``needs_root`` is skipped unless the effective user is root;
 * ``needs_netns`` runs only where network namespaces and veth pairs can be made (the test's own fixture

@@ -1,0 +1,3 @@
+"""pytester runs the markers plugin in a pytest of its own."""
+
+pytest_plugins = ["pytester"]
