@@ -51,7 +51,7 @@ from rosgraph_msgs.msg import Clock
 from netuav_bag.playback import Pacer, parse_remaps, playback_qos, remap_topic, select_topics, split_ros_args
 from netuav_bag.recording import load_message_class
 from netuav_bag.rosbag2 import Rosbag2McapReader, parse_offered_qos
-from netuav_common.errors import BagError, ConfigError, NetuavError, report
+from netuav_common.errors import BagError, ConfigError, NetuavError, report, report_configuration
 from netuav_common.ros.lifecycle import run_node
 
 NODE_NAME = "player"
@@ -261,7 +261,9 @@ def main(argv: list[str] | None = None) -> int:
     """Console script ``player``."""
     try:
         playback, ros_argv = read_playback(list(sys.argv if argv is None else argv))
-    except NetuavError as exc:
+    except ConfigError as exc:  # a bad option: the line every node gives for a refused configuration
+        return report_configuration(NODE_NAME, exc)
+    except NetuavError as exc:  # a bag it cannot open
         return report(NODE_NAME, exc)
     code = run_node(NODE_NAME, ros_argv, lambda _params: playback, Player, Player.close,
                     finished=lambda player: player.finished)

@@ -431,9 +431,5 @@ def main(args: list[str] | None = None) -> int:
                     stop_recorder, recorder_specs, live=Recorder.retune, rebuild=topic_filter)
 
 
-def entry() -> None:
-    sys.exit(main())
-
-
 if __name__ == "__main__":
-    entry()
+    sys.exit(main())

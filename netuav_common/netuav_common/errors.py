@@ -9,8 +9,8 @@ prints ``str(error)``, one line, and exits with :attr:`NetuavError.exit_code`,
 much. Any other exception still surfaces as a traceback: that is a bug.
 
 A node's configuration builders raise :class:`ConfigError` too; the node
-runtime (:func:`netuav_common.ros.lifecycle.run_node`) reports it the same
-way and lets anything else surface. :func:`config_errors` turns the
+runtime (:func:`netuav_common.ros.lifecycle.run_node`) reports it as one
+line too (:func:`report_configuration`) and lets anything else surface. :func:`config_errors` turns the
 ``ValueError`` of a ROS-free core's own argument checks into one, where a
 builder hands the core what the user gave.
 
@@ -25,7 +25,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import IO
 
-__all__ = ["NetuavError", "ConfigError", "BagError", "TraceError", "CheckpointError", "config_errors", "report"]
+__all__ = ["NetuavError", "ConfigError", "BagError", "TraceError", "CheckpointError", "config_errors", "report",
+           "report_configuration"]
 
 
 class NetuavError(Exception):
@@ -99,4 +100,17 @@ def config_errors() -> Iterator[None]:
 def report(prog: str, error: NetuavError, stream: IO[str] | None = None) -> int:
     """Print ``error`` as the tool's one line on stderr; return the exit code to use."""
     print(f"{prog}: error: {error}", file=sys.stderr if stream is None else stream, flush=True)
+    return error.exit_code
+
+
+def report_configuration(prog: str, error: ConfigError, where: str | None = None,
+                         stream: IO[str] | None = None) -> int:
+    """Print a refused configuration as its one line, ``<prog>: invalid configuration[ (<where>)]: <error>``.
+
+    The line of every node (:func:`netuav_common.ros.lifecycle.run_node`) and of the tools that check a
+    node's configuration before it starts (``check_scenario``); ``where`` names the node of a process
+    hosting several. Returns the exit code to use (2).
+    """
+    place = f" ({where})" if where else ""
+    print(f"{prog}: invalid configuration{place}: {error}", file=sys.stderr if stream is None else stream, flush=True)
     return error.exit_code

@@ -238,8 +238,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _evaluate(args: argparse.Namespace) -> int:
     if not (args.bag / "metadata.yaml").is_file():
-        print(f"evaluate_bag: {args.bag} is not a bag directory (no metadata.yaml)", file=sys.stderr)
-        return 2
+        raise BagError("not a bag directory (no metadata.yaml)", args.bag)
     if args.table is not None:
         from .bag_tables import write_tables
 

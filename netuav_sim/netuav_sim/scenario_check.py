@@ -4,7 +4,9 @@
 configuration from the file exactly as the nodes will (ground station,
 vehicles, relay; the compensation method validates its own ``estimator.*``
 parameters), so an invalid value stops ``scripts/run_graph.sh`` with one
-line naming it, before any process has started. Exit code 0 when valid, 2
+line naming it, before any process has started: the nodes' own line
+(``check_scenario: invalid configuration: ...``,
+:func:`netuav_common.errors.report_configuration`). Exit code 0 when valid, 2
 when not. ``check_scenario --list-estimators`` prints every installed
 compensation method (shipped and plugins), one per line: name, then where it
 comes from.
@@ -15,6 +17,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from netuav_common.errors import ConfigError, config_errors, report_configuration
 from netuav_ground.estimators import describe_estimators, installed_estimators
 
 from .scenario import Scenario
@@ -37,15 +40,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.scenario is None:
         parser.error("a scenario file is needed (or --list-estimators)")
     try:
-        scenario = Scenario.from_file(args.scenario)
-        if args.n_uav is not None:
-            scenario = scenario.with_overrides(shared={"n_uav": args.n_uav})
-        if args.mode is not None:
-            scenario = scenario.with_overrides(ground={"compensation": args.mode})
-        Simulator(scenario)  # builds and validates every node's configuration; runs nothing
-    except ValueError as exc:  # a ConfigError of the file or a node's builder, or the simulator's own checks
-        print(f"invalid configuration in {args.scenario}: {exc}", file=sys.stderr)
-        return 2
+        # config_errors: the simulator's cross-node checks and the cores' argument checks (ValueError)
+        # refuse what the file gave, as they do inside the nodes' builders
+        with config_errors():
+            scenario = Scenario.from_file(args.scenario)
+            if args.n_uav is not None:
+                scenario = scenario.with_overrides(shared={"n_uav": args.n_uav})
+            if args.mode is not None:
+                scenario = scenario.with_overrides(ground={"compensation": args.mode})
+            Simulator(scenario)  # builds and validates every node's configuration; runs nothing
+    except ConfigError as exc:
+        named = exc if exc.file else ConfigError(exc.what, args.scenario, exc.place)  # the file named once
+        return report_configuration("check_scenario", named)
     return 0
 
 

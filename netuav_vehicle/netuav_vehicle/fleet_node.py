@@ -30,6 +30,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from tf2_msgs.msg import TFMessage
 
+from netuav_common.errors import ConfigError, report_configuration
 from netuav_common.ros.lifecycle import NodeInstance, run_nodes
 from netuav_common.topics import TF_TOPIC
 
@@ -52,8 +53,7 @@ def main(args: Sequence[str] | None = None) -> int:
     """Console script ``fleet``."""
     opts, ros_argv = _options(list(sys.argv if args is None else args))
     if opts.n_uav < 1:
-        print(f"fleet: invalid configuration: --n-uav must be >= 1, got {opts.n_uav}", file=sys.stderr)
-        return 2
+        return report_configuration("fleet", ConfigError(f"--n-uav must be >= 1, got {opts.n_uav}"))
     base = "/" + opts.namespace.strip("/") if opts.namespace.strip("/") else ""
     instances = [NodeInstance("vehicle", f"{base}/uav{i}", (Parameter("uav_id", value=i),), f"uav{i}")
                  for i in range(1, opts.n_uav + 1)]

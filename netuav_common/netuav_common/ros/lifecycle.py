@@ -36,7 +36,7 @@ from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
-from netuav_common.errors import ConfigError
+from netuav_common.errors import ConfigError, report_configuration
 from netuav_common.log_stream import tolerate_stderr_loss
 from netuav_common.ros.parameters import ExtraSpec, Specs, declare_specs, make_node, watch_parameters
 
@@ -322,12 +322,11 @@ def run_nodes(process_name: str, argv: Sequence[str], instances: Sequence[NodeIn
             config = configure(declare_specs(nodes[-1], specs, extra, configure))
             adapters.append(start(nodes[-1], config))
     except ConfigError as exc:
-        where = f" ({instance.label})" if instance is not None and instance.label else ""
-        print(f"{process_name}: invalid configuration{where}: {exc}", file=sys.stderr, flush=True)
+        code = report_configuration(process_name, exc, instance.label if instance is not None else None)
         if adapters:
             stop(adapters)
         _release(nodes)
-        return 2
+        return code
     except BaseException:  # a bug: release DDS, then let it surface with its traceback
         _release(nodes)
         raise
