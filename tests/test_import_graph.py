@@ -1,10 +1,11 @@
-"""No package imports itself in a circle; the estimator registry and interface import no method.
+"""No package imports itself in a circle; the estimator registry and interface import no method; no test framework.
 
 Static (reads the sources with scripts/lib/import_graph.py); runs no ROS.
 """
 
 from __future__ import annotations
 
+import ast
 import sys
 from pathlib import Path
 
@@ -15,6 +16,7 @@ sys.path.insert(0, str(REPO / "scripts" / "lib"))
 from import_graph import find_cycle, import_graph  # noqa: E402
 
 PACKAGES = sorted(p for p in REPO.glob("netuav_*/netuav_*") if (p / "__init__.py").is_file())
+TEST_FRAMEWORKS = ("pytest", "hypothesis")
 
 
 def test_every_package_is_found():
@@ -24,6 +26,18 @@ def test_every_package_is_found():
 @pytest.mark.parametrize("package", PACKAGES, ids=lambda p: p.name)
 def test_no_import_cycle(package: Path):
     assert find_cycle(import_graph(package)) is None
+
+
+def test_no_runtime_package_imports_a_test_framework():
+    """Test helpers live in netuav_testing (a test_depend only): what the nodes run never imports pytest."""
+    found = []
+    for package in (p for p in PACKAGES if p.name != "netuav_testing"):
+        for path in sorted(package.rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                    [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+                found += [f"{path.relative_to(REPO)}: {n}" for n in names if n.split(".")[0] in TEST_FRAMEWORKS]
+    assert not found, found
 
 
 def test_the_estimator_registry_and_interface_import_no_method():
