@@ -158,3 +158,28 @@ def test_online_ground_station_learns_during_the_run(recorded_graph_run):
     assert max(ages) <= 1.0, max(ages)
     first_episode = [samples for stamp, _, samples in learning if stamp - rows[0][0] < 18.0]
     assert len(set(first_episode)) > 10, first_episode[:20]
+
+
+def test_the_bag_carries_its_experiment(recorded_graph_run):
+    """The run's bag names its scenario, seed, clock and code: read with the mcap library alone, then rebuilt."""
+    import yaml
+    from mcap.reader import make_reader
+
+    from netuav_sim.experiment import experiment_of_bag
+    from netuav_sim.simulator import Simulator
+    from netuav_sim.source_digest import source_digest
+
+    bag = recorded_graph_run.out / "bag"
+    with open(bag / "bag_0.mcap", "rb") as handle:
+        records = {r.name: dict(r.metadata) for r in make_reader(handle).iter_metadata()}
+    doc = yaml.safe_load(records["netuav.experiment"]["yaml"])
+    step = yaml.safe_load(STEP.read_text())
+    assert (doc["clock"], doc["duration"], doc["scenario_file"]) == ("realtime", 40.0, str(STEP.resolve()))
+    assert doc["seed"] == step["/**"]["ros__parameters"]["seed"]
+    assert doc["source_digest"] == source_digest()
+    custom = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["custom_data"]
+    assert custom["netuav.experiment"] == records["netuav.experiment"]["yaml"]
+    experiment = experiment_of_bag(bag)
+    assert experiment.scenario.ground["compensation"] == "online"  # the run's --mode
+    assert experiment.scenario.shared["n_uav"] == 2
+    Simulator(experiment.scenario)  # the in-process simulator takes it as it is

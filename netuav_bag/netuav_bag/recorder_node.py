@@ -32,6 +32,13 @@ Parameters (declared; read-only except the topic filter; anything else is an err
   thread (messages, and bytes of serialized payload).
 * ``drain_timeout`` (float s, default 4.0, [0, 60]): how long a clean stop
   keeps writing the backlog before it counts the rest as dropped.
+* ``experiment`` (string, default ``''``): a YAML file that describes the
+  run (the launcher writes ``<out>/experiment.yaml``: scenario, seed, mode,
+  source digest; :mod:`netuav_sim.experiment`), read at start and kept in the
+  bag: metadata.yaml ``custom_data`` ``netuav.experiment`` and an MCAP
+  metadata record of the same name, written first so that a killed
+  recorder's bag keeps it. A file that cannot be read as a YAML mapping is a
+  configuration error.
 
 Writing happens on one writer thread (:mod:`netuav_bag.write_backlog`): the
 callbacks only queue, so a slow disk never blocks the executor.  When the
@@ -88,6 +95,7 @@ from netuav_common.ros.qos import DATA_QOS
 from netuav_common.ros_params import ROS_BUILTIN_PARAMETERS
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_common.validation import strict_bool
+from netuav_common.yaml_files import load_yaml_file
 
 NODE_NAME = "recorder"
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics period, s
@@ -108,6 +116,8 @@ RECORDER_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("write_queue_bytes", 32 * 1024 * 1024,
               "write backlog bound, bytes of serialized messages (tail drop beyond, counted)", 1024, 2**40),
     ParamSpec("drain_timeout", 4.0, "a clean stop writes the backlog for at most this long, s", 0.0, 60.0),
+    ParamSpec("experiment", "", "YAML file describing the run (scenario, seed, mode, source digest), kept in the "
+              "bag's metadata ('': none)"),
 )
 PARAMETERS: dict[str, Any] = defaults_of(RECORDER_PARAMETERS)
 _SPECS = {s.name: s for s in RECORDER_PARAMETERS}
@@ -137,6 +147,7 @@ class RecorderConfig:
     write_queue_messages: int = PARAMETERS["write_queue_messages"]
     write_queue_bytes: int = PARAMETERS["write_queue_bytes"]
     drain_timeout: float = PARAMETERS["drain_timeout"]
+    experiment: str | None = None  # the experiment file's text
 
 
 def _string_list(name: str, value: Any) -> list[str]:
@@ -186,6 +197,7 @@ def read_config(overrides: dict[str, Any]) -> RecorderConfig:
         if any(out.iterdir()):
             raise ConfigError(f"output {out} exists and is not empty; choose a new bag directory")
     topics, prefixes = topic_filter(overrides)
+    experiment = _experiment_text(overrides.get("experiment", PARAMETERS["experiment"]))
 
     def number(name: str, kind: type, minimum: float, strict: bool) -> Any:
         value = overrides.get(name, PARAMETERS[name])
@@ -220,7 +232,20 @@ def read_config(overrides: dict[str, Any]) -> RecorderConfig:
         write_queue_messages=ranged("write_queue_messages", int),
         write_queue_bytes=ranged("write_queue_bytes", int),
         drain_timeout=ranged("drain_timeout", float),
+        experiment=experiment,
     )
+
+
+def _experiment_text(path: Any) -> str | None:
+    """The text of the experiment file at ``path`` ('' : None), checked to be a YAML mapping."""
+    if not isinstance(path, str):
+        raise ConfigError(f"parameter experiment must be a file path, not {path!r}")
+    if not path:
+        return None
+    doc = load_yaml_file(path, ConfigError, "experiment file")
+    if not isinstance(doc, Mapping):
+        raise ConfigError(f"experiment file {path}: expected a YAML mapping, got {type(doc).__name__}")
+    return Path(path).read_text(encoding="utf-8")
 
 
 class Recorder:
@@ -230,7 +255,8 @@ class Recorder:
         self.node = node
         self.config = config
         self.log = node.get_logger()
-        self.writer = Rosbag2McapWriter(config.output, chunk_size=config.chunk_size, compression=config.compression)
+        self.writer = Rosbag2McapWriter(config.output, chunk_size=config.chunk_size, compression=config.compression,
+                                        experiment=config.experiment)
         self.backlog = WriteBacklog(config.write_queue_messages, config.write_queue_bytes)
         self._reported_dropped = 0  # backlog drops as of the last /diagnostics
         self.subscriptions: dict[str, Any] = {}

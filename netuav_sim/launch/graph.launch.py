@@ -4,8 +4,9 @@ The nodes come from :func:`netuav_sim.graph.graph_description`, the description
 ``scripts/run_graph.sh`` and the tests start too. Arguments: ``config``
 (scenario file, default the package's step.yaml), ``n_uav`` (default: the
 scenario's), ``mode`` (compensation), ``out`` (run directory; the bag is
-``<out>/bag``), ``namespace`` (the fleet's, default ``/``). Needs launch and
-launch_ros (a system ROS 2 install; they are not on PyPI).
+``<out>/bag`` and keeps the run's ``<out>/experiment.yaml``), ``namespace``
+(the fleet's, default ``/``). Needs launch and launch_ros (a system ROS 2
+install; they are not on PyPI).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from netuav_sim.graph import graph_description
+from netuav_sim.launcher import write_experiment
 
 
 def _nodes(context, *_args, **_kwargs):
@@ -27,8 +29,9 @@ def _nodes(context, *_args, **_kwargs):
 
     config = arg("config") or str(Path(__file__).resolve().parents[1] / "config" / "step.yaml")
     out = arg("out") or str(Path.cwd() / "bags" / time.strftime("run-%Y%m%d-%H%M%S"))
-    nodes = graph_description(config, out, int(arg("n_uav")) if arg("n_uav") else None, arg("mode") or None,
-                              arg("namespace") or "/")
+    n_uav, mode = (int(arg("n_uav")) if arg("n_uav") else None), (arg("mode") or None)
+    experiment = write_experiment(config, Path(out), n_uav, mode, None)  # runs until stopped
+    nodes = graph_description(config, out, n_uav, mode, arg("namespace") or "/", experiment=experiment)
     # A launch Node's parameter dict is that node's own and comes after the files: the command
     # line's node prefix ("ground_station:compensation") is not needed here.
     return [Node(package=n.package, executable=n.executable, name=n.executable, namespace=n.namespace,

@@ -73,7 +73,8 @@ def fleet_size(config: str | Path) -> int:
 
 def graph_description(config: str | Path, out: str | Path, n_uav: int | None = None, mode: str | None = None,
                       namespace: str = "/", foxglove_port: int | None = None,
-                      recorder_params: Sequence[tuple[str, Any]] = (), fleet: bool = False) -> list[NodeLaunch]:
+                      recorder_params: Sequence[tuple[str, Any]] = (), fleet: bool = False,
+                      experiment: str | Path | None = None) -> list[NodeLaunch]:
     """The nodes of one run, in start order.
 
     Parameters
@@ -95,6 +96,8 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
     fleet : bool
         All vehicles in one process (``netuav_vehicle fleet``: one node per
         UAV on one executor) instead of one ``vehicle`` process each.
+    experiment : path, optional
+        The run's experiment file (:mod:`netuav_sim.experiment`), kept in the bag by the recorder.
     """
     config = str(Path(config).resolve())
     n = fleet_size(config) if n_uav is None else int(n_uav)
@@ -102,8 +105,9 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
         raise ValueError(f"n_uav must be >= 1, got {n}")
     ns = join_namespace(namespace)
     shared = ((config,), (("n_uav", n),))
+    kept = (("experiment", str(Path(experiment).resolve())),) if experiment is not None else ()
     nodes = [NodeLaunch("recorder", "netuav_bag", "recorder", ns,
-                        overrides=(("output", str(Path(out) / "bag")), *recorder_params),
+                        overrides=(("output", str(Path(out) / "bag")), *kept, *recorder_params),
                         ready_log="recorder ready")]
     if foxglove_port is not None:
         nodes.append(NodeLaunch("foxglove_bridge", "netuav_bag", "foxglove_bridge", ns,

@@ -3,6 +3,8 @@
 ``python3 -m netuav_sim.launcher`` is what ``scripts/run_graph.sh`` runs
 (after the bash side set up the environment and claimed a ROS domain):
 
+* write ``<out>/experiment.yaml`` (:mod:`netuav_sim.experiment`), which the
+  recorder keeps in the bag;
 * start the nodes of :func:`netuav_sim.graph.graph_description` in order,
   each in a session of its own, its output in ``<out>/logs/<name>.log``;
   a node with a ``ready_log`` holds the next one back until that line shows;
@@ -28,7 +30,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from netuav_common.errors import NetuavError
+from netuav_common.errors import report as report_error
+
+from .experiment import experiment_for_run
 from .graph import NodeLaunch, graph_description
+from .source_digest import source_digest
 
 __all__ = ["ProcessGroup", "node_command", "ros2_run_command", "main", "STOP_TIMEOUT_S"]
 
@@ -186,6 +193,16 @@ def run_graph(nodes: Sequence[NodeLaunch], out: Path, duration: float, env: dict
     return code
 
 
+def write_experiment(config: str | Path, out: Path, n_uav: int | None, compensation: str | None,
+                     duration_s: float | None) -> Path:
+    """``<out>/experiment.yaml``: the run's experiment, which the recorder keeps in the bag."""
+    experiment = experiment_for_run(config, n_uav, compensation, duration_s, source_digest())
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "experiment.yaml"
+    path.write_text(experiment.to_yaml())
+    return path
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python3 -m netuav_sim.launcher --config F --out DIR [--n-uav N] [--duration S] [--mode M] [--foxglove P]``."""
     parser = argparse.ArgumentParser(prog="netuav_sim.launcher", description=__doc__.splitlines()[0])
@@ -198,8 +215,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--foxglove", type=int, default=None, metavar="PORT")
     parser.add_argument("--fleet", action="store_true", help="all vehicles in one process")
     opts = parser.parse_args(argv)
+    try:
+        experiment = write_experiment(opts.config, Path(opts.out), opts.n_uav, opts.mode, opts.duration)
+    except NetuavError as exc:
+        return report_error("netuav_sim.launcher", exc)
     nodes = graph_description(opts.config, opts.out, opts.n_uav, opts.mode, opts.namespace, opts.foxglove,
-                              fleet=opts.fleet)
+                              fleet=opts.fleet, experiment=experiment)
     n = opts.n_uav or sum(1 for node in nodes if node.executable == "vehicle")
     print(f"[netuav] scenario {Path(opts.config).name}: {n} UAVs for {opts.duration:g}s"
           f"{', compensation ' + opts.mode if opts.mode else ''}, ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '')}; "

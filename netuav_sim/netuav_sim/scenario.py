@@ -73,7 +73,17 @@ class Scenario:
             Naming the file and the section or key (:mod:`netuav_common.errors`).
         """
         path = Path(path)
-        doc = load_yaml_file(path, ConfigError, "scenario file") or {}
+        return cls.from_document(load_yaml_file(path, ConfigError, "scenario file") or {}, path)
+
+    @classmethod
+    def from_document(cls, doc: Any, path: Path | None = None) -> Scenario:
+        """A scenario from a parsed scenario file (``path``: where it came from, for errors and relative files).
+
+        Raises
+        ------
+        ConfigError
+            Naming the section or key.
+        """
         if not isinstance(doc, Mapping):
             raise ConfigError("the top level must map node names to ros__parameters", path, "top level")
         sections: dict[str, dict[str, Any]] = {}

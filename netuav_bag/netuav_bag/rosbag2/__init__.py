@@ -62,7 +62,7 @@ files look like the ones ``ros2 bag record`` writes; any YAML parser reads it.
 """
 
 from .layout import BAG_METADATA_VERSION, DEFAULT_CHUNK_SIZE, INFINITE_DURATION, METADATA_FILE
-from .metadata import INCOMPLETE_KEY, incomplete_reason
+from .metadata import EXPERIMENT_KEY, INCOMPLETE_KEY, incomplete_reason
 from .qos import QosProfile, dump_offered_qos, offered_qos_yaml, parse_offered_qos
 from .reader import Rosbag2McapReader, TopicInfo
 from .recovery import RecoveryReport, recover_bag
@@ -70,6 +70,7 @@ from .writer import BagWriteError, Rosbag2McapWriter
 
 __all__ = [
     "BAG_METADATA_VERSION",
+    "EXPERIMENT_KEY",
     "INCOMPLETE_KEY",
     "BagWriteError",
     "DEFAULT_CHUNK_SIZE",

@@ -129,7 +129,9 @@ class McapFile:
         return self.last_chunk
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """A metadata record, written at once (the open chunk is closed first) and counted as complete."""
         self._mcap.add_metadata(name, data)
+        self.flush()  # a later failed write's salvage cuts back to here, not before the record
 
     def close(self) -> None:
         if self.closed:

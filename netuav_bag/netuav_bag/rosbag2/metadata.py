@@ -16,6 +16,11 @@ from .yaml_text import yaml_dump
 
 #: ``custom_data`` key of metadata.yaml that marks a bag whose writing failed (value: the reason).
 INCOMPLETE_KEY = "netuav.incomplete"
+#: ``custom_data`` key, and name of the MCAP metadata record (its one field: :data:`EXPERIMENT_FIELD`), that
+#: carry the run's experiment: a YAML document naming the scenario, seed, mode and source digest
+#: (:mod:`netuav_sim.experiment`). The record is written when the bag opens, so a killed recorder's bag keeps it.
+EXPERIMENT_KEY = "netuav.experiment"
+EXPERIMENT_FIELD = "yaml"
 
 
 @dataclass

@@ -16,7 +16,7 @@ from mcap.records import Channel, Message, Schema
 from netuav_common.errors import BagError
 
 from .layout import MESSAGE_ENCODING
-from .metadata import read_metadata_yaml
+from .metadata import EXPERIMENT_FIELD, EXPERIMENT_KEY, read_metadata_yaml
 from .qos import dump_offered_qos
 from .scan import Scan, has_summary, scan_records
 
@@ -117,6 +117,26 @@ class Rosbag2McapReader:
             )
             for topic, (schema, ch) in infos.items()
         }
+
+    # -- the experiment --------------------------------------------------------
+
+    def experiment(self) -> str | None:
+        """The run's experiment (YAML text, :data:`.metadata.EXPERIMENT_KEY`), or None if the bag has none.
+
+        From metadata.yaml's ``custom_data``, else (a killed recorder's bag) from
+        the MCAP metadata record the writer put first in the file.
+        """
+        custom = (self.metadata or {}).get("custom_data") or {}
+        if isinstance(custom, dict) and isinstance(custom.get(EXPERIMENT_KEY), str):
+            return str(custom[EXPERIMENT_KEY])
+        for path in self.mcap_paths:
+            scan = Scan()
+            for _ in scan_records(path, scan):
+                break  # the record comes before the first message
+            for record in scan.metadata:
+                if record.name == EXPERIMENT_KEY and isinstance(record.metadata.get(EXPERIMENT_FIELD), str):
+                    return str(record.metadata[EXPERIMENT_FIELD])
+        return None
 
     # -- messages ------------------------------------------------------------
 

@@ -14,7 +14,15 @@ from netuav_common.errors import BagError
 
 from .layout import DEFAULT_CHUNK_SIZE, METADATA_FILE, ROS_DISTRO
 from .mcap_file import McapFile
-from .metadata import FileSummary, TopicState, bag_metadata, read_metadata_yaml, write_metadata_yaml
+from .metadata import (
+    EXPERIMENT_FIELD,
+    EXPERIMENT_KEY,
+    FileSummary,
+    TopicState,
+    bag_metadata,
+    read_metadata_yaml,
+    write_metadata_yaml,
+)
 from .reader import mcap_files
 from .scan import Scan, has_summary, scan_records
 from .space_reserve import RESERVE_FILE, SpaceReserve
@@ -121,6 +129,8 @@ def recover_bag(
                         if isinstance(old.get("ros_distro"), str):
                             ros_distro = old["ros_distro"] or ros_distro
                     continue  # rewritten below with the recovered counts
+                if md.name == EXPERIMENT_KEY and isinstance(md.metadata.get(EXPERIMENT_FIELD), str):
+                    custom_data = {EXPERIMENT_KEY: md.metadata[EXPERIMENT_FIELD], **(custom_data or {})}
                 out.flush()
                 out.add_metadata(md.name, dict(md.metadata))
             truncated = truncated or scan.truncated or scan.footer is None

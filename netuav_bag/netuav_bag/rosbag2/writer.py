@@ -8,7 +8,15 @@ from typing import Any
 
 from .layout import DEFAULT_CHUNK_SIZE, MESSAGE_ENCODING, ROS_DISTRO, SCHEMA_ENCODING
 from .mcap_file import CompleteState, McapFile
-from .metadata import INCOMPLETE_KEY, FileSummary, TopicState, bag_metadata, write_metadata_yaml
+from .metadata import (
+    EXPERIMENT_FIELD,
+    EXPERIMENT_KEY,
+    INCOMPLETE_KEY,
+    FileSummary,
+    TopicState,
+    bag_metadata,
+    write_metadata_yaml,
+)
 from .space_reserve import RESERVE_FILE, SpaceReserve, metadata_size_bound, topic_entry_bound
 from .yaml_text import yaml_dump
 
@@ -26,7 +34,9 @@ class Rosbag2McapWriter:
     ``Rosbag2McapReader`` / ``recover_bag`` read up to its last chunk; call
     ``flush()`` to bound the loss in time as well. While it writes, it holds
     the space metadata.yaml will need (:mod:`.space_reserve`), so a full disk
-    still gets one.
+    still gets one. ``experiment`` (a YAML text) goes into metadata.yaml's
+    ``custom_data`` and into an MCAP metadata record written first
+    (:data:`.metadata.EXPERIMENT_KEY`).
     """
 
     def __init__(
@@ -36,6 +46,7 @@ class Rosbag2McapWriter:
         compression: str = "zstd",
         *,
         custom_data: dict[str, str] | None = None,
+        experiment: str | None = None,
         ros_distro: str = ROS_DISTRO,
         fsync: bool = False,
     ) -> None:
@@ -49,8 +60,12 @@ class Rosbag2McapWriter:
         name = self.bag_dir.resolve().name
         self.relative_file_path = f"{name}_0.mcap"
         self.custom_data = dict(custom_data) if custom_data else {}
+        if experiment is not None:
+            self.custom_data[EXPERIMENT_KEY] = experiment
         self.ros_distro = ros_distro
         self._file = McapFile(self.bag_dir / self.relative_file_path, chunk_size, compression, fsync)
+        if experiment is not None:  # first, so that a killed writer's file has it too
+            self._file.add_metadata(EXPERIMENT_KEY, {EXPERIMENT_FIELD: experiment})
         self._topics: dict[str, TopicState] = {}
         self._topic_entries_bytes = 0  # running sum of topic_entry_bound: no walk over every topic per add_topic
         self._reserve = SpaceReserve(self.bag_dir / RESERVE_FILE)
