@@ -27,6 +27,7 @@ setup(
         "console_scripts": [
             "evaluate_bag = netuav_sim.bag_evaluation:main",
             "check_scenario = netuav_sim.scenario_check:main",
+            "rerun = netuav_sim.rerun:main",
             "reproduce = netuav_sim.paper.reproduce:main",
             "sweep = netuav_sim.sweep.cli:main",
         ],

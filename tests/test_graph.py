@@ -183,3 +183,19 @@ def test_the_bag_carries_its_experiment(recorded_graph_run):
     assert experiment.scenario.ground["compensation"] == "online"  # the run's --mode
     assert experiment.scenario.shared["n_uav"] == 2
     Simulator(experiment.scenario)  # the in-process simulator takes it as it is
+
+
+def test_rerun_compares_the_bag_with_the_in_process_run(recorded_graph_run, ros_domain):
+    """scripts/rerun.sh flies the bag's experiment in-process and prints one row per UAV (what it measures on a
+    realtime run depends on the machine: the test checks the report, not the size of the difference)."""
+    proc = subprocess.run([str(REPO / "scripts" / "rerun.sh"), str(recorded_graph_run.out / "bag")],
+                          env=ros_env(ros_domain), capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = proc.stdout.strip().splitlines()
+    assert "clock realtime" in lines[0] and "compensation online" in lines[0]
+    rows = [line.split() for line in lines if line[:1].isdigit()]
+    assert [row[0] for row in rows] == ["1", "2"]
+    for row in rows:
+        ticks, max_m, rms_m = int(row[1]), float(row[2]), float(row[3])
+        assert ticks > 100 and 0.0 <= rms_m <= max_m  # the run's 40 s, minus start-up, at 10 Hz
