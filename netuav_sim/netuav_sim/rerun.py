@@ -100,12 +100,13 @@ def rerun(bag: str | Path) -> RerunReport:
 
 
 def format_report(report: RerunReport) -> str:
-    lines = [f"rerun: {report.bag} (clock {report.clock}, seed {report.seed}, compensation {report.compensation or '-'}, "
-             f"{report.duration_s:.1f} s) against the in-process simulator"
-             + ("" if report.same_code else "; note: the bag was recorded by other code (source digest differs)"),
-             "uav  ticks  max |dp| m  rms |dp| m  tracking bag m  tracking in-process m"]
-    lines += [f"{u.uav:<4} {u.ticks:<6} {u.max_m:<11.4f} {u.rms_m:<11.4f} {u.tracking_bag_m:<15.4f} {u.tracking_sim_m:.4f}"
-              for u in report.uavs]
+    head = (f"rerun: {report.bag} (clock {report.clock}, seed {report.seed}, "
+            f"compensation {report.compensation or '-'}, {report.duration_s:.1f} s) against the in-process simulator")
+    if not report.same_code:
+        head += "; note: the bag was recorded by other code (source digest differs)"
+    lines = [head, "uav  ticks  max |dp| m  rms |dp| m  tracking bag m  tracking in-process m"]
+    lines += [f"{u.uav:<4} {u.ticks:<6} {u.max_m:<11.4f} {u.rms_m:<11.4f} {u.tracking_bag_m:<15.4f} "
+              f"{u.tracking_sim_m:.4f}" for u in report.uavs]
     if report.clock == "realtime":
         lines.append("a realtime run depends on the machine (start offsets, scheduling, delays on the wall clock): "
                      "the difference is what that costs; the in-process run is the deterministic one")
