@@ -39,7 +39,8 @@ import numpy as np
 
 from netuav_common.validation import check_keys, finite_float, require_mapping
 
-from .delay_models import DelayModel, delay_model_from_spec
+from .delay_models import DelayModel
+from .delay_spec import delay_model_from_spec
 from .loss_models import LossModel, NoLoss, loss_model_from_spec
 
 __all__ = [
@@ -272,7 +273,7 @@ def link_from_spec(
     """Build a :class:`LinkModel` from a plain dict, with its own rng stream.
 
     Spec keys: ``delay`` (required, see
-    :func:`~netuav_netem.delay_models.delay_model_from_spec`), ``loss``
+    :func:`~netuav_netem.delay_spec.delay_model_from_spec`), ``loss``
     (optional, see :func:`~netuav_netem.loss_models.loss_model_from_spec`;
     default no loss), ``cut_windows`` (optional, ``[[start, end], ...]``
     seconds, ``end`` may be ``.inf`` in YAML), ``order`` (optional,

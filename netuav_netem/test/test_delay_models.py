@@ -7,15 +7,12 @@ computed from the sample size; seeds are fixed, so the tests are deterministic.
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import stats
 
-from netuav_common.errors import TraceError
 from netuav_netem.delay_models import (
     PAPER_DOWNLINK,
     PAPER_UPLINK,
@@ -23,8 +20,6 @@ from netuav_netem.delay_models import (
     DelayModel,
     GaussianDelay,
     ScheduledDelay,
-    TraceDelay,
-    delay_model_from_spec,
     paper_downlink_switch,
 )
 
@@ -178,166 +173,3 @@ def test_schedule_validation() -> None:
         ScheduledDelay([(0.0, c), (5.0, 0.3)])  # type: ignore[list-item]
     with pytest.raises(ValueError, match="switch_time_s must be > 0"):
         paper_downlink_switch(0.0)
-
-
-# --------------------------------------------------------------------- trace
-
-
-def test_trace_indexed_loop_and_hold() -> None:
-    rng = np.random.default_rng(0)
-    looped = TraceDelay([0.1, 0.2, 0.3])
-    assert [looped.sample(0.0, rng) for _ in range(7)] == [0.1, 0.2, 0.3, 0.1, 0.2, 0.3, 0.1]
-    held = TraceDelay([0.1, 0.2], loop=False)
-    assert [held.sample(0.0, rng) for _ in range(4)] == [0.1, 0.2, 0.2, 0.2]
-    assert held.exhausted
-    held.reset()
-    assert held.sample(0.0, rng) == 0.1 and not held.exhausted
-    assert looped.mean_at(0.0) == pytest.approx(0.2)
-    assert looped.std_at(0.0) == pytest.approx(float(np.std([0.1, 0.2, 0.3])))
-
-
-def test_trace_timed_lookup_and_wrap() -> None:
-    rng = np.random.default_rng(0)
-    d = TraceDelay([0.5, 1.0, 2.0], times_s=[10.0, 11.0, 12.0])  # period 3 s by default
-    at = [d.sample(t, rng) for t in (9.0, 10.0, 10.99, 11.0, 12.5, 12.999, 13.0, 14.2)]
-    assert at == [0.5, 0.5, 0.5, 1.0, 2.0, 2.0, 0.5, 1.0]
-    assert d.mean_at(11.5) == 1.0 and d.std_at(11.5) == 0.0
-    nl = TraceDelay([0.5, 1.0], times_s=[0.0, 1.0], loop=False)
-    assert nl.mean_at(100.0) == 1.0 and not nl.exhausted  # queries do not mutate
-    assert nl.sample(100.0, rng) == 1.0 and nl.exhausted
-    custom = TraceDelay([0.5, 1.0], times_s=[0.0, 1.0], period_s=5.0)
-    assert custom.sample(4.9, rng) == 1.0 and custom.sample(5.0, rng) == 0.5
-
-
-def test_trace_validation() -> None:
-    with pytest.raises(ValueError, match="at least one"):
-        TraceDelay([])
-    with pytest.raises(ValueError, match=r"delays_s\[1\] must be >= 0"):
-        TraceDelay([0.1, -0.1])
-    with pytest.raises(ValueError, match="same length"):
-        TraceDelay([0.1, 0.2], times_s=[0.0])
-    with pytest.raises(ValueError, match="strictly increasing"):
-        TraceDelay([0.1, 0.2], times_s=[1.0, 1.0])
-    with pytest.raises(ValueError, match="period_s must be > 0 and >= the trace span"):
-        TraceDelay([0.1, 0.2], times_s=[0.0, 2.0], period_s=1.0)
-    with pytest.raises(ValueError, match="period_s is only allowed"):
-        TraceDelay([0.1], period_s=1.0)
-
-
-def write(tmp_path: Path, text: str, name: str = "trace.csv") -> Path:
-    p = tmp_path / name
-    p.write_text(text, encoding="utf-8")
-    return p
-
-
-def test_trace_from_csv_both_formats(tmp_path: Path) -> None:
-    rng = np.random.default_rng(0)
-    single = write(tmp_path, "# measured\ndelay_s\n0.1\n\n0.2  # spike\n# end\n", "a.csv")
-    d = TraceDelay.from_csv(single, loop=False)
-    assert len(d) == 2 and [d.sample(0.0, rng) for _ in range(3)] == [0.1, 0.2, 0.2]
-    assert d.describe()["file"] == str(single)
-    timed = write(tmp_path, "time_s, delay_s\n0.0, 0.3\n0.5, 0.4\n", "b.csv")
-    t = TraceDelay.from_csv(timed)
-    assert t.sample(0.6, rng) == 0.4 and t.sample(0.1, rng) == 0.3
-
-
-@pytest.mark.parametrize(
-    ("text", "match"),
-    [
-        ("delay\n0.1\n", r"trace\.csv: line 1: bad header"),
-        ("# c\ndelay_s\n0.1\n-0.2\n", r"trace\.csv: line 4: delay_s must be >= 0, got -0\.2"),
-        ("delay_s\nnan\n", r"trace\.csv: line 2: delay_s must be finite"),
-        ("delay_s\ninf\n", r"trace\.csv: line 2: delay_s must be finite"),
-        ("delay_s\nabc\n", r"trace\.csv: line 2: delay_s 'abc' is not a number"),
-        ("time_s,delay_s\n0,0.1\n0,0.2\n", r"trace\.csv: line 3: time_s must be strictly increasing"),
-        ("time_s,delay_s\n0,0.1\n1\n", r"trace\.csv: line 3: expected 2 column"),
-        ("delay_s\n", r"no data rows"),
-        ("# only comments\n", r"no header"),
-    ],
-)
-def test_trace_csv_errors_name_file_and_line(tmp_path: Path, text: str, match: str) -> None:
-    with pytest.raises(ValueError, match=match):
-        TraceDelay.from_csv(write(tmp_path, text))
-
-
-def test_trace_csv_missing_file(tmp_path: Path) -> None:
-    with pytest.raises(TraceError, match="nope.csv: delay trace file not found"):
-        TraceDelay.from_csv(tmp_path / "nope.csv")
-
-
-# --------------------------------------------------------------------- specs
-
-
-def test_spec_gaussian_variance_and_std() -> None:
-    a = delay_model_from_spec({"type": "gaussian", "mean": 2.5, "variance": 0.2})
-    b = delay_model_from_spec({"type": "gaussian", "mean": 2.5, "std": math.sqrt(0.2)})
-    assert isinstance(a, GaussianDelay) and isinstance(b, GaussianDelay)
-    assert a.std_s == pytest.approx(b.std_s) == pytest.approx(0.4472135955)
-
-
-def test_spec_constant_schedule_trace(tmp_path: Path) -> None:
-    c = delay_model_from_spec({"type": "constant", "value": 0.0})
-    assert isinstance(c, ConstantDelay) and c.delay_s == 0.0
-    s = delay_model_from_spec(
-        {
-            "type": "schedule",
-            "segments": [
-                {"start": 0.0, "model": {"type": "gaussian", "mean": 1.5, "variance": 0.2}},
-                {"start": 60.0, "model": {"type": "gaussian", "mean": 2.5, "variance": 0.2}},
-            ],
-        }
-    )
-    assert s.mean_at(59.0) == 1.5 and s.mean_at(60.0) == 2.5
-    write(tmp_path, "delay_s\n0.1\n0.2\n", "x.csv")
-    tr = delay_model_from_spec({"type": "trace", "file": "x.csv", "loop": False}, base_dir=tmp_path)
-    assert isinstance(tr, TraceDelay) and len(tr) == 2 and not tr.loop
-    inline = delay_model_from_spec({"type": "trace", "delays": [0.1, 0.2], "times": [0.0, 1.0]})
-    assert inline.mean_at(1.5) == 0.2
-
-
-@pytest.mark.parametrize(
-    ("spec", "match"),
-    [
-        ({"type": "weird"}, r"d\.type must be one of \['constant', 'gaussian', 'schedule', 'trace'\]"),
-        ({"mean": 1.0}, r"d\.type must be one of"),
-        ({"type": "constant", "value": 0.1, "extra": 1}, r"d: unknown key\(s\) \['extra'\]"),
-        ({"type": "constant"}, r"d: missing required key\(s\) \['value'\]"),
-        ({"type": "gaussian", "mean": 1.0, "variance": -0.2}, r"d\.variance must be >= 0, got -0\.2"),
-        ({"type": "gaussian", "mean": 1.0, "std": -0.1}, r"d\.std must be >= 0, got -0\.1"),
-        ({"type": "gaussian", "mean": 1.0}, r"exactly one of 'variance' or 'std'"),
-        ({"type": "gaussian", "mean": 1.0, "std": 1, "variance": 1}, r"exactly one of"),
-        ({"type": "gaussian", "mean": "a", "std": 1}, r"d\.mean must be a number"),
-        ({"type": "schedule", "segments": []}, r"d\.segments must be a non-empty list"),
-        (
-            {"type": "schedule", "segments": [{"start": 0, "model": {"type": "x"}}]},
-            r"d\.segments\[0\]\.model\.type must be one of",
-        ),
-        (
-            {"type": "schedule", "segments": [{"start": 1, "model": {"type": "constant", "value": 0}}]},
-            r"d: segments\[0\]\.start must be <= 0",
-        ),
-        ({"type": "trace", "file": "does_not_exist.csv"}, r"delay trace file not found .*\(delay model d\)"),
-        ({"type": "trace"}, r"exactly one of 'file' or 'delays'"),
-        ({"type": "trace", "delays": [0.1], "loop": "yes"}, r"d\.loop must be true or false"),
-        ({"type": "trace", "delays": [-1.0]}, r"d: delays_s\[0\] must be >= 0"),
-        ([1, 2], r"d must be a mapping"),
-    ],
-)
-def test_spec_errors(spec: object, match: str) -> None:
-    with pytest.raises(ValueError, match=match):
-        delay_model_from_spec(spec, where="d")  # type: ignore[arg-type]
-
-
-def test_describe_is_json_serialisable(tmp_path: Path) -> None:
-    models: list[DelayModel] = [
-        ConstantDelay(0.1),
-        PAPER_UPLINK,
-        paper_downlink_switch(),
-        TraceDelay([0.1, 0.2], times_s=[0.0, 1.0]),
-        TraceDelay.from_csv(write(tmp_path, "delay_s\n0.1\n")),
-    ]
-    for m in models:
-        d = json.loads(json.dumps(m.describe()))
-        assert d["type"] in ("constant", "gaussian", "schedule", "trace")
-    g = PAPER_DOWNLINK.describe()
-    assert g["mean"] == 2.5 and g["variance"] == pytest.approx(0.2)

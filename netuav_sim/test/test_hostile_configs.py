@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 
 from netuav_common.errors import CheckpointError, ConfigError, NetuavError, TraceError
 from netuav_ground.checkpoint import restore_checkpoint
-from netuav_netem.delay_models import TraceDelay
+from netuav_netem.trace_delay import TraceDelay
 from netuav_sim.scenario import Scenario
 from netuav_sim.sweep.study import StudyError, load_study
 
