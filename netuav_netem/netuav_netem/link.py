@@ -62,6 +62,8 @@ _LINK_DOMAIN = 0x6E6574  # "net"
 REASON_NONE = ""
 REASON_LOSS = "loss"
 REASON_LINK_CUT = "link_cut"
+#: The ns-3 channel lost the packet (an ns3 link has no LinkModel).
+REASON_NS3_LOSS = "ns3_loss"
 #: Not a link's doing: the relay stopped while it held the packet (never released).
 REASON_SHUTDOWN = "shutdown"
 

@@ -5,7 +5,8 @@ Both users, the in-process simulator (simulated clock) and the relay node
 position, :meth:`Ns3Links.send` for each packet with a callback, and
 :meth:`Ns3Links.advance` to a time, which runs ns-3 up to it and calls the
 callbacks of the packets delivered by then. :func:`send_packet` sends a
-packet on either kind of link, so callers need one code path.
+packet through a :class:`~netuav_netem.relay_core.RelayCore` on either kind
+of link, so callers need one code path.
 
 Importing this module does not import ns-3; opening :class:`Ns3Links` does
 (once per process, see :mod:`netuav_netem.ns3_channel`).
@@ -15,16 +16,18 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
-from .link import DIRECTIONS, LinkModel
+from .link import DIRECTIONS, REASON_NS3_LOSS
 from .ns3_channel import Ns3Channel
 from .relay_config import RelayConfig
+from .relay_core import Fate, Packet, RelayCore, RelayLink
 
 __all__ = ["Deliver", "Ns3Links", "open_ns3_links", "send_packet"]
 
 #: Called for a delivered packet with (release time, delay), both in seconds.
 Deliver = Callable[[float, float], None]
+P = TypeVar("P")
 
 
 @dataclass
@@ -107,18 +110,25 @@ def open_ns3_links(config: RelayConfig, seed: int) -> Ns3Links | None:
     return Ns3Links(config, seed) if config.ns3 is not None else None
 
 
-def send_packet(link: LinkModel | None, ns3: Ns3Links | None, send_time_s: float, uav_id: int, direction: str,
-                size_bytes: int, deliver: Deliver) -> None:
-    """Send on ``link``, or on the ns-3 channel when ``link`` is None.
+def send_packet(core: RelayCore[P], link: RelayLink, ns3: Ns3Links | None, send_time_s: float, size_bytes: int,
+                payload: P) -> Packet[P]:
+    """Send ``payload`` through ``core`` on ``link``; on the ns-3 channel when the link has no model.
 
-    A :class:`LinkModel` decides at once (``deliver`` runs now, unless the
-    packet is dropped); the channel decides in a later :meth:`Ns3Links.advance`.
+    A link model decides at once; the channel decides in a later
+    :meth:`Ns3Links.advance`, which hands the packet back to ``core``
+    (delivered, or lost with reason ``ns3_loss``).
     """
-    if link is not None:
-        transit = link.transmit(send_time_s)
-        if transit.delivered:
-            deliver(transit.release_time_s, transit.delay_s)
-        return
+    packet = core.send(link, payload, send_time_s)
+    if packet.fate is not Fate.IN_FLIGHT:
+        return packet
     if ns3 is None:
-        raise ValueError(f"uav{uav_id}.{direction}: neither a link model nor an ns-3 channel")
-    ns3.send(send_time_s, uav_id, direction, size_bytes, deliver)
+        raise ValueError(f"uav{link.uav_id}.{link.direction}: neither a link model nor an ns-3 channel")
+
+    def delivered(_release_s: float, delay_s: float) -> None:
+        core.deliver(packet, delay_s)
+
+    def lost() -> None:
+        core.lose(packet, REASON_NS3_LOSS)
+
+    ns3.send(send_time_s, link.uav_id, link.direction, size_bytes, delivered, lost)
+    return packet

@@ -13,7 +13,8 @@ share.  Policy, checked in this order when a packet arrives:
 2. ``queue_full``: tail drop when the link already holds ``max_held``
    packets for delayed release.
 
-Both are counted per reason; the relay reports the counts on
+The guard only decides; the relay core (:mod:`netuav_netem.relay_core`)
+counts the drops per reason, the relay reports the counts on
 ``/diagnostics`` and, to keep a flood off ``netem/records`` as well, records
 these drops as counts only (no per-packet DelayRecord).
 """
@@ -44,11 +45,9 @@ class OverloadLimits:
 
 @dataclass
 class LinkGuard:
-    """One link's token bucket and held-packet count; not thread-safe (the relay's arrival thread owns it)."""
+    """One link's token bucket; not thread-safe (the relay's arrival thread owns it)."""
 
     limits: OverloadLimits
-    held: int = 0
-    dropped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(OVERLOAD_REASONS, 0))
     _tokens: float = field(default=-1.0, repr=False)
     _last_s: float | None = field(default=None, repr=False)
 
@@ -56,8 +55,11 @@ class LinkGuard:
     def burst(self) -> float:
         return max(1.0, self.limits.max_rate)
 
-    def admit(self, now_s: float) -> str | None:
-        """None if the packet arriving at ``now_s`` may go on, else the reason it is dropped."""
+    def admit(self, now_s: float, held: int) -> str | None:
+        """None if the packet arriving at ``now_s``, with ``held`` packets of the link held, may go on.
+
+        Otherwise the reason it is dropped (one of :data:`OVERLOAD_REASONS`).
+        """
         if self._last_s is None:
             self._tokens = self.burst
         elif now_s > self._last_s:
@@ -65,10 +67,8 @@ class LinkGuard:
         # A clock that went backwards refills nothing: the bucket just restarts from now.
         self._last_s = now_s
         if self._tokens < 1.0:
-            self.dropped["rate_limit"] += 1
             return "rate_limit"
         self._tokens -= 1.0
-        if self.held >= self.limits.max_held:
-            self.dropped["queue_full"] += 1
+        if held >= self.limits.max_held:
             return "queue_full"
         return None

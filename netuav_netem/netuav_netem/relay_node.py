@@ -4,9 +4,11 @@ For every UAV ``i`` in ``1..n_uav`` and both directions the relay
 subscribes to the route's input topic (parameters ``routes.<direction>.input``,
 default ``ground/uav{i}/control`` and ``uav{i}/state``, relative to the relay's
 namespace) *raw* (serialized bytes; it never deserializes),
-asks that (UAV, direction)'s seeded :class:`~netuav_netem.link.LinkModel` for
-the packet's fate and, unless it is dropped, republishes the same bytes on the
-route's output topic at ``arrival + sampled delay``.  One :class:`DelayRecord` per
+hands the packet to the ROS-free :class:`~netuav_netem.relay_core.RelayCore`
+(that (UAV, direction)'s overload guard and seeded
+:class:`~netuav_netem.link.LinkModel` decide its fate) and, unless it is
+dropped, republishes the same bytes on the route's output topic at
+``arrival + sampled delay``.  One :class:`DelayRecord` per
 packet goes to ``netem/records`` (at release, or at arrival when dropped), with
 the fully qualified topic names.
 A packet still held when the relay stops is not released: its record has
@@ -31,10 +33,8 @@ not recorded per packet, so a flood on one UAV's topic costs the relay
 bounded memory and leaves the other links alone.
 
 Once a second a diagnostic_msgs/DiagnosticArray goes to ``/diagnostics``: one
-status for the relay (queue depth, released, dropped, the overload drops per
-reason, held; the ns-3 channel's counts, late deliveries included; WARN while
-a link is overloaded) and one per link (hardware_id ``uav<i>``: packets,
-drops, drops per overload reason, held, mean and last realized delay).
+status for the relay and one per link, from the core's counts
+(:mod:`netuav_netem.relay_diagnostics`).
 
 Parameters: :data:`~netuav_netem.relay_config.RELAY_PARAMETERS` plus every
 link key given (declared as given, see
@@ -48,17 +48,18 @@ configuration: ...`` and exits with code 2 before any topic is created.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -71,12 +72,13 @@ from netuav_common.stamps import set_stamp
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
-from .link import REASON_SHUTDOWN, LinkModel
+from .link import REASON_NS3_LOSS, REASON_SHUTDOWN
 from .ns3_links import Ns3Links
 from .ns3_pump import Ns3Pump
-from .overload import OVERLOAD_REASONS, LinkGuard, OverloadLimits
+from .overload import OVERLOAD_REASONS
 from .relay_config import RELAY_PARAMETERS, RelayConfig, relay_config_from_parameters, relay_extra_parameter
-from .scheduler import ReleaseScheduler
+from .relay_core import Fate, Packet, RelayCore, RelayLink
+from .relay_diagnostics import link_status, ns3_keeping_up, relay_status
 
 __all__ = ["ROUTE_TYPES", "RECORDS_TOPIC", "DelayRelay", "params_file_dir", "main"]
 
@@ -84,8 +86,6 @@ NODE_NAME = "delay_relay"
 RECORDS_TOPIC = "netem/records"
 GROUND_TRUTH_TOPIC = "uav{i}/ground_truth"
 DIAGNOSTICS_PERIOD_S = 1.0
-#: An ns-3 run with more late deliveries than this fraction is reported as not keeping real time.
-LATE_WARN_FRACTION = 0.01
 
 #: Message type per direction, only needed for type support of the raw subscription/publisher.
 ROUTE_TYPES: dict[str, type] = {"uplink": ControlSequence, "downlink": UavState}
@@ -120,39 +120,33 @@ def params_file_dir(argv: Sequence[str]) -> Path | None:
 
 @dataclass(eq=False)
 class _Channel:
-    """One (UAV, direction): input topic -> link -> output topic."""
+    """One (UAV, direction)'s ROS side: input topic -> the core's link -> output topic."""
 
-    uav_id: int
-    direction: str
+    link: RelayLink
     topic: str
     output_topic: str
-    link: LinkModel | None  # None: an ns3 link
     publisher: Any = None
-    next_seq: int = 0
     record: Any = None  # DelayRecord template with this channel's constant fields
-    released: int = 0
-    dropped: int = 0
-    delay_sum_s: float = 0.0
-    last_delay_s: float = math.nan
-    guard: LinkGuard = field(default_factory=lambda: LinkGuard(OverloadLimits()))
 
     def __post_init__(self) -> None:
         rec = DelayRecord()
         rec.topic = self.topic
         rec.output_topic = self.output_topic
-        rec.uav_id = self.uav_id
-        rec.direction = _DIRECTION_CODE[self.direction]
+        rec.uav_id = self.link.uav_id
+        rec.direction = _DIRECTION_CODE[self.link.direction]
         self.record = rec
 
 
 @dataclass(eq=False)
-class _Packet:
+class _Datagram:
+    """A packet's bytes as they came in, with its arrival on the ROS clock (moved when the clock jumps back)."""
+
     channel: _Channel
     data: bytes
-    seq: int
     sent_ns: int
-    delay_s: float
-    scheduled_ns: int = field(default=0)
+
+
+_Packet = Packet[_Datagram]
 
 
 def _move_in_ns3(pump: Ns3Pump, uav: int, truth: UavState) -> None:
@@ -161,7 +155,12 @@ def _move_in_ns3(pump: Ns3Pump, uav: int, truth: UavState) -> None:
 
 
 class DelayRelay:
-    """The relay's topics, link models and release thread, attached to ``node``."""
+    """The relay's topics, release thread and diagnostics around one :class:`RelayCore`, attached to ``node``.
+
+    The core decides every packet's fate; it is guarded by ``_cond``, which
+    the executor thread (arrivals), the release thread and the ns-3 pump's
+    thread (deliveries) all take.
+    """
 
     def __init__(self, node: Node, config: RelayConfig) -> None:
         self.node = node
@@ -171,17 +170,13 @@ class DelayRelay:
         # directly (rclpy's Clock.now() builds two objects per call).
         sim = node.has_parameter("use_sim_time") and bool(node.get_parameter("use_sim_time").value)
         self._now_ns = (lambda: self._clock.now().nanoseconds) if sim else time.time_ns
-        # Link models run on time since the relay started: cut windows and delay
+        # The core runs on time since the relay started: cut windows and delay
         # schedules in a scenario are seconds from the start of the run.
         self._t0_ns = self._now_ns()
         self._cond = threading.Condition()
-        self._queue: ReleaseScheduler[_Packet] = ReleaseScheduler()
+        self._core: RelayCore[_Datagram] = RelayCore()
         self._running = True
         self._record_lock = threading.Lock()
-        self._count_lock = threading.Lock()
-        self.released = 0
-        self.dropped = 0
-        self.discarded = 0  # held when the relay stopped
         self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, RECORDS_QOS,
                                               event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         self.channels: list[_Channel] = []
@@ -193,9 +188,9 @@ class DelayRelay:
         for uav in range(1, config.n_uav + 1):
             for direction, (src, dst) in config.routes.items():
                 msg_type = ROUTE_TYPES[direction]
-                link = None if config.uses_ns3(uav, direction) else config.link(uav, direction)
-                ch = _Channel(uav, direction, node.resolve_topic_name(src.format(i=uav)),
-                              node.resolve_topic_name(dst.format(i=uav)), link, guard=LinkGuard(config.limits))
+                model = None if config.uses_ns3(uav, direction) else config.link(uav, direction)
+                ch = _Channel(self._core.add_link(uav, direction, model, config.limits),
+                              node.resolve_topic_name(src.format(i=uav)), node.resolve_topic_name(dst.format(i=uav)))
                 # No QoS event handlers: each adds wait-set entries that the
                 # executor rebuilds on every wake-up (a measurable per-message cost).
                 ch.publisher = node.create_publisher(msg_type, ch.output_topic, DATA_QOS,
@@ -219,6 +214,10 @@ class DelayRelay:
         node.get_logger().info(
             f"relaying {config.n_uav} UAV(s), seed {config.seed}, link time 0 at {self._t0_ns * 1e-9:.6f} s: "
             + "; ".join(f"{k}: {v['delay']}" for k, v in config.describe().items()))
+
+    def _link_time_s(self, t_ns: int) -> float:
+        """``t_ns`` on the ROS clock as seconds of link time (call with ``_cond`` held)."""
+        return (t_ns - self._t0_ns) * 1e-9
 
     # ------------------------------------------------------------ arrival
     def _make_callback(self, ch: _Channel):
@@ -256,104 +255,64 @@ class DelayRelay:
 
     def _on_packet(self, ch: _Channel, data: bytes) -> None:
         sent_ns = self._now_ns()
-        seq = ch.next_seq
-        ch.next_seq += 1
-        with self._cond:  # held is also counted down by the release thread
-            overload = ch.guard.admit(sent_ns * 1e-9)
-        if overload is not None:
-            self._overloaded(ch, overload)
-            return
-        if ch.link is None:
-            self._ns3_submit(ch, data, seq, sent_ns)
-            return
-        transit = ch.link.transmit((sent_ns - self._t0_ns) * 1e-9)
-        if transit.dropped:
-            self.dropped += 1
-            ch.dropped += 1
-            self._publish_record(ch, seq, sent_ns, transit.delay_s, sent_ns + round(transit.delay_s * 1e9), 0,
-                                 len(data), transit.reason)
-            return
-        packet = _Packet(ch, data, seq, sent_ns, transit.delay_s)
-        packet.scheduled_ns = sent_ns + round(transit.delay_s * 1e9)
-        release_s = packet.scheduled_ns * 1e-9
         with self._cond:
-            head = self._queue.next_release_time()
-            # Zero delay with nothing else due: release right here, sparing
-            # the hand-over to the release thread (pass-through throughput).
-            direct = packet.scheduled_ns <= sent_ns and (head is None or head > release_s)
-            if not direct:
-                ch.guard.held += 1
-                self._queue.push(release_s, packet)
-                if head is None or release_s < head:
-                    self._cond.notify()
-        if direct:
+            head = self._core.next_release_time()
+            # A zero delay with nothing else due comes back DUE: released right
+            # here, sparing the hand-over to the release thread (pass-through throughput).
+            packet = self._core.send(ch.link, _Datagram(ch, data, sent_ns), self._link_time_s(sent_ns),
+                                     release_if_due=True)
+            if packet.fate is Fate.HELD and (head is None or packet.release_s < head):
+                self._cond.notify()
+        if packet.fate is Fate.DUE:
             self._release([packet])
+        elif packet.fate is Fate.IN_FLIGHT:
+            self._ns3_submit(packet)
+        elif packet.fate is Fate.DROPPED:
+            if packet.reason in OVERLOAD_REASONS:
+                self._overloaded(ch, packet.reason)
+            else:
+                self._publish_record(packet, 0)
 
     # ------------------------------------------------------------ ns-3
-    def _ns3_submit(self, ch: _Channel, data: bytes, seq: int, sent_ns: int) -> None:
+    def _ns3_submit(self, packet: _Packet) -> None:
         assert self._pump is not None
+        datagram = packet.payload
 
-        def delivered(release_ns: int, delay_s: float, late: bool) -> None:
-            packet = _Packet(ch, data, seq, sent_ns, delay_s, scheduled_ns=release_ns)
+        def delivered(_release_ns: int, delay_s: float, late: bool) -> None:
             with self._cond:
-                head = self._queue.next_release_time()
-                ch.guard.held += 1
-                self._queue.push(release_ns * 1e-9, packet)
-                if head is None or release_ns * 1e-9 < head:
+                head = self._core.next_release_time()
+                self._core.deliver(packet, delay_s, late)
+                if head is None or packet.release_s < head:
                     self._cond.notify()
 
         def lost() -> None:
-            self.dropped += 1
-            ch.dropped += 1
-            self._publish_record(ch, seq, sent_ns, math.nan, sent_ns, 0, len(data), "ns3_loss")
+            with self._cond:
+                self._core.lose(packet, REASON_NS3_LOSS)
+            self._publish_record(packet, 0)
 
-        self._pump.submit(ch.uav_id, ch.direction, sent_ns, len(data), delivered, lost)
+        self._pump.submit(packet.link.uav_id, packet.link.direction, datagram.sent_ns, len(datagram.data),
+                          delivered, lost)
 
     def _overloaded(self, ch: _Channel, reason: str) -> None:
         """A packet the link's guard refused: counted (no record per packet: a flood stays off the records)."""
-        self.dropped += 1
-        ch.dropped += 1
-        if ch.guard.dropped[reason] == 1:
+        if ch.link.counts.dropped[reason] == 1:
             self.node.get_logger().warning(
                 f"{ch.topic}: overloaded, dropping packets ({reason}; limits {self.config.limits.max_rate:g}/s, "
                 f"{self.config.limits.max_held} held); counts on /diagnostics")
 
     def _publish_diagnostics(self) -> None:
         name = self.node.get_fully_qualified_name().lstrip("/")
-        relay = DiagnosticStatus(name=name, hardware_id="netem", level=DiagnosticStatus.OK, message="ok")
-        overloaded = {reason: sum(ch.guard.dropped[reason] for ch in self.channels) for reason in OVERLOAD_REASONS}
-        values: list[tuple[str, object]] = [
-            ("queue_depth", self.pending), ("released", self.released), ("dropped", self.dropped),
-            *((f"dropped.{reason}", n) for reason, n in overloaded.items()), ("held_at_shutdown", self.discarded)]
-        if any(overloaded.values()):
-            relay.level = DiagnosticStatus.WARN
-            relay.message = "overloaded: " + ", ".join(f"{n} {r}" for r, n in overloaded.items() if n)
-        if self._pump is not None:
-            s = self._pump.stats
-            keeping_up = s.late_fraction <= LATE_WARN_FRACTION
-            if not keeping_up:
-                relay.level = DiagnosticStatus.WARN
-                relay.message = f"ns-3 not keeping real time: {s.late} of {s.delivered} deliveries late"
-                self.node.get_logger().warning(relay.message, throttle_duration_sec=10.0)
-            values += [("ns3.sent", s.sent), ("ns3.delivered", s.delivered), ("ns3.lost", s.lost),
-                       ("ns3.late", s.late), ("ns3.late_fraction", f"{s.late_fraction:.4f}"),
-                       ("ns3.max_lag_ms", f"{s.max_lag_s * 1e3:.3f}"),
-                       ("ns3.time_s", f"{self._pump.links.channel.now_s:.3f}")]
-        relay.values = [KeyValue(key=k, value=str(v)) for k, v in values]
-        statuses = [relay]
-        for ch in self.channels:
-            with self._count_lock:
-                released, delay_sum, last = ch.released, ch.delay_sum_s, ch.last_delay_s
-            mean = delay_sum / released if released else math.nan
-            over = sum(ch.guard.dropped.values())
-            statuses.append(DiagnosticStatus(
-                name=f"{name}: uav{ch.uav_id} {ch.direction}", hardware_id=f"uav{ch.uav_id}",
-                level=DiagnosticStatus.WARN if over else DiagnosticStatus.OK,
-                message=f"{ch.topic} -> {ch.output_topic}" + (f"; overloaded ({over} dropped)" if over else ""),
-                values=[KeyValue(key=k, value=str(v)) for k, v in (
-                    ("released", released), ("dropped", ch.dropped),
-                    *((f"dropped.{r}", n) for r, n in ch.guard.dropped.items()), ("held", ch.guard.held),
-                    ("mean_delay_s", f"{mean:.4f}"), ("last_delay_s", f"{last:.4f}"))]))
+        with self._cond:  # one consistent snapshot of the counts
+            counts = [dataclasses.replace(ch.link.counts, dropped=dict(ch.link.counts.dropped))
+                      for ch in self.channels]
+            pending = len(self._core)
+        pump = self._pump
+        relay = relay_status(name, counts, pending, pump.stats if pump else None,
+                             pump.links.channel.now_s if pump else 0.0)
+        if pump is not None and not ns3_keeping_up(pump.stats):
+            self.node.get_logger().warning(relay.message, throttle_duration_sec=10.0)
+        statuses = [relay] + [link_status(name, ch.link.uav_id, ch.link.direction, ch.topic, ch.output_topic, c)
+                              for ch, c in zip(self.channels, counts)]
         msg = DiagnosticArray(status=statuses)
         set_stamp(msg.header.stamp, self._now_ns())
         self._diagnostics.publish(msg)
@@ -361,54 +320,53 @@ class DelayRelay:
     def retune(self, config: RelayConfig, _changed: set[str]) -> None:
         """Take a validated live change: every link whose spec changed gets a new model for the next packet."""
         for ch in self.channels:
-            key = (ch.uav_id, ch.direction)
+            key = (ch.link.uav_id, ch.link.direction)
             if config.specs[key] == self.config.specs[key]:
                 continue
-            if config.uses_ns3(*key) or ch.link is None:
-                raise ConfigError(f"uav{ch.uav_id}.{ch.direction}: a link cannot move to or from ns3 while running")
-        links = {(ch.uav_id, ch.direction): config.link(ch.uav_id, ch.direction) for ch in self.channels
-                 if config.specs[(ch.uav_id, ch.direction)] != self.config.specs[(ch.uav_id, ch.direction)]}
-        for ch in self.channels:
-            if (ch.uav_id, ch.direction) in links:
-                ch.link = links[(ch.uav_id, ch.direction)]
+            if config.uses_ns3(*key) or ch.link.model is None:
+                raise ConfigError(f"uav{key[0]}.{key[1]}: a link cannot move to or from ns3 while running")
+        models = {key: config.link(*key) for key in ((ch.link.uav_id, ch.link.direction) for ch in self.channels)
+                  if config.specs[key] != self.config.specs[key]}
+        with self._cond:
+            for ch in self.channels:
+                ch.link.model = models.get((ch.link.uav_id, ch.link.direction), ch.link.model)
         self.config = config
 
     def on_clock_jump(self, delta_s: float) -> str:
         """ROS time jumped: back, every held packet keeps the delay it had left and link time goes on; forward, a gap.
 
         Without it a jump back by J seconds would hold every pending packet J
-        seconds longer, and cut windows and delay schedules would replay.
+        seconds longer, and cut windows and delay schedules would replay. The
+        core's times are link time, which the moved origin keeps going; only
+        the packets' stamps on the ROS clock move.
         """
         if delta_s >= 0.0:
             return "treated as a gap (held packets now due are released)"
         delta_ns = round(delta_s * 1e9)
         with self._cond:
-            held = self._queue.shift(delta_s)
+            held = list(self._core.held_packets())
             for packet in held:
-                packet.scheduled_ns += delta_ns
-                packet.sent_ns += delta_ns
+                packet.payload.sent_ns += delta_ns
             self._t0_ns += delta_ns
             self._cond.notify()
         return f"{len(held)} held packets rescheduled on the new timeline"
 
     # ------------------------------------------------------------ release
     def _release_loop(self) -> None:
-        cond, queue = self._cond, self._queue
+        cond, core = self._cond, self._core
         while True:
             with cond:
                 while self._running:
-                    head = queue.next_release_time()
+                    head = core.next_release_time()
                     if head is None:
                         cond.wait()
                         continue
-                    now_ns = self._now_ns()
-                    wait = head - now_ns * 1e-9
+                    now_s = self._link_time_s(self._now_ns())
+                    wait = head - now_s
                     if wait > 0.0:
                         cond.wait(min(wait, _MAX_WAIT_S))
                         continue
-                    due = queue.pop_due(now_ns * 1e-9)
-                    for packet in due:
-                        packet.channel.guard.held -= 1
+                    due = core.pop_due(now_s)
                     break
                 else:
                     return
@@ -419,38 +377,38 @@ class DelayRelay:
         # not delayed by the bookkeeping.
         released: list[tuple[_Packet, int]] = []
         for packet in due:
+            ch = packet.payload.channel
             try:
-                packet.channel.publisher.publish(packet.data)
+                ch.publisher.publish(packet.payload.data)
             except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
-                self.node.get_logger().error(f"publish on {packet.channel.output_topic} failed: {exc}")
+                self.node.get_logger().error(f"publish on {ch.output_topic} failed: {exc}")
                 continue
             released.append((packet, self._now_ns()))
-        with self._count_lock:
-            self.released += len(released)
-            for packet, actual_ns in released:  # the realized delay: actual release - arrival
-                ch = packet.channel
-                ch.released += 1
-                ch.last_delay_s = (actual_ns - packet.sent_ns) * 1e-9
-                ch.delay_sum_s += ch.last_delay_s
+        with self._cond:
+            for packet, actual_ns in released:
+                self._core.released(packet, self._link_time_s(actual_ns))
         for packet, actual_ns in released:
-            self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s,
-                                 packet.scheduled_ns, actual_ns, len(packet.data), "")
+            self._publish_record(packet, actual_ns)
 
-    def _publish_record(self, ch: _Channel, seq: int, sent_ns: int, delay_s: float, scheduled_ns: int,
-                        actual_ns: int, size: int, reason: str) -> None:
+    def _publish_record(self, packet: _Packet, actual_ns: int) -> None:
+        """The packet's DelayRecord: released (at ``actual_ns``), dropped, or held at shutdown."""
+        datagram = packet.payload
+        delay_s = packet.delay_s  # NaN when ns-3 lost it: scheduled at its send time then
+        scheduled_ns = datagram.sent_ns + round(delay_s * 1e9) if math.isfinite(delay_s) else datagram.sent_ns
+        reason = {Fate.DROPPED: packet.reason, Fate.DISCARDED: REASON_SHUTDOWN}.get(packet.fate, "")
         # One message per channel, refilled: building a DelayRecord from
         # scratch costs three times as much as publishing it.
         with self._record_lock:
-            rec = ch.record
+            rec = datagram.channel.record
             set_stamp(rec.header.stamp, self._now_ns())
-            rec.seq = seq
-            set_stamp(rec.sent, sent_ns)
+            rec.seq = packet.seq
+            set_stamp(rec.sent, datagram.sent_ns)
             rec.sampled_delay = float(delay_s)
             set_stamp(rec.scheduled_release, scheduled_ns)
             set_stamp(rec.actual_release, actual_ns)
             rec.dropped = bool(reason)
             rec.reason = reason
-            rec.size = size
+            rec.size = len(datagram.data)
             try:
                 self._records.publish(rec)
             except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
@@ -473,11 +431,9 @@ class DelayRelay:
             self._cond.notify_all()
         self._thread.join(timeout=5.0)
         with self._cond:
-            held = self._queue.pop_due(math.inf)
+            held = self._core.discard_held()
         for packet in held:
-            self._publish_record(packet.channel, packet.seq, packet.sent_ns, packet.delay_s, packet.scheduled_ns, 0,
-                                 len(packet.data), REASON_SHUTDOWN)
-        self.discarded += len(held)
+            self._publish_record(packet, 0)
         # Before the node goes: without this wait the bag lacked some or all
         # of these records in 3 of 10 runs on a loaded machine (the writer
         # was gone before the recorder had them).
@@ -493,10 +449,17 @@ class DelayRelay:
         return (f"{s.sent} sent, {s.delivered} delivered ({s.late} late, max lag {s.max_lag_s * 1e3:.1f} ms), "
                 f"{s.lost} lost")
 
+    def totals(self) -> tuple[int, int, int]:
+        """Packets released, dropped and held at shutdown (discarded), over every link."""
+        with self._cond:
+            counts = [link.counts for link in self._core.links]
+            return (sum(c.released for c in counts), sum(c.dropped_total for c in counts),
+                    sum(c.discarded for c in counts))
+
     @property
     def pending(self) -> int:
         with self._cond:
-            return len(self._queue)
+            return len(self._core)
 
 
 def main(args: Sequence[str] | None = None) -> int:
@@ -509,8 +472,8 @@ def main(args: Sequence[str] | None = None) -> int:
     def stop(relay: DelayRelay) -> str:
         relay.stop()
         late = f", ns-3: {relay.ns3_summary()}" if relay.ns3_summary() else ""
-        return (f"{relay.released} released, {relay.dropped} dropped, "
-                f"{relay.discarded} held at shutdown, recorded as discarded{late}")
+        released, dropped, discarded = relay.totals()
+        return f"{released} released, {dropped} dropped, {discarded} held at shutdown, recorded as discarded{late}"
 
     return run_node(NODE_NAME, argv, lambda params: relay_config_from_parameters(params, params_file_dir(argv)),
                     DelayRelay, stop, RELAY_PARAMETERS, relay_extra_parameter, live=DelayRelay.retune)

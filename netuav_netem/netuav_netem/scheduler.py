@@ -1,8 +1,9 @@
 """Release queue for delayed packets.
 
-A relay node pushes each delivered packet with its release time and calls
-:meth:`ReleaseScheduler.pop_due` from a single timer (no sleep or timer per
-message); the in-process simulator does the same on its simulated clock.
+The relay core (:mod:`netuav_netem.relay_core`) pushes each held packet
+with its release time and pops the due ones, for the relay node's single
+release thread (no sleep or timer per message) and for the in-process
+simulator on its simulated clock.
 """
 
 from __future__ import annotations
@@ -62,15 +63,8 @@ class ReleaseScheduler(Generic[T]):
         """Earliest pending release time, or ``None`` if empty."""
         return self._heap[0][0] if self._heap else None
 
-    def shift(self, delta_s: float) -> list[T]:
-        """Move every pending release time by ``delta_s`` (the clock jumped); the order is unchanged.
-
-        Returns the pending items (in no particular order), for the caller's own bookkeeping.
-        """
-        d = float(delta_s)
-        if not math.isfinite(d):
-            raise ValueError(f"delta_s must be finite, got {delta_s!r}")
-        self._heap = [(t + d, n, item) for t, n, item in self._heap]  # a uniform shift keeps the heap a heap
+    def items(self) -> list[T]:
+        """The pending items, in no particular order."""
         return [item for _, _, item in self._heap]
 
     def clear(self) -> None:

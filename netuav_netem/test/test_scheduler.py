@@ -117,13 +117,12 @@ def test_validation_and_clear() -> None:
     assert len(s) == 0 and s.next_release_time() is None
 
 
-def test_shift_moves_every_release_time_and_keeps_the_order() -> None:
+def test_items_lists_what_is_pending() -> None:
     from netuav_netem.scheduler import ReleaseScheduler
 
     s: ReleaseScheduler[str] = ReleaseScheduler()
     for t, name in ((100.5, "b"), (100.2, "a"), (100.5, "c"), (101.0, "d")):
         s.push(t, name)
-    assert sorted(s.shift(-60.0)) == ["a", "b", "c", "d"]
-    assert s.pop_due(40.1) == []
-    assert s.pop_due(40.5) == ["a", "b", "c"]
-    assert s.next_release_time() == 41.0
+    assert sorted(s.items()) == ["a", "b", "c", "d"]
+    assert s.pop_due(100.5) == ["a", "b", "c"]
+    assert s.items() == ["d"]

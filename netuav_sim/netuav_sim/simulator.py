@@ -3,7 +3,7 @@
 The same core objects as the ROS nodes (the ground station's
 :class:`~netuav_ground.ground_core.GroundStationCore`, each vehicle's
 :class:`~netuav_vehicle.vehicle_core.VehicleCore` on pybullet, and the relay's
-link models and release scheduler) run in one process, stepped by one
+:class:`~netuav_netem.relay_core.RelayCore`, one per direction) run in one process, stepped by one
 simulated clock, so a run is deterministic for a seed and far faster than
 real time.
 
@@ -33,16 +33,17 @@ import contextlib
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TypeVar
+from typing import Any
 
 import numpy as np
 
 from netuav_ground.ground_core import GroundStationCore
 from netuav_ground.parameters import ground_config_from_parameters
-from netuav_netem.ns3_links import Deliver, open_ns3_links, send_packet
+from netuav_netem.ns3_links import open_ns3_links, send_packet
 from netuav_netem.relay_config import relay_config_from_parameters
-from netuav_netem.scheduler import ReleaseScheduler
+from netuav_netem.relay_core import Packet, RelayCore
 from netuav_vehicle.parameters import vehicle_config_from_parameters
 from netuav_vehicle.quadrotor import QuadrotorWorld
 from netuav_vehicle.vehicle_core import VehicleCore
@@ -56,14 +57,12 @@ __all__ = ["Simulator", "EpisodeResult"]
 # Tick times are k * T in floating point: a packet due exactly at a tick
 # (zero delay, or a delay of whole periods) must not slip to the next one.
 _CLOCK_EPS = 1e-9
-T = TypeVar("T")
 
 
-def _deliver(queue: ReleaseScheduler[T], delays: list[float], item: T) -> Deliver:
-    """What a delivered packet does: record its delay, queue ``item`` for its release time."""
-    def on(release_s: float, delay_s: float) -> None:
-        delays.append(delay_s)
-        queue.push(release_s, item)
+def _record_delay(delays: list[list[float]]) -> Callable[[Packet[Any]], None]:
+    """A core's ``on_held``: each held packet's delay goes to its UAV's list, in the order they are held."""
+    def on(packet: Packet[Any]) -> None:
+        delays[packet.link.uav_id - 1].append(packet.delay_s)
     return on
 
 
@@ -221,11 +220,18 @@ class Simulator:
         substeps = int(round(physics_hz * period))
         ticks = int(round(duration / period))
         relay = dataclasses.replace(self.relay_config, seed=self._episode_seed())
-        # An ns3 link has no LinkModel (None): its packets go through the episode's one ns-3 channel.
-        uplinks = [None if relay.uses_ns3(q + 1, "uplink") else relay.link(q + 1, "uplink") for q in range(n)]
-        downlinks = [None if relay.uses_ns3(q + 1, "downlink") else relay.link(q + 1, "downlink") for q in range(n)]
-        to_ground: ReleaseScheduler[tuple[int, float, np.ndarray, np.ndarray]] = ReleaseScheduler()
-        to_vehicles: ReleaseScheduler[tuple[int, float, np.ndarray, int]] = ReleaseScheduler()
+        up_delays: list[list[float]] = [[] for _ in range(n)]
+        down_delays: list[list[float]] = [[] for _ in range(n)]
+        # What the relay does to the packets, one core (and release queue) per direction; no overload
+        # guard (one packet per link and tick). An ns3 link has no LinkModel (None): its packets go
+        # through the episode's one ns-3 channel.
+        to_vehicles: RelayCore[tuple[int, float, np.ndarray, int]] = RelayCore(on_held=_record_delay(up_delays))
+        to_ground: RelayCore[tuple[int, float, np.ndarray, np.ndarray]] = RelayCore(
+            on_held=_record_delay(down_delays))
+        uplinks = [to_vehicles.add_link(q + 1, "uplink", None if relay.uses_ns3(q + 1, "uplink")
+                                        else relay.link(q + 1, "uplink")) for q in range(n)]
+        downlinks = [to_ground.add_link(q + 1, "downlink", None if relay.uses_ns3(q + 1, "downlink")
+                                        else relay.link(q + 1, "downlink")) for q in range(n)]
         self.ground.reset_observations(from_start=True)
 
         times = np.arange(ticks) * period
@@ -242,8 +248,6 @@ class Simulator:
         samples = np.zeros(ticks, dtype=int)
         ages = np.full((ticks, n), np.nan)
         est_time = np.full(ticks, np.nan)
-        up_delays: list[list[float]] = [[] for _ in range(n)]
-        down_delays: list[list[float]] = [[] for _ in range(n)]
 
         net = open_ns3_links(relay, relay.seed)  # None, and no ns-3 import, without an ns3 link
         # What the nodes would send: the ns-3 channel carries packets of these sizes.
@@ -268,10 +272,10 @@ class Simulator:
                         net.move(q + 1, m.position)
                     extra = np.array((*m.velocity[:2], *m.applied_input))
                     observed = references[k, q] if use_reference else positions[k, q, :2]
-                    send_packet(downlinks[q], net, t, q + 1, "downlink", state_bytes,
-                                _deliver(to_ground, down_delays[q], (q, m.stamp, observed.copy(), extra)))
-                for q, stamp, xy, extra in to_ground.pop_due(t + _CLOCK_EPS):
-                    self.ground.on_observation(q, stamp, xy, extra)
+                    send_packet(to_ground, downlinks[q], net, t, state_bytes, (q, m.stamp, observed.copy(), extra))
+                for observation in to_ground.pop_due(t + _CLOCK_EPS):
+                    to_ground.released(observation, t)
+                    self.ground.on_observation(*observation.payload)
                 step = self.ground.step(t, references[k] if use_reference else positions[k, :, :2])
                 if step is not None:
                     estimates[k] = step.estimates
@@ -279,14 +283,16 @@ class Simulator:
                     solve[k] = step.solve_time_s
                     status.append(step.status)
                     for q in range(n):
-                        send_packet(uplinks[q], net, t, q + 1, "uplink", control_bytes,
-                                    _deliver(to_vehicles, up_delays[q], (q, t, step.plans[:, q, :].copy(), step.step)))
+                        send_packet(to_vehicles, uplinks[q], net, t, control_bytes,
+                                    (q, t, step.plans[:, q, :].copy(), step.step))
                 else:
                     status.append("waiting")
                 self.ground.train_pending()
                 if step is not None:
                     est_time[k] = step.estimator_time_s + self.ground.last_train_time_s
-                for q, stamp, inputs, seq in to_vehicles.pop_due(t + _CLOCK_EPS):
+                for plan in to_vehicles.pop_due(t + _CLOCK_EPS):
+                    to_vehicles.released(plan, t)
+                    q, stamp, inputs, seq = plan.payload
                     vehicles[q].receive_sequence(stamp, inputs, seq)
                 for q, vehicle in enumerate(vehicles):
                     report = vehicle.control_tick(t)
