@@ -1,10 +1,9 @@
 """One direction of an emulated network link: delay + loss + scheduled cuts.
 
 A :class:`LinkModel` turns a send time into a :class:`Transit` record that
-says whether the packet arrives and when.  It does not hold packets; the
-caller pushes delivered packets into a
-:class:`~netuav_netem.scheduler.ReleaseScheduler` keyed by
-``Transit.release_time_s``.
+says whether the packet arrives and when.  It does not hold packets: the
+relay core (:class:`~netuav_netem.relay_core.RelayCore`) holds the delivered
+ones until ``Transit.release_time_s``.
 
 Ordering
 --------
