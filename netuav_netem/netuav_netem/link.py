@@ -1,10 +1,9 @@
 """One direction of an emulated network link: delay + loss + scheduled cuts.
 
 A :class:`LinkModel` turns a send time into a :class:`Transit` record that
-says whether the packet arrives and when.  It does not hold packets; the
-caller pushes delivered packets into a
-:class:`~netuav_netem.scheduler.ReleaseScheduler` keyed by
-``Transit.release_time_s``.
+says whether the packet arrives and when.  It does not hold packets: the
+relay core (:class:`~netuav_netem.relay_core.RelayCore`) holds the delivered
+ones until ``Transit.release_time_s``.
 
 Ordering
 --------
@@ -39,7 +38,8 @@ import numpy as np
 
 from netuav_common.validation import check_keys, finite_float, require_mapping
 
-from .delay_models import DelayModel, delay_model_from_spec
+from .delay_models import DelayModel
+from .delay_spec import delay_model_from_spec
 from .loss_models import LossModel, NoLoss, loss_model_from_spec
 
 __all__ = [
@@ -61,6 +61,8 @@ _LINK_DOMAIN = 0x6E6574  # "net"
 REASON_NONE = ""
 REASON_LOSS = "loss"
 REASON_LINK_CUT = "link_cut"
+#: The ns-3 channel lost the packet (an ns3 link has no LinkModel).
+REASON_NS3_LOSS = "ns3_loss"
 #: Not a link's doing: the relay stopped while it held the packet (never released).
 REASON_SHUTDOWN = "shutdown"
 
@@ -272,7 +274,7 @@ def link_from_spec(
     """Build a :class:`LinkModel` from a plain dict, with its own rng stream.
 
     Spec keys: ``delay`` (required, see
-    :func:`~netuav_netem.delay_models.delay_model_from_spec`), ``loss``
+    :func:`~netuav_netem.delay_spec.delay_model_from_spec`), ``loss``
     (optional, see :func:`~netuav_netem.loss_models.loss_model_from_spec`;
     default no loss), ``cut_windows`` (optional, ``[[start, end], ...]``
     seconds, ``end`` may be ``.inf`` in YAML), ``order`` (optional,

@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from netuav_common.errors import CheckpointError, ConfigError, NetuavError, TraceError
 from netuav_ground.checkpoint import restore_checkpoint
-from netuav_netem.delay_models import TraceDelay
+from netuav_netem.trace_delay import TraceDelay
 from netuav_sim.scenario import Scenario
 
 PROPERTY = settings(max_examples=200, derandomize=True, deadline=None,
