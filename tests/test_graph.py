@@ -165,9 +165,9 @@ def test_the_bag_carries_its_experiment(recorded_graph_run):
     import yaml
     from mcap.reader import make_reader
 
+    from netuav_sim.code_digest import graph_digest
     from netuav_sim.experiment import experiment_of_bag
     from netuav_sim.simulator import Simulator
-    from netuav_sim.code_digest import graph_digest
 
     bag = recorded_graph_run.out / "bag"
     with open(bag / "bag_0.mcap", "rb") as handle:

@@ -33,9 +33,9 @@ from typing import Any
 from netuav_common.errors import NetuavError
 from netuav_common.errors import report as report_error
 
+from .code_digest import graph_digest
 from .experiment import experiment_for_run
 from .graph import NodeLaunch, graph_description
-from .code_digest import graph_digest
 
 __all__ = ["ProcessGroup", "node_command", "ros2_run_command", "main", "STOP_TIMEOUT_S"]
 

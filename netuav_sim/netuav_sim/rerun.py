@@ -28,9 +28,9 @@ from netuav_common.errors import BagError, NetuavError
 from netuav_common.errors import report as report_error
 
 from .bag_evaluation import load_bag_run
+from .code_digest import graph_digest
 from .experiment import experiment_of_bag
 from .simulator import Simulator
-from .code_digest import graph_digest
 
 __all__ = ["UavDifference", "RerunReport", "rerun", "format_report", "main"]
 

@@ -10,10 +10,10 @@ from mcap_ros2._dynamic import serialize_dynamic
 from netuav_bag import msg_definitions as md
 from netuav_bag.rosbag2 import Rosbag2McapWriter, offered_qos_yaml
 from netuav_common.errors import BagError
+from netuav_sim.code_digest import graph_digest
 from netuav_sim.experiment import experiment_for_run
 from netuav_sim.rerun import format_report, main, rerun
 from netuav_sim.simulator import Simulator
-from netuav_sim.code_digest import graph_digest
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "step.yaml"
 STATE, DIAGNOSTICS = "netuav_msgs/msg/UavState", "netuav_msgs/msg/GroundDiagnostics"
