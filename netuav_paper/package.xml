@@ -18,6 +18,7 @@
   <!-- No rosdep key for dask and distributed (no python3-dask, python3-distributed or -pip keys in rosdep/python.yaml):
        pip, pinned in ros2_ws/requirements.txt (reproduce, studies, scripts/sweep.sh) -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>netuav_testing</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,3 +1,3 @@
-"""Markers for tests that need something of the machine (netuav_common.pytest_environment)."""
+"""Markers for tests that need something of the machine (netuav_testing.markers)."""
 
-pytest_plugins = ["netuav_common.pytest_environment"]
+pytest_plugins = ["netuav_testing.markers"]
