@@ -8,6 +8,7 @@ import json
 import math
 import os
 import platform
+import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -75,8 +76,18 @@ def timed(fn, *args: Any) -> float:
     return time.perf_counter() - t
 
 
+def source_commit() -> str:
+    """``git describe --always --dirty`` of the checkout the bench runs from ('unknown' outside git)."""
+    try:
+        out = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=Path(__file__).resolve().parent,
+                             capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+    return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
+
+
 def machine_info() -> dict[str, Any]:
-    """CPU, cores, load, Python, numpy BLAS, osqp/scipy/cvxpy versions."""
+    """When and on what: date (UTC), commit, CPU, cores, load, Python, numpy BLAS, osqp/scipy/cvxpy versions."""
     import osqp
     import scipy
 
@@ -89,6 +100,8 @@ def machine_info() -> dict[str, Any]:
     except OSError:
         pass
     info: dict[str, Any] = {
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "commit": source_commit(),
         "cpu_model": cpu,
         "cores_logical": os.cpu_count(),
         "cores_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),

@@ -212,6 +212,7 @@ def _fmt(v: Any) -> str:
 
 def markdown(results: dict[str, Any], machine: dict[str, Any], quick: bool, wall_s: float) -> str:
     lines = [f"# netuav benchmark{' (--quick)' if quick else ''}", "",
+             f"Run {machine.get('date', 'unknown')} at commit {machine.get('commit', 'unknown')}. "
              f"Machine: {machine['cpu_model']}, {machine['cores_usable']} cores usable "
              f"(load average at start {', '.join(f'{x:.2f}' for x in machine['load_average_at_start'])}), "
              f"Python {machine['python']}, numpy {machine['numpy']} (BLAS: {machine['blas']}), "
