@@ -10,7 +10,7 @@
 #
 #   scripts/test.sh [PYTEST_ARGS...]   unit + integration + system (what CI runs, .ci/run): set up on
 #       first use, build every package, lint (ruff) and type-check (mypy, every module, the nodes
-#       included), run `colcon test` (every package, and beside them tests/ as the package
+#       included), run `colcon test` (every package, then tests/ as the package
 #       netuav_system_tests), the example estimator plugin's tests, print `colcon test-result --verbose`, and exit non-zero if anything
 #       failed or no test ran. PYTEST_ARGS go to every package's pytest (--pytest-args).
 #   scripts/test.sh --unit [PYTEST_ARGS...]   the unit tier only: pytest over each package's test/, two
@@ -69,17 +69,14 @@ results="$NETUAV_WS/build"
 (cd "$NETUAV_WS" && colcon test-result --test-result-base build --delete-yes >/dev/null 2>&1 || true)
 rm -rf "$results/netuav_integration" "$results/netuav_examples"  # netuav_integration: an older test.sh's tests/ results
 
-# tests/ (the package netuav_system_tests: real processes over DDS) starts at once, beside the packages'
-# own tests rather than after them: no test depends on the load of its neighbours, and tests/ spends
-# most of its time waiting on real time, on the CPU the unit tests leave. Each colcon prints a
-# package's output whole when it ends; their logs go to log/ and log/system_tests/.
-netuav_log "colcon test: the packages' own tests, and beside them tests/ (real processes over DDS)"
+# The packages' own tests first, then tests/ (the package netuav_system_tests: real processes over
+# DDS) alone: its graph runs record what the nodes publish, and a recorder starved of CPU by neighbours
+# loses messages that reliable keep-last writers overwrite (measured: two fresh-clone runs with tests/
+# beside the unit tests lost one recorded message each). Each colcon prints a package's output whole
+# when it ends; their logs go to log/ and log/system_tests/.
+netuav_log "colcon test: the packages' own tests"
 pytest_args=()
 [ $# -gt 0 ] && pytest_args=(--pytest-args "$@")
-(cd "$NETUAV_WS" && colcon --log-base log/system_tests test --packages-select netuav_system_tests \
-    --event-handlers console_cohesion+ summary+ "${pytest_args[@]}") &
-system_pid=$!
-trap 'kill "$mypy_pid" "$system_pid" 2>/dev/null || true; rm -f "$mypy_report"' EXIT
 (cd "$NETUAV_WS" && colcon --log-base log test --packages-skip netuav_system_tests \
     --event-handlers console_cohesion+ summary+ "${pytest_args[@]}") \
   || { netuav_error "colcon test reported failures (the packages' own tests)"; status=1; }
@@ -89,8 +86,10 @@ mkdir -p "$results/netuav_examples"
 pytest examples/netuav_estimator_example/tests -p no:cacheprovider \
     --junit-xml="$results/netuav_examples/pytest.xml" || { netuav_error "examples/ reported failures"; status=1; }
 
-netuav_log "waiting for tests/ (netuav_system_tests)"
-wait "$system_pid" || { netuav_error "colcon test reported failures (tests/)"; status=1; }
+netuav_log "colcon test: tests/ (netuav_system_tests: real processes over DDS)"
+(cd "$NETUAV_WS" && colcon --log-base log/system_tests test --packages-select netuav_system_tests \
+    --event-handlers console_cohesion+ summary+ "${pytest_args[@]}") \
+  || { netuav_error "colcon test reported failures (tests/)"; status=1; }
 
 netuav_log "mypy (every module)"
 mypy_status=0
