@@ -19,8 +19,8 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from netuav_sim.experiment import write_experiment
 from netuav_sim.graph import graph_description
-from netuav_sim.launcher import write_experiment
 
 
 def _nodes(context, *_args, **_kwargs):

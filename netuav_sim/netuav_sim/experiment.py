@@ -1,10 +1,10 @@
 """The experiment a graph run carries in its bag: what rebuilds the run from the bag alone.
 
-The launcher writes ``<out>/experiment.yaml`` (:func:`experiment_for_run`,
-:meth:`Experiment.to_yaml`) before it starts the nodes and hands it to the
-recorder, which keeps the text in the bag: metadata.yaml ``custom_data``
-``netuav.experiment`` and an MCAP metadata record of the same name, written
-first so that a killed recorder's bag keeps it (:mod:`netuav_bag.rosbag2`).
+The launcher writes ``<out>/experiment.yaml`` (:func:`write_experiment`)
+before it starts the nodes and hands it to the recorder, which keeps the
+text in the bag: metadata.yaml ``custom_data`` ``netuav.experiment`` and an
+MCAP metadata record of the same name, written first so that a killed
+recorder's bag keeps it (:mod:`netuav_bag.rosbag2`).
 :func:`experiment_of_bag` reads it back, ready for the in-process simulator
 (``Simulator(experiment.scenario)``). ``python3 -m netuav_sim.experiment BAG``
 prints a bag's experiment.
@@ -36,9 +36,10 @@ from netuav_bag.rosbag2 import Rosbag2McapReader
 from netuav_common.errors import BagError, ConfigError, NetuavError
 from netuav_common.errors import report as report_error
 
+from .code_digest import graph_digest
 from .scenario import Scenario
 
-__all__ = ["CLOCKS", "FORMAT_VERSION", "Experiment", "experiment_for_run", "experiment_of_bag"]
+__all__ = ["CLOCKS", "FORMAT_VERSION", "Experiment", "experiment_for_run", "experiment_of_bag", "write_experiment"]
 
 FORMAT_VERSION = 1
 CLOCKS = ("realtime", "lockstep")
@@ -118,6 +119,16 @@ def experiment_for_run(config: str | Path, n_uav: int | None, compensation: str 
         overrides["ground"] = {"compensation": compensation}
     return Experiment(scenario.with_overrides(**overrides), clock, None if duration_s is None else float(duration_s),
                       source_digest)
+
+
+def write_experiment(config: str | Path, out: Path, n_uav: int | None, compensation: str | None,
+                     duration_s: float | None) -> Path:
+    """Write ``<out>/experiment.yaml``: the run's experiment, which the recorder keeps in the bag."""
+    experiment = experiment_for_run(config, n_uav, compensation, duration_s, graph_digest())
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "experiment.yaml"
+    path.write_text(experiment.to_yaml())
+    return path
 
 
 def experiment_of_bag(bag: str | Path) -> Experiment:

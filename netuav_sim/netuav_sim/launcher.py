@@ -33,8 +33,7 @@ from typing import Any
 from netuav_common.errors import NetuavError
 from netuav_common.errors import report as report_error
 
-from .code_digest import graph_digest
-from .experiment import experiment_for_run
+from .experiment import write_experiment
 from .graph import NodeLaunch, graph_description
 
 __all__ = ["ProcessGroup", "node_command", "ros2_run_command", "main", "STOP_TIMEOUT_S"]
@@ -191,16 +190,6 @@ def run_graph(nodes: Sequence[NodeLaunch], out: Path, duration: float, env: dict
               file=sys.stderr, flush=True)
         code = 1
     return code
-
-
-def write_experiment(config: str | Path, out: Path, n_uav: int | None, compensation: str | None,
-                     duration_s: float | None) -> Path:
-    """``<out>/experiment.yaml``: the run's experiment, which the recorder keeps in the bag."""
-    experiment = experiment_for_run(config, n_uav, compensation, duration_s, graph_digest())
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "experiment.yaml"
-    path.write_text(experiment.to_yaml())
-    return path
 
 
 def main(argv: Sequence[str] | None = None) -> int:

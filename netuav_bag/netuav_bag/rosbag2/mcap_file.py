@@ -129,7 +129,7 @@ class McapFile:
         return self.last_chunk
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        """A metadata record, written at once (the open chunk is closed first) and counted as complete."""
+        """A metadata record (outside any chunk); then the open chunk is ended, and the file is complete up to here."""
         self._mcap.add_metadata(name, data)
         self.flush()  # a later failed write's salvage cuts back to here, not before the record
 

@@ -23,6 +23,12 @@ EXPERIMENT_KEY = "netuav.experiment"
 EXPERIMENT_FIELD = "yaml"
 
 
+def experiment_of_record(name: str, data: dict[str, str]) -> str | None:
+    """The experiment text an MCAP metadata record (``name``, ``data``) carries, or None if it is not one."""
+    text = data.get(EXPERIMENT_FIELD) if name == EXPERIMENT_KEY else None
+    return text if isinstance(text, str) else None
+
+
 @dataclass
 class TopicState:
     name: str

@@ -16,7 +16,7 @@ from mcap.records import Channel, Message, Schema
 from netuav_common.errors import BagError
 
 from .layout import MESSAGE_ENCODING
-from .metadata import EXPERIMENT_FIELD, EXPERIMENT_KEY, read_metadata_yaml
+from .metadata import EXPERIMENT_KEY, experiment_of_record, read_metadata_yaml
 from .qos import dump_offered_qos
 from .scan import Scan, has_summary, scan_records
 
@@ -134,8 +134,9 @@ class Rosbag2McapReader:
             for _ in scan_records(path, scan):
                 break  # the record comes before the first message
             for record in scan.metadata:
-                if record.name == EXPERIMENT_KEY and isinstance(record.metadata.get(EXPERIMENT_FIELD), str):
-                    return str(record.metadata[EXPERIMENT_FIELD])
+                text = experiment_of_record(record.name, record.metadata)
+                if text is not None:
+                    return text
         return None
 
     # -- messages ------------------------------------------------------------

@@ -15,11 +15,11 @@ from netuav_common.errors import BagError
 from .layout import DEFAULT_CHUNK_SIZE, METADATA_FILE, ROS_DISTRO
 from .mcap_file import McapFile
 from .metadata import (
-    EXPERIMENT_FIELD,
     EXPERIMENT_KEY,
     FileSummary,
     TopicState,
     bag_metadata,
+    experiment_of_record,
     read_metadata_yaml,
     write_metadata_yaml,
 )
@@ -129,8 +129,9 @@ def recover_bag(
                         if isinstance(old.get("ros_distro"), str):
                             ros_distro = old["ros_distro"] or ros_distro
                     continue  # rewritten below with the recovered counts
-                if md.name == EXPERIMENT_KEY and isinstance(md.metadata.get(EXPERIMENT_FIELD), str):
-                    custom_data = {EXPERIMENT_KEY: md.metadata[EXPERIMENT_FIELD], **(custom_data or {})}
+                experiment = experiment_of_record(md.name, md.metadata)
+                if experiment is not None:
+                    custom_data = {EXPERIMENT_KEY: experiment, **(custom_data or {})}
                 out.flush()
                 out.add_metadata(md.name, dict(md.metadata))
             truncated = truncated or scan.truncated or scan.footer is None

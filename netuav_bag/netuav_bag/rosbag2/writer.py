@@ -60,11 +60,10 @@ class Rosbag2McapWriter:
         name = self.bag_dir.resolve().name
         self.relative_file_path = f"{name}_0.mcap"
         self.custom_data = dict(custom_data) if custom_data else {}
-        if experiment is not None:
-            self.custom_data[EXPERIMENT_KEY] = experiment
         self.ros_distro = ros_distro
         self._file = McapFile(self.bag_dir / self.relative_file_path, chunk_size, compression, fsync)
-        if experiment is not None:  # first, so that a killed writer's file has it too
+        if experiment is not None:  # the record first, so that a killed writer's file has it too
+            self.custom_data[EXPERIMENT_KEY] = experiment
             self._file.add_metadata(EXPERIMENT_KEY, {EXPERIMENT_FIELD: experiment})
         self._topics: dict[str, TopicState] = {}
         self._topic_entries_bytes = 0  # running sum of topic_entry_bound: no walk over every topic per add_topic
