@@ -51,7 +51,7 @@ from rosgraph_msgs.msg import Clock
 from netuav_bag.playback import Pacer, parse_remaps, playback_qos, remap_topic, select_topics, split_ros_args
 from netuav_bag.recording import load_message_class
 from netuav_bag.rosbag2 import Rosbag2McapReader, parse_offered_qos
-from netuav_common.errors import BagError, ConfigError, NetuavError, report, report_configuration
+from netuav_common.errors import BagError, ConfigError, NetuavError, config_errors, report, report_configuration
 from netuav_common.ros.lifecycle import run_node
 
 NODE_NAME = "player"
@@ -151,10 +151,8 @@ def read_playback(argv: list[str]) -> tuple[Playback, list[str]]:
         raise ConfigError(f"--rate must be > 0, not {opts.rate}")
     if opts.start_offset < 0 or opts.wait_subscribers < 0 or opts.delay < 0 or opts.clock < 0:
         raise ConfigError("--start-offset, --wait-subscribers, --delay and --clock must be >= 0")
-    try:
+    with config_errors():
         remaps = parse_remaps(opts.remap)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from exc
     try:
         reader = Rosbag2McapReader(opts.bag)
         infos = reader.topics()

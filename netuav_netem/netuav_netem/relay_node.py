@@ -456,11 +456,6 @@ class DelayRelay:
             return (sum(c.released for c in counts), sum(c.dropped_total for c in counts),
                     sum(c.discarded for c in counts))
 
-    @property
-    def pending(self) -> int:
-        with self._cond:
-            return len(self._core)
-
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console script ``delay_relay``."""
