@@ -58,8 +58,11 @@ ruff check --quiet --output-format concise . || { netuav_error "ruff found probl
 # mypy (14 s of one core from a fresh clone) runs beside the tests at the lowest CPU priority, on the CPU
 # they leave; its report comes after theirs.
 netuav_log "mypy (every module), beside the tests at nice 19"
-mapfile -t modules < <(find netuav_common/netuav_common netuav_ground/netuav_ground netuav_vehicle/netuav_vehicle \
-    netuav_netem/netuav_netem netuav_bag/netuav_bag netuav_sim/netuav_sim netuav_paper/netuav_paper netuav_testing/netuav_testing -name '*.py' | sort)
+python_dirs=()
+for pkg in "${NETUAV_PACKAGES[@]}"; do  # every package's Python (netuav_msgs has none in its sources)
+  if [ -d "$pkg/$pkg" ]; then python_dirs+=("$pkg/$pkg"); fi
+done
+mapfile -t modules < <(find "${python_dirs[@]}" -name '*.py' | sort)
 mypy_report="$(mktemp)"
 nice -n 19 mypy "${modules[@]}" >"$mypy_report" 2>&1 &
 mypy_pid=$!
