@@ -12,6 +12,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControlSequence.msg"
   "msg/DelayRecord.msg"
   "msg/GroundDiagnostics.msg"
+  "msg/LockstepCommand.msg"
+  "msg/LockstepAck.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

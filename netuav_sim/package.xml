@@ -7,6 +7,10 @@
   <maintainer email="netuav@users.noreply.github.com">netuav maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>netuav_common</exec_depend>
+  <exec_depend>netuav_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>netuav_ground</exec_depend>
   <exec_depend>netuav_vehicle</exec_depend>
   <exec_depend>netuav_netem</exec_depend>

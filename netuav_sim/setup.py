@@ -28,6 +28,7 @@ setup(
             "evaluate_bag = netuav_sim.bag_evaluation:main",
             "check_scenario = netuav_sim.scenario_check:main",
             "rerun = netuav_sim.rerun:main",
+            "lockstep_clock = netuav_sim.lockstep_clock:main",
         ],
     },
 )

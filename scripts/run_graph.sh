@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Run the ROS 2 node graph of one scenario and record it:
 #   scripts/run_graph.sh [--config FILE] [--n-uav N] [--duration S] [--out DIR]
-#                        [--mode METHOD]  (installed methods: check_scenario --list-estimators)
+#                        [--mode METHOD] [--fleet] [--lockstep] [--foxglove [PORT]]
+#                        (installed methods: check_scenario --list-estimators)
 # Starts the recorder, the delay relay, one vehicle per UAV and the ground
 # station, each with `ros2 run` (or the project's stand-in), waits for the
 # duration, stops them in order (recorder last) and prints where the bag is
@@ -10,6 +11,9 @@
 # --foxglove [PORT] also starts the Foxglove bridge (netuav_bag foxglove_bridge)
 # on ws://127.0.0.1:PORT (default 8765) to watch the run live in the Foxglove app.
 # --fleet runs every vehicle in one process (netuav_vehicle fleet: one node per UAV, one executor).
+# --lockstep runs on simulated time (netuav_sim lockstep_clock): every tick waits until every node
+# has finished it, so no deadline is missed and the numbers do not depend on the machine;
+# --duration is then simulated seconds, and the run ends when the last tick is done.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib/common.sh"
 
@@ -20,7 +24,8 @@ out=""
 mode=""
 foxglove=""
 fleet=""
-usage() { sed -n '2,12p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+lockstep=""
+usage() { sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config="$2"; shift 2 ;;
@@ -31,6 +36,7 @@ while [ $# -gt 0 ]; do
     --foxglove)
       if [[ "${2:-}" =~ ^[0-9]+$ ]]; then foxglove="$2"; shift 2; else foxglove=8765; shift; fi ;;
     --fleet) fleet=1; shift ;;
+    --lockstep) lockstep=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) netuav_error "unknown option $1"; usage >&2; exit 2 ;;
   esac
@@ -68,4 +74,5 @@ launch=(--config "$config" --n-uav "$n_uav" --duration "$duration" --out "$out")
 [ -n "$mode" ] && launch+=(--mode "$mode")
 [ -n "$foxglove" ] && launch+=(--foxglove "$foxglove")
 [ -n "$fleet" ] && launch+=(--fleet)
+[ -n "$lockstep" ] && launch+=(--lockstep)
 exec python3 -m netuav_sim.launcher "${launch[@]}"

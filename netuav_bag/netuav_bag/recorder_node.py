@@ -18,7 +18,8 @@ Parameters (declared; read-only except the topic filter; anything else is an err
 * ``chunk_size`` (int, default 786432): uncompressed bytes per MCAP chunk;
   each completed chunk is handed to the OS at once.
 * ``compression`` (string, default ``zstd``): ``zstd``, ``lz4`` or ``none``.
-* ``discovery_period`` (float s, default 0.25): topic polling period.
+* ``discovery_period`` (float s, default 0.25): topic polling period (wall
+  time, also under ``use_sim_time``).
 * ``flush_period`` (float s, default 1.0): also end the open chunk this
   often (bounds what a SIGKILL loses in time); 0 disables.
 * ``qos_depth`` (int, default 1000): subscription history depth (keep last).
@@ -81,6 +82,7 @@ from pathlib import Path
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 
@@ -268,7 +270,10 @@ class Recorder:
         use_sim_time = node.get_parameter("use_sim_time").value if node.has_parameter("use_sim_time") else False
         self._clock = node.get_clock()
         self._now_ns = (lambda: self._clock.now().nanoseconds) if use_sim_time else time.time_ns
-        self._discovery_timer = node.create_timer(config.discovery_period, self.discover)
+        # On the wall clock: under use_sim_time ROS time stands still until the first /clock, and the
+        # topics of a lockstep run must be subscribed before its first tick.
+        self._discovery_timer = node.create_timer(config.discovery_period, self.discover,
+                                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._bag = BacklogWriter(self.writer, self.backlog, config.flush_period, self._write_failed)
         self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         self._diagnostics_timer = node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Any, TypeVar
 
-__all__ = ["set_stamp", "stamp_seconds", "seconds_to_ns"]
+__all__ = ["set_stamp", "stamp_ns", "stamp_seconds", "seconds_to_ns"]
 
 StampT = TypeVar("StampT")
 
@@ -32,3 +32,8 @@ def set_stamp(stamp: StampT, ns: int) -> StampT:
 def stamp_seconds(stamp: Any) -> float:
     """A stamp's time, s."""
     return stamp.sec + stamp.nanosec * 1e-9
+
+
+def stamp_ns(stamp: Any) -> int:
+    """A stamp's time in integer nanoseconds (exact, unlike :func:`stamp_seconds`)."""
+    return int(stamp.sec) * _NS_PER_S + int(stamp.nanosec)

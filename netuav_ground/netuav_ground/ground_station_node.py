@@ -48,6 +48,12 @@ or an installed plugin, :mod:`netuav_ground.estimators`), its own
 and validated by it; estimates it fails to give are replaced by linear
 compensation and counted in ``GroundDiagnostics.estimator_fallbacks``.
 
+Lockstep (``lockstep:=true``, with ``use_sim_time``): no timer; the lockstep
+clock's phase ``PLANS`` of tick k runs the step at ``t_k = k T`` once the
+observations the relay released in the tick (and, for the oracle, every
+UAV's ground truth of the tick) have arrived, taking them in the relay's
+order (:mod:`netuav_ground.ground_lockstep`).
+
 An invalid configuration (or an unreadable ``learner.checkpoint``) prints one
 line ``ground_station: invalid configuration: ...`` and exits with code 2
 before any topic is created.
@@ -70,11 +76,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from visualization_msgs.msg import MarkerArray
 
 from netuav_common.errors import config_errors
+from netuav_common.lockstep import tick_seconds
 from netuav_common.reject_log import RejectLog
 from netuav_common.ros.clock import watch_clock_jumps
 from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER, lockstep_enabled, without_lockstep
 from netuav_common.ros.qos import DATA_QOS, reliable_qos
-from netuav_common.stamps import seconds_to_ns, set_stamp, stamp_seconds
+from netuav_common.stamps import seconds_to_ns, set_stamp, stamp_ns, stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import ControlSequence, GroundDiagnostics, UavState
 
@@ -83,6 +91,7 @@ from .checkpoint import restore_checkpoint
 from .episode_training import EpisodeTrainer
 from .ground_config import GroundConfig
 from .ground_core import GroundStationCore, GroundStep
+from .ground_lockstep import GroundLockstep
 from .observations import MAX_AGE_S, MAX_FUTURE_S, ObservationOutcome, check_observation
 from .parameters import (
     GROUND_PARAMETERS,
@@ -115,6 +124,7 @@ class GroundStation:
     def __init__(self, node: Node, configs: tuple[GroundConfig, GroundNodeSettings]) -> None:
         self.node = node
         self.config, self.settings = configs
+        self.lockstep = lockstep_enabled(node)
         with config_errors():  # the core builds every UAV's estimator: a refused method setting is the user's
             self.core = GroundStationCore(self.config)
         self._log = node.get_logger()
@@ -134,9 +144,14 @@ class GroundStation:
         self._ref_pub = node.create_publisher(PathMsg, "ground/reference_path", LATCHED_QOS)
         self._marker_pub = node.create_publisher(MarkerArray, "ground/markers", DATA_QOS)
         self._ros_diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
-        for q in range(n):
-            node.create_subscription(UavState, f"ground/uav{q + 1}/state",
-                                     partial(self._on_state, q), INPUT_QOS)
+        self.state_subs = [node.create_subscription(UavState, f"ground/uav{q + 1}/state",
+                                                    partial(self._on_state, q), INPUT_QOS) for q in range(n)]
+        self.control_pubs = self._control_pubs
+        self.truth_subs: list[Any] = []
+        # Lockstep: what arrived, until the clock's PLANS takes it (on_arrival: tell the participant).
+        self.arrived: list[deque[UavState]] = [deque() for _ in range(n)]
+        self.truth_arrived: list[dict[int, np.ndarray]] = [{} for _ in range(n)]  # stamp ns -> planner state
+        self.on_arrival: Any = lambda: None
         self._truth = np.full((n, 2), np.nan)  # the oracle's newest ground truth per UAV
         self._truth_subscribed = False
         self._subscribe_truth_if_needed()
@@ -144,7 +159,8 @@ class GroundStation:
         self._last_step: GroundStep | None = None
         self._learner_update_s = 0.0
         self._logged_counts: dict[str, int] = {}
-        node.create_timer(self.config.control_period, self._on_tick)
+        if not self.lockstep:
+            node.create_timer(self.config.control_period, self._on_tick)
         node.create_timer(REJECT_LOG_PERIOD_S, self._log_reject_counts)
         node.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_ros_diagnostics)
         self._log.info(f"ground station: {n} UAVs, compensation {self.config.compensation}, "
@@ -174,9 +190,9 @@ class GroundStation:
         """The oracle reads each UAV's undelayed ``uav<i>/ground_truth``; subscribed once it is chosen."""
         if self.core.needs_truth and not self._truth_subscribed:
             self._truth_subscribed = True
-            for q in range(self.config.n_uav):
-                self.node.create_subscription(UavState, f"uav{q + 1}/ground_truth",
-                                              partial(self._on_truth, q), INPUT_QOS)
+            self.truth_subs = [self.node.create_subscription(UavState, f"uav{q + 1}/ground_truth",
+                                                             partial(self._on_truth, q), INPUT_QOS)
+                               for q in range(self.config.n_uav)]
 
     # -- inputs ---------------------------------------------------------------------
     def _reject(self, reason: str, detail: str) -> None:
@@ -189,11 +205,21 @@ class GroundStation:
         return np.array((point.x, point.y), dtype=float)
 
     def _on_state(self, q: int, msg: UavState) -> None:
+        if self.lockstep:
+            self.arrived[q].append(msg)
+            self.on_arrival()
+            return
+        self.take_state(q, msg, self._now())
+
+    def take_state(self, q: int, msg: UavState, now_s: float) -> None:
+        """Validate a received state at ``now_s`` and offer it to the core; count a refusal."""
         try:
-            stamp = stamp_seconds(msg.header.stamp)
+            # A lockstep stamp is a tick: put it back on the grid exactly as the simulator has it.
+            stamp = (tick_seconds(stamp_ns(msg.header.stamp), self.config.control_period) if self.lockstep
+                     else stamp_seconds(msg.header.stamp))
             p, r, a, v = msg.position, msg.reference, msg.attitude, msg.velocity
             problem = check_observation(
-                uav_id=msg.uav_id, expected_uav_id=q + 1, stamp_s=stamp, now_s=self._now(),
+                uav_id=msg.uav_id, expected_uav_id=q + 1, stamp_s=stamp, now_s=now_s,
                 position=(p.x, p.y, p.z), other_fields=(r.x, r.y, r.z, a.x, a.y, a.z, v.x, v.y, v.z,
                                                          *msg.applied_input, msg.uplink_delay),
                 max_future_s=MAX_FUTURE_S, max_age_s=MAX_AGE_S)
@@ -212,8 +238,23 @@ class GroundStation:
 
     def _on_truth(self, q: int, msg: UavState) -> None:
         xy = self._planner_state(msg)
-        if np.all(np.isfinite(xy)):  # a NaN must not reach the MPC through the oracle either
+        if not np.all(np.isfinite(xy)):  # a NaN must not reach the MPC through the oracle either
+            return
+        if self.lockstep:  # the step of tick k takes the truth stamped t_k
+            self.truth_arrived[q][stamp_ns(msg.header.stamp)] = xy
+            self.on_arrival()
+        else:
             self._truth[q] = xy
+
+    def take_truth(self, stamp: int) -> bool:
+        """Lockstep: the oracle's truth is every UAV's of ``stamp`` ns (older ones go); False until all arrived."""
+        if not all(stamp in arrived for arrived in self.truth_arrived):
+            return False
+        for q, arrived in enumerate(self.truth_arrived):
+            self._truth[q] = arrived.pop(stamp)
+            for old in [s for s in arrived if s < stamp]:
+                del arrived[old]
+        return True
 
     def rejected_total(self) -> int:
         """What ``GroundDiagnostics.rejected_messages`` reports: every drop except reordering."""
@@ -227,18 +268,21 @@ class GroundStation:
 
     # -- the control step --------------------------------------------------------------
     def _on_tick(self) -> None:
-        now = self._now()
+        self.control_step(self._now())
+
+    def control_step(self, now: float) -> list[int]:
+        """The control step at ``now``: plans out, then learning; the UAVs a plan went to (in order)."""
         oracle = self.core.needs_truth
         if oracle and not np.all(np.isfinite(self._truth)):
-            return  # the oracle waits for every UAV's ground truth
+            return []  # the oracle waits for every UAV's ground truth
         try:
             step = self.core.step(now, self._truth if oracle else None)
         except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
             # Skip this step (the vehicles' buffers bridge it) rather than stop the station.
             self._log.error(f"control step failed, skipped: {exc}", throttle_duration_sec=5.0)
-            return
+            return []
         if step is None:
-            return
+            return []
         if self.trainer.poll(now):
             self._learner_update_s = now
         stamp = self._stamp(now)
@@ -250,6 +294,7 @@ class GroundStation:
         self._publish_paths(stamp, step)
         if self.core.train_pending():  # after the plans are out: learning never delays them
             self._learner_update_s = now
+        return list(range(1, self.config.n_uav + 1))
 
     def _publish_diagnostics(self, stamp: Any, step: GroundStep) -> None:
         msg = GroundDiagnostics(
@@ -295,9 +340,18 @@ class GroundStation:
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``ground_station``."""
-    return run_node(NODE_NAME, list(sys.argv if args is None else args), ground_config_from_parameters,
-                    GroundStation, GroundStation.stop, GROUND_PARAMETERS, ground_extra_parameter,
-                    live=GroundStation.retune)
+    participants: list[GroundLockstep] = []  # kept for the node's life
+
+    def start(node: Node, configs: tuple[GroundConfig, GroundNodeSettings]) -> GroundStation:
+        station = GroundStation(node, configs)
+        if station.lockstep:
+            participants.append(GroundLockstep(station))
+        return station
+
+    configure = without_lockstep(ground_config_from_parameters)
+    return run_node(NODE_NAME, list(sys.argv if args is None else args), configure, start, GroundStation.stop,
+                    (*GROUND_PARAMETERS, LOCKSTEP_PARAMETER), ground_extra_parameter, live=GroundStation.retune,
+                    rebuild=configure)
 
 
 if __name__ == "__main__":

@@ -42,6 +42,10 @@ link key given (declared as given, see
 live: the new value is validated by building the whole configuration again,
 and the changed links take it from the next packet on.
 
+In lockstep (``lockstep:=true``, with ``use_sim_time``) the relay is
+:class:`~netuav_netem.relay_lockstep.LockstepRelay` instead: packets are sent
+and released at the lockstep clock's ticks, ns-3 inside the barrier.
+
 An invalid configuration prints one line ``delay_relay: invalid
 configuration: ...`` and exits with code 2 before any topic is created.
 """
@@ -49,12 +53,10 @@ configuration: ...`` and exits with code 2 before any topic is created.
 from __future__ import annotations
 
 import dataclasses
-import math
 import sys
 import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -67,30 +69,28 @@ from rclpy.node import Node
 from netuav_common.errors import ConfigError
 from netuav_common.ros.clock import watch_clock_jumps
 from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER, lockstep_enabled, without_lockstep
 from netuav_common.ros.qos import DATA_QOS, reliable_qos
 from netuav_common.stamps import set_stamp
 from netuav_common.topics import DIAGNOSTICS_TOPIC
-from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
+from netuav_msgs.msg import DelayRecord, UavState
 
-from .link import REASON_NS3_LOSS, REASON_SHUTDOWN
+from .link import REASON_NS3_LOSS
 from .ns3_links import Ns3Links
 from .ns3_pump import Ns3Pump
 from .overload import OVERLOAD_REASONS
+from .relay_channels import RECORDS_TOPIC, ROUTE_TYPES, Channel, Datagram, fill_record
 from .relay_config import RELAY_PARAMETERS, RelayConfig, relay_config_from_parameters, relay_extra_parameter
-from .relay_core import Fate, Packet, RelayCore, RelayLink
+from .relay_core import Fate, Packet, RelayCore
 from .relay_diagnostics import link_status, ns3_keeping_up, relay_status
+from .relay_lockstep import LockstepRelay
 
 __all__ = ["ROUTE_TYPES", "RECORDS_TOPIC", "DelayRelay", "params_file_dir", "main"]
 
 NODE_NAME = "delay_relay"
-RECORDS_TOPIC = "netem/records"
 GROUND_TRUTH_TOPIC = "uav{i}/ground_truth"
 DIAGNOSTICS_PERIOD_S = 1.0
 
-#: Message type per direction, only needed for type support of the raw subscription/publisher.
-ROUTE_TYPES: dict[str, type] = {"uplink": ControlSequence, "downlink": UavState}
-
-_DIRECTION_CODE = {"uplink": DelayRecord.DIRECTION_UPLINK, "downlink": DelayRecord.DIRECTION_DOWNLINK}
 
 # The relay's own input queues: deeper than the publishers' keep-last 10 (the
 # QoS stays compatible), so a scheduling stall of the relay process on a busy
@@ -118,35 +118,7 @@ def params_file_dir(argv: Sequence[str]) -> Path | None:
     return found
 
 
-@dataclass(eq=False)
-class _Channel:
-    """One (UAV, direction)'s ROS side: input topic -> the core's link -> output topic."""
-
-    link: RelayLink
-    topic: str
-    output_topic: str
-    publisher: Any = None
-    record: Any = None  # DelayRecord template with this channel's constant fields
-
-    def __post_init__(self) -> None:
-        rec = DelayRecord()
-        rec.topic = self.topic
-        rec.output_topic = self.output_topic
-        rec.uav_id = self.link.uav_id
-        rec.direction = _DIRECTION_CODE[self.link.direction]
-        self.record = rec
-
-
-@dataclass(eq=False)
-class _Datagram:
-    """A packet's bytes as they came in, with its arrival on the ROS clock (moved when the clock jumps back)."""
-
-    channel: _Channel
-    data: bytes
-    sent_ns: int
-
-
-_Packet = Packet[_Datagram]
+_Packet = Packet[Datagram]
 
 
 def _move_in_ns3(pump: Ns3Pump, uav: int, truth: UavState) -> None:
@@ -174,13 +146,13 @@ class DelayRelay:
         # schedules in a scenario are seconds from the start of the run.
         self._t0_ns = self._now_ns()
         self._cond = threading.Condition()
-        self._core: RelayCore[_Datagram] = RelayCore()
+        self._core: RelayCore[Datagram] = RelayCore()
         self._running = True
         self._record_lock = threading.Lock()
         self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, RECORDS_QOS,
                                               event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
-        self.channels: list[_Channel] = []
-        self._takers: list[tuple[_Channel, Any, type]] = []
+        self.channels: list[Channel] = []
+        self._takers: list[tuple[Channel, Any, type]] = []
         self._pump = Ns3Pump(lambda: Ns3Links(config, config.seed), self._now_ns, self._t0_ns) \
             if config.ns3 is not None else None
         if self._pump is not None:
@@ -189,7 +161,7 @@ class DelayRelay:
             for direction, (src, dst) in config.routes.items():
                 msg_type = ROUTE_TYPES[direction]
                 model = None if config.uses_ns3(uav, direction) else config.link(uav, direction)
-                ch = _Channel(self._core.add_link(uav, direction, model, config.limits),
+                ch = Channel(self._core.add_link(uav, direction, model, config.limits),
                               node.resolve_topic_name(src.format(i=uav)), node.resolve_topic_name(dst.format(i=uav)))
                 # No QoS event handlers: each adds wait-set entries that the
                 # executor rebuilds on every wake-up (a measurable per-message cost).
@@ -220,7 +192,7 @@ class DelayRelay:
         return (t_ns - self._t0_ns) * 1e-9
 
     # ------------------------------------------------------------ arrival
-    def _make_callback(self, ch: _Channel):
+    def _make_callback(self, ch: Channel):
         on_packet_ = self._on_packet
         drain = self._drain
 
@@ -253,13 +225,13 @@ class DelayRelay:
         except Exception:  # noqa: BLE001 - handle destroyed at shutdown, or an rclpy without take_message
             return
 
-    def _on_packet(self, ch: _Channel, data: bytes) -> None:
+    def _on_packet(self, ch: Channel, data: bytes) -> None:
         sent_ns = self._now_ns()
         with self._cond:
             head = self._core.next_release_time()
             # A zero delay with nothing else due comes back DUE: released right
             # here, sparing the hand-over to the release thread (pass-through throughput).
-            packet = self._core.send(ch.link, _Datagram(ch, data, sent_ns), self._link_time_s(sent_ns),
+            packet = self._core.send(ch.link, Datagram(ch, data, sent_ns), self._link_time_s(sent_ns),
                                      release_if_due=True)
             if packet.fate is Fate.HELD and (head is None or packet.release_s < head):
                 self._cond.notify()
@@ -293,7 +265,7 @@ class DelayRelay:
         self._pump.submit(packet.link.uav_id, packet.link.direction, datagram.sent_ns, len(datagram.data),
                           delivered, lost)
 
-    def _overloaded(self, ch: _Channel, reason: str) -> None:
+    def _overloaded(self, ch: Channel, reason: str) -> None:
         """A packet the link's guard refused: counted (no record per packet: a flood stays off the records)."""
         if ch.link.counts.dropped[reason] == 1:
             self.node.get_logger().warning(
@@ -392,25 +364,9 @@ class DelayRelay:
 
     def _publish_record(self, packet: _Packet, actual_ns: int) -> None:
         """The packet's DelayRecord: released (at ``actual_ns``), dropped, or held at shutdown."""
-        datagram = packet.payload
-        delay_s = packet.delay_s  # NaN when ns-3 lost it: scheduled at its send time then
-        scheduled_ns = datagram.sent_ns + round(delay_s * 1e9) if math.isfinite(delay_s) else datagram.sent_ns
-        reason = {Fate.DROPPED: packet.reason, Fate.DISCARDED: REASON_SHUTDOWN}.get(packet.fate, "")
-        # One message per channel, refilled: building a DelayRecord from
-        # scratch costs three times as much as publishing it.
         with self._record_lock:
-            rec = datagram.channel.record
-            set_stamp(rec.header.stamp, self._now_ns())
-            rec.seq = packet.seq
-            set_stamp(rec.sent, datagram.sent_ns)
-            rec.sampled_delay = float(delay_s)
-            set_stamp(rec.scheduled_release, scheduled_ns)
-            set_stamp(rec.actual_release, actual_ns)
-            rec.dropped = bool(reason)
-            rec.reason = reason
-            rec.size = len(datagram.data)
             try:
-                self._records.publish(rec)
+                self._records.publish(fill_record(packet, actual_ns, self._now_ns()))
             except Exception as exc:  # noqa: BLE001 - a failed publish must not kill the thread
                 self.node.get_logger().error(f"publish on {RECORDS_TOPIC} failed: {exc}")
 
@@ -464,14 +420,23 @@ def main(args: Sequence[str] | None = None) -> int:
     # executor thread for the default 5 ms switch interval.
     sys.setswitchinterval(_GIL_SWITCH_INTERVAL_S)
 
-    def stop(relay: DelayRelay) -> str:
+    def start(node: Node, config: RelayConfig) -> DelayRelay | LockstepRelay:
+        return LockstepRelay(node, config) if lockstep_enabled(node) else DelayRelay(node, config)
+
+    def stop(relay: DelayRelay | LockstepRelay) -> str:
+        if isinstance(relay, LockstepRelay):
+            return relay.stop()
         relay.stop()
         late = f", ns-3: {relay.ns3_summary()}" if relay.ns3_summary() else ""
         released, dropped, discarded = relay.totals()
         return f"{released} released, {dropped} dropped, {discarded} held at shutdown, recorded as discarded{late}"
 
-    return run_node(NODE_NAME, argv, lambda params: relay_config_from_parameters(params, params_file_dir(argv)),
-                    DelayRelay, stop, RELAY_PARAMETERS, relay_extra_parameter, live=DelayRelay.retune)
+    def retune(relay: DelayRelay | LockstepRelay, config: RelayConfig, changed: set[str]) -> None:
+        relay.retune(config, changed)
+
+    configure = without_lockstep(lambda params: relay_config_from_parameters(params, params_file_dir(argv)))
+    return run_node(NODE_NAME, argv, configure, start, stop, (*RELAY_PARAMETERS, LOCKSTEP_PARAMETER),
+                    relay_extra_parameter, live=retune, rebuild=configure)
 
 
 if __name__ == "__main__":

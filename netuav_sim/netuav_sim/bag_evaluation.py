@@ -45,11 +45,15 @@ DIRECTION_NAMES = {0: "uplink", 1: "downlink"}
 class BagRun:
     """Time series extracted from one bag."""
 
-    truth: dict[int, np.ndarray] = field(default_factory=dict)  # uav -> (K, 6): t, x, y, z, failsafe, index
+    # uav -> (K, 8): t, x, y, z, failsafe, index, applied input x, y
+    truth: dict[int, np.ndarray] = field(default_factory=dict)
     reference: dict[int, np.ndarray] = field(default_factory=dict)  # uav -> (M, 3): t, rx, ry
     delays: dict[str, list[tuple[int, float, float, float]]] = field(default_factory=dict)
     # direction -> (uav, sampled, realized = actual - sent, release error = actual - scheduled)
     dropped: dict[str, int] = field(default_factory=dict)  # "direction" and "direction.reason" -> count
+    # (direction, uav) -> sampled delays of the packets the relay held (released, or discarded at its
+    # stop), in send order: what the in-process simulator's delay lists hold
+    held_delays: dict[tuple[str, int], list[float]] = field(default_factory=dict)
     diagnostics: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # t, solve ms, samples
     observation_ages: np.ndarray = field(default_factory=lambda: np.zeros(0))  # s, every step and active UAV
     topic_counts: dict[str, int] = field(default_factory=dict)
@@ -73,6 +77,7 @@ def load_bag_run(bag: str | Path) -> BagRun:
     truth: dict[int, list] = defaultdict(list)
     reference: dict[int, list] = defaultdict(list)
     delays: dict[str, list] = defaultdict(list)
+    held: dict[tuple[str, int], list[tuple[int, float]]] = defaultdict(list)
     dropped: dict[str, int] = defaultdict(int)
     diagnostics = []
     ages: list[float] = []
@@ -85,9 +90,11 @@ def load_bag_run(bag: str | Path) -> BagRun:
     for topic, msg, _log_ns in reader.decoded(wanted):
         if topic.endswith("/ground_truth"):
             truth[msg.uav_id].append((_t(msg.header.stamp), msg.position.x, msg.position.y, msg.position.z,
-                                      float(msg.failsafe), float(msg.buffer_index)))
+                                      float(msg.failsafe), float(msg.buffer_index), *msg.applied_input[:2]))
         elif topic == "/netem/records":
             direction = DIRECTION_NAMES.get(msg.direction, str(msg.direction))
+            if not msg.dropped or msg.reason == REASON_SHUTDOWN:
+                held[(direction, msg.uav_id)].append((msg.seq, msg.sampled_delay))
             if msg.dropped:
                 if msg.reason != REASON_SHUTDOWN:  # held by the relay when it stopped: not the link's doing
                     dropped[direction] += 1
@@ -103,6 +110,7 @@ def load_bag_run(bag: str | Path) -> BagRun:
     run.truth = {u: np.array(v) for u, v in truth.items()}
     run.reference = {u: np.array(v) for u, v in reference.items()}
     run.delays = dict(delays)
+    run.held_delays = {key: [d for _seq, d in sorted(v)] for key, v in held.items()}
     run.dropped = dict(dropped)
     run.diagnostics = np.array(diagnostics) if diagnostics else np.zeros((0, 3))
     run.observation_ages = np.array(ages, dtype=float)

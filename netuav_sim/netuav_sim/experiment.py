@@ -122,9 +122,9 @@ def experiment_for_run(config: str | Path, n_uav: int | None, compensation: str 
 
 
 def write_experiment(config: str | Path, out: Path, n_uav: int | None, compensation: str | None,
-                     duration_s: float | None) -> Path:
+                     duration_s: float | None, clock: str = "realtime") -> Path:
     """Write ``<out>/experiment.yaml``: the run's experiment, which the recorder keeps in the bag."""
-    experiment = experiment_for_run(config, n_uav, compensation, duration_s, graph_digest())
+    experiment = experiment_for_run(config, n_uav, compensation, duration_s, graph_digest(), clock)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "experiment.yaml"
     path.write_text(experiment.to_yaml())

@@ -18,7 +18,7 @@ from typing import Any
 
 import yaml
 
-__all__ = ["NodeLaunch", "graph_description", "fleet_size", "join_namespace"]
+__all__ = ["NodeLaunch", "control_period", "graph_description", "fleet_size", "join_namespace"]
 
 
 def join_namespace(*parts: str) -> str:
@@ -74,7 +74,8 @@ def fleet_size(config: str | Path) -> int:
 def graph_description(config: str | Path, out: str | Path, n_uav: int | None = None, mode: str | None = None,
                       namespace: str = "/", foxglove_port: int | None = None,
                       recorder_params: Sequence[tuple[str, Any]] = (), fleet: bool = False,
-                      experiment: str | Path | None = None) -> list[NodeLaunch]:
+                      experiment: str | Path | None = None, lockstep: bool = False,
+                      duration: float = 30.0) -> list[NodeLaunch]:
     """The nodes of one run, in start order.
 
     Parameters
@@ -98,20 +99,28 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
         UAV on one executor) instead of one ``vehicle`` process each.
     experiment : path, optional
         The run's experiment file (:mod:`netuav_sim.experiment`), kept in the bag by the recorder.
+    lockstep : bool
+        Run on simulated time: every node with ``use_sim_time`` (and the
+        relay, vehicles and ground station with ``lockstep``), and the
+        lockstep clock last, for ``duration`` simulated seconds; it writes
+        its timing to ``<out>/lockstep.json``.
+    duration : float
+        Simulated seconds of a lockstep run (a real-time run's length is the launcher's).
     """
     config = str(Path(config).resolve())
     n = fleet_size(config) if n_uav is None else int(n_uav)
     if n < 1:
         raise ValueError(f"n_uav must be >= 1, got {n}")
     ns = join_namespace(namespace)
-    shared = ((config,), (("n_uav", n),))
+    sim_time: tuple[tuple[str, Any], ...] = (("use_sim_time", True),) if lockstep else ()
+    shared = ((config,), (("n_uav", n), *sim_time, *((("lockstep", True),) if lockstep else ())))
     kept = (("experiment", str(Path(experiment).resolve())),) if experiment is not None else ()
     nodes = [NodeLaunch("recorder", "netuav_bag", "recorder", ns,
-                        overrides=(("output", str(Path(out) / "bag")), *kept, *recorder_params),
+                        overrides=(("output", str(Path(out) / "bag")), *kept, *sim_time, *recorder_params),
                         ready_log="recorder ready")]
     if foxglove_port is not None:
         nodes.append(NodeLaunch("foxglove_bridge", "netuav_bag", "foxglove_bridge", ns,
-                                overrides=(("port", int(foxglove_port)),)))
+                                overrides=(("port", int(foxglove_port)), *sim_time)))
     # An ns3 link first imports ns-3 (10-30 s): the vehicles wait for the relay's "relaying".
     nodes.append(NodeLaunch("delay_relay", "netuav_netem", "delay_relay", ns, *shared, ready_log="relaying"))
     if fleet:  # its nodes are <ns>/uav<i>/vehicle; a process-wide __ns would put them all in one
@@ -125,4 +134,18 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
     target = "ground_station" if ns == "/" else f"{ns}/ground_station"
     ground = shared[1] + (((f"{target}:compensation", mode),) if mode else ())
     nodes.append(NodeLaunch("ground_station", "netuav_ground", "ground_station", ns, shared[0], ground))
+    if lockstep:
+        nodes.append(NodeLaunch("lockstep_clock", "netuav_sim", "lockstep_clock", ns, (), (
+            ("n_uav", n), ("control_period", control_period(config)), ("duration", float(duration)),
+            ("stats", str(Path(out).resolve() / "lockstep.json")))))
     return nodes
+
+
+def control_period(config: str | Path) -> float:
+    """The ground station's control period in a scenario file (its section, else ``/**``, else the default)."""
+    from netuav_ground.parameters import GROUND_DEFAULTS
+
+    from .scenario import Scenario
+
+    return float(Scenario.from_file(config).node_parameters("ground").get(
+        "control_period", GROUND_DEFAULTS["control_period"]))

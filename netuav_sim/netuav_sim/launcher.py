@@ -9,6 +9,9 @@
   each in a session of its own, its output in ``<out>/logs/<name>.log``;
   a node with a ``ready_log`` holds the next one back until that line shows;
 * watch them for ``--duration`` s: one that exits early stops the run (exit 1);
+  with ``--lockstep`` the duration is simulated time, and the run lasts
+  until the lockstep clock (started last) exits: 0 when every tick was
+  acknowledged, 1 with its error naming a node that stopped answering;
 * stop them in reverse order (the recorder last): SIGINT to each process
   group, SIGKILL after ``STOP_TIMEOUT_S``; each exit code goes to
   ``<out>/logs/<name>.exit``; exit 1 unless every node exited 0.
@@ -20,6 +23,7 @@ SIGINT/SIGTERM to the launcher stops the graph the same way (exit 130).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import signal
@@ -134,8 +138,21 @@ def bag_incomplete(bag: Path) -> str | None:
     return incomplete_reason(bag) if bag.is_dir() else f"no bag directory {bag}"
 
 
+CLOCK_NODE = "lockstep_clock"
+
+
+def _exited_early(node: NodeLaunch, proc: subprocess.Popen[str], logs: Path) -> None:
+    print(f"netuav: error: {node.name} exited early (exit {proc.returncode}); its log: {logs / node.name}.log",
+          file=sys.stderr, flush=True)
+    tail = (logs / f"{node.name}.log").read_text(errors="replace").splitlines()[-5:]
+    print("\n".join(tail), file=sys.stderr, flush=True)
+
+
 def run_graph(nodes: Sequence[NodeLaunch], out: Path, duration: float, env: dict[str, str] | None = None) -> int:
-    """Start ``nodes`` in order, run for ``duration`` s, stop them in reverse order; the exit code."""
+    """Start ``nodes`` in order, run for ``duration`` s, stop them in reverse order; the exit code.
+
+    With a lockstep clock among ``nodes`` the run ends when the clock does instead (exit 0: done).
+    """
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ if env is None else env)
@@ -153,16 +170,19 @@ def run_graph(nodes: Sequence[NodeLaunch], out: Path, duration: float, env: dict
                 print(f"netuav: error: {node.name} not ready; its log: {logs / node.name}.log", file=sys.stderr)
                 code = 1
                 break
-        end = time.monotonic() + duration
-        while code == 0 and time.monotonic() < end:
+        lockstep = any(node.executable == CLOCK_NODE for node in nodes)
+        end = math.inf if lockstep else time.monotonic() + duration
+        done = False
+        while code == 0 and not done and time.monotonic() < end:
             for node, proc in zip(nodes, group.procs):
-                if proc.poll() is not None:
-                    print(f"netuav: error: {node.name} exited early; its log: {logs / node.name}.log",
-                          file=sys.stderr, flush=True)
-                    tail = (logs / f"{node.name}.log").read_text(errors="replace").splitlines()[-5:]
-                    print("\n".join(tail), file=sys.stderr, flush=True)
-                    code = 1
+                if proc.poll() is None:
+                    continue
+                if node.executable == CLOCK_NODE and proc.returncode == 0:
+                    done = True  # every tick acknowledged: stop the graph
                     break
+                _exited_early(node, proc, logs)
+                code = 1
+                break
             time.sleep(0.2)
     except _Interrupted:
         print("[netuav] interrupted: stopping the graph", file=sys.stderr, flush=True)
@@ -203,15 +223,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--namespace", default="/")
     parser.add_argument("--foxglove", type=int, default=None, metavar="PORT")
     parser.add_argument("--fleet", action="store_true", help="all vehicles in one process")
+    parser.add_argument("--lockstep", action="store_true",
+                        help="run on simulated time, every tick acknowledged; --duration is simulated seconds")
     opts = parser.parse_args(argv)
     try:
-        experiment = write_experiment(opts.config, Path(opts.out), opts.n_uav, opts.mode, opts.duration)
+        experiment = write_experiment(opts.config, Path(opts.out), opts.n_uav, opts.mode, opts.duration,
+                                      clock="lockstep" if opts.lockstep else "realtime")
     except NetuavError as exc:
         return report_error("netuav_sim.launcher", exc)
     nodes = graph_description(opts.config, opts.out, opts.n_uav, opts.mode, opts.namespace, opts.foxglove,
-                              fleet=opts.fleet, experiment=experiment)
+                              fleet=opts.fleet, experiment=experiment, lockstep=opts.lockstep,
+                              duration=opts.duration)
     n = opts.n_uav or sum(1 for node in nodes if node.executable == "vehicle")
     print(f"[netuav] scenario {Path(opts.config).name}: {n} UAVs for {opts.duration:g}s"
+          f"{' of simulated time, in lockstep' if opts.lockstep else ''}"
           f"{', compensation ' + opts.mode if opts.mode else ''}, ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '')}; "
           f"logs in {Path(opts.out) / 'logs'}", file=sys.stderr, flush=True)
     if opts.foxglove is not None:

@@ -45,6 +45,18 @@ class UavDifference:
     rms_m: float  # RMS of the same, m
     tracking_bag_m: float  # mean ||p - r|| in the bag, m
     tracking_sim_m: float  # mean ||p - r|| in-process, m
+    input_max: float = 0.0  # max ||u_bag - u_sim|| of the applied inputs, m/s
+
+
+@dataclass(frozen=True)
+class LinkDifference:
+    """One (direction, UAV)'s sampled delays, bag (records, in send order) against in-process."""
+
+    direction: str
+    uav: int
+    packets_bag: int
+    packets_sim: int
+    max_s: float  # max |delay_bag - delay_sim| over the packets both have, s
 
 
 @dataclass(frozen=True)
@@ -56,6 +68,12 @@ class RerunReport:
     duration_s: float
     same_code: bool  # the bag's source digest is this code's
     uavs: tuple[UavDifference, ...]
+    links: tuple[LinkDifference, ...] = ()
+
+    @property
+    def max_m(self) -> float:
+        """The largest position difference of any UAV, m."""
+        return max((u.max_m for u in self.uavs), default=0.0)
 
 
 def rerun(bag: str | Path) -> RerunReport:
@@ -91,12 +109,26 @@ def rerun(bag: str | Path) -> RerunReport:
         sim_xy = result.positions[inside, q, :2]
         reference = result.reference[inside]
         gap = np.linalg.norm(bag_xy - sim_xy, axis=1)
+        # A state reports the input applied at the tick before it: compare with the simulator's of that tick.
+        applied = np.array([np.interp(times, truth[:, 0] - t0, truth[:, k]) for k in (6, 7)]).T
+        before = np.flatnonzero(inside) - 1
+        keep = before >= 0
+        inputs = np.linalg.norm(applied[keep] - result.applied_inputs[before[keep], q], axis=1)
         uavs.append(UavDifference(
             uav=q + 1, ticks=int(inside.sum()), max_m=float(gap.max()), rms_m=float(np.sqrt(np.mean(gap ** 2))),
             tracking_bag_m=float(np.linalg.norm(bag_xy - reference, axis=1).mean()),
-            tracking_sim_m=float(np.linalg.norm(sim_xy - reference, axis=1).mean())))
+            tracking_sim_m=float(np.linalg.norm(sim_xy - reference, axis=1).mean()),
+            input_max=float(inputs.max()) if inputs.size else 0.0))
+    links = []
+    for direction, sim_delays in (("uplink", result.uplink_delays), ("downlink", result.downlink_delays)):
+        for q, sim_link in enumerate(sim_delays):
+            bag_link = run.held_delays.get((direction, q + 1), [])
+            both = min(len(bag_link), len(sim_link))
+            gap_s = np.abs(np.asarray(bag_link[:both]) - np.asarray(sim_link[:both]))
+            links.append(LinkDifference(direction, q + 1, len(bag_link), len(sim_link),
+                                        float(gap_s.max()) if both else 0.0))
     return RerunReport(bag, experiment.clock, experiment.seed, str(experiment.scenario.ground.get("compensation", "")),
-                       duration, experiment.source_digest == graph_digest(), tuple(uavs))
+                       duration, experiment.source_digest == graph_digest(), tuple(uavs), tuple(links))
 
 
 def format_report(report: RerunReport) -> str:
@@ -104,9 +136,11 @@ def format_report(report: RerunReport) -> str:
             f"compensation {report.compensation or '-'}, {report.duration_s:.1f} s) against the in-process simulator")
     if not report.same_code:
         head += "; note: the bag was recorded by other code (source digest differs)"
-    lines = [head, "uav  ticks  max |dp| m  rms |dp| m  tracking bag m  tracking in-process m"]
-    lines += [f"{u.uav:<4} {u.ticks:<6} {u.max_m:<11.4f} {u.rms_m:<11.4f} {u.tracking_bag_m:<15.4f} "
-              f"{u.tracking_sim_m:.4f}" for u in report.uavs]
+    lines = [head, "uav  ticks  max |dp| m  rms |dp| m  max |du|    tracking bag m  tracking in-process m"]
+    lines += [f"{u.uav:<4} {u.ticks:<6} {u.max_m:<11.4g} {u.rms_m:<11.4g} {u.input_max:<11.4g} "
+              f"{u.tracking_bag_m:<15.4f} {u.tracking_sim_m:.4f}" for u in report.uavs]
+    lines += [f"{link.direction} uav{link.uav}: {link.packets_bag} packets in the bag, {link.packets_sim} "
+              f"in-process, max |delay difference| {link.max_s:.4g} s" for link in report.links]
     if report.clock == "realtime":
         lines.append("a realtime run depends on the machine (start offsets, scheduling, delays on the wall clock): "
                      "the difference is what that costs; the in-process run is the deterministic one")

@@ -12,7 +12,8 @@ processes would have them. What is shared: the process, one executor
 (rclpy's EventsExecutor: with 50 nodes the SingleThreadedExecutor's wait-set
 rebuilds alone took most of a core), one ``/tf`` publisher whose TFMessage carries
 every vehicle's transform once a period (:class:`~netuav_vehicle.vehicle_messages.TransformBatch`:
-one publish instead of N, for every ``/tf`` subscriber too), and the stop order (every
+one publish instead of N, for every ``/tf`` subscriber too), in lockstep one
+participant for all (:class:`~netuav_vehicle.vehicle_lockstep.VehicleLockstep`), and the stop order (every
 vehicle's timers and worlds, then the nodes, then the context).
 
 Options come before ``--ros-args`` (a ``-r __ns:=`` there would move every
@@ -32,11 +33,13 @@ from tf2_msgs.msg import TFMessage
 
 from netuav_common.errors import ConfigError, report_configuration
 from netuav_common.ros.lifecycle import NodeInstance, run_nodes
+from netuav_common.ros.lockstep import without_lockstep
 from netuav_common.topics import TF_TOPIC
 
-from .parameters import VEHICLE_PARAMETERS, VehicleConfig, vehicle_config_from_parameters
+from .parameters import VehicleConfig, vehicle_config_from_parameters
+from .vehicle_lockstep import VehicleLockstep
 from .vehicle_messages import TransformBatch
-from .vehicle_node import TF_QOS, VehicleNode
+from .vehicle_node import TF_QOS, VEHICLE_PARAMETERS_LOCKSTEP, VehicleNode
 
 __all__ = ["main"]
 
@@ -58,11 +61,16 @@ def main(args: Sequence[str] | None = None) -> int:
     instances = [NodeInstance("vehicle", f"{base}/uav{i}", (Parameter("uav_id", value=i),), f"uav{i}")
                  for i in range(1, opts.n_uav + 1)]
     transforms: list[TransformBatch] = []  # one /tf publisher for the process, on the first vehicle's node
+    started: list[VehicleNode] = []
+    participants: list[VehicleLockstep] = []  # lockstep: one for the process, on the first vehicle's node
 
     def start(node: Node, config: VehicleConfig) -> VehicleNode:
         if not transforms:
             transforms.append(TransformBatch(opts.n_uav, node.create_publisher(TFMessage, TF_TOPIC, TF_QOS).publish))
-        return VehicleNode(node, config, tf_out=transforms[0].add)
+        started.append(VehicleNode(node, config, tf_out=transforms[0].add))
+        if len(started) == opts.n_uav and started[0].lockstep:
+            participants.append(VehicleLockstep(started[0].node, started))
+        return started[-1]
 
     def stop(vehicles: list[VehicleNode]) -> str:
         ticks = sum(vehicle.core.tick_count for vehicle in vehicles)
@@ -70,8 +78,9 @@ def main(args: Sequence[str] | None = None) -> int:
             vehicle.close()
         return f"{len(vehicles)} vehicles, {ticks} ticks"
 
-    return run_nodes("fleet", ros_argv, instances, vehicle_config_from_parameters, start, stop, VEHICLE_PARAMETERS,
-                     live=VehicleNode.retune)
+    configure = without_lockstep(vehicle_config_from_parameters)
+    return run_nodes("fleet", ros_argv, instances, configure, start, stop, VEHICLE_PARAMETERS_LOCKSTEP,
+                     live=VehicleNode.retune, rebuild=configure)
 
 
 if __name__ == "__main__":

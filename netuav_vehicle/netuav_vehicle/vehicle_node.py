@@ -34,8 +34,15 @@ or when messages were rejected in the last period; values ``ticks``,
 ``rejected_total``, ``rejected.<reason>`` for every reason, and
 ``errors.<where>``. Entering and leaving failsafe is logged once each time.
 
+In lockstep (``lockstep:=true``, with ``use_sim_time``) there is no timer:
+the lockstep clock orders a. (phase ``STATES``) and b.-c. (phase ``APPLY``,
+once the sequences the relay released in the tick have arrived; they are
+taken in that order), at the tick's time ``k * control_period``
+(:mod:`netuav_vehicle.vehicle_lockstep`), and the wind is seeded as the
+in-process simulator's episode 0 (``[episode_seed(seed), uav_id]``).
+
 Parameters: :data:`~netuav_vehicle.parameters.VEHICLE_PARAMETERS`
-(``planning_gain`` changes live).
+(``planning_gain`` changes live) and ``lockstep``.
 
 An invalid configuration prints one line ``vehicle: invalid configuration:
 ...`` and exits with code 2 before any topic is created.
@@ -45,7 +52,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -55,11 +62,13 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from tf2_msgs.msg import TFMessage
 
+from netuav_common.lockstep import episode_seed, tick_seconds
 from netuav_common.reject_log import RejectLog
 from netuav_common.ros.clock import watch_clock_jumps
 from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER, lockstep_enabled, without_lockstep
 from netuav_common.ros.qos import DATA_QOS, reliable_qos
-from netuav_common.stamps import stamp_seconds
+from netuav_common.stamps import stamp_ns, stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC, TF_TOPIC
 from netuav_msgs.msg import ControlSequence, UavState
 
@@ -68,11 +77,14 @@ from .parameters import VEHICLE_PARAMETERS, VehicleConfig, vehicle_config_from_p
 from .quadrotor import QuadrotorWorld
 from .sequence_check import REJECT_REASONS, Offer, check_sequence
 from .vehicle_core import Measurement, VehicleCore
+from .vehicle_lockstep import VehicleLockstep
 from .wind import WindModel
 
-__all__ = ["VehicleNode", "main"]
+__all__ = ["VEHICLE_PARAMETERS_LOCKSTEP", "VehicleNode", "main"]
 
 NODE_NAME = "vehicle"
+#: What the node declares: the vehicle's parameters and ``lockstep``.
+VEHICLE_PARAMETERS_LOCKSTEP = (*VEHICLE_PARAMETERS, LOCKSTEP_PARAMETER)
 WARN_THROTTLE_S = 5.0
 DIAGNOSTICS_PERIOD_S = 1.0
 
@@ -94,9 +106,11 @@ class VehicleNode:
         self._clock = node.get_clock()
         self._log = node.get_logger()
         i = config.uav_id
+        self.lockstep = lockstep_enabled(node)
         self.world = QuadrotorWorld(physics_hz=config.physics_hz)
         quad = self.world.add_vehicle(config.params, config.initial_position)
-        wind = WindModel(config.wind, [config.seed, i]) if config.wind.enabled else None
+        wind_seed = episode_seed(config.seed) if self.lockstep else config.seed
+        wind = WindModel(config.wind, [wind_seed, i]) if config.wind.enabled else None
         self.core = VehicleCore(i, quad, config.control_period, config.planning_gain, config.altitude,
                                 config.expected_length, config.tracking, wind)
         self.substeps = max(1, int(round(config.physics_hz * config.control_period)))
@@ -116,10 +130,13 @@ class VehicleNode:
         # ``tf_out``: where the transform goes instead of this node's own /tf publisher (the fleet's batch).
         self._tf_out = tf_out or node.create_publisher(TFMessage, TF_TOPIC, TF_QOS).publish
         self.base_frame = vm.base_link_frame(node.get_namespace())
-        node.create_subscription(ControlSequence, "control", self.on_sequence, INPUT_QOS)
+        # Lockstep: sequences wait here until the clock's APPLY takes them (on_arrival: tell the participant).
+        self.arrived: deque[ControlSequence] = deque()
+        self.on_arrival: Callable[[], None] = lambda: None
+        self.control_sub = node.create_subscription(ControlSequence, "control", self.on_sequence, INPUT_QOS)
         if node.get_namespace().rsplit("/", 1)[-1] != f"uav{i}":
             self._log.warning(f"namespace {node.get_namespace()} does not end in uav{i} (uav_id {i})")
-        self._timer = node.create_timer(config.control_period, self.tick)
+        self._timer = None if self.lockstep else node.create_timer(config.control_period, self.tick)
         self._diag_timer = node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
         self._log.info(f"{node.get_fully_qualified_name()} (uav{i}): start {config.initial_position}, "
                        f"f_l {1.0 / config.control_period:g} Hz, "
@@ -132,13 +149,22 @@ class VehicleNode:
 
     # ------------------------------------------------------------ control tick
     def tick(self) -> None:
+        """The real-time control tick, at ROS time: measure, apply, step."""
         now_ns = self._clock.now().nanoseconds
         t = now_ns * 1e-9
+        self.measure(now_ns, t)
+        self.apply_and_step(t)
+
+    def measure(self, now_ns: int, t: float) -> None:
+        """a.: measure at ``t`` and publish, stamped ``now_ns``."""
         try:
             m = self.core.measure(t)
             self._publish_measurement(now_ns, m)
         except ValueError as exc:
             self._count_error("measure", exc)
+
+    def apply_and_step(self, t: float) -> None:
+        """b. and c.: the buffer's input for ``t``, then the physics of one period."""
         try:
             report = self.core.control_tick(t)
             d = report.uplink_delay_s
@@ -178,8 +204,26 @@ class VehicleNode:
 
     # ------------------------------------------------------------ uplink
     def on_sequence(self, msg: ControlSequence) -> None:
-        now_s = self._clock.now().nanoseconds * 1e-9
-        stamp_s = stamp_seconds(msg.header.stamp)
+        if self.lockstep:
+            self.arrived.append(msg)
+            self.on_arrival()
+            return
+        self.take_sequence(msg, self._clock.now().nanoseconds * 1e-9, stamp_seconds(msg.header.stamp))
+
+    def take_arrived(self, count: int, now_s: float) -> None:
+        """Lockstep: offer the first ``count`` sequences that arrived, in order, at the tick's time ``now_s``."""
+        for _ in range(count):
+            msg = self.arrived.popleft()
+            try:
+                stamp_s = tick_seconds(stamp_ns(msg.header.stamp), self.config.control_period)
+            except ValueError as exc:
+                text = f"rejected ControlSequence seq {msg.seq}: {exc}"
+                self.rejects.reject("invalid", now_s, lambda text=text: text)
+                continue
+            self.take_sequence(msg, now_s, stamp_s)
+
+    def take_sequence(self, msg: ControlSequence, now_s: float, stamp_s: float) -> None:
+        """Validate a received sequence at ``now_s`` and offer it to the buffer; count a refusal."""
         try:
             problem = check_sequence(
                 uav_id=msg.uav_id, control_period=msg.control_period, inputs_x=msg.inputs_x,
@@ -225,7 +269,8 @@ class VehicleNode:
 
     # ------------------------------------------------------------ shutdown
     def close(self) -> None:
-        self.node.destroy_timer(self._timer)
+        if self._timer is not None:
+            self.node.destroy_timer(self._timer)
         self.node.destroy_timer(self._diag_timer)
         self.world.close()
 
@@ -244,8 +289,17 @@ def main(args: Sequence[str] | None = None) -> int:
         vehicle.close()
         return summary
 
-    return run_node(NODE_NAME, list(sys.argv if args is None else args), vehicle_config_from_parameters,
-                    VehicleNode, stop, VEHICLE_PARAMETERS, live=VehicleNode.retune)
+    participants: list[VehicleLockstep] = []  # kept for the node's life
+
+    def start(node: Node, config: VehicleConfig) -> VehicleNode:
+        vehicle = VehicleNode(node, config)
+        if vehicle.lockstep:
+            participants.append(VehicleLockstep(node, [vehicle]))
+        return vehicle
+
+    return run_node(NODE_NAME, list(sys.argv if args is None else args),
+                    without_lockstep(vehicle_config_from_parameters), start, stop, VEHICLE_PARAMETERS_LOCKSTEP,
+                    live=VehicleNode.retune, rebuild=without_lockstep(vehicle_config_from_parameters))
 
 
 if __name__ == "__main__":

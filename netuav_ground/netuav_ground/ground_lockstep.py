@@ -1,0 +1,56 @@
+"""The ground station's lockstep participant: phase ``PLANS`` of every tick.
+
+The command lists the observations the relay released in the tick, one UAV
+id per message in release order. Once they (and, for the oracle, every UAV's
+ground truth stamped ``t_k``) have arrived, they are offered to the core in
+that order, as the in-process simulator hands them over, and the control
+step runs at ``t_k = k T``; the acknowledgement lists the UAVs a plan went
+to, in publishing order (the relay waits for exactly those).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import TYPE_CHECKING
+
+from netuav_common.lockstep import Phase
+from netuav_common.ros.lockstep import LockstepParticipant, matched
+from netuav_common.stamps import stamp_ns
+from netuav_msgs.msg import LockstepAck, LockstepCommand
+
+if TYPE_CHECKING:  # the node module imports this one
+    from .ground_station_node import GroundStation
+
+__all__ = ["GroundLockstep"]
+
+
+class GroundLockstep:
+    """Runs ``station``'s control steps in the lockstep clock's ticks."""
+
+    def __init__(self, station: GroundStation) -> None:
+        self.station = station
+        n = station.config.n_uav
+        self.participant = LockstepParticipant(station.node, LockstepAck.ROLE_GROUND, range(1, n + 1), self.run,
+                                               self.ready)
+        station.on_arrival = self.participant.poke
+        # The simulator's episode starts from the known start states (Simulator.run_episode).
+        station.core.reset_observations(from_start=True)
+
+    def ready(self) -> str | None:
+        """Every state (and the oracle's truth) topic has a writer, every control topic a reader."""
+        s = self.station
+        return matched(s.control_pubs, [*s.state_subs, *s.truth_subs])
+
+    def run(self, command: LockstepCommand) -> list[int] | None:
+        if command.phase != Phase.PLANS:
+            return []
+        s = self.station
+        expected = Counter(command.expect_uav_ids)
+        if any(len(s.arrived[u - 1]) < n for u, n in expected.items()):
+            return None  # a released observation is still on its way
+        if s.core.needs_truth and not s.take_truth(stamp_ns(command.stamp)):
+            return None  # the oracle's truth of this tick is still on its way
+        t = command.time
+        for uav in command.expect_uav_ids:
+            s.take_state(uav - 1, s.arrived[uav - 1].popleft(), t)
+        return s.control_step(t)

@@ -1,0 +1,24 @@
+# A participant finished one phase of one lockstep tick (on /lockstep/ack).
+
+# Fully qualified name of the node (a fleet process: its first vehicle's),
+# used to name a participant that stops answering.
+string node
+
+uint8 ROLE_VEHICLES=0
+uint8 ROLE_RELAY=1
+uint8 ROLE_GROUND=2
+uint8 role
+
+# The tick and the phase acknowledged (LockstepCommand.PHASE_*); PHASE_READY
+# with tick 0: the participant is up and matched (sent until the first command).
+uint64 tick
+uint8 phase
+
+# READY, STATES and APPLY from vehicles: the UAVs this participant runs.
+# DOWNLINK, PLANS and UPLINK: one UAV id per message sent in this phase, in
+# sending order (the next phase waits for exactly these).
+uint32[] uav_ids
+
+# Wall time the participant worked on this phase, s (not counting waiting
+# for messages): the clock subtracts it to measure the barrier's own cost.
+float64 work_s
