@@ -33,6 +33,9 @@ Parameters (declared; read-only except the topic filter; anything else is an err
   thread (messages, and bytes of serialized payload).
 * ``drain_timeout`` (float s, default 4.0, [0, 60]): how long a clean stop
   keeps writing the backlog before it counts the rest as dropped.
+* ``lockstep`` (bool, default false): in a lockstep run, the first tick
+  waits until every participant's topics are recorded
+  (:mod:`netuav_bag.lockstep_observer`).
 * ``experiment`` (string, default ``''``): a YAML file that describes the
   run (the launcher writes ``<out>/experiment.yaml``: scenario, seed, mode,
   source digest; :mod:`netuav_sim.experiment`), read at start and kept in the
@@ -87,12 +90,14 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 
 from netuav_bag.discovery_node import DiscoveredTopic, TopicDiscovery
+from netuav_bag.lockstep_observer import LockstepObserver
 from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES, offered_qos_string
 from netuav_bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriteError, Rosbag2McapWriter
 from netuav_bag.write_backlog import BacklogWriter, WriteBacklog, dropped_text
 from netuav_common.errors import ConfigError
 from netuav_common.param_specs import ParamSpec, defaults_of
 from netuav_common.ros.lifecycle import run_node
+from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER, lockstep_enabled, without_lockstep
 from netuav_common.ros.qos import DATA_QOS
 from netuav_common.ros_params import ROS_BUILTIN_PARAMETERS
 from netuav_common.topics import DIAGNOSTICS_TOPIC
@@ -262,6 +267,7 @@ class Recorder:
         self.backlog = WriteBacklog(config.write_queue_messages, config.write_queue_bytes)
         self._reported_dropped = 0  # backlog drops as of the last /diagnostics
         self.subscriptions: dict[str, Any] = {}
+        self.observer: LockstepObserver | None = None  # in a lockstep run
         self._discovery = TopicDiscovery(node, config.topics, config.topic_prefixes, config.qos_depth,
                                          config.keep_all, self._subscribe)
         self.counts: dict[str, int] = {}  # messages taken from DDS, per topic (written + dropped)
@@ -280,6 +286,10 @@ class Recorder:
         self.discover()
 
     # -- discovery -------------------------------------------------------------
+
+    def selected(self, name: str) -> bool:
+        """True if the topic filter selects topic ``name``."""
+        return self._discovery.selected(name)
 
     def discover(self) -> None:
         if self.failure is not None and self.subscriptions:
@@ -441,6 +451,8 @@ def start_recorder(node: Node, config: RecorderConfig) -> Recorder:
         recorder = Recorder(node, config)
     except OSError as exc:
         raise ConfigError(f"output {config.output}: {exc.strerror or exc}") from exc
+    if lockstep_enabled(node):  # the first tick waits until every participant's topics are recorded
+        recorder.observer = LockstepObserver(node, recorder.subscriptions, recorder.selected, recorder.discover)
     what = ", ".join([*(f"topic {t}" for t in config.topics), *(f"prefix {p}" for p in config.topic_prefixes)])
     node.get_logger().info(f"recorder ready: writing {config.output.resolve()} ({what})")
     return recorder
@@ -458,8 +470,9 @@ def stop_recorder(recorder: Recorder) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``recorder``."""
-    return run_node(NODE_NAME, list(sys.argv if args is None else args), read_config, start_recorder,
-                    stop_recorder, recorder_specs, live=Recorder.retune, rebuild=topic_filter)
+    return run_node(NODE_NAME, list(sys.argv if args is None else args), without_lockstep(read_config),
+                    start_recorder, stop_recorder, lambda given: (*recorder_specs(given), LOCKSTEP_PARAMETER),
+                    live=Recorder.retune, rebuild=without_lockstep(topic_filter))
 
 
 if __name__ == "__main__":

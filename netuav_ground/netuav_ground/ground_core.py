@@ -52,6 +52,7 @@ import numpy as np
 
 from .compensation import InputHistory, StateEstimator, TrainingPairCollector, linear_compensation
 from .estimator_api import Observation
+from .estimators import own_parameters
 from .features import EXTRA_DIM
 from .ground_config import GroundConfig
 from .mpc import JointMPC
@@ -147,7 +148,9 @@ class GroundStationCore:
         return bool(self.estimators and self.estimators[0].needs_truth)
 
     def _estimators_for(self, config: GroundConfig) -> list[StateEstimator]:
-        key = (config.compensation, tuple(sorted((k, repr(v)) for k, v in config.estimator_params.items())))
+        # Keyed on the method's own settings: a key only another method declares is not a new learner.
+        own = own_parameters(config.compensation, config.estimator_params)
+        key = (config.compensation, tuple(sorted((k, repr(v)) for k, v in own.items())))
         if key not in self._estimator_sets:
             self._estimator_sets[key] = [
                 StateEstimator(config.compensation, config.mpc.model, uav_index=q, config=config.estimator_config)

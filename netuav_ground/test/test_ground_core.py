@@ -108,6 +108,11 @@ def test_live_method_switch():
     core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="online", estimator_params={"budget": 60}))
     assert core.estimators is not online_estimators and core.learner_samples == 0
     core.retune(online)
+    # A key online does not own (gp_residual's) is not online's setting: the learner carries on.
+    core.retune(default_ground_config(mpc=MPCConfig(n_uav=2), compensation="online",
+                                      estimator_params={"budget": 50, "noise_variance": 0.5}))
+    assert core.estimators is online_estimators and core.learner_samples == learned
+    core.retune(online)
     with pytest.raises(ValueError, match="can change while running"):
         core.retune(default_ground_config(mpc=MPCConfig(n_uav=3), compensation="online"))
     with pytest.raises(ValueError, match="compensation must be one of"):

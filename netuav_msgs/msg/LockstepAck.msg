@@ -7,6 +7,7 @@ string node
 uint8 ROLE_VEHICLES=0
 uint8 ROLE_RELAY=1
 uint8 ROLE_GROUND=2
+uint8 ROLE_OBSERVER=3    # a recorder: runs no phase; the first tick waits for it (see verified)
 uint8 role
 
 # The tick and the phase acknowledged (LockstepCommand.PHASE_*); PHASE_READY
@@ -22,3 +23,7 @@ uint32[] uav_ids
 # Wall time the participant worked on this phase, s (not counting waiting
 # for messages): the clock subtracts it to measure the barrier's own cost.
 float64 work_s
+
+# OBSERVER hellos only: the participants every one of whose recorded topics
+# the observer has subscribed and matched (the clock starts when that is all).
+string[] verified

@@ -23,7 +23,8 @@ __all__ = ["GRAPH_MODULES", "code_digest", "dependency_files", "graph_digest"]
 
 #: The nodes of a graph run (their node modules: the console entry points import them late) and the simulator.
 GRAPH_MODULES = ("netuav_ground.ground_station_node", "netuav_vehicle.vehicle_node", "netuav_vehicle.fleet_node",
-                 "netuav_netem.relay_node", "netuav_bag.recorder_node", "netuav_sim.simulator")
+                 "netuav_netem.relay_node", "netuav_bag.recorder_node", "netuav_sim.lockstep_clock",
+                 "netuav_sim.simulator")
 
 _LIST_MODULES = (
     "import importlib, json, sys\n"

@@ -115,8 +115,10 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
     sim_time: tuple[tuple[str, Any], ...] = (("use_sim_time", True),) if lockstep else ()
     shared = ((config,), (("n_uav", n), *sim_time, *((("lockstep", True),) if lockstep else ())))
     kept = (("experiment", str(Path(experiment).resolve())),) if experiment is not None else ()
+    observed = (("lockstep", True),) if lockstep else ()  # tick 0 waits until it records every participant
     nodes = [NodeLaunch("recorder", "netuav_bag", "recorder", ns,
-                        overrides=(("output", str(Path(out) / "bag")), *kept, *sim_time, *recorder_params),
+                        overrides=(("output", str(Path(out) / "bag")), *kept, *sim_time, *observed,
+                                   *recorder_params),
                         ready_log="recorder ready")]
     if foxglove_port is not None:
         nodes.append(NodeLaunch("foxglove_bridge", "netuav_bag", "foxglove_bridge", ns,
@@ -137,7 +139,7 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
     if lockstep:
         nodes.append(NodeLaunch("lockstep_clock", "netuav_sim", "lockstep_clock", ns, (), (
             ("n_uav", n), ("control_period", control_period(config)), ("duration", float(duration)),
-            ("stats", str(Path(out).resolve() / "lockstep.json")))))
+            ("stats", str(Path(out).resolve() / "lockstep.json")), ("observers", [join_namespace(ns, "recorder")]))))
     return nodes
 
 

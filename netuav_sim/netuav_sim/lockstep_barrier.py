@@ -6,7 +6,8 @@ and ``APPLY`` wait for every vehicle participant, ``DOWNLINK`` and
 command lists the messages it must have received, which the previous
 phase's acknowledgements named (:meth:`Barrier.expect`). A participant says
 hello (``READY``) with its role and UAVs; the run starts once the relay, the
-ground station and vehicles for every UAV ``1..n`` have.
+ground station and vehicles for every UAV ``1..n`` have, and every observer
+(a recorder) has verified that it records each of them.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from netuav_common.lockstep import Phase
 __all__ = ["PHASES", "ROLE_GROUND", "ROLE_RELAY", "ROLE_VEHICLES", "Barrier", "Participant", "TickCost"]
 
 # LockstepAck.ROLE_* (the numbers of the message definition; no ROS import here).
-ROLE_VEHICLES, ROLE_RELAY, ROLE_GROUND = 0, 1, 2
+ROLE_VEHICLES, ROLE_RELAY, ROLE_GROUND, ROLE_OBSERVER = 0, 1, 2, 3
 _ROLE_NAMES = {ROLE_VEHICLES: "vehicles", ROLE_RELAY: "relay", ROLE_GROUND: "ground station"}
 #: The phases of a tick, in order, and the role that runs each.
 PHASES = ((Phase.STATES, ROLE_VEHICLES), (Phase.DOWNLINK, ROLE_RELAY), (Phase.PLANS, ROLE_GROUND),
@@ -59,9 +60,11 @@ class Barrier:
         UAVs 1..n must each be run by one vehicle participant.
     """
 
-    def __init__(self, n_uav: int) -> None:
+    def __init__(self, n_uav: int, observers: tuple[str, ...] = ()) -> None:
         self.n_uav = n_uav
         self.participants: dict[str, Participant] = {}
+        self.observers = observers  # e.g. the recorder: tick 0 waits until each has verified every participant
+        self.verified: dict[str, frozenset[str]] = {}
         self.tick = 0
         self.phase_index = -1  # -1: not started
         self._waiting: set[str] = set()
@@ -76,8 +79,13 @@ class Barrier:
             raise ValueError(f"{name}: unknown lockstep role {role}")
         self.participants[name] = Participant(name, role, tuple(uav_ids))
 
+    def observed(self, observer: str, verified: list[str]) -> None:
+        """An observer's hello: the participants whose topics it has matched."""
+        if observer in self.observers:
+            self.verified[observer] = frozenset(verified)
+
     def missing(self) -> str | None:
-        """Who has not said hello yet, or None when the run can start."""
+        """Who has not said hello yet (or is not yet observed), or None when the run can start."""
         roles = {p.role for p in self.participants.values()}
         gaps = [f"the {_ROLE_NAMES[r]}" for r in (ROLE_RELAY, ROLE_GROUND) if r not in roles]
         run = {u for p in self.participants.values() if p.role == ROLE_VEHICLES for u in p.uav_ids}
@@ -86,6 +94,11 @@ class Barrier:
             shown = ", ".join(f"uav{u}" for u in absent[:5]) + (f" and {len(absent) - 5} more" if len(absent) > 5
                                                                  else "")
             gaps.append(f"the vehicle(s) of {shown}")
+        for observer in self.observers:
+            unseen = sorted(set(self.participants) - self.verified.get(observer, frozenset()))
+            if unseen or observer not in self.verified:
+                gaps.append(f"{observer} to record {', '.join(unseen[:3]) or 'the participants'}"
+                            + (f" and {len(unseen) - 3} more" if len(unseen) > 3 else ""))
         return " and ".join(gaps) if gaps else None
 
     # -- phases ----------------------------------------------------------------------

@@ -8,7 +8,8 @@ Usage::
 drives, all of them with ``lockstep:=true`` and ``use_sim_time:=true``.)
 
 It waits until the relay, the ground station and a vehicle for every UAV
-have said hello on ``/lockstep/ack`` (and ``settle`` s more), then for each
+have said hello on ``/lockstep/ack``, every ``observers`` recorder records
+all their topics (and ``settle`` s more), then for each
 tick k of ``round(duration / control_period)``: publishes ``/clock`` =
 ``k T`` and runs the five phases (:mod:`netuav_sim.lockstep_barrier`),
 publishing each phase's ``/lockstep/command`` when the previous one has
@@ -70,6 +71,8 @@ CLOCK_PARAMETERS: tuple[ParamSpec, ...] = (
               "first)", 1.0),
     ParamSpec("settle", 0.5, "wall s from the last hello to tick 0, for the last readers to match", 0.0),
     ParamSpec("stats", "", "write the run's timing to this JSON file at the end (empty: don't)"),
+    ParamSpec("observers", [""], "full names of the recorders tick 0 waits for (netuav_bag.lockstep_observer); "
+              "[''] for none"),
 )
 
 
@@ -82,6 +85,7 @@ class ClockConfig:
     start_timeout_s: float
     settle_s: float
     stats: str
+    observers: tuple[str, ...] = ()
 
 
 def clock_config_from_parameters(params: dict[str, Any]) -> ClockConfig:
@@ -92,7 +96,8 @@ def clock_config_from_parameters(params: dict[str, Any]) -> ClockConfig:
     if ticks < 1:
         raise ConfigError(f"duration {params['duration']} s is less than one control period ({period} s)")
     return ClockConfig(int(params["n_uav"]), period, ticks, float(params["ack_timeout"]),
-                       float(params["start_timeout"]), float(params["settle"]), str(params["stats"]))
+                       float(params["start_timeout"]), float(params["settle"]), str(params["stats"]),
+                       tuple(str(name) for name in params["observers"] if name))
 
 
 class LockstepClock:
@@ -101,7 +106,7 @@ class LockstepClock:
     def __init__(self, node: Node, config: ClockConfig) -> None:
         self.node = node
         self.config = config
-        self.barrier = Barrier(config.n_uav)
+        self.barrier = Barrier(config.n_uav, config.observers)
         self.cost = TickCost()
         self.finished: Future[int] = Future()
         self._log = node.get_logger()
@@ -154,7 +159,11 @@ class LockstepClock:
         if self.finished.done():
             return
         if msg.phase == Phase.READY:
-            if self.barrier.phase_index < 0:
+            if self.barrier.phase_index >= 0:
+                return
+            if msg.role == LockstepAck.ROLE_OBSERVER:
+                self.barrier.observed(msg.node, list(msg.verified))
+            else:
                 self.barrier.hello(msg.node, msg.role, tuple(msg.uav_ids))
             return
         if self.barrier.ack(msg.node, msg.tick, msg.phase, list(msg.uav_ids), msg.work_s):

@@ -3,7 +3,9 @@
 The in-process simulator has no ROS messages; an ns-3 link needs each
 packet's real size. It is the size of the message serialized from the
 installed ``.msg`` definitions (mcap's ROS 2 serializer, no rclpy), with the
-fields the nodes fill: frame ``world``, the plan and reference lengths.
+fields the nodes fill: frame ``world``, the plan and reference lengths, and
+padded to a multiple of 4 bytes as the DDS payload is (the relay measures
+the same bytes: a UavState is 168, not mcap's unpadded 165).
 """
 
 from __future__ import annotations
@@ -21,9 +23,11 @@ _HEADER = {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": "world"}
 
 
 def _serialized_size(type_name: str, message: dict[str, Any]) -> int:
+    """Bytes on the wire: the CDR encapsulation and body, padded to a multiple of 4 as DDS sends it."""
     from mcap_ros2._dynamic import serialize_dynamic
 
-    return len(serialize_dynamic(type_name, message_definition(type_name))[type_name](message))
+    size = len(serialize_dynamic(type_name, message_definition(type_name))[type_name](message))
+    return size + (-size % 4)
 
 
 @cache

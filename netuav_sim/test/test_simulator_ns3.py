@@ -15,20 +15,29 @@ CONFIG = Path(__file__).resolve().parents[1] / "config" / "ns3_step.yaml"
 
 
 def test_wire_sizes_match_rclpy_serialization() -> None:
-    """The sizes come from mcap's serializer; rclpy's (the graph's) is the oracle."""
+    """The sizes come from mcap's serializer; rclpy's (the graph's) is the oracle.
+
+    Fast DDS sends the payload padded to a multiple of 4 bytes (a raw subscription,
+    the relay's, receives a 168-byte UavState where serialize_message gives 165), so
+    the oracle is rclpy's size rounded up to 4; the lockstep equivalence test
+    (tests/test_lockstep.py) checks the sizes end to end through ns-3.
+    """
     from rclpy.serialization import serialize_message
 
     from netuav_msgs.msg import ControlSequence, UavState
 
+    def on_wire(msg: object) -> int:
+        return -(-len(serialize_message(msg)) // 4) * 4
+
     state = UavState()
     state.header.frame_id = "world"
-    assert uav_state_size() == len(serialize_message(state))
+    assert uav_state_size() == on_wire(state) == 168
     for inputs, refs in ((20, 20), (5, 20), (1, 1)):
         msg = ControlSequence()
         msg.header.frame_id = "world"
         msg.inputs_x = msg.inputs_y = [0.5] * inputs
         msg.reference_x = msg.reference_y = [1.5] * refs
-        assert control_sequence_size(inputs, refs) == len(serialize_message(msg))
+        assert control_sequence_size(inputs, refs) == on_wire(msg)
 
 
 def _episode(ground_x: float = -30.0, seed: int = 1, duration: float = 10.0):
