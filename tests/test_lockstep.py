@@ -134,7 +134,8 @@ def test_a_node_that_stops_answering_ends_the_run_naming_it(tmp_path: Path, ros_
         os.killpg(victim, signal.SIGKILL if how == "killed" else signal.SIGSTOP)
         hit = time.monotonic()
         expected = "ground_station exited early" if how == "killed" else "no acknowledgement from /uav2/vehicle"
-        assert wait_until(lambda: any(expected in line for _t, line in lines), 30.0), "".join(l for _t, l in lines)
+        seen = wait_until(lambda: any(expected in line for _t, line in lines), 30.0)
+        assert seen, "".join(text for _t, text in lines)
         named_at = next(t for t, line in lines if expected in line)
     finally:
         if victim is not None and how == "hung":
@@ -142,4 +143,4 @@ def test_a_node_that_stops_answering_ends_the_run_naming_it(tmp_path: Path, ros_
         launcher.wait(60)
         reader.join(5)
     assert named_at - hit < 10.0, named_at - hit
-    assert launcher.returncode == 1, "".join(l for _t, l in lines)[-2000:]
+    assert launcher.returncode == 1, "".join(text for _t, text in lines)[-2000:]
