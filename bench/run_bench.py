@@ -66,6 +66,10 @@ Keys
     the tests' resource-exhaustion runs (a flood at 5000 msg/s on a filling disk; a recorder on a
     throttled disk): deadline misses, the other UAV's release lateness, RSS growth, the throttle
     (bench/exhaustion_bench.py).
+``lockstep.rtf.n<N>`` (N = 2, 10, 50, 100), ``lockstep.barrier_ms.n<N>`` (N = 2, 50)
+    the graph in lockstep (``run_graph.sh --lockstep --fleet``, step.yaml) for 30 simulated s:
+    simulated seconds per wall second (targets: n2 >= 5, n50 >= 0.5, n100 >= 0.25) and the median
+    wall time per tick of the barrier itself, ms (bench/lockstep_bench.py); null in --quick.
 ``estimator.step_ms.<name>`` (every installed compensation method, plugins included)
     wall time of the method per control step of step.yaml (2 UAVs): both estimates plus the
     learning after the step, median over one episode's steps (after one training episode), ms.
@@ -91,11 +95,14 @@ from bench import common  # noqa: E402
 from netuav_ground.estimators import BUILTIN_ESTIMATORS  # noqa: E402
 
 SECTIONS = ("mpc", "lssvr", "estimator", "relay", "sim", "sweep", "graph", "recorder", "bridge", "ns3", "flood",
-            "exhaustion")
+            "exhaustion", "lockstep")
 
 # key -> (comparison, threshold, description); checked against the median.
 TARGETS: dict[str, tuple[str, float, str]] = {
     "mpc.solve_ms.n2": ("<=", 0.5, "<= 0.5 ms"),
+    "lockstep.rtf.n2": (">=", 5.0, ">= 5x"),
+    "lockstep.rtf.n50": (">=", 0.5, ">= 0.5x"),
+    "lockstep.rtf.n100": (">=", 0.25, ">= 0.25x"),
     "mpc.scaling_ratio.n50_over_n2": ("<=", 25.0, "<= 25x n2"),
     "mpc.cvxpy_ratio": (">=", 20.0, ">= 20"),
     "lssvr.floor_ratio.b3000": ("<=", 4.0, "<= 4"),
@@ -141,6 +148,7 @@ EXPECTED_KEYS = (
     + ["bridge.added_latency_ms.p50", "bridge.added_latency_ms.p99", "bridge.max_msgs_per_s"]
     + ["ns3.sim_realtime_factor.n2", "ns3.sim_realtime_factor.n10", "ns3.relay_late_fraction.n10"]
     + ["flood.rate_msgs_per_s", "flood.rss_growth_mib.delay_relay", "flood.rss_growth_mib.ground_station"]
+    + [f"lockstep.rtf.n{n}" for n in (2, 10, 50, 100)] + ["lockstep.barrier_ms.n2", "lockstep.barrier_ms.n50"]
     + [f"estimator.step_ms.{name}" for name in BUILTIN_ESTIMATORS]
     + [f"exhaustion.flood.{k}" for k in ("rate_msgs_per_s", "deadline_miss_fraction",
                                          "uav2_release_lateness_ms.p50", "uav2_release_lateness_ms.p99",
@@ -180,6 +188,9 @@ def run_section(name: str, quick: bool, work: Path) -> dict[str, Any]:
     if name == "ns3":
         from bench import ns3_bench
         return ns3_bench.run(quick, work / "ns3")
+    if name == "lockstep":
+        from bench import lockstep_bench
+        return lockstep_bench.run(quick, work / "lockstep")
     if name == "flood":
         from bench import flood_bench
         return flood_bench.run(quick, work / "flood")

@@ -23,7 +23,10 @@ Usage::
   (rosgraph_msgs/Clock, default 40 Hz while playing, as ``ros2 bag play``), as ``ros2 bag play
   --clock`` does, so nodes started with ``use_sim_time:=true`` (e.g. a ground
   station fed a recorded run's observations) live on the recorded clock and
-  the recorded stamps are fresh to them.
+  the recorded stamps are fresh to them. A bag of a lockstep run carries its
+  own ``/clock`` (the lockstep clock's ticks): played without ``--clock``,
+  that recorded ``/clock`` drives the nodes' time, tick by tick; with
+  ``--clock`` it is not played (one clock only).
 
 Each topic gets a raw publisher of its recorded type with a QoS matching the
 recorded offered QoS (reliable / transient local only if every recorded
@@ -56,6 +59,7 @@ from netuav_common.ros.lifecycle import run_node
 
 NODE_NAME = "player"
 CLOCK_HZ = 40.0  # what `ros2 bag play --clock` publishes at by default
+CLOCK_TOPIC = "/clock"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -159,6 +163,8 @@ def read_playback(argv: list[str]) -> tuple[Playback, list[str]]:
     except OSError as exc:
         raise BagError(exc.strerror or str(exc), opts.bag) from exc
     selected, missing = select_topics(infos, opts.topics)
+    if opts.clock > 0:  # one clock: --clock's, not also the recorded one
+        selected = [topic for topic in selected if topic != CLOCK_TOPIC]
     return Playback(opts, reader, infos, list(selected), list(missing), remaps), [argv[0], *ros_args]
 
 

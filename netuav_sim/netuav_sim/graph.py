@@ -18,6 +18,8 @@ from typing import Any
 
 import yaml
 
+from netuav_bag.recording import DEFAULT_TOPIC_PREFIXES
+
 __all__ = ["NodeLaunch", "control_period", "graph_description", "fleet_size", "join_namespace"]
 
 
@@ -115,7 +117,8 @@ def graph_description(config: str | Path, out: str | Path, n_uav: int | None = N
     sim_time: tuple[tuple[str, Any], ...] = (("use_sim_time", True),) if lockstep else ()
     shared = ((config,), (("n_uav", n), *sim_time, *((("lockstep", True),) if lockstep else ())))
     kept = (("experiment", str(Path(experiment).resolve())),) if experiment is not None else ()
-    observed = (("lockstep", True),) if lockstep else ()  # tick 0 waits until it records every participant
+    # Lockstep: tick 0 waits until the recorder records every participant, and /clock is recorded too.
+    observed = (("lockstep", True), ("topic_prefixes", [*DEFAULT_TOPIC_PREFIXES, "/clock"])) if lockstep else ()
     nodes = [NodeLaunch("recorder", "netuav_bag", "recorder", ns,
                         overrides=(("output", str(Path(out) / "bag")), *kept, *sim_time, *observed,
                                    *recorder_params),

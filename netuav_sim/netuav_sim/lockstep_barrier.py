@@ -42,10 +42,17 @@ class TickCost:
 
     tick_s: list[float] = field(default_factory=list)
     barrier_s: list[float] = field(default_factory=list)
+    phase_work_s: dict[str, list[float]] = field(default_factory=dict)  # phase name -> its longest work per tick
 
-    def add(self, tick_s: float, work_s: float) -> None:
+    def add(self, tick_s: float, phase_work_s: dict[str, float]) -> None:
         self.tick_s.append(tick_s)
-        self.barrier_s.append(max(tick_s - work_s, 0.0))
+        self.barrier_s.append(max(tick_s - sum(phase_work_s.values()), 0.0))
+        for phase, work in phase_work_s.items():
+            self.phase_work_s.setdefault(phase, []).append(work)
+
+    def phase_work_ms(self) -> dict[str, float]:
+        """Median over ticks of each phase's longest work, ms: where a tick's time goes."""
+        return {phase: statistics.median(v) * 1e3 for phase, v in self.phase_work_s.items()}
 
     def median_barrier_ms(self) -> float:
         return statistics.median(self.barrier_s) * 1e3 if self.barrier_s else float("nan")
@@ -70,7 +77,7 @@ class Barrier:
         self._waiting: set[str] = set()
         self._ids: list[int] = []  # what the phase's acks named, in order
         self._work_s = 0.0  # the phase's longest work
-        self.tick_work_s = 0.0  # the tick's work so far: the sum over phases of the longest
+        self.tick_work_s: dict[str, float] = {}  # the tick's phases so far: name -> longest work, s
 
     # -- hellos ----------------------------------------------------------------------
     def hello(self, name: str, role: int, uav_ids: tuple[int, ...]) -> None:
@@ -95,9 +102,12 @@ class Barrier:
                                                                  else "")
             gaps.append(f"the vehicle(s) of {shown}")
         for observer in self.observers:
-            unseen = sorted(set(self.participants) - self.verified.get(observer, frozenset()))
-            if unseen or observer not in self.verified:
-                gaps.append(f"{observer} to record {', '.join(unseen[:3]) or 'the participants'}"
+            if observer not in self.verified:
+                gaps.append(f"{observer} to record the participants")
+                continue
+            unseen = sorted(set(self.participants) - self.verified[observer])
+            if unseen:
+                gaps.append(f"{observer} to record {', '.join(unseen[:3])}"
                             + (f" and {len(unseen) - 3} more" if len(unseen) > 3 else ""))
         return " and ".join(gaps) if gaps else None
 
@@ -114,7 +124,7 @@ class Barrier:
         self._ids = []
         self._work_s = 0.0
         if phase_index == 0:
-            self.tick_work_s = 0.0
+            self.tick_work_s = {}
 
     def ack(self, name: str, tick: int, phase: int, uav_ids: list[int], work_s: float) -> bool:
         """An acknowledgement; True when it completes the phase in progress (others, e.g. a late one: ignored)."""
@@ -125,7 +135,7 @@ class Barrier:
         self._work_s = max(self._work_s, work_s)
         if self._waiting:
             return False
-        self.tick_work_s += self._work_s
+        self.tick_work_s[self.phase.name] = self._work_s
         return True
 
     def expect(self) -> list[int]:

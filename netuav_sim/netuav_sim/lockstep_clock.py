@@ -26,7 +26,8 @@ participant that has not said hello within ``start_timeout``.
 ``stats`` (a file path) receives the run's timing as JSON: ticks, simulated
 and wall seconds, ``rtf`` (simulated seconds per wall second) and the median
 and maximum wall time per tick of the barrier itself (the tick's wall time
-minus the longest work of each phase, as the participants report it).
+minus the longest work of each phase, as the participants report it), and
+each phase's median longest work (where a tick's time goes).
 """
 
 from __future__ import annotations
@@ -213,7 +214,8 @@ class LockstepClock:
                 "rtf": sim_s / self._wall_s if self._wall_s > 0 else float("nan"),
                 "tick_ms_median": statistics.median(self.cost.tick_s) * 1e3 if ticks else float("nan"),
                 "barrier_ms_median": self.cost.median_barrier_ms(),
-                "barrier_ms_max": max(self.cost.barrier_s) * 1e3 if ticks else float("nan")}
+                "barrier_ms_max": max(self.cost.barrier_s) * 1e3 if ticks else float("nan"),
+                "phase_work_ms_median": self.cost.phase_work_ms()}
 
     def summary(self) -> str:
         s = self.stats()
