@@ -66,7 +66,7 @@ def test_parameter_files_are_the_defaults(ros_domain):
     from netuav_common.ros_params import flat_parameters
 
     files = param_reference.yaml_files()
-    assert len(files) == 5
+    assert len(files) == 6
     for (path, text), (title, specs) in zip(files.items(), param_reference.NODES):
         assert path.read_text() == text, f"regenerate {path} (scripts/lib/param_reference.py --yaml)"
         context = Context()

@@ -14,3 +14,4 @@
     write_queue_bytes: 33554432  # write backlog bound, bytes of serialized messages (tail drop beyond, counted) [1024, 1.09951e+12]
     drain_timeout: 4.0  # a clean stop writes the backlog for at most this long, s [0, 60]
     experiment: ''  # YAML file describing the run (scenario, seed, mode, source digest), kept in the bag's metadata ('': none)
+    lockstep: false  # run in lockstep on simulated time: every tick is ordered by the lockstep clock (netuav_sim lockstep_clock, scripts/run_graph.sh --lockstep); set use_sim_time too

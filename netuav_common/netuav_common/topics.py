@@ -80,6 +80,13 @@ TOPICS: tuple[TopicSpec, ...] = (
     TopicSpec(DIAGNOSTICS_TOPIC, "diagnostic_msgs/DiagnosticArray", "", "every node (status name: the node's full "
               "name; `hardware_id` `uav<i>` per UAV)", "diagnostic aggregator, Foxglove, recorder", _DATA,
               "1 Hz per node", "queue depths, drops, delays, MPC status, bytes written"),
-    TopicSpec("/clock", "rosgraph_msgs/Clock", "", "player (`use_sim_time` runs)", "every node under use_sim_time",
-              _DATA, "40 Hz while playing (default)", "the bag's clock"),
+    TopicSpec("/clock", "rosgraph_msgs/Clock", "", "lockstep_clock (a lockstep run), or player (`use_sim_time` "
+              "runs)", "every node under use_sim_time, recorder (lockstep)", _DATA,
+              "one per tick (lockstep); 40 Hz while playing (default)", "simulated time: the tick, or the bag's clock"),
+    TopicSpec("/lockstep/command", "netuav_msgs/LockstepCommand", "", "lockstep_clock",
+              "every participant (vehicles, delay_relay, ground_station, recorder)", "reliable, volatile, keep all",
+              "5 per tick", "run phase P of tick k, with the messages it must have received"),
+    TopicSpec("/lockstep/ack", "netuav_msgs/LockstepAck", "", "every participant", "lockstep_clock, recorder",
+              "reliable, volatile, keep all", "one per phase and participant",
+              "a hello, or phase P of tick k done (and what it sent)"),
 )

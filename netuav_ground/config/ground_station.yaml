@@ -24,3 +24,4 @@
     reference.times: [0.0]  # waypoint start times, s
     reference.points: [2.0, -2.0]  # waypoints flattened [x0, y0, x1, y1, ...], m
     reference.file: ''  # CSV with header time_s,x,y
+    lockstep: false  # run in lockstep on simulated time: every tick is ordered by the lockstep clock (netuav_sim lockstep_clock, scripts/run_graph.sh --lockstep); set use_sim_time too

@@ -10,3 +10,4 @@
     routes.downlink.output: ground/uav{i}/state  # downlink output topic, {i}: the UAV id; relative to the namespace
     overload.max_rate: 200.0  # per link: packets/s taken in (token bucket, burst one second's worth); the excess is dropped and counted as rate_limit [1e-06, inf]
     overload.max_held: 500  # per link: packets held for delayed release at most; a packet beyond it is dropped and counted as queue_full [1, inf]
+    lockstep: false  # run in lockstep on simulated time: every tick is ordered by the lockstep clock (netuav_sim lockstep_clock, scripts/run_graph.sh --lockstep); set use_sim_time too

@@ -16,3 +16,4 @@
     wind.mean: [0.0, 0.0]  # constant wind [wx, wy], m/s
     wind.gust_std: 0.0  # gust standard deviation per axis, m/s [0, 50]
     wind.gust_time_constant: 2.0  # gust correlation time, s [0.001, inf]
+    lockstep: false  # run in lockstep on simulated time: every tick is ordered by the lockstep clock (netuav_sim lockstep_clock, scripts/run_graph.sh --lockstep); set use_sim_time too

@@ -17,14 +17,19 @@ import yaml
 from netuav_bag.live_bridge import BRIDGE_PARAMETERS
 from netuav_bag.recorder_node import RECORDER_PARAMETERS
 from netuav_common.param_specs import reference_table
+from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER
 from netuav_ground.estimators import BUILTIN_ESTIMATORS, estimator_parameters
 from netuav_ground.parameters import GROUND_PARAMETERS
 from netuav_netem.relay_config import RELAY_PARAMETERS
+from netuav_sim.lockstep_clock import CLOCK_PARAMETERS
 from netuav_vehicle.parameters import VEHICLE_PARAMETERS
 
-NODES = (("ground_station (netuav_ground)", GROUND_PARAMETERS), ("vehicle (netuav_vehicle)", VEHICLE_PARAMETERS),
-         ("delay_relay (netuav_netem)", RELAY_PARAMETERS), ("recorder (netuav_bag)", RECORDER_PARAMETERS),
-         ("foxglove_bridge (netuav_bag)", BRIDGE_PARAMETERS))
+# Every participant of a lockstep run also declares ``lockstep``; the lockstep clock is a node of its own.
+NODES = (("ground_station (netuav_ground)", (*GROUND_PARAMETERS, LOCKSTEP_PARAMETER)),
+         ("vehicle (netuav_vehicle)", (*VEHICLE_PARAMETERS, LOCKSTEP_PARAMETER)),
+         ("delay_relay (netuav_netem)", (*RELAY_PARAMETERS, LOCKSTEP_PARAMETER)),
+         ("recorder (netuav_bag)", (*RECORDER_PARAMETERS, LOCKSTEP_PARAMETER)),
+         ("foxglove_bridge (netuav_bag)", BRIDGE_PARAMETERS), ("lockstep_clock (netuav_sim)", CLOCK_PARAMETERS))
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -85,7 +90,7 @@ def main() -> None:
           "(`uplink.*`, `downlink.*`, `uav<N>.*`: live; `ns3.*`: read-only).\n")
     for title, specs in NODES:
         print(f"## {title}\n\n{reference_table(specs)}\n")
-        if specs is GROUND_PARAMETERS:
+        if title.startswith("ground_station"):
             print(estimator_tables())
 
 
