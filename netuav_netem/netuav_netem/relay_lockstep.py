@@ -27,7 +27,8 @@ from __future__ import annotations
 
 import dataclasses
 from collections import Counter, deque
-from collections.abc import Sequence
+from collections.abc import Set
+from functools import partial
 from typing import Any
 
 from rclpy.duration import Duration
@@ -75,9 +76,8 @@ class LockstepRelay:
                              node.resolve_topic_name(src.format(i=uav)), node.resolve_topic_name(dst.format(i=uav)))
                 ch.publisher = node.create_publisher(ROUTE_TYPES[direction], ch.output_topic, DATA_QOS)
                 queue: deque[bytes] = deque()
-                self._subs.append(node.create_subscription(
-                    ROUTE_TYPES[direction], ch.topic, lambda data, q=queue: self._arrive(q, data), _INPUT_QOS,
-                    raw=True))
+                self._subs.append(node.create_subscription(ROUTE_TYPES[direction], ch.topic,
+                                                           partial(self._arrive, queue), _INPUT_QOS, raw=True))
                 self.channels[direction].append(ch)
                 self.arrived[direction].append(queue)
         self.net = open_ns3_links(links, links.seed)  # imports ns-3 (seconds) before the first tick
@@ -160,6 +160,6 @@ class LockstepRelay:
                 f"{sum(c.dropped_total for c in counts)} dropped, {len(held)} held at shutdown, recorded as "
                 "discarded")
 
-    def retune(self, config: RelayConfig, _changed: Sequence[str]) -> None:
+    def retune(self, config: RelayConfig, _changed: Set[str]) -> None:
         """Lockstep links are the scenario's from the first tick to the last: no live change."""
         raise ConfigError("the links of a lockstep run do not change while it runs")

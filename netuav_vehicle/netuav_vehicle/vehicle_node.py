@@ -54,6 +54,7 @@ import math
 import sys
 from collections import Counter, deque
 from collections.abc import Callable, Sequence
+from functools import partial
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -217,8 +218,7 @@ class VehicleNode:
             try:
                 stamp_s = tick_seconds(stamp_ns(msg.header.stamp), self.config.control_period)
             except ValueError as exc:
-                text = f"rejected ControlSequence seq {msg.seq}: {exc}"
-                self.rejects.reject("invalid", now_s, lambda text=text: text)
+                self.rejects.reject("invalid", now_s, partial(str, f"rejected ControlSequence seq {msg.seq}: {exc}"))
                 continue
             self.take_sequence(msg, now_s, stamp_s)
 
