@@ -17,6 +17,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from support.domains import claim_domain  # noqa: E402
 from support.foxglove_live import LiveRun, choreography, free_port  # noqa: E402
+from support.netns import two_hosts  # noqa: E402, F401 - the two-host fixture of the netns tests
 from support.processes import REPO, ProcessGroup, ros_env, wait_until  # noqa: E402
 
 pytest_plugins = ["netuav_testing.markers"]

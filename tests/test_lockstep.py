@@ -14,10 +14,12 @@ import subprocess
 import threading
 import time
 from collections import defaultdict
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pytest
+from support.netns import ADDR_A, ADDR_B, host_env, run_in
 from support.processes import REPO, ros_env, wait_until
 
 RUN_GRAPH = REPO / "scripts" / "run_graph.sh"
@@ -57,10 +59,8 @@ def _lockstep_run(tmp_path: Path, domain: int, link: str, mode: str, *extra: str
     return out
 
 
-@pytest.mark.parametrize("link", ["gaussian", "ns3"])
-@pytest.mark.parametrize("mode", ["linear", "online"])
-def test_a_lockstep_run_is_the_in_process_run(tmp_path: Path, ros_domain: int, link: str, mode: str) -> None:
-    out = _lockstep_run(tmp_path, ros_domain, link, mode, *(("--fleet",) if mode == "online" else ()))
+def _assert_is_the_in_process_run(out: Path, mode: str) -> None:
+    """The bag of the lockstep run in ``out`` is the in-process simulator's run of its experiment."""
     truth, delays = _bag_series(out / "bag" / "bag_0.mcap")
 
     from netuav_sim.experiment import experiment_of_bag
@@ -95,6 +95,42 @@ def test_a_lockstep_run_is_the_in_process_run(tmp_path: Path, ros_domain: int, l
     assert report.clock == "lockstep" and report.same_code and report.max_m <= TOLERANCE_M, rerun.stdout
 
 
+@pytest.mark.parametrize("link", ["gaussian", "ns3"])
+@pytest.mark.parametrize("mode", ["linear", "online"])
+def test_a_lockstep_run_is_the_in_process_run(tmp_path: Path, ros_domain: int, link: str, mode: str) -> None:
+    out = _lockstep_run(tmp_path, ros_domain, link, mode, *(("--fleet",) if mode == "online" else ()))
+    _assert_is_the_in_process_run(out, mode)
+
+
+@pytest.mark.needs_root
+@pytest.mark.needs_netns
+def test_a_lockstep_graph_split_across_two_hosts_is_the_same_run(tmp_path: Path, ros_domain: int, processes,
+                                                               two_hosts) -> None:
+    """The vehicles on host B, the rest on host A (network namespaces, ROS_STATIC_PEERS): the barrier runs over DDS."""
+    from netuav_sim.experiment import write_experiment
+    from netuav_sim.graph import graph_description
+    from netuav_sim.launcher import node_command
+
+    out = tmp_path / "run"
+    experiment = write_experiment(CONFIGS["gaussian"], out, None, "linear", DURATION_S, clock="lockstep")
+    nodes = graph_description(CONFIGS["gaussian"], out, mode="linear", experiment=experiment, lockstep=True,
+                              duration=DURATION_S)
+    envs = {two_hosts.a: ros_env(ros_domain, **host_env(ADDR_B)), two_hosts.b: ros_env(ros_domain, **host_env(ADDR_A))}
+    clock = None
+    for node in nodes:
+        host = two_hosts.b if node.executable == "vehicle" else two_hosts.a
+        log = tmp_path / f"{node.name}.log"
+        proc = processes.start(run_in(host, node_command(node)), env=envs[host], log=log)
+        if node.ready_log:
+            ready = partial(_logged, log, node.ready_log)
+            assert wait_until(ready, 120.0), log.read_text()
+        if node.executable == "lockstep_clock":
+            clock = proc
+    assert clock is not None and clock.wait(300) == 0, (tmp_path / "lockstep_clock.log").read_text()[-2000:]
+    assert all(code == 0 for code in processes.stop_all()), "a node did not stop cleanly"
+    _assert_is_the_in_process_run(out, "linear")
+
+
 def _child(launcher: subprocess.Popen[str], word: str) -> int:
     """The PID of the launcher's child whose command line has ``word`` (the launcher's own children only)."""
     for entry in Path("/proc").iterdir():
@@ -108,6 +144,10 @@ def _child(launcher: subprocess.Popen[str], word: str) -> int:
         if ppid == launcher.pid and word in cmdline:
             return int(entry.name)
     raise AssertionError(f"no child of the launcher runs {word}")
+
+
+def _logged(log: Path, line: str) -> bool:
+    return log.exists() and line in log.read_text(errors="replace")
 
 
 def _started(out: Path) -> bool:

@@ -28,17 +28,15 @@ Skipped (with the reason) where network namespaces cannot be made.
 
 from __future__ import annotations
 
-import os
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from support.netns import ADDR_A, ADDR_B, host_env, run_in
 from support.processes import REPO, ros2_run_command, ros_env, wait_until
 
 STEP = REPO / "netuav_sim" / "config" / "step.yaml"
-ADDR_A, ADDR_B, PREFIX = "10.213.0.1", "10.213.0.2", 30
 N_UAV = 2
 RATE_WINDOW_S = 4.0  # plans must arrive within this long (how many per second is the bench's)
 
@@ -69,60 +67,6 @@ except BaseException:
 '''
 
 
-def _ip(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(["ip", *args], capture_output=True, text=True, timeout=20, check=check)
-
-
-class TwoHosts:
-    """Namespaces ``a`` and ``b`` joined by veth ``va``/``vb``; always removed by ``close``."""
-
-    def __init__(self) -> None:
-        tag = os.getpid() % 100000
-        self.a, self.b = f"netuav-a-{tag}", f"netuav-b-{tag}"
-        self.va, self.vb = f"nua{tag}", f"nub{tag}"
-        self.made: list[str] = []
-
-    def open(self) -> None:
-        for ns in (self.a, self.b):
-            res = _ip("netns", "add", ns, check=False)
-            if res.returncode != 0:
-                raise PermissionError(f"ip netns add {ns} failed: {res.stderr.strip()}")
-            self.made.append(ns)
-        # Both ends are created inside the namespaces: nothing appears on the real host.
-        _ip("-n", self.a, "link", "add", self.va, "type", "veth", "peer", "name", self.vb, "netns", self.b)
-        for ns, dev, addr in ((self.a, self.va, ADDR_A), (self.b, self.vb, ADDR_B)):
-            _ip("-n", ns, "link", "set", "lo", "up")
-            _ip("-n", ns, "addr", "add", f"{addr}/{PREFIX}", "dev", dev)
-            _ip("-n", ns, "link", "set", dev, "up")
-        # Let the link settle before any DDS participant starts: participants started in the
-        # first second or so after the veth came up were seen never to discover the other host
-        # (Fast DDS 2.14, UDPv4).  Settled = carrier on both ends and IPv6 duplicate address
-        # detection finished on the link-local addresses (no "tentative"), then one second more.
-        def settled() -> bool:
-            for ns, dev in ((self.a, self.va), (self.b, self.vb)):
-                link = _ip("-n", ns, "link", "show", dev).stdout
-                addr = _ip("-n", ns, "addr", "show", dev).stdout
-                if "LOWER_UP" not in link or "tentative" in addr:
-                    return False
-            return True
-
-        if not wait_until(settled, 15.0, 0.2):
-            raise subprocess.CalledProcessError(1, "the veth pair did not come up")
-        time.sleep(1.0)
-
-    def link(self, up: bool) -> None:
-        _ip("-n", self.a, "link", "set", self.va, "up" if up else "down")
-
-    def close(self) -> None:
-        for ns in reversed(self.made):
-            _ip("netns", "delete", ns, check=False)  # the veth pair goes with its namespace
-        self.made.clear()
-
-
-def _in(ns: str, cmd: list[str]) -> list[str]:
-    return ["ip", "netns", "exec", ns, *cmd]
-
-
 def _events(log: Path) -> list[dict]:
     from bench.common import read_json_lines
 
@@ -144,44 +88,29 @@ def _controls(events: list[dict], since: float, until: float = float("inf")) -> 
 pytestmark = [pytest.mark.needs_root, pytest.mark.needs_netns]
 
 
-@pytest.fixture
-def two_hosts():
-    hosts = TwoHosts()
-    try:
-        try:
-            hosts.open()
-        except (PermissionError, subprocess.CalledProcessError, FileNotFoundError) as exc:
-            pytest.skip(f"this machine does not allow network namespaces / veth: {exc}")
-        yield hosts
-    finally:
-        hosts.close()
-
-
 def test_link_cut_failsafe_and_recovery(tmp_path, ros_domain, processes, two_hosts):
     hosts = two_hosts
     common = ["--ros-args", "--params-file", str(STEP), "-p", f"n_uav:={N_UAV}"]
     # Inside the namespaces: SUBNET + the other host as static peer, UDP only.
-    env_a = ros_env(ros_domain, ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET", ROS_STATIC_PEERS=ADDR_B,
-                    FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
-    env_b = ros_env(ros_domain, ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET", ROS_STATIC_PEERS=ADDR_A,
-                    FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
+    env_a = ros_env(ros_domain, **host_env(ADDR_B))
+    env_b = ros_env(ros_domain, **host_env(ADDR_A))
     probe_py = tmp_path / "probe.py"
     probe_py.write_text(PROBE)
     probe_log = tmp_path / "probe.log"
     procs = {}
     for i in range(1, N_UAV + 1):
         procs[f"vehicle_uav{i}"] = processes.start(
-            _in(hosts.b, ros2_run_command("netuav_vehicle", "vehicle",
+            run_in(hosts.b, ros2_run_command("netuav_vehicle", "vehicle",
                                           [*common, "-r", f"__ns:=/uav{i}", "-p", f"uav_id:={i}"])),
             env=env_b, log=tmp_path / f"vehicle_uav{i}.log")
-    procs["delay_relay"] = processes.start(_in(hosts.a, ros2_run_command("netuav_netem", "delay_relay", common)),
+    procs["delay_relay"] = processes.start(run_in(hosts.a, ros2_run_command("netuav_netem", "delay_relay", common)),
                                            env=env_a, log=tmp_path / "delay_relay.log")
     procs["ground_station"] = processes.start(
-        _in(hosts.a, ros2_run_command("netuav_ground", "ground_station",
+        run_in(hosts.a, ros2_run_command("netuav_ground", "ground_station",
                                       [*common, "-p", "ground_station:compensation:=linear"])),
         env=env_a, log=tmp_path / "ground_station.log")
     # The probe last: it watches host B once the whole graph is starting.
-    procs["probe"] = processes.start(_in(hosts.b, [sys.executable, str(probe_py), str(N_UAV)]), env=env_b,
+    procs["probe"] = processes.start(run_in(hosts.b, [sys.executable, str(probe_py), str(N_UAV)]), env=env_b,
                                      log=probe_log)
 
     def alive() -> None:
