@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import wait as futures_wait
 
 import numpy as np
 
@@ -41,8 +42,9 @@ class EpisodeTrainer:
     """
 
     def __init__(self, core: GroundStationCore, episode_length_s: float, start_s: float, checkpoint: str,
-                 on_error: Callable[[str], object]) -> None:
+                 on_error: Callable[[str], object], wait: bool = False) -> None:
         self.core = core
+        self.wait = wait
         self.episode_length_s = episode_length_s
         self.checkpoint = checkpoint
         self._on_error = on_error
@@ -61,26 +63,38 @@ class EpisodeTrainer:
         self._next_s += delta_s
 
     def poll(self, now_s: float) -> bool:
-        """Install a finished update, start the next one when due; True if an update was installed."""
-        installed = False
-        if self._running is not None and self._running.done():
-            future, self._running = self._running, None
-            try:
-                self.core.install_episode(future.result())
-                installed = True
-                self.installed += 1
-                self.save()
-            except (ValueError, OSError, np.linalg.LinAlgError) as exc:
-                self._on_error(f"learner update / checkpoint failed: {exc}")
+        """Install a finished update, start the next one when due; True if an update was installed.
+
+        With ``wait`` (lockstep) an update started here is waited for and installed in the same call,
+        so the step it follows decides when it takes effect, not the machine's speed.
+        """
+        installed = self._install_finished()
         if self.episode_length_s > 0 and now_s >= self._next_s:
             self._next_s += self.episode_length_s
             if self._running is None and (job := self.core.episode_job()) is not None:
                 self._running = self._pool.submit(job)
+                if self.wait:
+                    futures_wait([self._running])
+                    installed = self._install_finished() or installed
             elif self._running is None and self.core.learner_samples:  # learning pair by pair: no job
                 try:
                     self.save()
                 except OSError as exc:
                     self._on_error(f"learner checkpoint failed: {exc}")
+        return installed
+
+    def _install_finished(self) -> bool:
+        if self._running is None or not self._running.done():
+            return False
+        future, self._running = self._running, None
+        installed = False
+        try:
+            self.core.install_episode(future.result())
+            installed = True
+            self.installed += 1
+            self.save()
+        except (ValueError, OSError, np.linalg.LinAlgError) as exc:
+            self._on_error(f"learner update / checkpoint failed: {exc}")
         return installed
 
     def finish(self, timeout_s: float = 60.0) -> None:

@@ -52,7 +52,8 @@ Lockstep (``lockstep:=true``, with ``use_sim_time``): no timer; the lockstep
 clock's phase ``PLANS`` of tick k runs the step at ``t_k = k T`` once the
 observations the relay released in the tick (and, for the oracle, every
 UAV's ground truth of the tick) have arrived, taking them in the relay's
-order (:mod:`netuav_ground.ground_lockstep`).
+order (:mod:`netuav_ground.ground_lockstep`); an episode update (batch learning) is
+waited for in the step that starts it.
 
 An invalid configuration (or an unreadable ``learner.checkpoint``) prints one
 line ``ground_station: invalid configuration: ...`` and exits with code 2
@@ -132,7 +133,7 @@ class GroundStation:
             self._log.info(f"restored the learner from {self.settings.checkpoint} "
                            f"({self.core.learner_samples} samples)")
         self.trainer = EpisodeTrainer(self.core, self.settings.episode_length_s, self._now(),
-                                      self.settings.checkpoint, self._log.error)
+                                      self.settings.checkpoint, self._log.error, wait=self.lockstep)
         self.rejects = RejectLog(self._log.warning, WARN_THROTTLE_S)
         n = self.config.n_uav
         self._control_pubs = [node.create_publisher(ControlSequence, f"ground/uav{q + 1}/control", DATA_QOS)

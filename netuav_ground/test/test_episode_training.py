@@ -47,6 +47,19 @@ def test_threaded_update_equals_inline(tmp_path):
     trainer.finish()
 
 
+def test_waiting_trainer_installs_in_the_poll_that_started_it():
+    """Lockstep: the update started by a poll is installed by that poll (the tick decides, not the machine)."""
+    inline, waited = _core(), _core()
+    _feed(inline, 60)
+    _feed(waited, 60)
+    inline.end_episode()
+    trainer = EpisodeTrainer(waited, episode_length_s=2.0, start_s=0.0, checkpoint="", on_error=print, wait=True)
+    assert not trainer.poll(1.9)
+    assert trainer.poll(2.0) and trainer.installed == 1
+    assert waited.learner_samples == inline.learner_samples > 0
+    trainer.finish()
+
+
 def test_unwritable_checkpoint_is_reported(tmp_path):
     """A checkpoint that cannot be written is reported not raised."""
     core = _core()
