@@ -31,15 +31,19 @@ from collections.abc import Set
 from functools import partial
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
 from netuav_common.errors import ConfigError
 from netuav_common.lockstep import CLOCK_EPS_S, Phase, episode_seed
 from netuav_common.ros.lockstep import LockstepParticipant, matched
 from netuav_common.ros.qos import DATA_QOS, reliable_qos
-from netuav_common.stamps import stamp_ns
+from netuav_common.stamps import set_stamp, stamp_ns
+from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import DelayRecord, LockstepAck, LockstepCommand, UavState
 
 from .link import DIRECTIONS
@@ -47,12 +51,16 @@ from .ns3_links import open_ns3_links, send_packet
 from .relay_channels import RECORDS_TOPIC, ROUTE_TYPES, Channel, Datagram, fill_record
 from .relay_config import RelayConfig
 from .relay_core import Fate, Packet, RelayCore
+from .relay_diagnostics import link_status, relay_status
 
 __all__ = ["LockstepRelay"]
 
 _INPUT_QOS = reliable_qos(1000)
-_RECORDS_QOS = reliable_qos(200)
+# Keep-all: a recorder behind by many ticks (100 UAVs: 200 records a tick) slows the relay instead of losing records.
+_RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
 _RECORDS_FLUSH_S = 5.0
+_DIAGNOSTICS_PERIOD_S = 1.0
 
 
 class LockstepRelay:
@@ -85,6 +93,9 @@ class LockstepRelay:
         self._last_ns = 0  # the latest tick's stamp
         self.participant = LockstepParticipant(node, LockstepAck.ROLE_RELAY, range(1, config.n_uav + 1), self.run,
                                                self.ready)
+        self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
+        node.create_timer(_DIAGNOSTICS_PERIOD_S, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         node.get_logger().info(
             f"relaying {config.n_uav} UAV(s) in lockstep, link seed {links.seed} (episode 0 of seed {config.seed}): "
             + "; ".join(f"{k}: {v['delay']}" for k, v in config.describe().items()))
@@ -143,6 +154,18 @@ class LockstepRelay:
             core.released(packet, t)
             self._records.publish(fill_record(packet, t_ns, t_ns))
         return [packet.link.uav_id for packet in due]
+
+    def _publish_diagnostics(self) -> None:
+        """/diagnostics once a wall second: the relay's totals and each link's counts, as the real-time relay's."""
+        name = self.node.get_fully_qualified_name().lstrip("/")
+        channels = [ch for chs in self.channels.values() for ch in chs]
+        counts = [ch.link.counts for ch in channels]
+        statuses = [relay_status(name, counts, sum(len(core) for core in self.cores.values()))]
+        statuses += [link_status(name, ch.link.uav_id, ch.link.direction, ch.topic, ch.output_topic, ch.link.counts)
+                     for ch in channels]
+        msg = DiagnosticArray(status=statuses)
+        set_stamp(msg.header.stamp, self._last_ns)
+        self._diagnostics.publish(msg)
 
     # ------------------------------------------------------------ shutdown
     def stop(self) -> str:
