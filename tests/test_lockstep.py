@@ -85,14 +85,12 @@ def _assert_is_the_in_process_run(out: Path, mode: str) -> None:
     assert result.positions[-1, 0, 0] > 0.1, "the UAVs did not move: the comparison compared nothing"
     if mode == "online":
         assert result.learner_samples[-1] > 0
-    # scripts/rerun.sh says the same.
-    rerun = subprocess.run([str(REPO / "scripts" / "rerun.sh"), str(out / "bag")], capture_output=True, text=True,
-                           timeout=240)
-    assert rerun.returncode == 0, rerun.stderr[-2000:]
-    from netuav_sim.rerun import rerun as rerun_report
+    # rerun says the same (scripts/rerun.sh prints it; its own test is netuav_sim's).
+    from netuav_sim.rerun import format_report, rerun
 
-    report = rerun_report(out / "bag")
-    assert report.clock == "lockstep" and report.same_code and report.max_m <= TOLERANCE_M, rerun.stdout
+    report = rerun(out / "bag")
+    assert report.clock == "lockstep" and report.same_code and report.max_m <= TOLERANCE_M, format_report(report)
+    assert all(link.max_s == 0.0 and link.packets_bag == link.packets_sim for link in report.links)
 
 
 @pytest.mark.parametrize("link", ["gaussian", "ns3"])

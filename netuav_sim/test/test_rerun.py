@@ -46,9 +46,11 @@ def _bag_of(tmp_path: Path, duration: float, shift_m: float = 0.0) -> Path:
         writer.write("/ground/diagnostics", diagnostics({"header": {"stamp": _stamp(t)}}), log_ns)
         for q in range(2):
             x, y, z = result.positions[k, q]
+            applied = result.applied_inputs[k - 1, q] if k else (0.0, 0.0)  # a state reports the tick before's
             writer.write(f"/uav{q + 1}/ground_truth", state({
                 "header": {"stamp": _stamp(t)}, "uav_id": q + 1,
-                "position": {"x": float(x) + shift_m, "y": float(y), "z": float(z)}}), log_ns)
+                "position": {"x": float(x) + shift_m, "y": float(y), "z": float(z)},
+                "applied_input": [float(u) for u in applied]}), log_ns)
     writer.close()
     return bag
 
@@ -60,6 +62,7 @@ def test_a_bag_of_the_in_process_run_differs_by_nothing(tmp_path: Path):
     for u in report.uavs:
         assert u.ticks == 40  # every control tick of the 4 s
         assert u.max_m <= 1e-9 and u.rms_m <= 1e-9  # the stamps' float seconds, nothing else
+        assert u.input_max <= 1e-9
         assert u.tracking_bag_m == pytest.approx(u.tracking_sim_m, abs=1e-9)
 
 
