@@ -122,3 +122,57 @@ def test_start_offset_and_sigint(tmp_path, ros_domain, processes):
     time.sleep(3.0)
     assert proc.poll() is None
     assert processes.stop(proc, signal.SIGINT, timeout=10.0) == 0
+
+
+def test_a_recorded_clock_drives_playback_and_gives_way_to_clock(tmp_path, ros_domain, processes, rclpy_context):
+    """A lockstep bag's /clock is played as recorded (a use_sim_time node follows it tick by tick);
+    with --clock the player's own clock replaces it, so there is one clock."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+
+    from netuav_bag.msg_definitions import message_definition, type_hash
+    from netuav_bag.rosbag2 import Rosbag2McapWriter, offered_qos_yaml
+
+    bag = tmp_path / "bag"
+    with Rosbag2McapWriter(bag) as w:  # as a lockstep recorder writes it: log time = simulated time
+        w.add_topic("/clock", "rosgraph_msgs/msg/Clock", message_definition("rosgraph_msgs/msg/Clock"),
+                    type_hash("rosgraph_msgs/msg/Clock"), offered_qos_yaml("reliable", "volatile", depth=10))
+        w.add_topic("/other/chatter", "std_msgs/msg/String", message_definition("std_msgs/msg/String"),
+                    type_hash("std_msgs/msg/String"), offered_qos_yaml("reliable", "volatile", depth=10))
+        for k in range(N):
+            t = k * PERIOD_NS
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = divmod(t, 1_000_000_000)
+            w.write("/clock", serialize_message(clock), t, t)
+            w.write("/other/chatter", serialize_message(String(data=f"x{k}")), t, t)
+    node = rclpy.create_node("netuav_test_clock_sub", context=rclpy_context)
+    got: list[int] = []
+    node.create_subscription(Clock, "/clock", lambda m: got.append(m.clock.sec * 1_000_000_000 + m.clock.nanosec),
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+
+    def play(*extra: str) -> None:
+        got.clear()
+        log = tmp_path / "player.log"
+        proc = processes.start(ros2_run_command("netuav_bag", "player", [str(bag), "--rate", "4", *extra]),
+                               env=ros_env(ros_domain), log=log)
+        deadline = time.monotonic() + 60.0
+        while proc.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        assert proc.poll() == 0, log.read_text()
+
+    play("--wait-subscribers", "10")
+    assert got == [k * PERIOD_NS for k in range(N)]  # the recorded ticks, in order
+    play("--clock", "40", "--wait-subscribers", "0", "--delay", "2")  # time to match the player's /clock
+    # The player's clock: 40 Hz of bag time, not the recorded ticks (which would all sit on the 0.1 s grid).
+    assert got and any(t % PERIOD_NS for t in got) and got == sorted(got)
+    executor.shutdown()
+    node.destroy_node()
