@@ -10,24 +10,46 @@ to, in publishing order (the relay waits for exactly those).
 
 from __future__ import annotations
 
-from collections import Counter
-from typing import TYPE_CHECKING
+from collections import Counter, deque
+from typing import Any, Protocol
+
+import numpy as np
 
 from netuav_common.lockstep import Phase
 from netuav_common.ros.lockstep import LockstepParticipant, matched
 from netuav_common.stamps import stamp_ns
 from netuav_msgs.msg import LockstepAck, LockstepCommand
 
-if TYPE_CHECKING:  # the node module imports this one
-    from .ground_station_node import GroundStation
+from .ground_config import GroundConfig
+from .ground_core import GroundStationCore
 
-__all__ = ["GroundLockstep"]
+__all__ = ["GroundLockstep", "LockstepStation"]
+
+
+class LockstepStation(Protocol):
+    """What the participant needs of the station (:class:`~netuav_ground.ground_station_node.GroundStation` has it)."""
+
+    node: Any
+    config: GroundConfig
+    core: GroundStationCore
+    arrived: list[deque[Any]]  # per UAV, states received and not yet offered
+    truth_arrived: list[dict[int, np.ndarray]]
+    on_arrival: Any
+    control_pubs: list[Any]
+    state_subs: list[Any]
+    truth_subs: list[Any]
+
+    def take_truth(self, stamp: int) -> bool: ...
+
+    def take_state(self, q: int, msg: Any, now_s: float) -> None: ...
+
+    def control_step(self, now: float) -> list[int]: ...
 
 
 class GroundLockstep:
     """Runs ``station``'s control steps in the lockstep clock's ticks."""
 
-    def __init__(self, station: GroundStation) -> None:
+    def __init__(self, station: LockstepStation) -> None:
         self.station = station
         n = station.config.n_uav
         self.participant = LockstepParticipant(station.node, LockstepAck.ROLE_GROUND, range(1, n + 1), self.run,

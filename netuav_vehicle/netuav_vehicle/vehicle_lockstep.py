@@ -9,9 +9,9 @@ steps its physics one period. Both acknowledge the UAVs they ran.
 
 from __future__ import annotations
 
-from collections import Counter
-from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from collections import Counter, deque
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
 
 from rclpy.node import Node
 
@@ -20,16 +20,31 @@ from netuav_common.ros.lockstep import LockstepParticipant, matched
 from netuav_common.stamps import stamp_ns
 from netuav_msgs.msg import LockstepAck, LockstepCommand
 
-if TYPE_CHECKING:  # the node module imports this one
-    from .vehicle_node import VehicleNode
+from .parameters import VehicleConfig
 
-__all__ = ["VehicleLockstep"]
+__all__ = ["LockstepVehicle", "VehicleLockstep"]
+
+
+class LockstepVehicle(Protocol):
+    """What the participant needs of a vehicle (:class:`~netuav_vehicle.vehicle_node.VehicleNode` has it)."""
+
+    config: VehicleConfig
+    arrived: deque[Any]  # sequences received, not yet offered
+    on_arrival: Callable[[], None]
+    state_pub: Any
+    control_sub: Any
+
+    def measure(self, now_ns: int, t: float) -> None: ...
+
+    def take_arrived(self, count: int, now_s: float) -> None: ...
+
+    def apply_and_step(self, t: float) -> None: ...
 
 
 class VehicleLockstep:
     """Runs ``vehicles`` (one process's) in the lockstep clock's ticks; the participant lives on ``node``."""
 
-    def __init__(self, node: Node, vehicles: Sequence[VehicleNode]) -> None:
+    def __init__(self, node: Node, vehicles: Sequence[LockstepVehicle]) -> None:
         self.vehicles = {v.config.uav_id: v for v in vehicles}
         self.participant = LockstepParticipant(node, LockstepAck.ROLE_VEHICLES, sorted(self.vehicles), self.run,
                                                self.ready)
@@ -38,7 +53,7 @@ class VehicleLockstep:
 
     def ready(self) -> str | None:
         """Each vehicle's state has a reader (the relay) and its control topic a writer."""
-        return matched([v._state_pub for v in self.vehicles.values()],
+        return matched([v.state_pub for v in self.vehicles.values()],
                        [v.control_sub for v in self.vehicles.values()])
 
     def run(self, command: LockstepCommand) -> list[int] | None:

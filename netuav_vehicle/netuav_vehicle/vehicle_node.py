@@ -124,7 +124,7 @@ class VehicleNode:
         self._in_failsafe: bool | None = None
         self._rejected_at_last_diag = 0
         self._diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
-        self._state_pub = node.create_publisher(UavState, "state", DATA_QOS)
+        self.state_pub = node.create_publisher(UavState, "state", DATA_QOS)
         self._truth_pub = node.create_publisher(UavState, "ground_truth", DATA_QOS)
         self._pose_pub = node.create_publisher(PoseStamped, "pose", DATA_QOS)
         self._odom_pub = node.create_publisher(Odometry, "odom", DATA_QOS)
@@ -197,7 +197,7 @@ class VehicleNode:
 
     def _publish_measurement(self, now_ns: int, m: Measurement) -> None:
         state, pose, odom, tf = vm.measurement_messages(now_ns, m, self._uplink_delay, self.base_frame)
-        self._state_pub.publish(state)
+        self.state_pub.publish(state)
         self._truth_pub.publish(state)
         self._pose_pub.publish(pose)
         self._odom_pub.publish(odom)
