@@ -53,15 +53,15 @@ class GroundLockstep:
         self.station = station
         n = station.config.n_uav
         self.participant = LockstepParticipant(station.node, LockstepAck.ROLE_GROUND, range(1, n + 1), self.run,
-                                               self.ready)
+                                               self.ready, lambda: station.control_pubs)
         station.on_arrival = self.participant.poke
         # The simulator's episode starts from the known start states (Simulator.run_episode).
         station.core.reset_observations(from_start=True)
 
     def ready(self) -> str | None:
-        """Every state (and the oracle's truth) topic has a writer, every control topic a reader."""
+        """Every state (and the oracle's truth) topic has a writer."""
         s = self.station
-        return matched(s.control_pubs, [*s.state_subs, *s.truth_subs])
+        return matched(subscriptions=[*s.state_subs, *s.truth_subs])
 
     def run(self, command: LockstepCommand) -> list[int] | None:
         if command.phase != Phase.PLANS:

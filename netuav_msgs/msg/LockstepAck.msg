@@ -24,6 +24,12 @@ uint32[] uav_ids
 # for messages): the clock subtracts it to measure the barrier's own cost.
 float64 work_s
 
+# READY only: the fewest readers matched by any of the participant's data
+# writers on the loop (vehicles: state; relay: its outputs; ground station:
+# control). Tick 0 waits until it is 1 + the number of observers: the next
+# node on the loop and every recorder.
+uint32 readers
+
 # OBSERVER hellos only: the participants every one of whose recorded topics
 # the observer has subscribed and matched (the clock starts when that is all).
 string[] verified

@@ -91,8 +91,9 @@ class LockstepRelay:
         self.net = open_ns3_links(links, links.seed)  # imports ns-3 (seconds) before the first tick
         self._in_flight: list[Packet[Datagram]] = []  # on the ns-3 channel: a loss gets its record
         self._last_ns = 0  # the latest tick's stamp
+        outputs = [ch.publisher for chs in self.channels.values() for ch in chs]
         self.participant = LockstepParticipant(node, LockstepAck.ROLE_RELAY, range(1, config.n_uav + 1), self.run,
-                                               self.ready)
+                                               self.ready, lambda: outputs)
         self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         node.create_timer(_DIAGNOSTICS_PERIOD_S, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -105,8 +106,8 @@ class LockstepRelay:
         self.participant.poke()
 
     def ready(self) -> str | None:
-        """Every input topic has a writer and every output topic a reader."""
-        return matched([ch.publisher for chs in self.channels.values() for ch in chs], self._subs)
+        """Every input topic has a writer."""
+        return matched(subscriptions=self._subs)
 
     # ------------------------------------------------------------ the phases
     def run(self, command: LockstepCommand) -> list[int] | None:

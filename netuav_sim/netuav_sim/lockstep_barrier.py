@@ -34,6 +34,7 @@ class Participant:
     name: str
     role: int
     uav_ids: tuple[int, ...]
+    readers: int = 0  # the fewest readers any of its loop writers has matched
 
 
 @dataclass
@@ -80,11 +81,16 @@ class Barrier:
         self.tick_work_s: dict[str, float] = {}  # the tick's phases so far: name -> longest work, s
 
     # -- hellos ----------------------------------------------------------------------
-    def hello(self, name: str, role: int, uav_ids: tuple[int, ...]) -> None:
-        """A participant is up; a second hello of the same node changes nothing."""
+    def hello(self, name: str, role: int, uav_ids: tuple[int, ...], readers: int = 1) -> None:
+        """A participant is up (a later hello updates its matched readers)."""
         if role not in _ROLE_NAMES:
             raise ValueError(f"{name}: unknown lockstep role {role}")
-        self.participants[name] = Participant(name, role, tuple(uav_ids))
+        self.participants[name] = Participant(name, role, tuple(uav_ids), int(readers))
+
+    @property
+    def readers_needed(self) -> int:
+        """What every loop writer must have matched: the next node on the loop, and every observer."""
+        return 1 + len(self.observers)
 
     def observed(self, observer: str, verified: list[str]) -> None:
         """An observer's hello: the participants whose topics it has matched."""
@@ -101,6 +107,11 @@ class Barrier:
             shown = ", ".join(f"uav{u}" for u in absent[:5]) + (f" and {len(absent) - 5} more" if len(absent) > 5
                                                                  else "")
             gaps.append(f"the vehicle(s) of {shown}")
+        short = sorted(p.name for p in self.participants.values() if p.readers < self.readers_needed)
+        if short:
+            gaps.append(f"the readers of {', '.join(short[:3])}" + (f" and {len(short) - 3} more" if len(short) > 3
+                                                                      else "")
+                        + f" to match ({self.readers_needed} per loop topic)")
         for observer in self.observers:
             if observer not in self.verified:
                 gaps.append(f"{observer} to record the participants")

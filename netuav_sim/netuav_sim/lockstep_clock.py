@@ -165,7 +165,7 @@ class LockstepClock:
             if msg.role == LockstepAck.ROLE_OBSERVER:
                 self.barrier.observed(msg.node, list(msg.verified))
             else:
-                self.barrier.hello(msg.node, msg.role, tuple(msg.uav_ids))
+                self.barrier.hello(msg.node, msg.role, tuple(msg.uav_ids), msg.readers)
             return
         if self.barrier.ack(msg.node, msg.tick, msg.phase, list(msg.uav_ids), msg.work_s):
             self._next()

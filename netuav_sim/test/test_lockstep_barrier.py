@@ -15,11 +15,11 @@ from netuav_sim.simulator import Simulator
 STEP = Path(__file__).resolve().parents[1] / "config" / "step.yaml"
 
 
-def _full(barrier: Barrier) -> None:
-    barrier.hello("/delay_relay", ROLE_RELAY, (1, 2, 3))
-    barrier.hello("/ground_station", ROLE_GROUND, (1, 2, 3))
-    barrier.hello("/uav1/vehicle", ROLE_VEHICLES, (1,))
-    barrier.hello("/fleet", ROLE_VEHICLES, (2, 3))
+def _full(barrier: Barrier, readers: int = 1) -> None:
+    barrier.hello("/delay_relay", ROLE_RELAY, (1, 2, 3), readers)
+    barrier.hello("/ground_station", ROLE_GROUND, (1, 2, 3), readers)
+    barrier.hello("/uav1/vehicle", ROLE_VEHICLES, (1,), readers)
+    barrier.hello("/fleet", ROLE_VEHICLES, (2, 3), readers)
 
 
 def test_the_run_starts_when_every_role_and_uav_is_there() -> None:
@@ -36,12 +36,23 @@ def test_the_run_starts_when_every_role_and_uav_is_there() -> None:
 
 def test_an_observer_holds_the_start_until_it_has_verified_everyone() -> None:
     barrier = Barrier(3, observers=("/recorder",))
-    _full(barrier)
+    _full(barrier, readers=2)
     assert barrier.missing() == "/recorder to record the participants"
     barrier.observed("/recorder", ["/delay_relay", "/fleet"])
     assert barrier.missing() == "/recorder to record /ground_station, /uav1/vehicle"
     barrier.observed("/someone_else", [])  # not an observer of this run: ignored
     barrier.observed("/recorder", ["/delay_relay", "/fleet", "/ground_station", "/uav1/vehicle"])
+    assert barrier.missing() is None
+
+
+def test_the_start_waits_until_every_loop_writer_has_matched_the_next_node_and_every_recorder() -> None:
+    """A writer whose only matched reader is the recorder would drop what it sends the next node."""
+    barrier = Barrier(3, observers=("/recorder",))
+    _full(barrier, readers=2)
+    barrier.hello("/delay_relay", ROLE_RELAY, (1, 2, 3), 1)  # its /uav1/control: the recorder only, so far
+    barrier.observed("/recorder", ["/delay_relay", "/fleet", "/ground_station", "/uav1/vehicle"])
+    assert barrier.missing() == "the readers of /delay_relay to match (2 per loop topic)"
+    barrier.hello("/delay_relay", ROLE_RELAY, (1, 2, 3), 2)  # a later hello: the vehicle matched too
     assert barrier.missing() is None
 
 

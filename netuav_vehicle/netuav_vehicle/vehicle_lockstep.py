@@ -47,14 +47,13 @@ class VehicleLockstep:
     def __init__(self, node: Node, vehicles: Sequence[LockstepVehicle]) -> None:
         self.vehicles = {v.config.uav_id: v for v in vehicles}
         self.participant = LockstepParticipant(node, LockstepAck.ROLE_VEHICLES, sorted(self.vehicles), self.run,
-                                               self.ready)
+                                               self.ready, lambda: [v.state_pub for v in self.vehicles.values()])
         for vehicle in vehicles:
             vehicle.on_arrival = self.participant.poke
 
     def ready(self) -> str | None:
-        """Each vehicle's state has a reader (the relay) and its control topic a writer."""
-        return matched([v.state_pub for v in self.vehicles.values()],
-                       [v.control_sub for v in self.vehicles.values()])
+        """Each vehicle's control topic has a writer (the relay)."""
+        return matched(subscriptions=[v.control_sub for v in self.vehicles.values()])
 
     def run(self, command: LockstepCommand) -> list[int] | None:
         t = command.time

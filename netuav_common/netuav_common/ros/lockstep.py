@@ -8,8 +8,9 @@ process's side of it (a vehicle, a fleet's vehicles, the relay, the ground
 station):
 
 * until the first command it says hello (an ack of phase ``READY``) every
-  :data:`HELLO_PERIOD_S` of wall time, once its ``ready`` check passes (its
-  data topics are matched, so nothing it publishes in tick 0 is lost);
+  :data:`HELLO_PERIOD_S` of wall time, once its ``ready`` check passes, with
+  the readers its loop writers have matched (the clock starts when every
+  message of tick 0 has its readers);
 * each command is run by ``run(command)``, which returns the UAV ids to
   acknowledge, or None while a message it needs has not arrived yet; the
   node calls :meth:`LockstepParticipant.poke` when one arrives. Commands
@@ -96,16 +97,23 @@ class LockstepParticipant:
     run : callable
         ``run(command) -> uav ids | None``, see the module's docstring.
     ready : callable
-        ``ready() -> None | what it waits for``: gates the hellos.
+        ``ready() -> None | what it waits for``: gates the hellos (its subscriptions have writers).
+    loop_writers : callable
+        ``loop_writers() -> publishers`` on the loop (vehicles: state; relay: outputs; ground station:
+        control): the hello reports the fewest readers any of them has matched, and the clock waits
+        for the next node and every recorder (a writer that has not matched a reader drops what it
+        publishes for it; the reader seeing the writer is not enough).
     """
 
     def __init__(self, node: Node, role: int, uav_ids: Sequence[int],
-                 run: Callable[[LockstepCommand], list[int] | None], ready: Callable[[], str | None]) -> None:
+                 run: Callable[[LockstepCommand], list[int] | None], ready: Callable[[], str | None],
+                 loop_writers: Callable[[], Sequence[Any]]) -> None:
         self.node = node
         self.role = role
         self.uav_ids = [int(u) for u in uav_ids]
         self._run = run
         self._ready = ready
+        self._loop_writers = loop_writers
         self._name = node.get_fully_qualified_name()
         self._phases = {*ROLE_PHASES[role], Phase.DONE}
         self._pending: deque[LockstepCommand] = deque()
@@ -130,7 +138,8 @@ class LockstepParticipant:
                 self._last_wait_log = now
                 self.node.get_logger().info(f"lockstep: waiting for {missing}")
             return
-        self._ack(0, Phase.READY, self.uav_ids, 0.0)
+        readers = min((pub.get_subscription_count() for pub in self._loop_writers()), default=0)
+        self._ack(0, Phase.READY, self.uav_ids, 0.0, readers)
 
     def _on_command(self, command: LockstepCommand) -> None:
         self.started = True
@@ -161,6 +170,7 @@ class LockstepParticipant:
         finally:
             self._running = False
 
-    def _ack(self, tick: int, phase: int, uav_ids: Sequence[int], work_s: float) -> None:
+    def _ack(self, tick: int, phase: int, uav_ids: Sequence[int], work_s: float, readers: int = 0) -> None:
         self._acks.publish(LockstepAck(node=self._name, role=self.role, tick=int(tick), phase=int(phase),
-                                       uav_ids=[int(u) for u in uav_ids], work_s=float(work_s)))
+                                       uav_ids=[int(u) for u in uav_ids], work_s=float(work_s),
+                                       readers=int(readers)))
