@@ -39,6 +39,16 @@ def _make_bag(bag):
     return sent
 
 
+def _spin_while_playing(executor, proc, linger_s: float) -> None:
+    """Take what the player sends until it exits (60 s at most), and ``linger_s`` more for the last messages."""
+    deadline = time.monotonic() + 60.0
+    while proc.poll() is None and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+    end = time.monotonic() + linger_s
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.01)
+
+
 def test_play_rate_remap_filter(tmp_path, ros_domain, processes, rclpy_context):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -65,12 +75,7 @@ def test_play_rate_remap_filter(tmp_path, ros_domain, processes, rclpy_context):
     args = [str(bag), "--rate", "2.0", "--topics", "/ground/uav1/state",
             "--remap", "/ground/uav1/state:=/replay/uav1/state", "--wait-subscribers", "10"]
     proc = processes.start(ros2_run_command("netuav_bag", "player", args), env=ros_env(ros_domain), log=log)
-    deadline = time.monotonic() + 60.0
-    while proc.poll() is None and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.01)
-    end = time.monotonic() + 1.0
-    while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.01)
+    _spin_while_playing(executor, proc, linger_s=1.0)
     executor.shutdown()
     node.destroy_node()
     assert proc.poll() == 0, log.read_text()
@@ -161,12 +166,7 @@ def test_a_recorded_clock_drives_playback_and_gives_way_to_clock(tmp_path, ros_d
         log = tmp_path / "player.log"
         proc = processes.start(ros2_run_command("netuav_bag", "player", [str(bag), "--rate", "4", *extra]),
                                env=ros_env(ros_domain), log=log)
-        deadline = time.monotonic() + 60.0
-        while proc.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.01)
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
+        _spin_while_playing(executor, proc, linger_s=0.5)
         assert proc.poll() == 0, log.read_text()
 
     play("--wait-subscribers", "10")
