@@ -12,15 +12,27 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from rclpy.duration import Duration
+
+from netuav_common.ros.qos import reliable_qos
 from netuav_common.stamps import set_stamp
 from netuav_msgs.msg import ControlSequence, DelayRecord, UavState
 
 from .link import REASON_SHUTDOWN
 from .relay_core import Fate, Packet, RelayLink
 
-__all__ = ["Channel", "Datagram", "RECORDS_TOPIC", "ROUTE_TYPES", "fill_record"]
+__all__ = ["INPUT_QOS", "Channel", "Datagram", "RECORDS_TOPIC", "ROUTE_TYPES", "fill_record", "flush_records"]
 
 RECORDS_TOPIC = "netem/records"
+
+# The relay's own input queues: deeper than the publishers' keep-last 10 (the
+# QoS stays compatible), so a scheduling stall of the relay process on a busy
+# machine delays packets instead of overwriting them in its reader history.
+INPUT_QOS = reliable_qos(1000)
+
+# Longest wait at shutdown until the readers acknowledged every record, s.
+# Fast DDS asks for acknowledgements with its periodic heartbeat (3 s).
+_RECORDS_FLUSH_S = 5.0
 
 #: Message type per direction, only needed for type support of the raw subscription/publisher.
 ROUTE_TYPES: dict[str, type] = {"uplink": ControlSequence, "downlink": UavState}
@@ -78,3 +90,14 @@ def fill_record(packet: Packet[Datagram], actual_ns: int, now_ns: int) -> DelayR
     rec.reason = reason
     rec.size = len(datagram.data)
     return rec
+
+
+def flush_records(records: Any, log: Any) -> None:
+    """Wait (at most ``_RECORDS_FLUSH_S``) until the readers of ``records`` acknowledged every record; warn if not.
+
+    Before the node goes: without this wait the bag lacked some or all of
+    the last records in 3 of 10 runs on a loaded machine (the writer was gone
+    before the recorder had them).
+    """
+    if not records.wait_for_all_acked(Duration(seconds=_RECORDS_FLUSH_S)):
+        log.warning(f"{RECORDS_TOPIC}: not every reader acknowledged the last records within {_RECORDS_FLUSH_S:g} s")

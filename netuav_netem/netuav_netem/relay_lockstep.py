@@ -33,33 +33,26 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
 from netuav_common.errors import ConfigError
 from netuav_common.lockstep import CLOCK_EPS_S, Phase, episode_seed
 from netuav_common.ros.lockstep import LockstepParticipant, matched
-from netuav_common.ros.qos import DATA_QOS, reliable_qos
+from netuav_common.ros.qos import DATA_QOS, KEEP_ALL_QOS
 from netuav_common.stamps import set_stamp, stamp_ns
 from netuav_common.topics import DIAGNOSTICS_TOPIC
 from netuav_msgs.msg import DelayRecord, LockstepAck, LockstepCommand, UavState
 
 from .link import DIRECTIONS
 from .ns3_links import open_ns3_links, send_packet
-from .relay_channels import RECORDS_TOPIC, ROUTE_TYPES, Channel, Datagram, fill_record
+from .relay_channels import INPUT_QOS, RECORDS_TOPIC, ROUTE_TYPES, Channel, Datagram, fill_record, flush_records
 from .relay_config import RelayConfig
 from .relay_core import Fate, Packet, RelayCore
 from .relay_diagnostics import link_status, relay_status
 
 __all__ = ["LockstepRelay"]
 
-_INPUT_QOS = reliable_qos(1000)
-# Keep-all: a recorder behind by many ticks (100 UAVs: 200 records a tick) slows the relay instead of losing records.
-_RECORDS_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
-_RECORDS_FLUSH_S = 5.0
 _DIAGNOSTICS_PERIOD_S = 1.0
 
 
@@ -70,7 +63,9 @@ class LockstepRelay:
         self.node = node
         self.config = config
         self.link_config = dataclasses.replace(config, seed=episode_seed(config.seed))
-        self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, _RECORDS_QOS)
+        # Keep-all: a recorder behind by many ticks (100 UAVs: 200 records a tick) slows the relay instead
+        # of losing records.
+        self._records = node.create_publisher(DelayRecord, RECORDS_TOPIC, KEEP_ALL_QOS)
         self.cores: dict[str, RelayCore[Datagram]] = {d: RelayCore() for d in DIRECTIONS}
         self.channels: dict[str, list[Channel]] = {d: [] for d in DIRECTIONS}
         self.arrived: dict[str, list[deque[bytes]]] = {d: [] for d in DIRECTIONS}
@@ -85,13 +80,14 @@ class LockstepRelay:
                 ch.publisher = node.create_publisher(ROUTE_TYPES[direction], ch.output_topic, DATA_QOS)
                 queue: deque[bytes] = deque()
                 self._subs.append(node.create_subscription(ROUTE_TYPES[direction], ch.topic,
-                                                           partial(self._arrive, queue), _INPUT_QOS, raw=True))
+                                                           partial(self._arrive, queue), INPUT_QOS, raw=True))
                 self.channels[direction].append(ch)
                 self.arrived[direction].append(queue)
         self.net = open_ns3_links(links, links.seed)  # imports ns-3 (seconds) before the first tick
         self._in_flight: list[Packet[Datagram]] = []  # on the ns-3 channel: a loss gets its record
         self._last_ns = 0  # the latest tick's stamp
-        outputs = [ch.publisher for chs in self.channels.values() for ch in chs]
+        self._all_channels = [ch for chs in self.channels.values() for ch in chs]
+        outputs = [ch.publisher for ch in self._all_channels]
         self.participant = LockstepParticipant(node, LockstepAck.ROLE_RELAY, range(1, config.n_uav + 1), self.run,
                                                self.ready, lambda: outputs)
         self._diagnostics = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
@@ -111,9 +107,8 @@ class LockstepRelay:
 
     # ------------------------------------------------------------ the phases
     def run(self, command: LockstepCommand) -> list[int] | None:
-        direction = {Phase.DOWNLINK: "downlink", Phase.UPLINK: "uplink"}.get(Phase(command.phase))
-        if direction is None:
-            return []
+        """Phase ``DOWNLINK`` or ``UPLINK`` (the participant hands this role no other)."""
+        direction = "downlink" if command.phase == Phase.DOWNLINK else "uplink"
         arrived = self.arrived[direction]
         if any(len(arrived[u - 1]) < n for u, n in Counter(command.expect_uav_ids).items()):
             return None  # a message of the tick is still on its way
@@ -159,9 +154,9 @@ class LockstepRelay:
     def _publish_diagnostics(self) -> None:
         """/diagnostics once a wall second: the relay's totals and each link's counts, as the real-time relay's."""
         name = self.node.get_fully_qualified_name().lstrip("/")
-        channels = [ch for chs in self.channels.values() for ch in chs]
-        counts = [ch.link.counts for ch in channels]
-        statuses = [relay_status(name, counts, sum(len(core) for core in self.cores.values()))]
+        channels = self._all_channels
+        held = sum(len(core) for core in self.cores.values())
+        statuses = [relay_status(name, [ch.link.counts for ch in channels], held)]
         statuses += [link_status(name, ch.link.uav_id, ch.link.direction, ch.topic, ch.output_topic, ch.link.counts)
                      for ch in channels]
         msg = DiagnosticArray(status=statuses)
@@ -176,10 +171,8 @@ class LockstepRelay:
             self._records.publish(fill_record(packet, 0, self._last_ns))
         if self.net is not None:
             self.net.close()
-        if not self._records.wait_for_all_acked(Duration(seconds=_RECORDS_FLUSH_S)):
-            self.node.get_logger().warning(f"{RECORDS_TOPIC}: not every reader acknowledged the last records "
-                                           f"within {_RECORDS_FLUSH_S:g} s")
-        counts = [ch.link.counts for chs in self.channels.values() for ch in chs]
+        flush_records(self._records, self.node.get_logger())
+        counts = [ch.link.counts for ch in self._all_channels]
         return (f"lockstep, {self.participant.phases_run} phases: {sum(c.released for c in counts)} released, "
                 f"{sum(c.dropped_total for c in counts)} dropped, {len(held)} held at shutdown, recorded as "
                 "discarded")

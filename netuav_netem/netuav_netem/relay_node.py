@@ -62,7 +62,6 @@ from pathlib import Path
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
@@ -79,7 +78,7 @@ from .link import REASON_NS3_LOSS
 from .ns3_links import Ns3Links
 from .ns3_pump import Ns3Pump
 from .overload import OVERLOAD_REASONS
-from .relay_channels import RECORDS_TOPIC, ROUTE_TYPES, Channel, Datagram, fill_record
+from .relay_channels import INPUT_QOS, RECORDS_TOPIC, ROUTE_TYPES, Channel, Datagram, fill_record, flush_records
 from .relay_config import RELAY_PARAMETERS, RelayConfig, relay_config_from_parameters, relay_extra_parameter
 from .relay_core import Fate, Packet, RelayCore
 from .relay_diagnostics import link_status, ns3_keeping_up, relay_status
@@ -92,10 +91,6 @@ GROUND_TRUTH_TOPIC = "uav{i}/ground_truth"
 DIAGNOSTICS_PERIOD_S = 1.0
 
 
-# The relay's own input queues: deeper than the publishers' keep-last 10 (the
-# QoS stays compatible), so a scheduling stall of the relay process on a busy
-# machine delays packets instead of overwriting them in its reader history.
-INPUT_QOS = reliable_qos(1000)
 RECORDS_QOS = reliable_qos(200)
 
 # Longest single wait of the release thread, s: bounds the effect of a jump of
@@ -104,9 +99,6 @@ _MAX_WAIT_S = 0.5
 _GIL_SWITCH_INTERVAL_S = 0.0002
 # Messages taken per subscription callback before yielding to the executor.
 _DRAIN_MAX = 1000
-# Longest wait at shutdown until the readers acknowledged every record, s.
-# Fast DDS asks for acknowledgements with its periodic heartbeat (3 s).
-_RECORDS_FLUSH_S = 5.0
 
 
 def params_file_dir(argv: Sequence[str]) -> Path | None:
@@ -377,8 +369,8 @@ class DelayRelay:
         Runs while the node and its context are still up (the executor no
         longer takes packets in): a batch the thread is releasing goes out,
         the rest get a record with reason ``shutdown`` and are not released.
-        Then waits (at most ``_RECORDS_FLUSH_S``) until the readers of
-        ``/netem/records`` acknowledged every record.
+        Then waits until the readers of ``/netem/records`` acknowledged every
+        record (:func:`~netuav_netem.relay_channels.flush_records`).
         """
         if self._pump is not None:
             self._pump.stop()
@@ -390,12 +382,7 @@ class DelayRelay:
             held = self._core.discard_held()
         for packet in held:
             self._publish_record(packet, 0)
-        # Before the node goes: without this wait the bag lacked some or all
-        # of these records in 3 of 10 runs on a loaded machine (the writer
-        # was gone before the recorder had them).
-        if not self._records.wait_for_all_acked(Duration(seconds=_RECORDS_FLUSH_S)):
-            self.node.get_logger().warning(f"{RECORDS_TOPIC}: not every reader acknowledged the last records "
-                                           f"within {_RECORDS_FLUSH_S:g} s")
+        flush_records(self._records, self.node.get_logger())
 
     def ns3_summary(self) -> str:
         """Counts of the ns-3 channel, or "" without one."""

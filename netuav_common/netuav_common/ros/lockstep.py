@@ -30,10 +30,10 @@ from typing import Any, TypeVar
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from netuav_common.lockstep import Phase
 from netuav_common.param_specs import ParamSpec
+from netuav_common.ros.qos import KEEP_ALL_QOS
 from netuav_msgs.msg import LockstepAck, LockstepCommand
 
 __all__ = ["ACK_TOPIC", "COMMAND_TOPIC", "HELLO_PERIOD_S", "LOCKSTEP_PARAMETER", "LOCKSTEP_QOS", "ROLE_PHASES",
@@ -42,8 +42,7 @@ __all__ = ["ACK_TOPIC", "COMMAND_TOPIC", "HELLO_PERIOD_S", "LOCKSTEP_PARAMETER",
 COMMAND_TOPIC = "/lockstep/command"
 ACK_TOPIC = "/lockstep/ack"
 #: Reliable and keep-all: a command or an acknowledgement lost would stop the run.
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
+LOCKSTEP_QOS = KEEP_ALL_QOS
 #: Wall seconds between hellos until the first command.
 HELLO_PERIOD_S = 0.25
 _WAITING_LOG_S = 5.0
@@ -119,7 +118,6 @@ class LockstepParticipant:
         self._pending: deque[LockstepCommand] = deque()
         self._running = False
         self.started = False
-        self.done = False
         self.phases_run = 0
         self._acks = node.create_publisher(LockstepAck, ACK_TOPIC, LOCKSTEP_QOS)
         self._commands = node.create_subscription(LockstepCommand, COMMAND_TOPIC, self._on_command, LOCKSTEP_QOS)
@@ -156,9 +154,8 @@ class LockstepParticipant:
         try:
             while self._pending:
                 command = self._pending[0]
-                if command.phase == Phase.DONE:
+                if command.phase == Phase.DONE:  # the run is over: nothing more to run
                     self._pending.clear()
-                    self.done = True
                     return
                 start = time.perf_counter()
                 ids = self._run(command)

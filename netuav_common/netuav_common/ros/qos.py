@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["DATA_QOS", "reliable_qos"]
+__all__ = ["DATA_QOS", "KEEP_ALL_QOS", "reliable_qos"]
 
 
 def reliable_qos(depth: int) -> QoSProfile:
@@ -28,3 +28,7 @@ def reliable_qos(depth: int) -> QoSProfile:
 
 
 DATA_QOS = reliable_qos(10)
+
+#: Reliable, volatile, keep-all: nothing a writer sent is dropped for a slow reader; the writer waits instead.
+KEEP_ALL_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
