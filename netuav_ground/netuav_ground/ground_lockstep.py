@@ -15,7 +15,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from netuav_common.lockstep import Phase
 from netuav_common.ros.lockstep import LockstepParticipant, matched
 from netuav_common.stamps import stamp_ns
 from netuav_msgs.msg import LockstepAck, LockstepCommand
@@ -64,8 +63,7 @@ class GroundLockstep:
         return matched(subscriptions=[*s.state_subs, *s.truth_subs])
 
     def run(self, command: LockstepCommand) -> list[int] | None:
-        if command.phase != Phase.PLANS:
-            return []
+        """Phase ``PLANS`` (the participant hands this role no other)."""
         s = self.station
         expected = Counter(command.expect_uav_ids)
         if any(len(s.arrived[u - 1]) < n for u, n in expected.items()):

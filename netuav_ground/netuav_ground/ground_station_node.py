@@ -136,7 +136,7 @@ class GroundStation:
                                       self.settings.checkpoint, self._log.error, wait=self.lockstep)
         self.rejects = RejectLog(self._log.warning, WARN_THROTTLE_S)
         n = self.config.n_uav
-        self._control_pubs = [node.create_publisher(ControlSequence, f"ground/uav{q + 1}/control", DATA_QOS)
+        self.control_pubs = [node.create_publisher(ControlSequence, f"ground/uav{q + 1}/control", DATA_QOS)
                               for q in range(n)]
         self._path_pubs = [node.create_publisher(PathMsg, f"ground/uav{q + 1}/estimated_path", DATA_QOS)
                            for q in range(n)]
@@ -147,7 +147,6 @@ class GroundStation:
         self._ros_diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DATA_QOS)
         self.state_subs = [node.create_subscription(UavState, f"ground/uav{q + 1}/state",
                                                     partial(self._on_state, q), INPUT_QOS) for q in range(n)]
-        self.control_pubs = self._control_pubs
         self.truth_subs: list[Any] = []
         # Lockstep: what arrived, until the clock's PLANS takes it (on_arrival: tell the participant).
         self.arrived: list[deque[UavState]] = [deque() for _ in range(n)]
@@ -287,7 +286,7 @@ class GroundStation:
         if self.trainer.poll(now):
             self._learner_update_s = now
         stamp = self._stamp(now)
-        for q, pub in enumerate(self._control_pubs):
+        for q, pub in enumerate(self.control_pubs):
             pub.publish(gm.control_sequence(step, q, self._seq[q], stamp, self.config.control_period))
             self._seq[q] += 1
         self._publish_diagnostics(stamp, step)

@@ -56,6 +56,7 @@ class VehicleLockstep:
         return matched(subscriptions=[v.control_sub for v in self.vehicles.values()])
 
     def run(self, command: LockstepCommand) -> list[int] | None:
+        """Phase ``STATES`` or ``APPLY`` (the participant hands this role no other)."""
         t = command.time
         ids = sorted(self.vehicles)
         if command.phase == Phase.STATES:
@@ -63,13 +64,11 @@ class VehicleLockstep:
             for uav in ids:
                 self.vehicles[uav].measure(stamp, t)
             return ids
-        if command.phase == Phase.APPLY:
-            expected = Counter(u for u in command.expect_uav_ids if u in self.vehicles)
-            if any(len(self.vehicles[u].arrived) < n for u, n in expected.items()):
-                return None  # a released sequence is still on its way
-            for uav in ids:
-                vehicle = self.vehicles[uav]
-                vehicle.take_arrived(expected.get(uav, 0), t)
-                vehicle.apply_and_step(t)
-            return ids
-        return []
+        expected = Counter(u for u in command.expect_uav_ids if u in self.vehicles)
+        if any(len(self.vehicles[u].arrived) < n for u, n in expected.items()):
+            return None  # a released sequence is still on its way
+        for uav in ids:
+            vehicle = self.vehicles[uav]
+            vehicle.take_arrived(expected.get(uav, 0), t)
+            vehicle.apply_and_step(t)
+        return ids
