@@ -97,7 +97,7 @@ from netuav_bag.write_backlog import BacklogWriter, WriteBacklog, dropped_text
 from netuav_common.errors import ConfigError
 from netuav_common.param_specs import ParamSpec, defaults_of
 from netuav_common.ros.lifecycle import run_node
-from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER, lockstep_enabled, without_lockstep
+from netuav_common.ros.lockstep import lockstep_enabled
 from netuav_common.ros.qos import DATA_QOS
 from netuav_common.ros_params import ROS_BUILTIN_PARAMETERS
 from netuav_common.topics import DIAGNOSTICS_TOPIC
@@ -470,9 +470,8 @@ def stop_recorder(recorder: Recorder) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``recorder``."""
-    return run_node(NODE_NAME, list(sys.argv if args is None else args), without_lockstep(read_config),
-                    start_recorder, stop_recorder, lambda given: (*recorder_specs(given), LOCKSTEP_PARAMETER),
-                    live=Recorder.retune, rebuild=without_lockstep(topic_filter))
+    return run_node(NODE_NAME, list(sys.argv if args is None else args), read_config, start_recorder,
+                    stop_recorder, recorder_specs, live=Recorder.retune, rebuild=topic_filter, lockstep=True)
 
 
 if __name__ == "__main__":

@@ -81,7 +81,7 @@ from netuav_common.lockstep import tick_seconds
 from netuav_common.reject_log import RejectLog
 from netuav_common.ros.clock import watch_clock_jumps
 from netuav_common.ros.lifecycle import run_node
-from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER, lockstep_enabled, without_lockstep
+from netuav_common.ros.lockstep import lockstep_enabled
 from netuav_common.ros.qos import DATA_QOS, reliable_qos
 from netuav_common.stamps import seconds_to_ns, set_stamp, stamp_ns, stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC
@@ -348,10 +348,9 @@ def main(args: list[str] | None = None) -> int:
             participants.append(GroundLockstep(station))
         return station
 
-    configure = without_lockstep(ground_config_from_parameters)
-    return run_node(NODE_NAME, list(sys.argv if args is None else args), configure, start, GroundStation.stop,
-                    (*GROUND_PARAMETERS, LOCKSTEP_PARAMETER), ground_extra_parameter, live=GroundStation.retune,
-                    rebuild=configure)
+    return run_node(NODE_NAME, list(sys.argv if args is None else args), ground_config_from_parameters, start,
+                    GroundStation.stop, GROUND_PARAMETERS, ground_extra_parameter, live=GroundStation.retune,
+                    lockstep=True)
 
 
 if __name__ == "__main__":

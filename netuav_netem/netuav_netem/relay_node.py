@@ -68,7 +68,7 @@ from rclpy.node import Node
 from netuav_common.errors import ConfigError
 from netuav_common.ros.clock import watch_clock_jumps
 from netuav_common.ros.lifecycle import run_node
-from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER, lockstep_enabled, without_lockstep
+from netuav_common.ros.lockstep import lockstep_enabled
 from netuav_common.ros.qos import DATA_QOS, reliable_qos
 from netuav_common.stamps import set_stamp
 from netuav_common.topics import DIAGNOSTICS_TOPIC
@@ -421,9 +421,8 @@ def main(args: Sequence[str] | None = None) -> int:
     def retune(relay: DelayRelay | LockstepRelay, config: RelayConfig, changed: set[str]) -> None:
         relay.retune(config, changed)
 
-    configure = without_lockstep(lambda params: relay_config_from_parameters(params, params_file_dir(argv)))
-    return run_node(NODE_NAME, argv, configure, start, stop, (*RELAY_PARAMETERS, LOCKSTEP_PARAMETER),
-                    relay_extra_parameter, live=retune, rebuild=configure)
+    return run_node(NODE_NAME, argv, lambda params: relay_config_from_parameters(params, params_file_dir(argv)),
+                    start, stop, RELAY_PARAMETERS, relay_extra_parameter, live=retune, lockstep=True)
 
 
 if __name__ == "__main__":

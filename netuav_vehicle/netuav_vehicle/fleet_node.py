@@ -33,13 +33,12 @@ from tf2_msgs.msg import TFMessage
 
 from netuav_common.errors import ConfigError, report_configuration
 from netuav_common.ros.lifecycle import NodeInstance, run_nodes
-from netuav_common.ros.lockstep import without_lockstep
 from netuav_common.topics import TF_TOPIC
 
-from .parameters import VehicleConfig, vehicle_config_from_parameters
+from .parameters import VEHICLE_PARAMETERS, VehicleConfig, vehicle_config_from_parameters
 from .vehicle_lockstep import VehicleLockstep
 from .vehicle_messages import TransformBatch
-from .vehicle_node import TF_QOS, VEHICLE_PARAMETERS_LOCKSTEP, VehicleNode
+from .vehicle_node import TF_QOS, VehicleNode
 
 __all__ = ["main"]
 
@@ -78,9 +77,8 @@ def main(args: Sequence[str] | None = None) -> int:
             vehicle.close()
         return f"{len(vehicles)} vehicles, {ticks} ticks"
 
-    configure = without_lockstep(vehicle_config_from_parameters)
-    return run_nodes("fleet", ros_argv, instances, configure, start, stop, VEHICLE_PARAMETERS_LOCKSTEP,
-                     live=VehicleNode.retune, rebuild=configure)
+    return run_nodes("fleet", ros_argv, instances, vehicle_config_from_parameters, start, stop, VEHICLE_PARAMETERS,
+                     live=VehicleNode.retune, lockstep=True)
 
 
 if __name__ == "__main__":

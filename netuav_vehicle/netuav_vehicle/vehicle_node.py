@@ -67,7 +67,7 @@ from netuav_common.lockstep import episode_seed, tick_seconds
 from netuav_common.reject_log import RejectLog
 from netuav_common.ros.clock import watch_clock_jumps
 from netuav_common.ros.lifecycle import run_node
-from netuav_common.ros.lockstep import LOCKSTEP_PARAMETER, lockstep_enabled, without_lockstep
+from netuav_common.ros.lockstep import lockstep_enabled
 from netuav_common.ros.qos import DATA_QOS, reliable_qos
 from netuav_common.stamps import stamp_ns, stamp_seconds
 from netuav_common.topics import DIAGNOSTICS_TOPIC, TF_TOPIC
@@ -81,11 +81,9 @@ from .vehicle_core import Measurement, VehicleCore
 from .vehicle_lockstep import VehicleLockstep
 from .wind import WindModel
 
-__all__ = ["VEHICLE_PARAMETERS_LOCKSTEP", "VehicleNode", "main"]
+__all__ = ["VehicleNode", "main"]
 
 NODE_NAME = "vehicle"
-#: What the node declares: the vehicle's parameters and ``lockstep``.
-VEHICLE_PARAMETERS_LOCKSTEP = (*VEHICLE_PARAMETERS, LOCKSTEP_PARAMETER)
 WARN_THROTTLE_S = 5.0
 DIAGNOSTICS_PERIOD_S = 1.0
 
@@ -297,9 +295,8 @@ def main(args: Sequence[str] | None = None) -> int:
             participants.append(VehicleLockstep(node, [vehicle]))
         return vehicle
 
-    return run_node(NODE_NAME, list(sys.argv if args is None else args),
-                    without_lockstep(vehicle_config_from_parameters), start, stop, VEHICLE_PARAMETERS_LOCKSTEP,
-                    live=VehicleNode.retune, rebuild=without_lockstep(vehicle_config_from_parameters))
+    return run_node(NODE_NAME, list(sys.argv if args is None else args), vehicle_config_from_parameters, start, stop,
+                    VEHICLE_PARAMETERS, live=VehicleNode.retune, lockstep=True)
 
 
 if __name__ == "__main__":

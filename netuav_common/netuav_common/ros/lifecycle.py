@@ -38,6 +38,7 @@ from rclpy.task import Future
 
 from netuav_common.errors import ConfigError, report_configuration
 from netuav_common.log_stream import tolerate_stderr_loss
+from netuav_common.ros.lockstep import with_lockstep_parameter, without_lockstep
 from netuav_common.ros.parameters import ExtraSpec, Specs, declare_specs, make_node, watch_parameters
 
 __all__ = ["EVENTS_POLL_S", "STOP_SIGNALS", "NodeInstance", "StopRequest", "init_node_process", "run_node",
@@ -249,7 +250,7 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str,
              specs: Specs = (), extra: ExtraSpec | None = None,
              live: Callable[[AdapterT, Any, set[str]], None] | None = None,
              rebuild: Callable[[dict[str, Any]], Any] | None = None,
-             finished: Callable[[AdapterT], ResultFuture[int]] | None = None) -> int:
+             finished: Callable[[AdapterT], ResultFuture[int]] | None = None, lockstep: bool = False) -> int:
     """Run one node until SIGINT/SIGTERM (or until it finished); the body of a console script's ``main``.
 
     Parameters
@@ -279,6 +280,11 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str,
         For a node that ends by itself (the player): ``finished(adapter)`` is
         a future the node completes with its exit code; the node then stops
         as on a signal and exits with that code (unless ``stop`` failed).
+    lockstep : bool
+        The node can take part in a lockstep run: it also declares
+        ``lockstep`` (:data:`~netuav_common.ros.lockstep.LOCKSTEP_PARAMETER`),
+        which reaches neither ``configure`` nor ``rebuild``; ``start`` reads
+        it with :func:`~netuav_common.ros.lockstep.lockstep_enabled`.
 
     Returns
     -------
@@ -293,7 +299,7 @@ def run_node(node_name: str, argv: Sequence[str], configure: Callable[[dict[str,
     """
     return run_nodes(node_name, argv, [NodeInstance(node_name)], configure, start,
                      lambda adapters: stop(adapters[0]), specs, extra, live, rebuild,
-                     None if finished is None else (lambda adapters: finished(adapters[0])))
+                     None if finished is None else (lambda adapters: finished(adapters[0])), lockstep)
 
 
 def run_nodes(process_name: str, argv: Sequence[str], instances: Sequence[NodeInstance],
@@ -301,7 +307,7 @@ def run_nodes(process_name: str, argv: Sequence[str], instances: Sequence[NodeIn
               stop: Callable[[list[AdapterT]], str], specs: Specs = (), extra: ExtraSpec | None = None,
               live: Callable[[AdapterT, Any, set[str]], None] | None = None,
               rebuild: Callable[[dict[str, Any]], Any] | None = None,
-              finished: Callable[[list[AdapterT]], ResultFuture[int]] | None = None) -> int:
+              finished: Callable[[list[AdapterT]], ResultFuture[int]] | None = None, lockstep: bool = False) -> int:
     """:func:`run_node` for a process that hosts several nodes on one executor (the fleet).
 
     Each instance is made, configured and started in turn; a ConfigError in
@@ -310,6 +316,10 @@ def run_nodes(process_name: str, argv: Sequence[str], instances: Sequence[NodeIn
     adapter, in the order of ``instances``; the other parameters are
     :func:`run_node`'s, applied to each node.
     """
+    if lockstep:
+        specs = with_lockstep_parameter(specs)
+        rebuild = without_lockstep(rebuild) if rebuild is not None else None
+        configure = without_lockstep(configure)
     request = init_node_process(argv)
     nodes: list[Node] = []
     adapters: list[AdapterT] = []

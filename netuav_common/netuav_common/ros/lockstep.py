@@ -17,8 +17,9 @@ station):
   run one at a time, in the order they came.
 
 ``lockstep`` is a declared parameter of every participant
-(:data:`LOCKSTEP_PARAMETER`); :func:`without_lockstep` keeps it out of the
-node's own configuration builder.
+(:data:`LOCKSTEP_PARAMETER`; ``run_node(..., lockstep=True)`` declares it and,
+with :func:`without_lockstep`, keeps it out of the node's own configuration
+builder).
 """
 
 from __future__ import annotations
@@ -33,11 +34,12 @@ from rclpy.node import Node
 
 from netuav_common.lockstep import Phase
 from netuav_common.param_specs import ParamSpec
+from netuav_common.ros.parameters import Specs
 from netuav_common.ros.qos import KEEP_ALL_QOS
 from netuav_msgs.msg import LockstepAck, LockstepCommand
 
 __all__ = ["ACK_TOPIC", "COMMAND_TOPIC", "HELLO_PERIOD_S", "LOCKSTEP_PARAMETER", "LOCKSTEP_QOS", "ROLE_PHASES",
-           "LockstepParticipant", "lockstep_enabled", "matched", "without_lockstep"]
+           "LockstepParticipant", "lockstep_enabled", "matched", "with_lockstep_parameter", "without_lockstep"]
 
 COMMAND_TOPIC = "/lockstep/command"
 ACK_TOPIC = "/lockstep/ack"
@@ -57,6 +59,13 @@ ConfigT = TypeVar("ConfigT")
 ROLE_PHASES = {LockstepAck.ROLE_VEHICLES: (Phase.STATES, Phase.APPLY),
                LockstepAck.ROLE_RELAY: (Phase.DOWNLINK, Phase.UPLINK),
                LockstepAck.ROLE_GROUND: (Phase.PLANS,)}
+
+
+def with_lockstep_parameter(specs: Specs) -> Specs:
+    """``specs`` and :data:`LOCKSTEP_PARAMETER` (``specs`` may be ``specs(given) -> specs``, as the recorder's)."""
+    if callable(specs):
+        return lambda given: (*specs(given), LOCKSTEP_PARAMETER)
+    return (*specs, LOCKSTEP_PARAMETER)
 
 
 def without_lockstep(configure: Callable[[dict[str, Any]], ConfigT]) -> Callable[[dict[str, Any]], ConfigT]:
